@@ -1,0 +1,489 @@
+//! Time-series inputs: a CSV table with line numbers, validated time series, and resampling
+//! onto the simulation grid.
+//!
+//! Every problem is an [`Error`] naming the file, the 1-based line of the file and the column.
+
+mod readers;
+
+pub use readers::*;
+
+use crate::error::{Error, ErrorKind, Result};
+use std::path::{Path, PathBuf};
+
+/// A CSV file read into memory: its header and its data rows, each with its line number.
+#[derive(Debug, Clone)]
+pub struct CsvTable {
+    /// The file the table came from.
+    pub path: PathBuf,
+    /// Column names (trimmed).
+    pub header: Vec<String>,
+    /// 1-based line of the header row.
+    pub header_line: usize,
+    /// Data rows: (1-based line in the file, cells).
+    pub rows: Vec<(usize, Vec<String>)>,
+}
+
+impl CsvTable {
+    /// Reads `path`, skipping `skip_lines` lines before the header row.
+    pub fn read(path: &Path, skip_lines: usize) -> Result<Self> {
+        let text = crate::files::read_to_string(path)?;
+        Self::parse(&text, path, skip_lines)
+    }
+
+    /// Parses CSV text as if read from `path`.
+    pub fn parse(text: &str, path: &Path, skip_lines: usize) -> Result<Self> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        // Line numbers come from byte offsets: the csv crate's own line count skips blank lines.
+        let newlines: Vec<usize> = text
+            .bytes()
+            .enumerate()
+            .filter(|(_, b)| *b == b'\n')
+            .map(|(i, _)| i)
+            .collect();
+        // A record's reported offset can sit on the blank lines before it: skip those first.
+        let bytes = text.as_bytes();
+        let line_of = |byte: u64| {
+            let mut b = byte as usize;
+            while b < bytes.len() && (bytes[b] == b'\n' || bytes[b] == b'\r') {
+                b += 1;
+            }
+            newlines.partition_point(|&nl| nl < b) + 1
+        };
+        let mut header: Option<Vec<String>> = None;
+        let mut header_line = 1;
+        let mut rows = Vec::new();
+        let mut seen = 0usize;
+        for rec in rdr.records() {
+            let rec = rec.map_err(|e| {
+                let line = e.position().map(|p| line_of(p.byte()));
+                let mut err = Error::new(ErrorKind::MalformedRow, format!("unreadable CSV: {e}"))
+                    .in_file(path);
+                if let Some(l) = line {
+                    err = err.at_line(l);
+                }
+                err
+            })?;
+            let line = rec.position().map(|p| line_of(p.byte())).unwrap_or(0);
+            seen += 1;
+            if seen <= skip_lines {
+                continue;
+            }
+            let cells: Vec<String> = rec.iter().map(str::to_string).collect();
+            if header.is_none() {
+                header = Some(cells);
+                header_line = line;
+                continue;
+            }
+            // Blank lines are skipped by the csv crate; a row of only empty cells is skipped too.
+            if cells.iter().all(|c| c.is_empty()) {
+                continue;
+            }
+            rows.push((line, cells));
+        }
+        let header = header.ok_or_else(|| {
+            Error::new(ErrorKind::Empty, "file is empty (no header row)").in_file(path)
+        })?;
+        if rows.is_empty() {
+            return Err(
+                Error::new(ErrorKind::Empty, "file has a header but no data rows").in_file(path),
+            );
+        }
+        let ncol = header.len();
+        for (line, cells) in &rows {
+            // Trailing empty cells beyond the header are tolerated (NSRDB files have them).
+            let used = cells
+                .iter()
+                .rposition(|c| !c.is_empty())
+                .map_or(0, |i| i + 1);
+            if cells.len() < ncol || used > ncol {
+                return Err(Error::new(
+                    ErrorKind::MalformedRow,
+                    format!("row has {} cells, header has {ncol}", cells.len()),
+                )
+                .in_file(path)
+                .at_line(*line));
+            }
+        }
+        Ok(CsvTable {
+            path: path.to_path_buf(),
+            header,
+            header_line,
+            rows,
+        })
+    }
+
+    /// Index of the column named exactly `name`.
+    pub fn column(&self, name: &str) -> Result<usize> {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| self.missing(name))
+    }
+
+    /// Index of the first column whose name contains `needle` (case-insensitive).
+    pub fn column_containing(&self, needle: &str) -> Result<usize> {
+        let n = needle.to_lowercase();
+        self.header
+            .iter()
+            .position(|h| h.to_lowercase().contains(&n))
+            .ok_or_else(|| self.missing(needle))
+    }
+
+    fn missing(&self, name: &str) -> Error {
+        Error::new(
+            ErrorKind::MissingColumn,
+            format!("no column `{name}` (columns: {})", self.header.join(", ")),
+        )
+        .in_file(&self.path)
+        .at_line(self.header_line)
+        .with_field(name)
+    }
+
+    /// The cells of column `col` parsed as finite numbers.
+    pub fn numbers(&self, col: usize) -> Result<Vec<f64>> {
+        self.rows
+            .iter()
+            .map(|(line, cells)| parse_number(&cells[col], &self.path, *line, &self.header[col]))
+            .collect()
+    }
+
+    /// The cell of column `col` on every row.
+    pub fn strings(&self, col: usize) -> Vec<&str> {
+        self.rows.iter().map(|(_, c)| c[col].as_str()).collect()
+    }
+
+    /// The file line of every data row.
+    pub fn lines(&self) -> Vec<usize> {
+        self.rows.iter().map(|(l, _)| *l).collect()
+    }
+}
+
+/// Parses one cell as a finite `f64`, with an error naming file, line and column.
+pub fn parse_number(cell: &str, path: &Path, line: usize, field: &str) -> Result<f64> {
+    let loc = |e: Error| e.in_file(path).at_line(line).with_field(field);
+    let v: f64 = cell.trim().parse().map_err(|_| {
+        loc(Error::new(
+            ErrorKind::NonNumeric,
+            format!("not a number: {cell:?}"),
+        ))
+    })?;
+    if !v.is_finite() {
+        return Err(loc(Error::new(
+            ErrorKind::NonFinite,
+            format!("value is {cell}"),
+        )));
+    }
+    Ok(v)
+}
+
+/// A validated time series: strictly increasing Unix times with named columns.
+#[derive(Debug, Clone)]
+pub struct TimeSeries {
+    /// The file the series came from.
+    pub path: PathBuf,
+    /// Name of the file's time column (for error messages).
+    pub time_name: String,
+    /// Sample times, Unix seconds, strictly increasing.
+    pub t_unix_s: Vec<f64>,
+    /// File line of each sample.
+    pub lines: Vec<usize>,
+    /// Named columns, one value per sample.
+    pub columns: Vec<(String, Vec<f64>)>,
+}
+
+/// A physical range that a column's values must respect.
+#[derive(Debug, Clone, Copy)]
+pub struct Range {
+    /// Smallest allowed value.
+    pub min: f64,
+    /// Largest allowed value.
+    pub max: f64,
+    /// Values in `[clamp_below, min)` are set to `min` instead of rejected (sensor offsets at
+    /// night make irradiance slightly negative); `None` rejects everything below `min`.
+    pub clamp_below: Option<f64>,
+}
+
+impl Range {
+    /// A hard range with no clamping.
+    pub const fn hard(min: f64, max: f64) -> Self {
+        Range {
+            min,
+            max,
+            clamp_below: None,
+        }
+    }
+}
+
+/// Physical range of wind speed, m/s.
+pub const WIND_SPEED_RANGE: Range = Range::hard(0.0, 70.0);
+/// Range of wind direction, degrees.
+pub const WIND_DIR_RANGE: Range = Range::hard(0.0, 360.0);
+/// Physical range of irradiance, W/m2: the solar constant bounds it; small negatives are clamped.
+pub const IRRADIANCE_RANGE: Range = Range {
+    min: 0.0,
+    max: 1500.0,
+    clamp_below: Some(-30.0),
+};
+/// Physical range of air temperature, deg C.
+pub const AIR_TEMP_RANGE: Range = Range::hard(-60.0, 60.0);
+
+impl TimeSeries {
+    /// Builds a series, checking times and each column's range.
+    pub fn new(
+        path: &Path,
+        time_name: &str,
+        t_unix_s: Vec<f64>,
+        lines: Vec<usize>,
+        columns: Vec<(String, Vec<f64>, Range)>,
+    ) -> Result<Self> {
+        for i in 1..t_unix_s.len() {
+            let loc = |e: Error| e.in_file(path).at_line(lines[i]).with_field(time_name);
+            if t_unix_s[i] == t_unix_s[i - 1] {
+                return Err(loc(Error::new(
+                    ErrorKind::DuplicateTime,
+                    format!("time stamp repeats the one on line {}", lines[i - 1]),
+                )));
+            }
+            if t_unix_s[i] < t_unix_s[i - 1] {
+                return Err(loc(Error::new(
+                    ErrorKind::TimeNotIncreasing,
+                    format!("time goes backwards from line {} to this one", lines[i - 1]),
+                )));
+            }
+        }
+        let mut out = Vec::with_capacity(columns.len());
+        for (name, mut v, r) in columns {
+            for (i, x) in v.iter_mut().enumerate() {
+                if *x < r.min
+                    && let Some(floor) = r.clamp_below
+                    && *x >= floor
+                {
+                    *x = r.min;
+                    continue;
+                }
+                if *x < r.min || *x > r.max {
+                    return Err(Error::new(
+                        ErrorKind::OutOfRange,
+                        format!(
+                            "value {x} outside the physical range [{}, {}]",
+                            r.min, r.max
+                        ),
+                    )
+                    .in_file(path)
+                    .at_line(lines[i])
+                    .with_field(name.clone()));
+                }
+            }
+            out.push((name, v));
+        }
+        Ok(TimeSeries {
+            path: path.to_path_buf(),
+            time_name: time_name.to_string(),
+            t_unix_s,
+            lines,
+            columns: out,
+        })
+    }
+
+    /// The values of a column by name.
+    pub fn get(&self, name: &str) -> Result<&[f64]> {
+        self.columns
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+            .ok_or_else(|| {
+                Error::internal(format!("series has no column {name}")).in_file(&self.path)
+            })
+    }
+
+    /// Median spacing of the samples, s.
+    pub fn median_step_s(&self) -> f64 {
+        let mut d: Vec<f64> = self.t_unix_s.windows(2).map(|w| w[1] - w[0]).collect();
+        if d.is_empty() {
+            return 0.0;
+        }
+        d.sort_by(f64::total_cmp);
+        d[d.len() / 2]
+    }
+
+    /// Checks that `[t0, t1]` is covered and has no gap longer than `max_gap_s` inside it.
+    ///
+    /// With `max_gap_s = None` the limit is ten median sample spacings (at least 60 s): a hole
+    /// much longer than the file's own resolution is a hole, whatever that resolution is.
+    pub fn check_window(&self, t0: f64, t1: f64, max_gap_s: Option<f64>) -> Result<()> {
+        let n = self.t_unix_s.len();
+        let (first, last) = (self.t_unix_s[0], self.t_unix_s[n - 1]);
+        // Half a microsecond of slack absorbs f64 rounding of the grid times.
+        let eps = 5e-7;
+        if t0 < first - eps || t1 > last + eps {
+            return Err(Error::new(
+                ErrorKind::Coverage,
+                format!(
+                    "data cover {} to {} but the run needs {} to {}",
+                    crate::time::format_utc(first),
+                    crate::time::format_utc(last),
+                    crate::time::format_utc(t0),
+                    crate::time::format_utc(t1)
+                ),
+            )
+            .in_file(&self.path)
+            .with_field(self.time_name.clone()));
+        }
+        let limit = max_gap_s.unwrap_or_else(|| (10.0 * self.median_step_s()).max(60.0));
+        for i in 1..n {
+            let (a, b) = (self.t_unix_s[i - 1], self.t_unix_s[i]);
+            // Only intervals reaching into the open window matter.
+            if b <= t0 || a >= t1 {
+                continue;
+            }
+            if b - a > limit + eps {
+                return Err(Error::new(
+                    ErrorKind::Gap,
+                    format!(
+                        "gap of {} s after line {} exceeds the limit of {limit} s",
+                        b - a,
+                        self.lines[i - 1]
+                    ),
+                )
+                .in_file(&self.path)
+                .at_line(self.lines[i])
+                .with_field(self.time_name.clone()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Column `name` resampled by linear interpolation onto `t0 + k*dt`, `k = 0..n`.
+    pub fn resample(&self, name: &str, t0: f64, dt: f64, n: usize) -> Result<Vec<f64>> {
+        let ys = self.get(name)?;
+        Ok(crate::interp::resample_linear(
+            &self.t_unix_s,
+            ys,
+            t0,
+            dt,
+            n,
+        ))
+    }
+
+    /// Wind direction resampled along the shorter arc (so 359 -> 1 deg passes through 0).
+    pub fn resample_angle_deg(&self, name: &str, t0: f64, dt: f64, n: usize) -> Result<Vec<f64>> {
+        let ys = self.get(name)?;
+        let mut unwrapped = Vec::with_capacity(ys.len());
+        let mut prev: f64 = 0.0;
+        for (i, &y) in ys.iter().enumerate() {
+            if i == 0 {
+                prev = y;
+            } else {
+                let mut d = y - prev.rem_euclid(360.0);
+                if d > 180.0 {
+                    d -= 360.0;
+                } else if d < -180.0 {
+                    d += 360.0;
+                }
+                prev += d;
+            }
+            unwrapped.push(prev);
+        }
+        let r = crate::interp::resample_linear(&self.t_unix_s, &unwrapped, t0, dt, n);
+        Ok(r.into_iter().map(|a| a.rem_euclid(360.0)).collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p() -> PathBuf {
+        PathBuf::from("t.csv")
+    }
+
+    #[test]
+    fn table_keeps_line_numbers() {
+        let t = CsvTable::parse("a,b\n1,2\n\n3,4\n", &p(), 0).unwrap();
+        assert_eq!(t.lines(), vec![2, 4]);
+        assert_eq!(t.numbers(1).unwrap(), vec![2.0, 4.0]);
+    }
+
+    #[test]
+    fn table_errors_name_line_and_field() {
+        let t = CsvTable::parse("a,b\n1,2\n3,x\n", &p(), 0).unwrap();
+        let e = t.numbers(1).unwrap_err();
+        assert_eq!(
+            (e.kind, e.line, e.field.as_deref()),
+            (ErrorKind::NonNumeric, Some(3), Some("b"))
+        );
+        let t = CsvTable::parse("a,b\n1,NaN\n", &p(), 0).unwrap();
+        assert_eq!(t.numbers(1).unwrap_err().kind, ErrorKind::NonFinite);
+        let e = CsvTable::parse("a,b\n1,2,3\n", &p(), 0).unwrap_err();
+        assert_eq!((e.kind, e.line), (ErrorKind::MalformedRow, Some(2)));
+        assert_eq!(
+            CsvTable::parse("", &p(), 0).unwrap_err().kind,
+            ErrorKind::Empty
+        );
+        assert_eq!(
+            CsvTable::parse("a,b\n", &p(), 0).unwrap_err().kind,
+            ErrorKind::Empty
+        );
+        let e = t.column("c").unwrap_err();
+        assert_eq!(
+            (e.kind, e.field.as_deref()),
+            (ErrorKind::MissingColumn, Some("c"))
+        );
+    }
+
+    #[test]
+    fn series_checks_time_and_range() {
+        let mk = |t: Vec<f64>, v: Vec<f64>| {
+            let lines = (2..2 + t.len()).collect();
+            TimeSeries::new(
+                &p(),
+                "time",
+                t,
+                lines,
+                vec![("ghi".into(), v, IRRADIANCE_RANGE)],
+            )
+        };
+        assert_eq!(
+            mk(vec![0.0, 1.0, 1.0], vec![0.0; 3]).unwrap_err().kind,
+            ErrorKind::DuplicateTime
+        );
+        let e = mk(vec![0.0, 2.0, 1.0], vec![0.0; 3]).unwrap_err();
+        assert_eq!((e.kind, e.line), (ErrorKind::TimeNotIncreasing, Some(4)));
+        let e = mk(vec![0.0, 1.0], vec![0.0, 2000.0]).unwrap_err();
+        assert_eq!(
+            (e.kind, e.line, e.field.as_deref()),
+            (ErrorKind::OutOfRange, Some(3), Some("ghi"))
+        );
+        let s = mk(vec![0.0, 1.0], vec![-2.0, 5.0]).unwrap();
+        assert_eq!(s.get("ghi").unwrap(), &[0.0, 5.0]);
+        let s = mk(vec![0.0, 1.0, 2.0, 300.0], vec![0.0; 4]).unwrap();
+        assert_eq!(s.check_window(0.0, 2.0, None), Ok(()));
+        assert_eq!(
+            s.check_window(0.0, 3.0, None).unwrap_err().kind,
+            ErrorKind::Gap
+        );
+        assert_eq!(
+            s.check_window(0.0, 301.0, Some(1e9)).unwrap_err().kind,
+            ErrorKind::Coverage
+        );
+    }
+
+    #[test]
+    fn angles_resample_along_the_short_arc() {
+        let s = TimeSeries::new(
+            &p(),
+            "time",
+            vec![0.0, 2.0],
+            vec![2, 3],
+            vec![("wd".into(), vec![350.0, 10.0], WIND_DIR_RANGE)],
+        )
+        .unwrap();
+        let r = s.resample_angle_deg("wd", 0.0, 1.0, 3).unwrap();
+        assert!((r[1] - 0.0).abs() < 1e-12 || (r[1] - 360.0).abs() < 1e-12);
+        assert!((r[2] - 10.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,433 @@
+//! Readers for the input formats of `../shared/data` (and files like them).
+//!
+//! Each reader returns a [`TimeSeries`] with fixed column names so the rest of the crate never
+//! sees a file's own spelling:
+//! - wind: [`COL_WIND_SPEED`] (m/s), [`COL_WIND_DIR`] (deg, meteorological: where it comes from);
+//! - weather: [`COL_GHI`], [`COL_DNI`], [`COL_DHI`] (W/m2), [`COL_AIR_TEMP`] (deg C);
+//! - regulation: [`COL_SIGNAL`] (-1..1); power: [`COL_POWER`] (kW).
+
+use super::{
+    AIR_TEMP_RANGE, CsvTable, IRRADIANCE_RANGE, Range, TimeSeries, WIND_DIR_RANGE, WIND_SPEED_RANGE,
+};
+use crate::error::{Error, ErrorKind, Result};
+use std::path::Path;
+
+/// Column name of wind speed, m/s.
+pub const COL_WIND_SPEED: &str = "wind_speed_mps";
+/// Column name of wind direction, deg.
+pub const COL_WIND_DIR: &str = "wind_dir_deg";
+/// Column name of global horizontal irradiance, W/m2.
+pub const COL_GHI: &str = "ghi_w_m2";
+/// Column name of direct normal irradiance, W/m2.
+pub const COL_DNI: &str = "dni_w_m2";
+/// Column name of diffuse horizontal irradiance, W/m2.
+pub const COL_DHI: &str = "dhi_w_m2";
+/// Column name of dry-bulb air temperature, deg C.
+pub const COL_AIR_TEMP: &str = "air_temp_c";
+/// Column name of a normalised regulation signal in [-1, 1].
+pub const COL_SIGNAL: &str = "signal";
+/// Column name of a power, kW.
+pub const COL_POWER: &str = "power_kw";
+
+/// How a time column is written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeFormat {
+    /// ISO-8601 stamps; `override_offset_s` forces the clock's zone (see [`crate::time::parse_iso8601`]).
+    Iso {
+        /// Offset assumed for stamps without one, s east of UTC.
+        default_offset_s: f64,
+        /// Offset that replaces the stamped one, s east of UTC.
+        override_offset_s: Option<f64>,
+    },
+    /// Seconds after a given instant `t0_unix_s`.
+    SecondsFrom {
+        /// The instant of time 0, Unix seconds.
+        t0_unix_s: f64,
+    },
+}
+
+impl TimeFormat {
+    /// ISO stamps read as written (UTC when they carry no offset).
+    pub const ISO_UTC: TimeFormat = TimeFormat::Iso {
+        default_offset_s: 0.0,
+        override_offset_s: None,
+    };
+}
+
+/// Parses the time column `col` of `t` into Unix seconds.
+pub fn parse_times(t: &CsvTable, col: usize, fmt: TimeFormat) -> Result<Vec<f64>> {
+    let name = t.header[col].clone();
+    let field = if name.is_empty() {
+        "time".to_string()
+    } else {
+        name
+    };
+    t.rows
+        .iter()
+        .map(|(line, cells)| {
+            let cell = &cells[col];
+            let loc = |e: Error| e.in_file(&t.path).at_line(*line).with_field(field.clone());
+            match fmt {
+                TimeFormat::Iso {
+                    default_offset_s,
+                    override_offset_s,
+                } => crate::time::parse_iso8601(cell, default_offset_s, override_offset_s)
+                    .map(|p| p.unix_s)
+                    .map_err(|m| loc(Error::new(ErrorKind::BadTimestamp, m))),
+                TimeFormat::SecondsFrom { t0_unix_s } => {
+                    super::parse_number(cell, &t.path, *line, &field).map(|s| t0_unix_s + s)
+                }
+            }
+        })
+        .collect()
+}
+
+/// The hycon / Hercules wind CSV: `time_utc, wd_mean, ws_mean`.
+pub fn read_wind_hycon(path: &Path) -> Result<TimeSeries> {
+    let t = CsvTable::read(path, 0)?;
+    let tc = t.column("time_utc")?;
+    let wd = t.column("wd_mean")?;
+    let ws = t.column("ws_mean")?;
+    let times = parse_times(&t, tc, TimeFormat::ISO_UTC)?;
+    wind_series(&t, tc, times, ws, wd)
+}
+
+/// The WHOC stand-in CSV: `time` (s from `t0_unix_s`), `amr_wind_speed`, `amr_wind_direction`.
+pub fn read_wind_whoc(path: &Path, t0_unix_s: f64) -> Result<TimeSeries> {
+    let t = CsvTable::read(path, 0)?;
+    let tc = t.column("time")?;
+    let ws = t.column("amr_wind_speed")?;
+    let wd = t.column("amr_wind_direction")?;
+    let times = parse_times(&t, tc, TimeFormat::SecondsFrom { t0_unix_s })?;
+    wind_series(&t, tc, times, ws, wd)
+}
+
+fn wind_series(
+    t: &CsvTable,
+    tc: usize,
+    times: Vec<f64>,
+    ws: usize,
+    wd: usize,
+) -> Result<TimeSeries> {
+    TimeSeries::new(
+        &t.path,
+        &t.header[tc],
+        times,
+        t.lines(),
+        vec![
+            (t.header[ws].clone(), t.numbers(ws)?, WIND_SPEED_RANGE),
+            (t.header[wd].clone(), t.numbers(wd)?, WIND_DIR_RANGE),
+        ],
+    )
+    .map(|mut s| {
+        s.columns[0].0 = COL_WIND_SPEED.into();
+        s.columns[1].0 = COL_WIND_DIR.into();
+        s
+    })
+}
+
+/// Column names of a weather CSV, and how its time is written.
+#[derive(Debug, Clone)]
+pub struct WeatherColumns {
+    /// Time column name; `None` means the first column (a pandas index).
+    pub time: Option<String>,
+    /// Match the names below as case-insensitive substrings rather than exactly.
+    pub by_substring: bool,
+    /// Global horizontal irradiance column.
+    pub ghi: String,
+    /// Direct normal irradiance column.
+    pub dni: String,
+    /// Diffuse horizontal irradiance column.
+    pub dhi: String,
+    /// Air temperature column.
+    pub air_temp: String,
+}
+
+impl WeatherColumns {
+    /// NREL SRRL BMS exports (`SRRL BMS Global Horizontal Irradiance (W/m²_irr)`, ...).
+    pub fn srrl() -> Self {
+        WeatherColumns {
+            time: Some("Timestamp".into()),
+            by_substring: true,
+            ghi: "Global Horizontal".into(),
+            dni: "Direct Normal".into(),
+            dhi: "Diffuse Horizontal".into(),
+            air_temp: "Dry Bulb Temperature".into(),
+        }
+    }
+
+    /// NSRDB PSM3 names as parsed by pvlib (`GHI`, `DNI`, `DHI`, `Temperature`).
+    pub fn nsrdb() -> Self {
+        WeatherColumns {
+            time: None,
+            by_substring: false,
+            ghi: "GHI".into(),
+            dni: "DNI".into(),
+            dhi: "DHI".into(),
+            air_temp: "Temperature".into(),
+        }
+    }
+}
+
+fn weather_series(
+    t: &CsvTable,
+    time_name: &str,
+    times: Vec<f64>,
+    c: &WeatherColumns,
+) -> Result<TimeSeries> {
+    let find = |n: &str| {
+        if c.by_substring {
+            t.column_containing(n)
+        } else {
+            t.column(n)
+        }
+    };
+    let cols = [
+        (COL_GHI, find(&c.ghi)?, IRRADIANCE_RANGE),
+        (COL_DNI, find(&c.dni)?, IRRADIANCE_RANGE),
+        (COL_DHI, find(&c.dhi)?, IRRADIANCE_RANGE),
+        (COL_AIR_TEMP, find(&c.air_temp)?, AIR_TEMP_RANGE),
+    ];
+    let mut data: Vec<(String, Vec<f64>, Range)> = Vec::new();
+    for (_, idx, r) in &cols {
+        // The file's own column name is used while checking so errors name it.
+        data.push((t.header[*idx].clone(), t.numbers(*idx)?, *r));
+    }
+    let mut s = TimeSeries::new(&t.path, time_name, times, t.lines(), data)?;
+    for (i, (name, _, _)) in cols.iter().enumerate() {
+        s.columns[i].0 = (*name).to_string();
+    }
+    Ok(s)
+}
+
+/// A weather CSV with an ISO time column (SRRL BMS exports, pvlib's PSM3 exports).
+///
+/// `override_offset_h` reads the clock in that zone whatever the stamps say: the shipped SRRL
+/// file is stamped -06:00 but its irradiance fits the sun only as MST, so scenarios read it with
+/// `utc_offset_override_h = -7`.
+pub fn read_weather_csv(
+    path: &Path,
+    columns: &WeatherColumns,
+    override_offset_h: Option<f64>,
+) -> Result<TimeSeries> {
+    let t = CsvTable::read(path, 0)?;
+    let tc = match &columns.time {
+        Some(n) => t.column(n)?,
+        None => 0,
+    };
+    let fmt = TimeFormat::Iso {
+        default_offset_s: 0.0,
+        override_offset_s: override_offset_h.map(|h| h * 3600.0),
+    };
+    let times = parse_times(&t, tc, fmt)?;
+    let name = if t.header[tc].is_empty() {
+        "time"
+    } else {
+        t.header[tc].as_str()
+    };
+    weather_series(&t, name, times, columns)
+}
+
+/// Site metadata from the first two lines of a raw NSRDB PSM3 CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Psm3Meta {
+    /// Latitude, deg north.
+    pub latitude_deg: f64,
+    /// Longitude, deg east.
+    pub longitude_deg: f64,
+    /// Elevation, m.
+    pub elevation_m: f64,
+    /// The offset of the file's clock, h east of UTC (`Time Zone`).
+    pub utc_offset_h: f64,
+}
+
+/// A raw NSRDB PSM3 CSV: metadata names on line 1, values on line 2, column names on line 3,
+/// then `Year, Month, Day, Hour, Minute, ..., GHI, DNI, DHI, Temperature, ...` rows in the
+/// file's local standard time (`Time Zone` from the metadata, or `override_offset_h`).
+pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSeries, Psm3Meta)> {
+    let text = crate::files::read_to_string(path)?;
+    let head: String = text.lines().take(2).collect::<Vec<_>>().join("\n");
+    let meta_t = CsvTable::parse(&head, path, 0)?;
+    let meta_val = |name: &str| -> Result<f64> {
+        let c = meta_t.column(name)?;
+        let (line, cells) = &meta_t.rows[0];
+        super::parse_number(&cells[c], path, *line, name)
+    };
+    let meta = Psm3Meta {
+        latitude_deg: meta_val("Latitude")?,
+        longitude_deg: meta_val("Longitude")?,
+        elevation_m: meta_val("Elevation")?,
+        utc_offset_h: meta_val("Time Zone")?,
+    };
+    let t = CsvTable::parse(&text, path, 2)?;
+    let offset_s = override_offset_h.unwrap_or(meta.utc_offset_h) * 3600.0;
+    let cols: Vec<usize> = ["Year", "Month", "Day", "Hour", "Minute"]
+        .iter()
+        .map(|n| t.column(n))
+        .collect::<Result<_>>()?;
+    let mut times = Vec::with_capacity(t.rows.len());
+    for (line, cells) in &t.rows {
+        let mut v = [0i64; 5];
+        for (k, &c) in cols.iter().enumerate() {
+            let x = super::parse_number(&cells[c], path, *line, &t.header[c])?;
+            if x.fract() != 0.0 || x < 0.0 {
+                return Err(Error::new(
+                    ErrorKind::BadTimestamp,
+                    format!("not a whole number: {x}"),
+                )
+                .in_file(path)
+                .at_line(*line)
+                .with_field(t.header[c].clone()));
+            }
+            v[k] = x as i64;
+        }
+        let ts = crate::time::unix_from_civil(
+            v[0],
+            v[1] as u32,
+            v[2] as u32,
+            v[3] as u32,
+            v[4] as u32,
+            0.0,
+            offset_s,
+        )
+        .map_err(|m| {
+            Error::new(ErrorKind::BadTimestamp, m)
+                .in_file(path)
+                .at_line(*line)
+                .with_field("Year..Minute")
+        })?;
+        times.push(ts);
+    }
+    let s = weather_series(&t, "Year..Minute", times, &WeatherColumns::nsrdb())?;
+    Ok((s, meta))
+}
+
+/// Which day column of a REG-A file to use.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RegaColumn {
+    /// The column whose header is exactly this text.
+    Name(String),
+    /// The n-th day column (0-based, not counting the time column).
+    Index(usize),
+}
+
+/// A REG-A-style regulation file: first column `HH:MM:SS` clock times (2-s rows), then one
+/// column per day with values in [-1, 1]. Times are placed on the day starting at `day_start_unix_s`.
+pub fn read_rega(path: &Path, column: &RegaColumn, day_start_unix_s: f64) -> Result<TimeSeries> {
+    let t = CsvTable::read(path, 0)?;
+    if t.header.len() < 2 {
+        return Err(Error::new(
+            ErrorKind::MissingColumn,
+            "needs a time column and at least one day column",
+        )
+        .in_file(path)
+        .at_line(t.header_line)
+        .with_field("day column"));
+    }
+    let col = match column {
+        RegaColumn::Name(n) => t.column(n)?,
+        RegaColumn::Index(i) => {
+            if 1 + i >= t.header.len() {
+                return Err(Error::new(
+                    ErrorKind::MissingColumn,
+                    format!("day column {i} requested, file has {}", t.header.len() - 1),
+                )
+                .in_file(path)
+                .at_line(1));
+            }
+            1 + i
+        }
+    };
+    let mut times = Vec::with_capacity(t.rows.len());
+    for (line, cells) in &t.rows {
+        let s = crate::time::parse_clock(&cells[0]).map_err(|m| {
+            Error::new(ErrorKind::BadTimestamp, m)
+                .in_file(path)
+                .at_line(*line)
+                .with_field(t.header[0].clone())
+        })?;
+        times.push(day_start_unix_s + s);
+    }
+    // A tiny tolerance: published files round to 6 decimals.
+    let r = Range::hard(-1.0 - 1e-9, 1.0 + 1e-9);
+    let mut s = TimeSeries::new(
+        path,
+        &t.header[0],
+        times,
+        t.lines(),
+        vec![(t.header[col].clone(), t.numbers(col)?, r)],
+    )?;
+    for v in s.columns[0].1.iter_mut() {
+        *v = v.clamp(-1.0, 1.0);
+    }
+    s.columns[0].0 = COL_SIGNAL.into();
+    Ok(s)
+}
+
+/// A power CSV such as hycon's `plant_power_reference.csv`: a time column and a kW column.
+pub fn read_power_csv(
+    path: &Path,
+    time_column: &str,
+    power_column: &str,
+    fmt: TimeFormat,
+    range: Range,
+) -> Result<TimeSeries> {
+    let t = CsvTable::read(path, 0)?;
+    let tc = t.column(time_column)?;
+    let pc = t.column(power_column)?;
+    let times = parse_times(&t, tc, fmt)?;
+    let mut s = TimeSeries::new(
+        path,
+        time_column,
+        times,
+        t.lines(),
+        vec![(power_column.to_string(), t.numbers(pc)?, range)],
+    )?;
+    s.columns[0].0 = COL_POWER.into();
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn tmp(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("hwb_readers_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn hycon_wind_reads() {
+        let p = tmp(
+            "w.csv",
+            "time_utc,wd_mean,ws_mean\n2018-05-10T12:31:00.000000Z,165.2,8.05\n2018-05-10T12:31:00.500000Z,165.0,8.09\n",
+        );
+        let s = read_wind_hycon(&p).unwrap();
+        assert_eq!(s.get(COL_WIND_SPEED).unwrap(), &[8.05, 8.09]);
+        assert_eq!(s.t_unix_s[1] - s.t_unix_s[0], 0.5);
+    }
+
+    #[test]
+    fn srrl_override_shifts_one_hour() {
+        let text = "Timestamp,SRRL BMS Global Horizontal Irradiance (W/m²_irr),SRRL BMS Direct Normal Irradiance (W/m²_irr),SRRL BMS Diffuse Horizontal Irradiance (W/m²_irr),SRRL BMS Dry Bulb Temperature (°C)\n2024-06-24 11:00:00-06:00,600,300,300,30\n2024-06-24 11:00:01-06:00,601,301,300,30\n";
+        let p = tmp("s.csv", text);
+        let a = read_weather_csv(&p, &WeatherColumns::srrl(), None).unwrap();
+        let b = read_weather_csv(&p, &WeatherColumns::srrl(), Some(-7.0)).unwrap();
+        assert_eq!(b.t_unix_s[0] - a.t_unix_s[0], 3600.0);
+        assert_eq!(a.get(COL_DNI).unwrap(), &[300.0, 301.0]);
+    }
+
+    #[test]
+    fn rega_rejects_out_of_band() {
+        let p = tmp("r.csv", "Time,d1\n00:00:00,0.5\n00:00:02,1.5\n");
+        let e = read_rega(&p, &RegaColumn::Index(0), 0.0).unwrap_err();
+        assert_eq!(
+            (e.kind, e.line, e.field.as_deref()),
+            (ErrorKind::OutOfRange, Some(3), Some("d1"))
+        );
+    }
+}

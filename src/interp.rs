@@ -1,0 +1,150 @@
+//! Interpolation: piecewise-linear tables and natural cubic splines.
+
+/// Linear interpolation in a table with strictly increasing `xs`; outside the table returns
+/// `left` / `right` (as `numpy.interp(..., left, right)`).
+pub fn interp_table(xs: &[f64], ys: &[f64], x: f64, left: f64, right: f64) -> f64 {
+    debug_assert_eq!(xs.len(), ys.len());
+    let n = xs.len();
+    if n == 0 || x.is_nan() {
+        return f64::NAN;
+    }
+    if x < xs[0] {
+        return left;
+    }
+    if x > xs[n - 1] {
+        return right;
+    }
+    // partition_point gives the first index with xs[i] > x.
+    let i = xs.partition_point(|&v| v <= x);
+    if i == 0 {
+        return ys[0];
+    }
+    if i >= n {
+        return ys[n - 1];
+    }
+    let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
+    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+}
+
+/// Resamples `(ts, ys)` onto the regular grid `t0 + k*dt`, `k = 0..n`, by linear interpolation.
+///
+/// The caller has checked that the grid lies inside `[ts[0], ts[last]]`; a grid time exactly at a
+/// sample returns that sample. Runs in O(len + n).
+pub fn resample_linear(ts: &[f64], ys: &[f64], t0: f64, dt: f64, n: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(n);
+    let mut j = 0usize;
+    let last = ts.len().saturating_sub(1);
+    for k in 0..n {
+        let t = t0 + k as f64 * dt;
+        while j + 1 < last && ts[j + 1] <= t {
+            j += 1;
+        }
+        if ts.len() == 1 {
+            out.push(ys[0]);
+            continue;
+        }
+        let (ta, tb) = (ts[j], ts[j + 1]);
+        let w = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
+        out.push(ys[j] + (ys[j + 1] - ys[j]) * w);
+    }
+    out
+}
+
+/// Natural cubic spline through `(xs, ys)` (strictly increasing `xs`, at least 2 points).
+#[derive(Debug, Clone)]
+pub struct CubicSpline {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    m: Vec<f64>, // second derivatives at the knots
+}
+
+impl CubicSpline {
+    /// Builds the spline with zero second derivative at both ends.
+    pub fn natural(xs: &[f64], ys: &[f64]) -> Self {
+        let n = xs.len();
+        assert!(n >= 2 && ys.len() == n, "spline needs >= 2 matching points");
+        let mut m = vec![0.0; n];
+        if n > 2 {
+            // Thomas algorithm on the tridiagonal system for the interior second derivatives.
+            let mut c_prime = vec![0.0; n];
+            let mut d_prime = vec![0.0; n];
+            for i in 1..n - 1 {
+                let h0 = xs[i] - xs[i - 1];
+                let h1 = xs[i + 1] - xs[i];
+                let a = h0 / 6.0;
+                let b = (h0 + h1) / 3.0;
+                let c = h1 / 6.0;
+                let d = (ys[i + 1] - ys[i]) / h1 - (ys[i] - ys[i - 1]) / h0;
+                let denom = b - a * c_prime[i - 1];
+                c_prime[i] = c / denom;
+                d_prime[i] = (d - a * d_prime[i - 1]) / denom;
+            }
+            for i in (1..n - 1).rev() {
+                m[i] = d_prime[i] - c_prime[i] * m[i + 1];
+            }
+        }
+        CubicSpline {
+            xs: xs.to_vec(),
+            ys: ys.to_vec(),
+            m,
+        }
+    }
+
+    /// Value at `x` (clamped to the end values outside the knots).
+    pub fn eval(&self, x: f64) -> f64 {
+        let n = self.xs.len();
+        if x <= self.xs[0] {
+            return self.ys[0];
+        }
+        if x >= self.xs[n - 1] {
+            return self.ys[n - 1];
+        }
+        let i = self.xs.partition_point(|&v| v <= x).clamp(1, n - 1);
+        let (x0, x1) = (self.xs[i - 1], self.xs[i]);
+        let h = x1 - x0;
+        let a = (x1 - x) / h;
+        let b = (x - x0) / h;
+        a * self.ys[i - 1]
+            + b * self.ys[i]
+            + ((a * a * a - a) * self.m[i - 1] + (b * b * b - b) * self.m[i]) * h * h / 6.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_matches_numpy_interp() {
+        let xs = [0.0, 1.0, 3.0];
+        let ys = [0.0, 10.0, 30.0];
+        assert_eq!(interp_table(&xs, &ys, 2.0, -1.0, -2.0), 20.0);
+        assert_eq!(interp_table(&xs, &ys, -0.1, -1.0, -2.0), -1.0);
+        assert_eq!(interp_table(&xs, &ys, 3.1, -1.0, -2.0), -2.0);
+        assert_eq!(interp_table(&xs, &ys, 3.0, -1.0, -2.0), 30.0);
+        assert_eq!(interp_table(&xs, &ys, 1.0, -1.0, -2.0), 10.0);
+    }
+
+    #[test]
+    fn resample_hits_samples_and_midpoints() {
+        let ts = [0.0, 2.0, 4.0];
+        let ys = [0.0, 2.0, 0.0];
+        let r = resample_linear(&ts, &ys, 0.0, 1.0, 5);
+        assert_eq!(r, vec![0.0, 1.0, 2.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn spline_reproduces_lines_and_knots() {
+        let xs = [0.0, 1.0, 2.5, 4.0];
+        let ys: Vec<f64> = xs.iter().map(|x| 3.0 * x - 1.0).collect();
+        let s = CubicSpline::natural(&xs, &ys);
+        for x in [0.3, 1.7, 3.9] {
+            assert!((s.eval(x) - (3.0 * x - 1.0)).abs() < 1e-12);
+        }
+        let ys2 = [1.0, -2.0, 5.0, 0.5];
+        let s2 = CubicSpline::natural(&xs, &ys2);
+        for (x, y) in xs.iter().zip(ys2) {
+            assert!((s2.eval(*x) - y).abs() < 1e-12);
+        }
+    }
+}

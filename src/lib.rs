@@ -1,0 +1,46 @@
+//! # hwb — a workbench for supervisory control of hybrid power plants
+//!
+//! Wind farm + solar farm + battery, simulated as a "truth" plant; supervisory controllers
+//! behind one [`Supervisor`] trait (the seed paper's online feedback optimization, an offline
+//! dispatch baseline, NREL hycon's rules, an experimental MILP mode selector) see only
+//! measurements and forecasts, and are compared on the same weather and demand.
+//!
+//! The pieces, in the order data flows through them:
+//! - [`scenario`]: TOML scenario files -> validated [`Scenario`] -> [`Inputs`] on the grid;
+//! - [`data`]: readers of the wind, irradiance and regulation formats, with errors that name
+//!   file, line and field;
+//! - [`plant`]: the plant models (sign convention of battery power: + = discharging, written
+//!   once in [`plant::battery`]);
+//! - [`supervisor`]: the trait and the supervisors;
+//! - [`sim`]: the runner, observers and trace recording;
+//! - [`metrics`]: tracking, energy, battery and compute metrics;
+//! - [`workbench`]: running and comparing supervisors and writing outputs;
+//! - [`baseline`]: blessed metrics that regression tests hold runs to.
+
+pub mod baseline;
+pub mod data;
+pub mod error;
+pub mod files;
+pub mod forecast;
+pub mod interp;
+pub mod metrics;
+pub mod plant;
+pub mod rng;
+pub mod scenario;
+pub mod sim;
+pub mod supervisor;
+pub mod time;
+pub mod workbench;
+
+pub use error::{Error, ErrorKind, Result};
+pub use forecast::{Forecast, PerfectForecast, Weather};
+pub use metrics::{Metrics, MetricsAccumulator};
+pub use plant::{ComponentSetPoints, Plant, PlantInfo, PlantStep};
+pub use scenario::{Inputs, Scenario, build_inputs};
+pub use sim::{Observer, Row, RunInfo, RunOutcome, TraceBuffer, run};
+pub use supervisor::{
+    BatteryMode, Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor,
+};
+
+/// The workbench version recorded in baselines and reports.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

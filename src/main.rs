@@ -1,0 +1,332 @@
+//! `hwb`: the workbench's command line.
+
+use anyhow::{Context, Result, anyhow};
+use clap::{Parser, Subcommand};
+use hwb::metrics::{self, Metrics};
+use hwb::scenario::{self, Scenario};
+use hwb::workbench::{self, RunResult};
+use hwb::{Error, ErrorKind, baseline, files};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "hwb",
+    version,
+    about = "Benchmark supervisory controllers of wind + solar + battery hybrid plants"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run supervisors of a scenario: trace + metrics under <out>/<scenario>/run/.
+    Run {
+        /// Scenario file or name (default: the built-in default scenario).
+        scenario: Option<String>,
+        /// Supervisor(s) to run (default: all of the scenario).
+        #[arg(long = "supervisor", short = 's')]
+        supervisors: Vec<String>,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// Do not write traces.
+        #[arg(long)]
+        no_trace: bool,
+    },
+    /// Run every supervisor of a scenario on the same inputs; table to stdout, files under <out>/<scenario>/.
+    Compare {
+        /// Scenario file or name (default: the built-in default scenario).
+        scenario: Option<String>,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// Do not write traces.
+        #[arg(long)]
+        no_trace: bool,
+    },
+    /// List the scenarios with their one-line descriptions.
+    Scenarios {
+        /// Directory of scenario files.
+        #[arg(long, default_value = "scenarios")]
+        dir: PathBuf,
+    },
+    /// One supervisory step from a JSON observation; prints the decision (and new state) as JSON.
+    Decide {
+        /// Scenario file or name.
+        scenario: String,
+        /// Supervisor name.
+        #[arg(long, short = 's')]
+        supervisor: String,
+        /// Observation JSON file (fields of `Observation`).
+        #[arg(long)]
+        observation: PathBuf,
+        /// Prior supervisor state JSON (as printed by a previous `decide`).
+        #[arg(long)]
+        state: Option<PathBuf>,
+    },
+    /// Write blessed metrics for scenarios into the baselines directory.
+    Bless {
+        /// Scenario files or names (default: every scenario in scenarios/).
+        scenarios: Vec<String>,
+        /// Directory of scenario files.
+        #[arg(long, default_value = "scenarios")]
+        dir: PathBuf,
+        /// Baselines directory.
+        #[arg(long, default_value = "baselines")]
+        baselines: PathBuf,
+    },
+    /// Re-run scenarios and compare against their baselines; non-zero exit on any change.
+    Check {
+        /// Scenario files or names (default: every scenario in scenarios/).
+        scenarios: Vec<String>,
+        /// Directory of scenario files.
+        #[arg(long, default_value = "scenarios")]
+        dir: PathBuf,
+        /// Baselines directory.
+        #[arg(long, default_value = "baselines")]
+        baselines: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Resolves a scenario argument: a path, a name in `scenarios/`, or a built-in name.
+fn load_scenario(arg: Option<&str>) -> Result<Scenario> {
+    let Some(a) = arg else {
+        return Ok(Scenario::builtin_default()?);
+    };
+    let p = PathBuf::from(a);
+    if p.exists() || a.ends_with(".toml") {
+        return Ok(Scenario::load(&p)?);
+    }
+    let in_dir = Path::new("scenarios").join(format!("{a}.toml"));
+    if in_dir.exists() {
+        return Ok(Scenario::load(&in_dir)?);
+    }
+    if a == scenario::DEFAULT_SCENARIO {
+        return Ok(Scenario::builtin_default()?);
+    }
+    Err(Error::new(
+        ErrorKind::UnknownName,
+        format!("no scenario `{a}` (not a file, not in scenarios/; `hwb scenarios` lists them)"),
+    )
+    .into())
+}
+
+fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+fn print_timing(results: &[RunResult]) {
+    for r in results {
+        println!(
+            "{}: {} steps ({} decisions) in {:.3} s wall, {:.0}x real time",
+            r.supervisor,
+            r.outcome.n_steps,
+            r.outcome.n_decisions,
+            r.outcome.wall_s,
+            r.outcome.speedup
+        );
+    }
+}
+
+fn rows(results: &[RunResult]) -> Vec<(String, Metrics)> {
+    results
+        .iter()
+        .map(|r| (r.supervisor.clone(), r.metrics.clone()))
+        .collect()
+}
+
+fn dispatch(cli: Cli) -> Result<ExitCode> {
+    match cli.cmd {
+        Cmd::Run {
+            scenario,
+            supervisors,
+            out,
+            no_trace,
+        } => {
+            let t = Instant::now();
+            let sc = load_scenario(scenario.as_deref())?;
+            let dir = out.join(&sc.name).join("run");
+            let trace_dir = (!no_trace).then(|| dir.join("traces"));
+            let (_, results) = workbench::run_many(&sc, &supervisors, trace_dir.as_deref(), false)?;
+            workbench::write_metrics(&dir, &sc, &results)?;
+            print!("{}", metrics::format_table(&rows(&results)));
+            print_timing(&results);
+            let sim_s = sc.spec.time.duration_s * results.len() as f64;
+            let wall = t.elapsed().as_secs_f64();
+            println!(
+                "wrote {}; total {:.3} s wall for {:.0} s simulated per supervisor ({:.0}x real time overall)",
+                dir.display(),
+                wall,
+                sc.spec.time.duration_s,
+                sim_s / wall
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Compare {
+            scenario,
+            out,
+            no_trace,
+        } => {
+            let t = Instant::now();
+            let arg = scenario.clone();
+            let sc = load_scenario(arg.as_deref())?;
+            let dir = out.join(&sc.name);
+            let trace_dir = (!no_trace).then(|| dir.join("traces"));
+            let (_, results) = workbench::run_many(&sc, &[], trace_dir.as_deref(), false)?;
+            workbench::write_metrics(&dir, &sc, &results)?;
+            let command = match &scenario {
+                Some(s) => format!("hwb compare {s}"),
+                None => "hwb compare".to_string(),
+            };
+            let md = workbench::summary_markdown(&sc, &results, &command);
+            files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+            print!("{}", metrics::format_table(&rows(&results)));
+            print_timing(&results);
+            let wall = t.elapsed().as_secs_f64();
+            println!(
+                "wrote {}; total {:.3} s wall ({:.0}x real time over {} supervisors)",
+                dir.display(),
+                wall,
+                sc.spec.time.duration_s * results.len() as f64 / wall,
+                results.len()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Scenarios { dir } => {
+            let mut listed = false;
+            if dir.is_dir() {
+                for p in scenario_files(&dir)? {
+                    match Scenario::load(&p) {
+                        Ok(sc) => println!("{:<24} {}", sc.name, sc.spec.description),
+                        Err(e) => println!("{:<24} (invalid: {e})", p.display()),
+                    }
+                    listed = true;
+                }
+            }
+            if !listed {
+                let sc = Scenario::builtin_default()?;
+                println!("{:<24} {} (built in)", sc.name, sc.spec.description);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Decide {
+            scenario,
+            supervisor,
+            observation,
+            state,
+        } => {
+            let sc = load_scenario(Some(&scenario))?;
+            let obs_text = files::read_to_string(&observation)?;
+            let obs: hwb::Observation = serde_json::from_str(&obs_text).map_err(|e| {
+                Error::new(ErrorKind::InvalidValue, format!("not an observation: {e}"))
+                    .in_file(&observation)
+                    .at_line(e.line())
+            })?;
+            let state = match state {
+                Some(p) => {
+                    let t = files::read_to_string(&p)?;
+                    Some(serde_json::from_str::<serde_json::Value>(&t).map_err(|e| {
+                        Error::new(ErrorKind::InvalidValue, format!("not JSON: {e}"))
+                            .in_file(&p)
+                            .at_line(e.line())
+                    })?)
+                }
+                None => None,
+            };
+            let out = hwb::workbench::decide(&sc, &supervisor, &obs, state.as_ref())?;
+            println!("{}", serde_json::to_string_pretty(&out)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Bless {
+            scenarios,
+            dir,
+            baselines,
+        } => {
+            for sc in selected(&scenarios, &dir)? {
+                let (_, results) = workbench::run_many(&sc, &[], None, false)?;
+                let b = baseline::make(&sc, &rows(&results))?;
+                let path = baselines.join(format!("{}.json", sc.name));
+                baseline::write(&path, &b)?;
+                println!(
+                    "blessed {} ({} supervisors) -> {}",
+                    sc.name,
+                    results.len(),
+                    path.display()
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Check {
+            scenarios,
+            dir,
+            baselines,
+        } => {
+            let mut failed = false;
+            for sc in selected(&scenarios, &dir)? {
+                let path = baselines.join(format!("{}.json", sc.name));
+                let old = baseline::read(&path)?;
+                let (_, results) = workbench::run_many(&sc, &[], None, false)?;
+                let new = baseline::make(&sc, &rows(&results))?;
+                let mism = baseline::compare(&old, &new);
+                if old.scenario_hash != new.scenario_hash {
+                    println!(
+                        "{}: scenario or data changed since blessing (hash {} -> {})",
+                        sc.name, old.scenario_hash, new.scenario_hash
+                    );
+                    failed = true;
+                }
+                if mism.is_empty() {
+                    println!(
+                        "{}: {} supervisors match {}",
+                        sc.name,
+                        results.len(),
+                        path.display()
+                    );
+                } else {
+                    failed = true;
+                    for m in mism {
+                        println!("{}: {m}", sc.name);
+                    }
+                }
+            }
+            Ok(if failed {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+    }
+}
+
+fn selected(names: &[String], dir: &Path) -> Result<Vec<Scenario>> {
+    if names.is_empty() {
+        let files = scenario_files(dir)?;
+        if files.is_empty() {
+            return Err(anyhow!("no scenarios in {}", dir.display()));
+        }
+        files.iter().map(|p| Ok(Scenario::load(p)?)).collect()
+    } else {
+        names.iter().map(|n| load_scenario(Some(n))).collect()
+    }
+}

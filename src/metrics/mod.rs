@@ -1,0 +1,369 @@
+//! Run metrics (`../shared/docs/MODELS.md` §5), accumulated in one streaming pass so a run of any
+//! length needs no stored trace.
+
+use crate::error::Result;
+use crate::plant::Plant;
+use crate::sim::{Observer, Row, RunInfo};
+use serde::{Deserialize, Serialize};
+
+/// Tolerance band of "time within band": |plant - demand| <= 2 % of demand.
+pub const WITHIN_BAND_FRACTION: f64 = 0.02;
+
+/// Metrics of one supervisor's run.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Plant steps.
+    pub n_steps: u64,
+    /// Supervisory decisions.
+    pub n_decisions: u64,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Mean demand, kW.
+    pub mean_demand_kw: f64,
+    /// Root-mean-square tracking error, kW.
+    pub rmse_kw: f64,
+    /// Mean absolute tracking error, kW.
+    pub mae_kw: f64,
+    /// Largest absolute tracking error, kW.
+    pub max_abs_error_kw: f64,
+    /// RMSE as % of mean demand.
+    pub rmse_pct: f64,
+    /// MAE as % of mean demand.
+    pub mae_pct: f64,
+    /// Max error as % of mean demand.
+    pub max_abs_error_pct: f64,
+    /// Share of time with |error| <= 2 % of demand, 0..1.
+    pub within_2pct_share: f64,
+    /// Energy demanded but not delivered, MWh.
+    pub shortfall_mwh: f64,
+    /// Energy delivered beyond demand, MWh.
+    pub surplus_mwh: f64,
+    /// Available but unused wind and solar energy, MWh.
+    pub curtailment_mwh: f64,
+    /// Wind curtailment, MWh.
+    pub wind_curtailment_mwh: f64,
+    /// Solar curtailment, MWh.
+    pub solar_curtailment_mwh: f64,
+    /// Demand energy, MWh.
+    pub demand_mwh: f64,
+    /// Plant output energy, MWh.
+    pub plant_mwh: f64,
+    /// Wind energy, MWh.
+    pub wind_mwh: f64,
+    /// Solar energy, MWh.
+    pub solar_mwh: f64,
+    /// Energy into the battery (at its terminals), MWh.
+    pub battery_charge_mwh: f64,
+    /// Energy out of the battery, MWh.
+    pub battery_discharge_mwh: f64,
+    /// Charge plus discharge, MWh.
+    pub battery_throughput_mwh: f64,
+    /// Equivalent full cycles: throughput / (2 x energy capacity).
+    pub battery_cycles: f64,
+    /// Lowest SOC.
+    pub soc_min: f64,
+    /// Highest SOC.
+    pub soc_max: f64,
+    /// SOC at the end.
+    pub soc_final: f64,
+    /// Steps with SOC outside its limits (beyond 1e-9).
+    pub soc_violations: u64,
+    /// Decisions with a component set point outside the plant's ratings or non-finite.
+    pub setpoint_violations: u64,
+    /// Decisions with status `Fallback`.
+    pub fallbacks: u64,
+    /// Decisions with status `Degraded`.
+    pub degraded: u64,
+    /// Median supervisor wall time per decision, us.
+    pub compute_median_us: f64,
+    /// 99th percentile supervisor wall time per decision, us.
+    pub compute_p99_us: f64,
+    /// Largest supervisor wall time per decision, us.
+    pub compute_max_us: f64,
+}
+
+impl Metrics {
+    /// The deterministic metrics as `(name, value)` pairs (compute times excluded: they depend
+    /// on the machine), for baselines and regression comparisons.
+    pub fn deterministic(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("n_steps", self.n_steps as f64),
+            ("n_decisions", self.n_decisions as f64),
+            ("mean_demand_kw", self.mean_demand_kw),
+            ("rmse_kw", self.rmse_kw),
+            ("mae_kw", self.mae_kw),
+            ("max_abs_error_kw", self.max_abs_error_kw),
+            ("within_2pct_share", self.within_2pct_share),
+            ("shortfall_mwh", self.shortfall_mwh),
+            ("surplus_mwh", self.surplus_mwh),
+            ("curtailment_mwh", self.curtailment_mwh),
+            ("plant_mwh", self.plant_mwh),
+            ("wind_mwh", self.wind_mwh),
+            ("solar_mwh", self.solar_mwh),
+            ("battery_throughput_mwh", self.battery_throughput_mwh),
+            ("battery_cycles", self.battery_cycles),
+            ("soc_min", self.soc_min),
+            ("soc_max", self.soc_max),
+            ("soc_final", self.soc_final),
+            ("soc_violations", self.soc_violations as f64),
+            ("setpoint_violations", self.setpoint_violations as f64),
+            ("fallbacks", self.fallbacks as f64),
+            ("degraded", self.degraded as f64),
+        ]
+    }
+}
+
+/// Streaming accumulator of [`Metrics`]; an [`Observer`].
+#[derive(Debug, Clone, Default)]
+pub struct MetricsAccumulator {
+    dt_s: f64,
+    energy_kwh: f64,
+    soc_lo: f64,
+    soc_hi: f64,
+    has_battery: bool,
+    n: u64,
+    decisions: u64,
+    sum_sq: f64,
+    sum_abs: f64,
+    max_abs: f64,
+    sum_demand: f64,
+    within: u64,
+    shortfall_kws: f64,
+    surplus_kws: f64,
+    wind_curt_kws: f64,
+    solar_curt_kws: f64,
+    plant_kws: f64,
+    wind_kws: f64,
+    solar_kws: f64,
+    charge_kws: f64,
+    discharge_kws: f64,
+    soc_min: f64,
+    soc_max: f64,
+    soc_final: f64,
+    soc_violations: u64,
+    sp_violations: u64,
+    fallbacks: u64,
+    degraded: u64,
+    compute_s: Vec<f32>,
+}
+
+impl MetricsAccumulator {
+    /// An empty accumulator.
+    pub fn new() -> Self {
+        MetricsAccumulator {
+            soc_min: f64::INFINITY,
+            soc_max: f64::NEG_INFINITY,
+            ..Default::default()
+        }
+    }
+
+    /// The metrics so far.
+    pub fn finish(&self) -> Metrics {
+        let n = self.n.max(1) as f64;
+        let mean_demand = self.sum_demand / n;
+        let pct = |x: f64| {
+            if mean_demand > 0.0 {
+                100.0 * x / mean_demand
+            } else {
+                0.0
+            }
+        };
+        let rmse = (self.sum_sq / n).sqrt();
+        let mae = self.sum_abs / n;
+        let to_mwh = 1.0 / 3.6e6; // kW s -> MWh
+        let throughput = (self.charge_kws + self.discharge_kws) * to_mwh;
+        let mut ct: Vec<f32> = self.compute_s.clone();
+        ct.sort_by(f32::total_cmp);
+        let q = |p: f64| -> f64 {
+            if ct.is_empty() {
+                return 0.0;
+            }
+            let i = ((ct.len() - 1) as f64 * p).round() as usize;
+            ct[i] as f64 * 1e6
+        };
+        let (soc_min, soc_max) = if self.has_battery && self.n > 0 {
+            (self.soc_min, self.soc_max)
+        } else {
+            (0.0, 0.0)
+        };
+        Metrics {
+            n_steps: self.n,
+            n_decisions: self.decisions,
+            duration_s: self.n as f64 * self.dt_s,
+            mean_demand_kw: mean_demand,
+            rmse_kw: rmse,
+            mae_kw: mae,
+            max_abs_error_kw: self.max_abs,
+            rmse_pct: pct(rmse),
+            mae_pct: pct(mae),
+            max_abs_error_pct: pct(self.max_abs),
+            within_2pct_share: self.within as f64 / n,
+            shortfall_mwh: self.shortfall_kws * to_mwh,
+            surplus_mwh: self.surplus_kws * to_mwh,
+            curtailment_mwh: (self.wind_curt_kws + self.solar_curt_kws) * to_mwh,
+            wind_curtailment_mwh: self.wind_curt_kws * to_mwh,
+            solar_curtailment_mwh: self.solar_curt_kws * to_mwh,
+            demand_mwh: self.sum_demand * self.dt_s * to_mwh,
+            plant_mwh: self.plant_kws * to_mwh,
+            wind_mwh: self.wind_kws * to_mwh,
+            solar_mwh: self.solar_kws * to_mwh,
+            battery_charge_mwh: self.charge_kws * to_mwh,
+            battery_discharge_mwh: self.discharge_kws * to_mwh,
+            battery_throughput_mwh: throughput,
+            battery_cycles: if self.energy_kwh > 0.0 {
+                throughput * 1000.0 / (2.0 * self.energy_kwh)
+            } else {
+                0.0
+            },
+            soc_min,
+            soc_max,
+            soc_final: self.soc_final,
+            soc_violations: self.soc_violations,
+            setpoint_violations: self.sp_violations,
+            fallbacks: self.fallbacks,
+            degraded: self.degraded,
+            compute_median_us: q(0.5),
+            compute_p99_us: q(0.99),
+            compute_max_us: ct.last().map_or(0.0, |v| *v as f64 * 1e6),
+        }
+    }
+}
+
+impl Observer for MetricsAccumulator {
+    fn on_start(&mut self, info: &RunInfo) -> Result<()> {
+        *self = MetricsAccumulator::new();
+        self.dt_s = info.dt_s;
+        if let Some(b) = &info.plant.battery {
+            self.has_battery = true;
+            self.energy_kwh = b.energy_kwh;
+            self.soc_lo = b.soc_min;
+            self.soc_hi = b.soc_max;
+        }
+        self.compute_s.reserve(
+            info.n_steps
+                .div_ceil(((info.period_s / info.dt_s).round() as usize).max(1)),
+        );
+        Ok(())
+    }
+
+    fn on_step(&mut self, r: &Row, _plant: &Plant) -> Result<()> {
+        let dt = self.dt_s;
+        let p = &r.plant;
+        let e = r.error_kw();
+        self.n += 1;
+        self.sum_sq += e * e;
+        self.sum_abs += e.abs();
+        self.max_abs = self.max_abs.max(e.abs());
+        self.sum_demand += r.demand_kw;
+        if e.abs() <= WITHIN_BAND_FRACTION * r.demand_kw.abs() {
+            self.within += 1;
+        }
+        self.shortfall_kws += (-e).max(0.0) * dt;
+        self.surplus_kws += e.max(0.0) * dt;
+        self.wind_curt_kws += (p.wind_available_kw - p.wind_kw).max(0.0) * dt;
+        self.solar_curt_kws += (p.solar_available_kw - p.solar_kw).max(0.0) * dt;
+        self.plant_kws += p.plant_kw * dt;
+        self.wind_kws += p.wind_kw * dt;
+        self.solar_kws += p.solar_kw * dt;
+        self.charge_kws += (-p.battery_kw).max(0.0) * dt;
+        self.discharge_kws += p.battery_kw.max(0.0) * dt;
+        if self.has_battery {
+            self.soc_min = self.soc_min.min(p.soc);
+            self.soc_max = self.soc_max.max(p.soc);
+            if p.soc < self.soc_lo - 1e-9 || p.soc > self.soc_hi + 1e-9 {
+                self.soc_violations += 1;
+            }
+        }
+        self.soc_final = p.soc;
+        if r.decided {
+            self.decisions += 1;
+            self.compute_s.push(r.compute_s as f32);
+            if !r.within_bounds {
+                self.sp_violations += 1;
+            }
+            match r.decision.status {
+                crate::supervisor::Status::Fallback => self.fallbacks += 1,
+                crate::supervisor::Status::Degraded => self.degraded += 1,
+                crate::supervisor::Status::Ok => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The columns of the metrics table and CSV, with how to print each.
+pub const TABLE_COLUMNS: &[(&str, &str)] = &[
+    ("rmse_kw", "RMSE kW"),
+    ("rmse_pct", "RMSE %"),
+    ("mae_kw", "MAE kW"),
+    ("max_abs_error_kw", "max|e| kW"),
+    ("within_2pct_share", "in ±2 %"),
+    ("shortfall_mwh", "short MWh"),
+    ("surplus_mwh", "surpl MWh"),
+    ("curtailment_mwh", "curt MWh"),
+    ("battery_cycles", "cycles"),
+    ("soc_min", "SOC min"),
+    ("soc_max", "SOC max"),
+    ("setpoint_violations", "sp viol"),
+    ("soc_violations", "SOC viol"),
+    ("fallbacks", "fallbk"),
+    ("compute_median_us", "med µs"),
+    ("compute_p99_us", "p99 µs"),
+];
+
+/// A metric by its field name.
+pub fn metric_value(m: &Metrics, name: &str) -> f64 {
+    let v = serde_json::to_value(m).unwrap_or_default();
+    v.get(name).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)
+}
+
+/// A plain-text table of metrics, one row per supervisor.
+pub fn format_table(rows: &[(String, Metrics)]) -> String {
+    let name_w = rows
+        .iter()
+        .map(|(n, _)| n.chars().count())
+        .max()
+        .unwrap_or(10)
+        .max(10);
+    let mut out = format!("{:<name_w$}", "supervisor");
+    for (_, h) in TABLE_COLUMNS {
+        out.push_str(&format!(" {h:>10}"));
+    }
+    out.push('\n');
+    for (name, m) in rows {
+        out.push_str(&format!("{name:<name_w$}"));
+        for (key, _) in TABLE_COLUMNS {
+            let v = metric_value(m, key);
+            let cell = match *key {
+                "within_2pct_share" => format!("{:.1} %", 100.0 * v),
+                "soc_min" | "soc_max" => format!("{v:.4}"),
+                "setpoint_violations" | "soc_violations" | "fallbacks" => format!("{v:.0}"),
+                "battery_cycles" => format!("{v:.4}"),
+                _ if v.abs() >= 1000.0 => format!("{v:.0}"),
+                _ if v.abs() >= 10.0 => format!("{v:.1}"),
+                _ => format!("{v:.3}"),
+            };
+            out.push_str(&format!(" {cell:>10}"));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Metrics of several supervisors as CSV (one row each, every field).
+pub fn to_csv(rows: &[(String, Metrics)]) -> String {
+    let fields: Vec<String> = match serde_json::to_value(Metrics::default()) {
+        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    };
+    let mut out = format!("supervisor,{}\n", fields.join(","));
+    for (name, m) in rows {
+        let v = serde_json::to_value(m).unwrap_or_default();
+        let cells: Vec<String> = fields
+            .iter()
+            .map(|f| v.get(f).map_or(String::new(), |x| x.to_string()))
+            .collect();
+        out.push_str(&format!("{name},{}\n", cells.join(",")));
+    }
+    out
+}

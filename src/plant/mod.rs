@@ -1,0 +1,318 @@
+//! The plant ("truth"): wind farm, solar farm and battery behind small interfaces, stepped at
+//! the plant step. Supervisors never see this module's state, only measurements.
+
+pub mod battery;
+pub mod solar;
+pub mod turbine;
+pub mod wind;
+
+use crate::error::Result;
+use crate::scenario::{ArrayType, Inputs, Scenario};
+use battery::{Battery, BatteryParams};
+use serde::{Deserialize, Serialize};
+use solar::SolarFarm;
+use turbine::PowerTable;
+use wind::WindFarm;
+
+/// Per-component set points sent to the plant, kW (battery + = discharge).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ComponentSetPoints {
+    /// Wind farm set point, kW.
+    pub wind_kw: f64,
+    /// Solar farm set point, kW.
+    pub solar_kw: f64,
+    /// Battery set point, kW (+ discharge, - charge).
+    pub battery_kw: f64,
+}
+
+/// What one plant step produced.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlantStep {
+    /// Wind available power, kW.
+    pub wind_available_kw: f64,
+    /// Wind power, kW.
+    pub wind_kw: f64,
+    /// Solar available AC power, kW.
+    pub solar_available_kw: f64,
+    /// Solar power, kW.
+    pub solar_kw: f64,
+    /// Battery power, kW (+ discharge).
+    pub battery_kw: f64,
+    /// Battery request not applied, kW.
+    pub battery_reject_kw: f64,
+    /// State of charge after the step (0 without a battery).
+    pub soc: f64,
+    /// Plant output = wind + solar + battery, kW.
+    pub plant_kw: f64,
+}
+
+/// Nameplate facts of the wind farm that an operator (and a supervisor) knows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WindInfo {
+    /// Number of turbines.
+    pub n_turbines: usize,
+    /// Farm rating, kW.
+    pub rating_kw: f64,
+    /// Turbine rating, kW.
+    pub turbine_rated_kw: f64,
+    /// Published power curve: speeds, m/s.
+    pub curve_speed_mps: Vec<f64>,
+    /// Published power curve: power, kW.
+    pub curve_power_kw: Vec<f64>,
+    /// Rotor diameter, m.
+    pub rotor_diameter_m: f64,
+    /// Hub height, m.
+    pub hub_height_m: f64,
+}
+
+/// Nameplate facts of the solar farm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolarInfo {
+    /// AC capacity, kW.
+    pub capacity_ac_kw: f64,
+    /// DC capacity, kW.
+    pub capacity_dc_kw: f64,
+    /// Latitude, deg.
+    pub latitude_deg: f64,
+    /// Longitude, deg.
+    pub longitude_deg: f64,
+    /// Elevation, m.
+    pub elevation_m: f64,
+    /// Mounting.
+    pub array_type: ArrayType,
+    /// Tilt or axis tilt, deg.
+    pub tilt_deg: f64,
+    /// Azimuth or axis azimuth, deg.
+    pub azimuth_deg: f64,
+    /// Ground coverage ratio.
+    pub gcr: f64,
+    /// Power temperature coefficient, 1/deg C.
+    pub temp_coefficient_per_c: f64,
+}
+
+/// Nameplate facts of the battery.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatteryInfo {
+    /// Maximum charging power, kW.
+    pub charge_rate_kw: f64,
+    /// Maximum discharging power, kW.
+    pub discharge_rate_kw: f64,
+    /// Deliverable energy, kWh.
+    pub energy_kwh: f64,
+    /// Minimum SOC.
+    pub soc_min: f64,
+    /// Maximum SOC.
+    pub soc_max: f64,
+    /// Round-trip efficiency.
+    pub roundtrip_efficiency: f64,
+    /// Ramp limit toward discharging, kW/s (infinite = none).
+    pub ramp_up_kw_per_s: f64,
+    /// Ramp limit toward charging, kW/s.
+    pub ramp_down_kw_per_s: f64,
+}
+
+/// Ratings and limits of the whole plant.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlantInfo {
+    /// Wind farm, if any.
+    pub wind: Option<WindInfo>,
+    /// Solar farm, if any.
+    pub solar: Option<SolarInfo>,
+    /// Battery, if any.
+    pub battery: Option<BatteryInfo>,
+}
+
+impl PlantInfo {
+    /// Wind rating, kW (0 without wind).
+    pub fn wind_rating_kw(&self) -> f64 {
+        self.wind.as_ref().map_or(0.0, |w| w.rating_kw)
+    }
+    /// Solar AC rating, kW (0 without solar).
+    pub fn solar_rating_kw(&self) -> f64 {
+        self.solar.as_ref().map_or(0.0, |s| s.capacity_ac_kw)
+    }
+    /// Battery charge rate, kW (0 without a battery).
+    pub fn charge_rate_kw(&self) -> f64 {
+        self.battery.as_ref().map_or(0.0, |b| b.charge_rate_kw)
+    }
+    /// Battery discharge rate, kW (0 without a battery).
+    pub fn discharge_rate_kw(&self) -> f64 {
+        self.battery.as_ref().map_or(0.0, |b| b.discharge_rate_kw)
+    }
+    /// Whether the component set points lie within the plant's ratings (to 1e-6 kW).
+    pub fn within_bounds(&self, sp: &ComponentSetPoints) -> bool {
+        let tol = 1e-6;
+        sp.wind_kw.is_finite()
+            && sp.solar_kw.is_finite()
+            && sp.battery_kw.is_finite()
+            && sp.wind_kw >= -tol
+            && sp.wind_kw <= self.wind_rating_kw() + tol
+            && sp.solar_kw >= -tol
+            && sp.solar_kw <= self.solar_rating_kw() + tol
+            && sp.battery_kw >= -self.charge_rate_kw() - tol
+            && sp.battery_kw <= self.discharge_rate_kw() + tol
+    }
+}
+
+/// The plant.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// Wind farm, if any.
+    pub wind: Option<WindFarm>,
+    /// Solar farm, if any.
+    pub solar: Option<SolarFarm>,
+    /// Battery, if any.
+    pub battery: Option<Battery>,
+    /// Available solar AC power at every step, kW (precomputed: the weather is known ahead).
+    solar_available_kw: Vec<f64>,
+    info: PlantInfo,
+    last: PlantStep,
+}
+
+impl Plant {
+    /// Builds the plant of `sc` for the given inputs.
+    pub fn new(sc: &Scenario, inputs: &Inputs) -> Result<Self> {
+        let dt = sc.dt_s();
+        let s = &sc.spec;
+        let mut info = PlantInfo::default();
+        let wind = match &s.wind {
+            Some(w) => {
+                let table = PowerTable::read(&sc.resolve(&w.turbine_table))?;
+                let farm = WindFarm::new(
+                    w,
+                    table.clone(),
+                    dt,
+                    inputs.wind_speed_mps.first().copied().unwrap_or(0.0),
+                );
+                info.wind = Some(WindInfo {
+                    n_turbines: w.n_turbines,
+                    rating_kw: farm.rating_kw(),
+                    turbine_rated_kw: table.rated_kw(),
+                    curve_speed_mps: table.wind_speed_mps.clone(),
+                    curve_power_kw: table.power_kw.clone(),
+                    rotor_diameter_m: w.rotor_diameter_m,
+                    hub_height_m: w.hub_height_m,
+                });
+                Some(farm)
+            }
+            None => None,
+        };
+        let mut solar_available_kw = Vec::new();
+        let solar = match &s.solar {
+            Some(p) => {
+                let farm = SolarFarm::new(p);
+                solar_available_kw = (0..inputs.n)
+                    .map(|k| farm.available_kw(inputs.ghi_w_m2[k], inputs.air_temp_c[k]))
+                    .collect();
+                info.solar = Some(SolarInfo {
+                    capacity_ac_kw: farm.capacity_ac_kw(),
+                    capacity_dc_kw: p.capacity_dc_kw,
+                    latitude_deg: p.latitude_deg,
+                    longitude_deg: p.longitude_deg,
+                    elevation_m: p.elevation_m,
+                    array_type: p.array_type,
+                    tilt_deg: p.tilt_deg,
+                    azimuth_deg: p.azimuth_deg,
+                    gcr: p.gcr,
+                    temp_coefficient_per_c: p.temp_coefficient_per_c,
+                });
+                Some(farm)
+            }
+            None => None,
+        };
+        let battery = s.battery.as_ref().map(|b| {
+            let p = BatteryParams::from(b);
+            info.battery = Some(BatteryInfo {
+                charge_rate_kw: p.charge_rate_kw,
+                discharge_rate_kw: p.discharge_rate_kw,
+                energy_kwh: p.energy_kwh,
+                soc_min: p.soc_min,
+                soc_max: p.soc_max,
+                roundtrip_efficiency: p.roundtrip_efficiency,
+                ramp_up_kw_per_s: p.ramp_up_kw_per_s,
+                ramp_down_kw_per_s: p.ramp_down_kw_per_s,
+            });
+            Battery::new(p)
+        });
+        let mut plant = Plant {
+            wind,
+            solar,
+            battery,
+            solar_available_kw,
+            info,
+            last: PlantStep::default(),
+        };
+        plant.last = plant.initial_measurement();
+        Ok(plant)
+    }
+
+    /// What the plant reports before its first step: generators uncurtailed, battery idle.
+    fn initial_measurement(&self) -> PlantStep {
+        let wind_kw = self.wind.as_ref().map_or(0.0, |w| w.power_kw());
+        let solar_kw = self.solar_available_kw.first().copied().unwrap_or(0.0);
+        let soc = self.battery.as_ref().map_or(0.0, |b| b.soc());
+        PlantStep {
+            wind_available_kw: wind_kw,
+            wind_kw,
+            solar_available_kw: solar_kw,
+            solar_kw,
+            battery_kw: 0.0,
+            battery_reject_kw: 0.0,
+            soc,
+            plant_kw: wind_kw + solar_kw,
+        }
+    }
+
+    /// Ratings and limits.
+    pub fn info(&self) -> &PlantInfo {
+        &self.info
+    }
+
+    /// The most recent step's outputs (what is measured at the next supervisory step).
+    pub fn last(&self) -> &PlantStep {
+        &self.last
+    }
+
+    /// Advances step `k` under set points `sp`.
+    pub fn step(&mut self, k: usize, inputs: &Inputs, sp: &ComponentSetPoints) -> PlantStep {
+        let dt = inputs.dt_s;
+        let (wind_available_kw, wind_kw) = match self.wind.as_mut() {
+            Some(w) => {
+                let s = w.step(
+                    inputs.wind_speed_mps[k],
+                    inputs.wind_dir_deg[k],
+                    sp.wind_kw,
+                    dt,
+                );
+                (s.available_kw, s.power_kw)
+            }
+            None => (0.0, 0.0),
+        };
+        let (solar_available_kw, solar_kw) = match self.solar.as_mut() {
+            Some(s) => {
+                let r = s.step(self.solar_available_kw[k], sp.solar_kw);
+                (r.available_kw, r.power_kw)
+            }
+            None => (0.0, 0.0),
+        };
+        let (battery_kw, battery_reject_kw, soc) = match self.battery.as_mut() {
+            Some(b) => {
+                let r = b.step(sp.battery_kw, wind_kw + solar_kw, dt);
+                (r.power_kw, r.reject_kw, r.soc)
+            }
+            None => (0.0, 0.0, 0.0),
+        };
+        let out = PlantStep {
+            wind_available_kw,
+            wind_kw,
+            solar_available_kw,
+            solar_kw,
+            battery_kw,
+            battery_reject_kw,
+            soc,
+            plant_kw: wind_kw + solar_kw + battery_kw,
+        };
+        self.last = out;
+        out
+    }
+}

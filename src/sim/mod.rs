@@ -1,0 +1,226 @@
+//! The runner: a fixed plant step, a supervisory period that is a multiple of it (set points
+//! held in between), and observers that receive every step.
+//!
+//! Timing convention: at a supervisory step `k` the supervisor sees the plant outputs of step
+//! `k - 1` (the initial, uncurtailed state at `k = 0`) with the weather and demand at `t_k`; the
+//! plant then advances step `k` under the new set points, and row `k` of the trace records what
+//! it delivered over `[t_k, t_k + dt)`. Energies integrate rows as held over their step.
+
+pub mod trace;
+
+use crate::error::{Error, Result};
+use crate::forecast::Forecast;
+use crate::plant::{Plant, PlantInfo, PlantStep};
+use crate::scenario::{Inputs, Scenario, SupervisorEntry};
+use crate::supervisor::{Decision, Observation, RunContext, Status, Supervisor};
+use std::time::Instant;
+
+pub use trace::{CsvTraceWriter, TRACE_COLUMNS, TraceBuffer};
+
+/// Everything recorded about one plant step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Row {
+    /// Step index.
+    pub k: usize,
+    /// Time, s after start.
+    pub t_s: f64,
+    /// Demand, kW.
+    pub demand_kw: f64,
+    /// Free-stream wind speed, m/s.
+    pub wind_speed_mps: f64,
+    /// Wind direction, deg.
+    pub wind_dir_deg: f64,
+    /// GHI, W/m2.
+    pub ghi_w_m2: f64,
+    /// DNI, W/m2.
+    pub dni_w_m2: f64,
+    /// DHI, W/m2.
+    pub dhi_w_m2: f64,
+    /// Air temperature, deg C.
+    pub air_temp_c: f64,
+    /// Plant outputs of the step.
+    pub plant: PlantStep,
+    /// Whether the supervisor decided at this step.
+    pub decided: bool,
+    /// The decision in force (set points, status, diagnostics of the latest decision).
+    pub decision: Decision,
+    /// Supervisor wall time for this step's decision, s (NaN when it did not decide).
+    pub compute_s: f64,
+    /// Whether the component set points lie within the plant's ratings.
+    pub within_bounds: bool,
+    /// Fallback decisions so far.
+    pub fallbacks_total: u64,
+}
+
+impl Row {
+    /// Plant output minus demand, kW.
+    pub fn error_kw(&self) -> f64 {
+        self.plant.plant_kw - self.demand_kw
+    }
+
+    /// Available but unused wind and solar power, kW.
+    pub fn curtailment_kw(&self) -> f64 {
+        (self.plant.wind_available_kw - self.plant.wind_kw).max(0.0)
+            + (self.plant.solar_available_kw - self.plant.solar_kw).max(0.0)
+    }
+}
+
+/// Facts about a run given to observers at its start.
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// Scenario name.
+    pub scenario: String,
+    /// Supervisor name.
+    pub supervisor: String,
+    /// Number of plant steps.
+    pub n_steps: usize,
+    /// Plant step, s.
+    pub dt_s: f64,
+    /// Supervisory period, s.
+    pub period_s: f64,
+    /// Plant ratings and limits.
+    pub plant: PlantInfo,
+    /// Number of turbines (0 without wind).
+    pub n_turbines: usize,
+}
+
+/// Receives every step of a run (trace writers, metric accumulators, figure data).
+pub trait Observer {
+    /// Called once before the first step.
+    fn on_start(&mut self, _info: &RunInfo) -> Result<()> {
+        Ok(())
+    }
+    /// Called after every plant step, with the plant for per-turbine detail.
+    fn on_step(&mut self, row: &Row, plant: &Plant) -> Result<()>;
+    /// Called once after the last step.
+    fn on_finish(&mut self) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// What the runner reports besides what observers collected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOutcome {
+    /// Plant steps simulated.
+    pub n_steps: usize,
+    /// Supervisory decisions taken.
+    pub n_decisions: usize,
+    /// Wall time of the loop, s.
+    pub wall_s: f64,
+    /// Simulated seconds per wall second.
+    pub speedup: f64,
+}
+
+/// Runs one supervisor over the scenario's inputs.
+pub fn run(
+    sc: &Scenario,
+    inputs: &Inputs,
+    entry: &SupervisorEntry,
+    sup: &mut dyn Supervisor,
+    forecast: &dyn Forecast,
+    observers: &mut [&mut dyn Observer],
+) -> Result<RunOutcome> {
+    let started = Instant::now();
+    let mut plant = Plant::new(sc, inputs)?;
+    let period_steps = sc.period_steps(entry).max(1);
+    let dt = inputs.dt_s;
+    let ctx = RunContext {
+        plant: plant.info().clone(),
+        t0_unix_s: inputs.t0_unix_s,
+        duration_s: inputs.n as f64 * dt,
+        dt_s: dt,
+        period_s: period_steps as f64 * dt,
+    };
+    let info = RunInfo {
+        scenario: sc.name.clone(),
+        supervisor: entry.name.clone(),
+        n_steps: inputs.n,
+        dt_s: dt,
+        period_s: ctx.period_s,
+        plant: ctx.plant.clone(),
+        n_turbines: ctx.plant.wind.as_ref().map_or(0, |w| w.n_turbines),
+    };
+    sup.reset(&ctx, forecast)
+        .map_err(|e| e.with_field(format!("supervisor `{}`", entry.name)))?;
+    for o in observers.iter_mut() {
+        o.on_start(&info)?;
+    }
+    let mut decision = Decision::default();
+    let mut components = decision.set_points.components();
+    let mut within = true;
+    let mut n_decisions = 0usize;
+    let mut fallbacks = 0u64;
+    for k in 0..inputs.n {
+        let decided = k % period_steps == 0;
+        let mut compute_s = f64::NAN;
+        if decided {
+            let obs = observe(k, inputs, plant.last());
+            let t = Instant::now();
+            decision = sup.step(&obs, forecast)?;
+            compute_s = t.elapsed().as_secs_f64();
+            n_decisions += 1;
+            if decision.status == Status::Fallback {
+                fallbacks += 1;
+            }
+            if !decision.set_points.is_finite() {
+                return Err(Error::internal(format!(
+                    "supervisor `{}` returned non-finite set points at t = {} s: {:?}",
+                    entry.name,
+                    inputs.t_s(k),
+                    decision.set_points
+                )));
+            }
+            components = decision.set_points.components();
+            within = ctx.plant.within_bounds(&components);
+        }
+        let out = plant.step(k, inputs, &components);
+        let row = Row {
+            k,
+            t_s: inputs.t_s(k),
+            demand_kw: inputs.demand_kw[k],
+            wind_speed_mps: inputs.wind_speed_mps[k],
+            wind_dir_deg: inputs.wind_dir_deg[k],
+            ghi_w_m2: inputs.ghi_w_m2[k],
+            dni_w_m2: inputs.dni_w_m2[k],
+            dhi_w_m2: inputs.dhi_w_m2[k],
+            air_temp_c: inputs.air_temp_c[k],
+            plant: out,
+            decided,
+            decision,
+            compute_s,
+            within_bounds: within,
+            fallbacks_total: fallbacks,
+        };
+        for o in observers.iter_mut() {
+            o.on_step(&row, &plant)?;
+        }
+    }
+    for o in observers.iter_mut() {
+        o.on_finish()?;
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    Ok(RunOutcome {
+        n_steps: inputs.n,
+        n_decisions,
+        wall_s,
+        speedup: inputs.n as f64 * dt / wall_s.max(1e-12),
+    })
+}
+
+/// The measurements available at step `k`: last plant outputs, current weather and demand.
+pub fn observe(k: usize, inputs: &Inputs, last: &PlantStep) -> Observation {
+    Observation {
+        t_s: inputs.t_s(k),
+        demand_kw: inputs.demand_kw[k],
+        wind_kw: last.wind_kw,
+        solar_kw: last.solar_kw,
+        battery_kw: last.battery_kw,
+        soc: last.soc,
+        wind_speed_mps: inputs.wind_speed_mps[k],
+        wind_dir_deg: inputs.wind_dir_deg[k],
+        ghi_w_m2: inputs.ghi_w_m2[k],
+        dni_w_m2: inputs.dni_w_m2[k],
+        dhi_w_m2: inputs.dhi_w_m2[k],
+        air_temp_c: inputs.air_temp_c[k],
+    }
+}

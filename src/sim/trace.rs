@@ -1,0 +1,236 @@
+//! Trace recording: in memory ([`TraceBuffer`]) and streamed to CSV ([`CsvTraceWriter`]).
+
+use super::{Observer, Row, RunInfo};
+use crate::error::{Error, Result};
+use crate::files::AtomicFile;
+use crate::plant::Plant;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The trace's fixed columns, in order (per-turbine columns follow when enabled).
+pub const TRACE_COLUMNS: &[&str] = &[
+    "t_s",
+    "demand_kw",
+    "plant_kw",
+    "error_kw",
+    "wind_speed_mps",
+    "wind_dir_deg",
+    "ghi_w_m2",
+    "dni_w_m2",
+    "dhi_w_m2",
+    "air_temp_c",
+    "wind_available_kw",
+    "wind_setpoint_kw",
+    "wind_kw",
+    "solar_available_kw",
+    "solar_setpoint_kw",
+    "solar_kw",
+    "battery_setpoint_kw",
+    "battery_kw",
+    "battery_reject_kw",
+    "soc",
+    "curtailment_kw",
+    "sp_wind_to_load_kw",
+    "sp_solar_to_load_kw",
+    "sp_battery_to_load_kw",
+    "sp_wind_to_battery_kw",
+    "sp_solar_to_battery_kw",
+    "decided",
+    "status",
+    "mode",
+    "iterations",
+    "active_constraints",
+    "backend",
+    "solve_time_us",
+    "compute_us",
+    "within_bounds",
+    "fallbacks_total",
+];
+
+/// Writes one row's fixed columns as CSV (no newline).
+fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
+    let p = &r.plant;
+    let sp = &r.decision.set_points;
+    let c = sp.components();
+    let d = &r.decision.diagnostics;
+    write!(
+        w,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
+        r.t_s,
+        r.demand_kw,
+        p.plant_kw,
+        r.error_kw(),
+        r.wind_speed_mps,
+        r.wind_dir_deg,
+        r.ghi_w_m2,
+        r.dni_w_m2,
+        r.dhi_w_m2,
+        r.air_temp_c,
+        p.wind_available_kw,
+        c.wind_kw,
+        p.wind_kw,
+        p.solar_available_kw,
+        c.solar_kw,
+        p.solar_kw,
+        c.battery_kw,
+        p.battery_kw,
+        p.battery_reject_kw,
+        p.soc,
+        r.curtailment_kw(),
+        sp.wind_to_load_kw,
+        sp.solar_to_load_kw,
+        sp.battery_to_load_kw,
+        sp.wind_to_battery_kw,
+        sp.solar_to_battery_kw,
+    )?;
+    write!(
+        w,
+        "{},{},{},{},{},{},",
+        u8::from(r.decided),
+        r.decision.status.label(),
+        d.mode.map_or("", |m| m.label()),
+        d.iterations,
+        d.active_constraints,
+        d.backend,
+    )?;
+    if r.decided {
+        write!(w, "{},{},", d.solve_time_s * 1e6, r.compute_s * 1e6)?;
+    } else {
+        write!(w, ",,")?;
+    }
+    write!(w, "{},{}", u8::from(r.within_bounds), r.fallbacks_total)
+}
+
+fn header(n_turbines: usize) -> String {
+    let mut h = TRACE_COLUMNS.join(",");
+    for i in 0..n_turbines {
+        h.push_str(&format!(",t{i:03}_available_kw,t{i:03}_kw"));
+    }
+    h
+}
+
+/// The whole trace kept in memory (for metrics, figures and tests).
+#[derive(Debug, Clone, Default)]
+pub struct TraceBuffer {
+    /// Rows, one per plant step.
+    pub rows: Vec<Row>,
+    /// Per-turbine available power, row-major `[step][turbine]`, when recorded.
+    pub turbine_available_kw: Vec<f64>,
+    /// Per-turbine power, row-major, when recorded.
+    pub turbine_kw: Vec<f64>,
+    /// Turbines per row in the two vectors above (0 when not recorded).
+    pub n_turbines: usize,
+    /// Whether to record per-turbine data.
+    pub per_turbine: bool,
+    /// The run's facts.
+    pub info: Option<RunInfo>,
+}
+
+impl TraceBuffer {
+    /// An empty buffer; `per_turbine` records the turbine arrays too.
+    pub fn new(per_turbine: bool) -> Self {
+        TraceBuffer {
+            per_turbine,
+            ..Default::default()
+        }
+    }
+
+    /// Writes the buffer as CSV, atomically.
+    pub fn write_csv(&self, path: &Path) -> Result<()> {
+        let mut f = AtomicFile::create(path)?;
+        let io = |e: std::io::Error| Error::io(path, &e);
+        writeln!(f, "{}", header(self.n_turbines)).map_err(io)?;
+        for (k, r) in self.rows.iter().enumerate() {
+            write_row(&mut f, r).map_err(io)?;
+            for i in 0..self.n_turbines {
+                let j = k * self.n_turbines + i;
+                write!(
+                    f,
+                    ",{},{}",
+                    self.turbine_available_kw[j], self.turbine_kw[j]
+                )
+                .map_err(io)?;
+            }
+            writeln!(f).map_err(io)?;
+        }
+        f.commit()
+    }
+}
+
+impl Observer for TraceBuffer {
+    fn on_start(&mut self, info: &RunInfo) -> Result<()> {
+        self.rows = Vec::with_capacity(info.n_steps);
+        self.n_turbines = if self.per_turbine { info.n_turbines } else { 0 };
+        self.turbine_available_kw = Vec::with_capacity(info.n_steps * self.n_turbines);
+        self.turbine_kw = Vec::with_capacity(info.n_steps * self.n_turbines);
+        self.info = Some(info.clone());
+        Ok(())
+    }
+
+    fn on_step(&mut self, row: &Row, plant: &Plant) -> Result<()> {
+        self.rows.push(*row);
+        if self.n_turbines > 0
+            && let Some(w) = plant.wind.as_ref()
+        {
+            self.turbine_available_kw
+                .extend_from_slice(w.turbine_available_kw());
+            self.turbine_kw.extend_from_slice(w.turbine_power_kw());
+        }
+        Ok(())
+    }
+}
+
+/// Streams the trace to a CSV file as the run goes (memory stays flat); the file appears under
+/// its name only when the run finishes.
+pub struct CsvTraceWriter {
+    path: PathBuf,
+    file: Option<AtomicFile>,
+    per_turbine: bool,
+    n_turbines: usize,
+}
+
+impl CsvTraceWriter {
+    /// A writer to `path`; `per_turbine` adds the turbine columns.
+    pub fn new(path: &Path, per_turbine: bool) -> Self {
+        CsvTraceWriter {
+            path: path.to_path_buf(),
+            file: None,
+            per_turbine,
+            n_turbines: 0,
+        }
+    }
+}
+
+impl Observer for CsvTraceWriter {
+    fn on_start(&mut self, info: &RunInfo) -> Result<()> {
+        self.n_turbines = if self.per_turbine { info.n_turbines } else { 0 };
+        let mut f = AtomicFile::create(&self.path)?;
+        writeln!(f, "{}", header(self.n_turbines)).map_err(|e| Error::io(&self.path, &e))?;
+        self.file = Some(f);
+        Ok(())
+    }
+
+    fn on_step(&mut self, row: &Row, plant: &Plant) -> Result<()> {
+        let f = self
+            .file
+            .as_mut()
+            .ok_or_else(|| Error::internal("trace writer not started"))?;
+        let io = |e: std::io::Error| Error::io(&self.path, &e);
+        write_row(f, row).map_err(io)?;
+        if self.n_turbines > 0
+            && let Some(w) = plant.wind.as_ref()
+        {
+            for (a, p) in w.turbine_available_kw().iter().zip(w.turbine_power_kw()) {
+                write!(f, ",{a},{p}").map_err(io)?;
+            }
+        }
+        writeln!(f).map_err(io)
+    }
+
+    fn on_finish(&mut self) -> Result<()> {
+        match self.file.take() {
+            Some(f) => f.commit(),
+            None => Ok(()),
+        }
+    }
+}

@@ -1,0 +1,291 @@
+//! The [`Supervisor`] trait every controller implements, and what crosses it: an
+//! [`Observation`] (measurements only) in, a [`Decision`] (set points in the paper's five-way
+//! split, a status and diagnostics) out.
+
+pub mod rule;
+
+use crate::error::{Error, Result};
+use crate::forecast::Forecast;
+use crate::plant::{ComponentSetPoints, PlantInfo};
+use crate::scenario::{Scenario, SupervisorEntry};
+use serde::{Deserialize, Serialize};
+
+/// Set points in the paper's five-way split, kW, all >= 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SetPoints {
+    /// Wind to load, `P_wdl`.
+    pub wind_to_load_kw: f64,
+    /// Solar to load, `P_sdl`.
+    pub solar_to_load_kw: f64,
+    /// Battery to load (discharge), `P_bdl`.
+    pub battery_to_load_kw: f64,
+    /// Wind to battery (charge), `P_wdb`.
+    pub wind_to_battery_kw: f64,
+    /// Solar to battery (charge), `P_sdb`.
+    pub solar_to_battery_kw: f64,
+}
+
+impl SetPoints {
+    /// As an array in the paper's order `(P_wdl, P_sdl, P_bdl, P_wdb, P_sdb)`.
+    pub fn to_array(&self) -> [f64; 5] {
+        [
+            self.wind_to_load_kw,
+            self.solar_to_load_kw,
+            self.battery_to_load_kw,
+            self.wind_to_battery_kw,
+            self.solar_to_battery_kw,
+        ]
+    }
+
+    /// From an array in the paper's order.
+    pub fn from_array(u: [f64; 5]) -> Self {
+        SetPoints {
+            wind_to_load_kw: u[0],
+            solar_to_load_kw: u[1],
+            battery_to_load_kw: u[2],
+            wind_to_battery_kw: u[3],
+            solar_to_battery_kw: u[4],
+        }
+    }
+
+    /// The per-component set points: wind = `P_wdl + P_wdb`, solar = `P_sdl + P_sdb`,
+    /// battery = `P_bdl - (P_wdb + P_sdb)` (+ discharge).
+    pub fn components(&self) -> ComponentSetPoints {
+        ComponentSetPoints {
+            wind_kw: self.wind_to_load_kw + self.wind_to_battery_kw,
+            solar_kw: self.solar_to_load_kw + self.solar_to_battery_kw,
+            battery_kw: self.battery_to_load_kw
+                - (self.wind_to_battery_kw + self.solar_to_battery_kw),
+        }
+    }
+
+    /// A split of per-component set points (all generator set points >= 0).
+    ///
+    /// Discharge goes to `P_bdl`. A charge is drawn from wind and solar in proportion to their
+    /// set points and capped at their sum: the split has no grid-to-battery path, so charging
+    /// beyond local generation cannot be expressed (the plant would refuse it anyway unless
+    /// grid charging is allowed).
+    pub fn from_components(c: &ComponentSetPoints) -> Self {
+        let w = c.wind_kw.max(0.0);
+        let s = c.solar_kw.max(0.0);
+        if c.battery_kw >= 0.0 {
+            return SetPoints {
+                wind_to_load_kw: w,
+                solar_to_load_kw: s,
+                battery_to_load_kw: c.battery_kw,
+                wind_to_battery_kw: 0.0,
+                solar_to_battery_kw: 0.0,
+            };
+        }
+        let gen_kw = w + s;
+        let charge = (-c.battery_kw).min(gen_kw);
+        let (wb, sb) = if gen_kw > 0.0 {
+            (charge * w / gen_kw, charge * s / gen_kw)
+        } else {
+            (0.0, 0.0)
+        };
+        SetPoints {
+            wind_to_load_kw: w - wb,
+            solar_to_load_kw: s - sb,
+            battery_to_load_kw: 0.0,
+            wind_to_battery_kw: wb,
+            solar_to_battery_kw: sb,
+        }
+    }
+
+    /// True when every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.to_array().iter().all(|v| v.is_finite())
+    }
+}
+
+/// The battery mode of a mode-aware supervisor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BatteryMode {
+    /// Charging: `P_bdl = 0`.
+    Charging,
+    /// Discharging: `P_wdb + P_sdb = 0`.
+    Discharging,
+    /// Idle: battery set points all zero.
+    Idle,
+}
+
+impl BatteryMode {
+    /// Short label for traces.
+    pub fn label(self) -> &'static str {
+        match self {
+            BatteryMode::Charging => "charging",
+            BatteryMode::Discharging => "discharging",
+            BatteryMode::Idle => "idle",
+        }
+    }
+}
+
+/// How a supervisory step went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Normal.
+    #[default]
+    Ok,
+    /// Worked, with reduced quality (e.g. a solver hit its iteration limit but the answer is usable).
+    Degraded,
+    /// The normal computation failed; the documented fallback was applied.
+    Fallback,
+}
+
+impl Status {
+    /// Short label for traces.
+    pub fn label(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Degraded => "degraded",
+            Status::Fallback => "fallback",
+        }
+    }
+}
+
+/// Small typed diagnostics of one supervisory step, recorded in the trace.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Diagnostics {
+    /// Battery mode, for mode-aware supervisors.
+    pub mode: Option<BatteryMode>,
+    /// Solver iterations (0 when there is no solver).
+    pub iterations: u32,
+    /// Bit mask of active constraints (supervisor-specific meaning, documented there).
+    pub active_constraints: u32,
+    /// Solver back end, or "" when none.
+    #[serde(skip_deserializing)]
+    pub backend: &'static str,
+    /// Time spent in the solver, s (the runner measures the whole step separately).
+    pub solve_time_s: f64,
+}
+
+/// A supervisor's answer for one period.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Decision {
+    /// Set points to hold until the next period.
+    pub set_points: SetPoints,
+    /// Outcome.
+    pub status: Status,
+    /// Diagnostics.
+    pub diagnostics: Diagnostics,
+}
+
+/// Measurements at a supervisory step: what a plant controller can see.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Observation {
+    /// Time, s after the run's start.
+    pub t_s: f64,
+    /// Demand (plant power reference), kW.
+    pub demand_kw: f64,
+    /// Measured wind farm power, kW.
+    pub wind_kw: f64,
+    /// Measured solar farm power, kW.
+    pub solar_kw: f64,
+    /// Measured battery power, kW (+ discharge).
+    pub battery_kw: f64,
+    /// Measured state of charge, 0..1.
+    pub soc: f64,
+    /// Measured ambient (free-stream) wind speed, m/s.
+    pub wind_speed_mps: f64,
+    /// Measured wind direction, deg.
+    pub wind_dir_deg: f64,
+    /// Measured global horizontal irradiance, W/m2.
+    pub ghi_w_m2: f64,
+    /// Measured direct normal irradiance, W/m2.
+    pub dni_w_m2: f64,
+    /// Measured diffuse horizontal irradiance, W/m2.
+    pub dhi_w_m2: f64,
+    /// Measured air temperature, deg C.
+    pub air_temp_c: f64,
+}
+
+/// What a supervisor knows about its run, given once at reset.
+#[derive(Debug, Clone)]
+pub struct RunContext {
+    /// Plant ratings and limits.
+    pub plant: PlantInfo,
+    /// Start of the run, Unix s.
+    pub t0_unix_s: f64,
+    /// Run length, s.
+    pub duration_s: f64,
+    /// Plant step, s.
+    pub dt_s: f64,
+    /// This supervisor's period, s.
+    pub period_s: f64,
+}
+
+/// A supervisory controller.
+pub trait Supervisor {
+    /// The supervisor's name (from the scenario).
+    fn name(&self) -> &str;
+    /// Once per run, before the first step: planners solve their horizon here.
+    fn reset(&mut self, ctx: &RunContext, forecast: &dyn Forecast) -> Result<()>;
+    /// One supervisory period: measurements in, set points out. `Err` is for broken
+    /// configuration or invariants; numerical trouble is a [`Status::Fallback`].
+    fn step(&mut self, obs: &Observation, forecast: &dyn Forecast) -> Result<Decision>;
+    /// The supervisor's internal state as JSON (for `hwb decide` and debugging); default none.
+    fn state_json(&self) -> Option<serde_json::Value> {
+        None
+    }
+    /// Restores state saved by [`Supervisor::state_json`].
+    fn load_state_json(&mut self, _state: &serde_json::Value) -> Result<()> {
+        Err(Error::invalid(
+            "state",
+            format!("supervisor `{}` has no restorable state", self.name()),
+        ))
+    }
+}
+
+/// Builds the supervisor described by `entry`.
+pub fn build(entry: &SupervisorEntry, _scenario: &Scenario) -> Result<Box<dyn Supervisor>> {
+    if let Some(p) = &entry.rule_based {
+        return Ok(Box::new(rule::RuleBased::new(&entry.name, p.clone())));
+    }
+    Err(Error::internal(format!(
+        "supervisor `{}` has no kind",
+        entry.name
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_round_trips_components() {
+        for c in [
+            ComponentSetPoints {
+                wind_kw: 10.0,
+                solar_kw: 30.0,
+                battery_kw: 5.0,
+            },
+            ComponentSetPoints {
+                wind_kw: 10.0,
+                solar_kw: 30.0,
+                battery_kw: -8.0,
+            },
+            ComponentSetPoints {
+                wind_kw: 0.0,
+                solar_kw: 30.0,
+                battery_kw: -8.0,
+            },
+        ] {
+            let s = SetPoints::from_components(&c);
+            assert!(s.to_array().iter().all(|v| *v >= 0.0));
+            let back = s.components();
+            assert!((back.wind_kw - c.wind_kw).abs() < 1e-12);
+            assert!((back.solar_kw - c.solar_kw).abs() < 1e-12);
+            assert!((back.battery_kw - c.battery_kw).abs() < 1e-12);
+        }
+        // Charge beyond generation is capped.
+        let s = SetPoints::from_components(&ComponentSetPoints {
+            wind_kw: 1.0,
+            solar_kw: 1.0,
+            battery_kw: -5.0,
+        });
+        assert_eq!(s.components().battery_kw, -2.0);
+    }
+}

@@ -1,0 +1,445 @@
+//! The rule-based baseline: the hybrid supervisory rules of NREL hycon's
+//! `HybridSupervisoryControllerBaseline` (written from its behaviour, `../shared/docs/MODELS.md` §3).
+//!
+//! Per period, with `P_w`, `P_s` the first-order filtered measured powers (weight `filter_alpha`
+//! on the new sample), `C` the battery charge rate and `ref` the demand:
+//! 1. battery reference = `ref - (P_w + P_s)`;
+//! 2. `K = ((P_w + P_s) - (ref + C)) / 2` when `P_w + P_s < ref + C`, the battery is not
+//!    discharging and SOC <= threshold; `K = ((P_w + P_s) - ref) / 2` otherwise; `K` doubles
+//!    when only one of wind and solar exists;
+//! 3. when `P_w + P_s > ref + C`, or `P_w + P_s > ref` with SOC above the threshold, both
+//!    generator references become `measured - K` (curtail);
+//! 4. otherwise a generator whose previous reference exceeds its previous filtered power by more
+//!    than `saturation_fraction` of that reference is saturated and keeps its reference; the
+//!    others get `measured - K`.
+//!
+//! Two documented departures, neither changing hycon's logic: references are clipped to the
+//! component ratings before they are sent (the plant saturates them anyway, and the workbench
+//! holds every supervisor to in-bounds set points), while the unclipped values are kept as the
+//! rule's state, so the saturation test of step 4 sees exactly what hycon's sees; and the filter
+//! may start from the first measurement instead of hycon's zero (`filter_init`).
+//!
+//! Active-constraint bits in the diagnostics: 1 = curtail branch (step 3), 2 = wind saturated,
+//! 4 = solar saturated, 8 = SOC above threshold.
+
+use super::{Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor};
+use crate::error::{Error, Result, require_in};
+use crate::forecast::Forecast;
+use crate::plant::ComponentSetPoints;
+use serde::{Deserialize, Serialize};
+
+/// How the measurement filter starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterInit {
+    /// From zero, as hycon does.
+    #[default]
+    Zero,
+    /// From the first measurement.
+    FirstMeasurement,
+}
+
+/// Parameters of the rule-based supervisor.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuleParams {
+    /// SOC above which the battery is treated as full (hycon: 0.89).
+    #[serde(default = "default_threshold")]
+    pub soc_threshold: f64,
+    /// Weight of the new measurement in the first-order filter, per period (hycon: 0.1).
+    #[serde(default = "default_alpha")]
+    pub filter_alpha: f64,
+    /// Relative gap between reference and power that marks a generator saturated (hycon: 0.05).
+    #[serde(default = "default_sat")]
+    pub saturation_fraction: f64,
+    /// Filter start.
+    #[serde(default)]
+    pub filter_init: FilterInit,
+}
+
+fn default_threshold() -> f64 {
+    0.89
+}
+fn default_alpha() -> f64 {
+    0.1
+}
+fn default_sat() -> f64 {
+    0.05
+}
+
+impl Default for RuleParams {
+    fn default() -> Self {
+        RuleParams {
+            soc_threshold: default_threshold(),
+            filter_alpha: default_alpha(),
+            saturation_fraction: default_sat(),
+            filter_init: FilterInit::Zero,
+        }
+    }
+}
+
+impl RuleParams {
+    /// Checks ranges; field names are relative to the parameter table.
+    pub fn validate(&self) -> Result<()> {
+        require_in("soc_threshold", self.soc_threshold, 0.0, 1.0)?;
+        if !(self.filter_alpha > 0.0 && self.filter_alpha <= 1.0) {
+            return Err(Error::invalid(
+                "filter_alpha",
+                format!("must lie in (0, 1], got {}", self.filter_alpha),
+            ));
+        }
+        require_in("saturation_fraction", self.saturation_fraction, 0.0, 1.0)?;
+        Ok(())
+    }
+}
+
+/// The rule's state between periods (hycon's attributes).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct RuleState {
+    /// Filtered wind power, kW.
+    pub filtered_wind_kw: f64,
+    /// Filtered solar power, kW.
+    pub filtered_solar_kw: f64,
+    /// Previous (unclipped) wind reference, kW.
+    pub wind_reference_kw: f64,
+    /// Previous (unclipped) solar reference, kW.
+    pub solar_reference_kw: f64,
+    /// Whether the filter has been started.
+    pub started: bool,
+}
+
+/// The rule-based supervisor.
+#[derive(Debug, Clone)]
+pub struct RuleBased {
+    name: String,
+    p: RuleParams,
+    st: RuleState,
+    has_wind: bool,
+    has_solar: bool,
+    has_battery: bool,
+    wind_rating_kw: f64,
+    solar_rating_kw: f64,
+    charge_rate_kw: f64,
+    discharge_rate_kw: f64,
+}
+
+impl RuleBased {
+    /// A supervisor called `name` with parameters `p`.
+    pub fn new(name: &str, p: RuleParams) -> Self {
+        RuleBased {
+            name: name.to_string(),
+            p,
+            st: RuleState::default(),
+            has_wind: true,
+            has_solar: true,
+            has_battery: true,
+            wind_rating_kw: f64::INFINITY,
+            solar_rating_kw: f64::INFINITY,
+            charge_rate_kw: 0.0,
+            discharge_rate_kw: 0.0,
+        }
+    }
+
+    /// The rule's state.
+    pub fn state(&self) -> &RuleState {
+        &self.st
+    }
+}
+
+impl Supervisor for RuleBased {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
+        let p = &ctx.plant;
+        self.has_wind = p.wind.is_some();
+        self.has_solar = p.solar.is_some();
+        self.has_battery = p.battery.is_some();
+        if !self.has_wind && !self.has_solar {
+            return Err(Error::invalid(
+                "rule_based",
+                "the rule-based supervisor needs wind or solar (hycon requires one)",
+            ));
+        }
+        self.wind_rating_kw = p.wind_rating_kw();
+        self.solar_rating_kw = p.solar_rating_kw();
+        self.charge_rate_kw = p.charge_rate_kw();
+        self.discharge_rate_kw = p.discharge_rate_kw();
+        self.st = RuleState::default();
+        Ok(())
+    }
+
+    fn step(&mut self, obs: &Observation, _forecast: &dyn Forecast) -> Result<Decision> {
+        let a = self.p.filter_alpha;
+        let wind_meas = if self.has_wind { obs.wind_kw } else { 0.0 };
+        let solar_meas = if self.has_solar { obs.solar_kw } else { 0.0 };
+        let (battery_power, soc) = if self.has_battery {
+            (obs.battery_kw, obs.soc)
+        } else {
+            (0.0, 0.0)
+        };
+        if !self.st.started && self.p.filter_init == FilterInit::FirstMeasurement {
+            self.st.filtered_wind_kw = wind_meas;
+            self.st.filtered_solar_kw = solar_meas;
+        }
+        self.st.started = true;
+        let prev_wind = self.st.filtered_wind_kw;
+        let prev_solar = self.st.filtered_solar_kw;
+        let wind = (1.0 - a) * prev_wind + a * wind_meas;
+        let solar = (1.0 - a) * prev_solar + a * solar_meas;
+        let gen_kw = wind + solar;
+        let r = obs.demand_kw;
+        let c = self.charge_rate_kw;
+        let battery_ref = if self.has_battery { r - gen_kw } else { 0.0 };
+        let high_soc = soc > self.p.soc_threshold;
+
+        let mut k = if gen_kw < r + c && battery_power <= 0.0 && !high_soc {
+            (gen_kw - (r + c)) / 2.0
+        } else {
+            (gen_kw - r) / 2.0
+        };
+        if !(self.has_wind && self.has_solar) {
+            k *= 2.0;
+        }
+        let mut bits = if high_soc { 8 } else { 0 };
+        let (mut wind_ref, mut solar_ref);
+        if gen_kw > r + c || (gen_kw > r && high_soc) {
+            wind_ref = wind - k;
+            solar_ref = solar - k;
+            bits |= 1;
+        } else {
+            let f = self.p.saturation_fraction;
+            if self.st.solar_reference_kw > prev_solar + f * self.st.solar_reference_kw {
+                solar_ref = self.st.solar_reference_kw;
+                bits |= 4;
+            } else {
+                solar_ref = solar - k;
+            }
+            if self.st.wind_reference_kw > prev_wind + f * self.st.wind_reference_kw {
+                wind_ref = self.st.wind_reference_kw;
+                bits |= 2;
+            } else {
+                wind_ref = wind - k;
+            }
+        }
+        if !self.has_wind {
+            wind_ref = 0.0;
+        }
+        if !self.has_solar {
+            solar_ref = 0.0;
+        }
+        self.st.filtered_wind_kw = wind;
+        self.st.filtered_solar_kw = solar;
+        self.st.wind_reference_kw = wind_ref;
+        self.st.solar_reference_kw = solar_ref;
+
+        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+        let comps = ComponentSetPoints {
+            wind_kw: finite(wind_ref).clamp(0.0, self.wind_rating_kw),
+            solar_kw: finite(solar_ref).clamp(0.0, self.solar_rating_kw),
+            battery_kw: finite(battery_ref).clamp(-self.charge_rate_kw, self.discharge_rate_kw),
+        };
+        Ok(Decision {
+            set_points: SetPoints::from_components(&comps),
+            status: Status::Ok,
+            diagnostics: Diagnostics {
+                active_constraints: bits,
+                ..Diagnostics::default()
+            },
+        })
+    }
+
+    fn state_json(&self) -> Option<serde_json::Value> {
+        serde_json::to_value(self.st).ok()
+    }
+
+    fn load_state_json(&mut self, state: &serde_json::Value) -> Result<()> {
+        self.st = serde_json::from_value(state.clone())
+            .map_err(|e| Error::invalid("state", format!("not a rule-based state: {e}")))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forecast::Weather;
+    use crate::plant::{BatteryInfo, PlantInfo, SolarInfo, WindInfo};
+    use crate::scenario::ArrayType;
+
+    struct NoForecast;
+    impl Forecast for NoForecast {
+        fn name(&self) -> &str {
+            "none"
+        }
+        fn weather(&self, _: f64, _: f64) -> Weather {
+            Weather::default()
+        }
+        fn demand_kw(&self, _: f64, _: f64) -> f64 {
+            0.0
+        }
+    }
+
+    fn ctx(wind: bool, solar: bool) -> RunContext {
+        RunContext {
+            plant: PlantInfo {
+                wind: wind.then(|| WindInfo {
+                    n_turbines: 10,
+                    rating_kw: 50_000.0,
+                    turbine_rated_kw: 5000.0,
+                    curve_speed_mps: vec![],
+                    curve_power_kw: vec![],
+                    rotor_diameter_m: 126.0,
+                    hub_height_m: 90.0,
+                }),
+                solar: solar.then(|| SolarInfo {
+                    capacity_ac_kw: 100_000.0,
+                    capacity_dc_kw: 100_000.0,
+                    latitude_deg: 39.7,
+                    longitude_deg: -105.2,
+                    elevation_m: 1829.0,
+                    array_type: ArrayType::SingleAxis,
+                    tilt_deg: 0.0,
+                    azimuth_deg: 180.0,
+                    gcr: 0.4,
+                    temp_coefficient_per_c: -0.0037,
+                }),
+                battery: Some(BatteryInfo {
+                    charge_rate_kw: 20_000.0,
+                    discharge_rate_kw: 20_000.0,
+                    energy_kwh: 80_000.0,
+                    soc_min: 0.1,
+                    soc_max: 0.9,
+                    roundtrip_efficiency: 1.0,
+                    ramp_up_kw_per_s: f64::INFINITY,
+                    ramp_down_kw_per_s: f64::INFINITY,
+                }),
+            },
+            t0_unix_s: 0.0,
+            duration_s: 10.0,
+            dt_s: 1.0,
+            period_s: 1.0,
+        }
+    }
+
+    fn sup(wind: bool, solar: bool, alpha: f64) -> RuleBased {
+        let mut r = RuleBased::new(
+            "rule",
+            RuleParams {
+                filter_alpha: alpha,
+                filter_init: FilterInit::FirstMeasurement,
+                ..RuleParams::default()
+            },
+        );
+        r.reset(&ctx(wind, solar), &NoForecast).unwrap();
+        r
+    }
+
+    fn obs(demand: f64, w: f64, s: f64, b: f64, soc: f64) -> Observation {
+        Observation {
+            demand_kw: demand,
+            wind_kw: w,
+            solar_kw: s,
+            battery_kw: b,
+            soc,
+            ..Observation::default()
+        }
+    }
+
+    #[test]
+    fn surplus_beyond_charge_rate_curtails_both() {
+        // P = 30 + 50 = 80 MW > ref + C = 50 + 20: K = (80 - 50)/2 = 15 MW.
+        let mut r = sup(true, true, 1.0);
+        let d = r
+            .step(&obs(50_000.0, 30_000.0, 50_000.0, 0.0, 0.5), &NoForecast)
+            .unwrap();
+        let c = d.set_points.components();
+        assert_eq!(c.wind_kw, 15_000.0);
+        assert_eq!(c.solar_kw, 35_000.0);
+        assert_eq!(c.battery_kw, -20_000.0); // ref - P = -30 MW, clipped at the charge rate
+        assert_eq!(d.diagnostics.active_constraints & 1, 1);
+    }
+
+    #[test]
+    fn moderate_surplus_charges_and_asks_for_more() {
+        // P = 60 MW, ref 50, C 20: P < ref + C, not discharging, SOC low:
+        // K = (60 - 70)/2 = -5 MW, both generators asked for 5 MW more; battery ref = -10 MW.
+        let mut r = sup(true, true, 1.0);
+        let d = r
+            .step(&obs(50_000.0, 20_000.0, 40_000.0, 0.0, 0.5), &NoForecast)
+            .unwrap();
+        let c = d.set_points.components();
+        assert_eq!(
+            (c.wind_kw, c.solar_kw, c.battery_kw),
+            (25_000.0, 45_000.0, -10_000.0)
+        );
+    }
+
+    #[test]
+    fn high_soc_curtails_to_the_demand() {
+        // SOC 0.95 > 0.89 and P = 60 > ref = 50: curtail branch with K = (60 - 50)/2 = 5 MW.
+        let mut r = sup(true, true, 1.0);
+        let d = r
+            .step(&obs(50_000.0, 20_000.0, 40_000.0, 0.0, 0.95), &NoForecast)
+            .unwrap();
+        let c = d.set_points.components();
+        assert_eq!((c.wind_kw, c.solar_kw), (15_000.0, 35_000.0));
+        assert_eq!(d.diagnostics.active_constraints, 1 | 8);
+    }
+
+    #[test]
+    fn saturated_generator_keeps_its_reference() {
+        // Deficit while discharging: P = 10 + 70 = 80 < ref 82, K = (80 - 82)/2 = -1 MW.
+        let mut r = sup(true, true, 1.0);
+        let d1 = r
+            .step(
+                &obs(82_000.0, 10_000.0, 70_000.0, 5_000.0, 0.5),
+                &NoForecast,
+            )
+            .unwrap();
+        let c1 = d1.set_points.components();
+        assert_eq!((c1.wind_kw, c1.solar_kw), (11_000.0, 71_000.0));
+        // hycon compares the previous reference with the previous filtered power:
+        // wind 11 > 10 + 0.05*11 is saturated and keeps 11 MW; solar 71 <= 70 + 0.05*71 is not,
+        // and gets measured - K with K = (10 + 71 - 82)/2 = -0.5 MW.
+        let d2 = r
+            .step(
+                &obs(82_000.0, 10_000.0, 71_000.0, 5_000.0, 0.5),
+                &NoForecast,
+            )
+            .unwrap();
+        let c = d2.set_points.components();
+        assert_eq!(c.wind_kw, 11_000.0, "saturated wind keeps its reference");
+        assert_eq!(c.solar_kw, 71_500.0);
+        assert_eq!(d2.diagnostics.active_constraints, 2);
+        assert_eq!(c.battery_kw, 1_000.0);
+    }
+
+    #[test]
+    fn single_generator_doubles_the_gain() {
+        // Solar only: P = 60, ref 50, C 20, so K = 2 * (60 - 70)/2 = -10 MW.
+        let mut r = sup(false, true, 1.0);
+        let d = r
+            .step(&obs(50_000.0, 0.0, 60_000.0, 0.0, 0.5), &NoForecast)
+            .unwrap();
+        let c = d.set_points.components();
+        assert_eq!((c.wind_kw, c.solar_kw), (0.0, 70_000.0));
+    }
+
+    #[test]
+    fn filter_weights_the_new_sample() {
+        let mut r = sup(true, true, 0.1);
+        r.step(&obs(50_000.0, 10_000.0, 10_000.0, 0.0, 0.5), &NoForecast)
+            .unwrap();
+        r.step(&obs(50_000.0, 20_000.0, 10_000.0, 0.0, 0.5), &NoForecast)
+            .unwrap();
+        assert!((r.state().filtered_wind_kw - 11_000.0).abs() < 1e-9);
+        // hycon's own start: from zero.
+        let mut z = RuleBased::new("z", RuleParams::default());
+        z.reset(&ctx(true, true), &NoForecast).unwrap();
+        z.step(&obs(50_000.0, 10_000.0, 10_000.0, 0.0, 0.5), &NoForecast)
+            .unwrap();
+        assert!((z.state().filtered_wind_kw - 1_000.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,171 @@
+//! Malformed scenarios: every error names the file, the line and the field; shipped scenarios load.
+
+use super::common::{assert_error, root};
+use hwb::ErrorKind as K;
+use hwb::Scenario;
+
+fn bad_scenario(name: &str) -> std::path::PathBuf {
+    root().join("tests/data/bad/scenarios").join(name)
+}
+
+/// Loads the scenario and builds its inputs and plant (where file problems surface).
+fn load_all(p: &std::path::Path) -> hwb::Result<()> {
+    let sc = Scenario::load(p)?;
+    let inputs = hwb::build_inputs(&sc)?;
+    hwb::Plant::new(&sc, &inputs)?;
+    for e in &sc.spec.supervisor {
+        hwb::supervisor::build(e, &sc)?;
+    }
+    Ok(())
+}
+
+#[test]
+fn malformed_scenarios_are_located() {
+    let cases: &[(&str, K, Option<usize>, Option<&str>)] = &[
+        (
+            "unknown_key.toml",
+            K::UnknownKey,
+            Some(27),
+            Some("capacity_kwh"),
+        ),
+        ("missing_key.toml", K::MissingKey, Some(5), Some("dt_s")),
+        ("wrong_type.toml", K::WrongType, Some(7), Some("duration_s")),
+        (
+            "negative_capacity.toml",
+            K::InvalidValue,
+            Some(27),
+            Some("battery.energy_kwh"),
+        ),
+        (
+            "zero_capacity.toml",
+            K::InvalidValue,
+            Some(19),
+            Some("solar.capacity_dc_kw"),
+        ),
+        (
+            "soc_min_above_max.toml",
+            K::InvalidValue,
+            Some(29),
+            Some("battery.soc_min"),
+        ),
+        (
+            "soc_initial_outside.toml",
+            K::InvalidValue,
+            Some(28),
+            Some("battery.soc_initial"),
+        ),
+        ("dt_zero.toml", K::InvalidValue, Some(8), Some("time.dt_s")),
+        (
+            "dt_negative.toml",
+            K::InvalidValue,
+            Some(8),
+            Some("time.dt_s"),
+        ),
+        (
+            "period_not_multiple.toml",
+            K::InvalidValue,
+            Some(9),
+            Some("time.supervisory_period_s"),
+        ),
+        (
+            "duration_not_multiple.toml",
+            K::InvalidValue,
+            Some(7),
+            Some("time.duration_s"),
+        ),
+        (
+            "unknown_supervisor_kind.toml",
+            K::UnknownKey,
+            Some(50),
+            Some("fuzzy_logic"),
+        ),
+        (
+            "supervisor_without_kind.toml",
+            K::MissingKey,
+            Some(49),
+            Some("supervisor[0].name"),
+        ),
+        (
+            "duplicate_supervisor.toml",
+            K::InvalidValue,
+            Some(54),
+            Some("supervisor[1].name"),
+        ),
+        (
+            "unknown_demand_kind.toml",
+            K::UnknownKey,
+            Some(43),
+            Some("sine"),
+        ),
+        (
+            "bad_start_time.toml",
+            K::BadTimestamp,
+            Some(6),
+            Some("time.start_utc"),
+        ),
+        ("toml_syntax.toml", K::TomlSyntax, Some(24), Some("battery")),
+        ("empty.toml", K::MissingKey, Some(1), Some("time")),
+        (
+            "rule_bad_alpha.toml",
+            K::InvalidValue,
+            Some(52),
+            Some("supervisor[0].rule_based.filter_alpha"),
+        ),
+        (
+            "layout_length.toml",
+            K::InvalidValue,
+            Some(17),
+            Some("wind.layout_x_m"),
+        ),
+    ];
+    for (file, kind, line, field) in cases {
+        let p = bad_scenario(file);
+        let e = match Scenario::load(&p) {
+            Ok(_) => panic!("{file} was accepted"),
+            Err(e) => e,
+        };
+        assert_error(&e, *kind, &p, *line, *field);
+    }
+}
+
+#[test]
+fn data_problems_surface_when_inputs_are_built() {
+    let dir = root().join("tests/data/bad/scenarios");
+    let e = load_all(&bad_scenario("duration_not_covered.toml")).unwrap_err();
+    assert_error(
+        &e,
+        K::Coverage,
+        &dir.join("short_wind.csv"),
+        None,
+        Some("time_utc"),
+    );
+    assert!(e.message.contains("2024-06-24T19:01:59.500Z"), "{e}");
+    let e = load_all(&bad_scenario("wind_gap.toml")).unwrap_err();
+    assert_error(
+        &e,
+        K::Gap,
+        &dir.join("gappy_wind.csv"),
+        Some(62),
+        Some("time_utc"),
+    );
+    let e = load_all(&bad_scenario("missing_turbine_table.toml")).unwrap_err();
+    assert_eq!(e.kind, K::Io);
+    assert!(e.to_string().contains("nrel_7MW.csv"), "{e}");
+}
+
+#[test]
+fn shipped_scenarios_load_and_build() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(root().join("scenarios")).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            load_all(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            n += 1;
+        }
+    }
+    assert!(n >= 4);
+    // The built-in default works from anywhere.
+    let sc = Scenario::builtin_default().unwrap();
+    assert_eq!(sc.name, hwb::scenario::DEFAULT_SCENARIO);
+    hwb::build_inputs(&sc).unwrap();
+}

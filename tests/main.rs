@@ -1,0 +1,11 @@
+//! Integration tests: one binary, one module per area.
+
+mod it {
+    pub mod battery_reference;
+    pub mod cli;
+    pub mod common;
+    pub mod readers;
+    pub mod regression;
+    pub mod runs;
+    pub mod scenarios;
+}
