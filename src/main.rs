@@ -138,6 +138,9 @@ fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>> {
 
 fn print_timing(results: &[RunResult]) {
     for r in results {
+        for w in &r.outcome.warnings {
+            eprintln!("warning: {w}");
+        }
         println!(
             "{}: {} steps ({} decisions) in {:.3} s wall, {:.0}x real time",
             r.supervisor,

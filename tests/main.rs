@@ -4,6 +4,8 @@ mod it {
     pub mod battery_reference;
     pub mod cli;
     pub mod common;
+    pub mod fo;
+    pub mod qp_equivalence;
     pub mod readers;
     pub mod regression;
     pub mod runs;

@@ -355,13 +355,13 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(p) = e.period_s {
             require_multiple(&f("period_s"), p, t.dt_s)?;
         }
-        let kinds = [e.rule_based.is_some()];
+        let kinds = [e.rule_based.is_some(), e.fo.is_some()];
         let n = kinds.iter().filter(|k| **k).count();
         if n != 1 {
             return Err(Error::new(
                 ErrorKind::MissingKey,
                 format!(
-                    "supervisor `{}` needs exactly one kind table ([supervisor.rule_based]), found {n}",
+                    "supervisor `{}` needs exactly one kind table ([supervisor.rule_based] or [supervisor.fo]), found {n}",
                     e.name
                 ),
             )

@@ -486,6 +486,8 @@ pub struct SupervisorEntry {
     pub period_s: Option<f64>,
     /// The hycon baseline rules.
     pub rule_based: Option<crate::supervisor::rule::RuleParams>,
+    /// The seed paper's feedback optimization.
+    pub fo: Option<crate::supervisor::fo::FoParams>,
 }
 
 /// Output options.

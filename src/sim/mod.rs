@@ -99,8 +99,10 @@ pub trait Observer {
 }
 
 /// What the runner reports besides what observers collected.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunOutcome {
+    /// The supervisor's configuration warnings.
+    pub warnings: Vec<String>,
     /// Plant steps simulated.
     pub n_steps: usize,
     /// Supervisory decisions taken.
@@ -142,6 +144,7 @@ pub fn run(
     };
     sup.reset(&ctx, forecast)
         .map_err(|e| e.with_field(format!("supervisor `{}`", entry.name)))?;
+    let warnings = sup.warnings();
     for o in observers.iter_mut() {
         o.on_start(&info)?;
     }
@@ -200,6 +203,7 @@ pub fn run(
     }
     let wall_s = started.elapsed().as_secs_f64();
     Ok(RunOutcome {
+        warnings,
         n_steps: inputs.n,
         n_decisions,
         wall_s,

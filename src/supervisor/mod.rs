@@ -2,6 +2,7 @@
 //! [`Observation`] (measurements only) in, a [`Decision`] (set points in the paper's five-way
 //! split, a status and diagnostics) out.
 
+pub mod fo;
 pub mod rule;
 
 use crate::error::{Error, Result};
@@ -226,6 +227,11 @@ pub trait Supervisor {
     /// One supervisory period: measurements in, set points out. `Err` is for broken
     /// configuration or invariants; numerical trouble is a [`Status::Fallback`].
     fn step(&mut self, obs: &Observation, forecast: &dyn Forecast) -> Result<Decision>;
+    /// Warnings about the configuration found at reset (e.g. gains that make the discrete
+    /// iteration oscillate), shown to the user once per run.
+    fn warnings(&self) -> Vec<String> {
+        Vec::new()
+    }
     /// The supervisor's internal state as JSON (for `hwb decide` and debugging); default none.
     fn state_json(&self) -> Option<serde_json::Value> {
         None
@@ -243,6 +249,9 @@ pub trait Supervisor {
 pub fn build(entry: &SupervisorEntry, _scenario: &Scenario) -> Result<Box<dyn Supervisor>> {
     if let Some(p) = &entry.rule_based {
         return Ok(Box::new(rule::RuleBased::new(&entry.name, p.clone())));
+    }
+    if let Some(p) = &entry.fo {
+        return Ok(Box::new(fo::Fo::new(&entry.name, p.clone())));
     }
     Err(Error::internal(format!(
         "supervisor `{}` has no kind",

@@ -1,0 +1,89 @@
+//! Criterion benchmarks of one supervisory step and of the plant step.
+//!
+//! The FO step is measured in the closed loop's own conditions: the paper's charging scenario
+//! is simulated for 2 000 steps with the supervisor, recording the observations it saw; the
+//! benchmark then replays those observations in a loop against a supervisor warmed up on them.
+//! One iteration is one `Supervisor::step` (split, bounds, QP build, solve, Euler update).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hwb::sim::observe;
+use hwb::supervisor::{self, RunContext, Supervisor};
+use hwb::{Observation, PerfectForecast, Plant, Scenario, build_inputs};
+use std::hint::black_box;
+use std::path::Path;
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml")))
+        .unwrap()
+}
+
+/// Closed-loop observations of supervisor `sup` of scenario `sc`, and the run context.
+fn recorded(sc: &Scenario, sup: &str, n: usize) -> (Vec<Observation>, RunContext, hwb::Inputs) {
+    let inputs = build_inputs(sc).unwrap();
+    let mut plant = Plant::new(sc, &inputs).unwrap();
+    let entry = sc.supervisor(sup).unwrap();
+    let ctx = RunContext {
+        plant: plant.info().clone(),
+        t0_unix_s: inputs.t0_unix_s,
+        duration_s: inputs.n as f64 * inputs.dt_s,
+        dt_s: inputs.dt_s,
+        period_s: sc.period_steps(entry) as f64 * inputs.dt_s,
+    };
+    let f = PerfectForecast::new(&inputs);
+    let mut s = supervisor::build(entry, sc).unwrap();
+    s.reset(&ctx, &f).unwrap();
+    let mut obs = Vec::with_capacity(n);
+    for k in 0..n {
+        let o = observe(k, &inputs, plant.last());
+        let d = s.step(&o, &f).unwrap();
+        plant.step(k, &inputs, &d.set_points.components());
+        obs.push(o);
+    }
+    (obs, ctx, inputs)
+}
+
+fn bench_step(c: &mut Criterion, label: &str, scen: &str, sup: &str) {
+    let sc = scenario(scen);
+    let (obs, ctx, inputs) = recorded(&sc, sup, 2000);
+    let f = PerfectForecast::new(&inputs);
+    let mut s: Box<dyn Supervisor> = supervisor::build(sc.supervisor(sup).unwrap(), &sc).unwrap();
+    s.reset(&ctx, &f).unwrap();
+    for o in &obs {
+        s.step(o, &f).unwrap();
+    }
+    let mut i = 0;
+    c.bench_function(label, |b| {
+        b.iter(|| {
+            i = (i + 1) % obs.len();
+            black_box(s.step(black_box(&obs[i]), &f).unwrap())
+        })
+    });
+}
+
+fn supervisors(c: &mut Criterion) {
+    bench_step(c, "fo_step_dense", "paper_charging", "fo");
+    bench_step(c, "fo_step_dense_discharging", "paper_discharging", "fo");
+    bench_step(c, "fo_step_clarabel", "paper_discharging", "fo_clarabel");
+    bench_step(c, "rule_step", "paper_charging", "rule");
+}
+
+fn plant(c: &mut Criterion) {
+    let sc = scenario("paper_charging");
+    let inputs = build_inputs(&sc).unwrap();
+    let mut p = Plant::new(&sc, &inputs).unwrap();
+    let sp = hwb::ComponentSetPoints {
+        wind_kw: 12_000.0,
+        solar_kw: 40_000.0,
+        battery_kw: -2_000.0,
+    };
+    let mut k = 0;
+    c.bench_function("plant_step", |b| {
+        b.iter(|| {
+            k = (k + 1) % inputs.n;
+            black_box(p.step(k, &inputs, black_box(&sp)))
+        })
+    });
+}
+
+criterion_group!(benches, supervisors, plant);
+criterion_main!(benches);

@@ -1,0 +1,461 @@
+//! The seed paper's online feedback-optimization (FO) supervisor (§2.2, §3, §4; MODELS.md §1).
+//!
+//! Inputs `u = (P_wdl, P_sdl, P_bdl, P_wdb, P_sdb)`, updated by forward Euler at the supervisory
+//! step `dt`: `u(k+1) = u(k) + dt * eta * theta*`, where `theta*` projects the negative cost
+//! gradient `-grad_y l(y)` (with `grad_u h = I`, paper eq. 17) onto the control-barrier-function
+//! form of every constraint `g(u) <= 0`: `grad g . theta <= -beta g(u)`, the mode's equality in
+//! the same form, and optional rate limits `|theta_i| <= r_i` (so `|du_i/dt| <= eta r_i`).
+//!
+//! Constraint rows, in this order (the bits of the `active_constraints` diagnostic):
+//! - 0-4: `u_i >= 0`;
+//! - 5: `P_wdl + P_wdb <= min(P_max_w, Pbar_w(v))`;
+//! - 6: `P_sdl + P_sdb <= min(P_max_s, Pbar_s(I_T, T_air))`;
+//! - 7: battery, paper eqs. 27-29 from the measured SOC, in this module's sign convention
+//!   (energy leaves the battery when `P_bdl > 0`): discharging `P_bdl <= min((E - E_min)/dT,
+//!   P_max_discharge)`, charging `P_wdb + P_sdb <= min((E_max - E)/dT, P_max_charge)`, with
+//!   `E = SOC * C`, both bounds floored at 0. (The paper's lower bounds `max(c_l1, c_l2)` are
+//!   negative in this convention and implied by `u >= 0`; its `c_h3 = P_avail`, the power
+//!   available for charging, is implied by rows 5 and 6.)
+//! - 8-17: rate limits, `theta_i <= r_i` then `-theta_i <= r_i` for each configured `i`;
+//! - the equality: charging `P_bdl = 0`, discharging `P_wdb + P_sdb = 0`.
+//!
+//! Outputs: the plant measures totals, split in proportion to the set points
+//! (`P_wl = P_w P_wdl / (P_wdl + P_wdb)`, all to the load when both are 0). The battery-to-load
+//! output is the measured battery power plus the charge the split assigns to the battery,
+//! `P_bl = P_b + P_wb + P_sb`, so that the tracking error `P_wl + P_sl + P_bl - P_r` is exactly
+//! the measured plant error even when the battery does not absorb what it was sent.
+//!
+//! Fallback (status `Fallback`): when the QP is infeasible (rate limits can make it so) or
+//! fails numerically, the set points are held and clipped onto the current bounds (mode
+//! equality, non-negativity, then each coupled sum scaled down to its bound), and the run goes on.
+
+pub mod models;
+
+use super::{
+    BatteryMode, Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor,
+};
+use crate::error::{Error, Result, require_in, require_positive};
+use crate::forecast::Forecast;
+use crate::qp::{self, Backend, Qp, QpSolver, QpStatus};
+use models::{SolarModel, WindModel};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The battery mode FO runs in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoMode {
+    /// Cost `Qr/2 e^2 - Qb (P_wb + P_sb)`, equality `P_bdl = 0`.
+    Charging,
+    /// Cost `Qr/2 e^2 + Qb P_bl`, equality `P_wdb + P_sdb = 0`.
+    Discharging,
+}
+
+impl FoMode {
+    /// The battery mode it represents.
+    pub fn battery_mode(self) -> BatteryMode {
+        match self {
+            FoMode::Charging => BatteryMode::Charging,
+            FoMode::Discharging => BatteryMode::Discharging,
+        }
+    }
+
+    /// Inputs on the load path that are free in this mode (for the stability check).
+    pub fn load_inputs(self) -> usize {
+        match self {
+            FoMode::Charging => 2,
+            FoMode::Discharging => 3,
+        }
+    }
+}
+
+/// Parameters of the FO supervisor (scenario table `[supervisor.fo]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoParams {
+    /// Battery mode.
+    pub mode: FoMode,
+    /// Control gain `eta` (paper 0.95).
+    #[serde(default = "default_eta")]
+    pub eta: f64,
+    /// Constraint (CBF) gain `beta`, 1/s (paper 1.0).
+    #[serde(default = "default_beta")]
+    pub beta: f64,
+    /// Tracking weight `Qr`, 1/kW (paper: 45 charging, 10 discharging).
+    pub qr: f64,
+    /// Battery weight `Qb` (paper: 2 charging, 80 discharging).
+    pub qb: f64,
+    /// Euler step, s; default the supervisory period.
+    pub dt_s: Option<f64>,
+    /// Rate limits `|theta_i| <= r_i`, kW/s, in the paper's input order; 0 means none.
+    pub rate_limits_kw_per_s: Option<[f64; 5]>,
+    /// Initial set points, kW; default: measured wind and solar to the load, battery idle.
+    pub u0_kw: Option<[f64; 5]>,
+    /// QP back end.
+    #[serde(default)]
+    pub backend: Backend,
+    /// `dT` of the battery energy bounds, s; default the Euler step (as the paper).
+    pub energy_horizon_s: Option<f64>,
+    /// Ground albedo of the irradiance model.
+    #[serde(default = "default_albedo")]
+    pub albedo: f64,
+    /// Losses and inverter lumped into one factor of the solar model.
+    #[serde(default = "default_derate")]
+    pub solar_derate: f64,
+}
+
+fn default_eta() -> f64 {
+    0.95
+}
+fn default_beta() -> f64 {
+    1.0
+}
+fn default_albedo() -> f64 {
+    0.2
+}
+fn default_derate() -> f64 {
+    // PVWatts' defaults: 14.08 % system losses, 96 % inverter.
+    (1.0 - 0.1408) * 0.96
+}
+
+impl FoParams {
+    /// Checks ranges; field names are relative to the parameter table.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("eta", self.eta)?;
+        require_positive("beta", self.beta)?;
+        crate::error::require_non_negative("qr", self.qr)?;
+        crate::error::require_non_negative("qb", self.qb)?;
+        if let Some(d) = self.dt_s {
+            require_positive("dt_s", d)?;
+        }
+        if let Some(h) = self.energy_horizon_s {
+            require_positive("energy_horizon_s", h)?;
+        }
+        if let Some(r) = self.rate_limits_kw_per_s {
+            for v in r {
+                crate::error::require_non_negative("rate_limits_kw_per_s", v)?;
+            }
+        }
+        if let Some(u) = self.u0_kw {
+            for v in u {
+                crate::error::require_non_negative("u0_kw", v)?;
+            }
+        }
+        require_in("albedo", self.albedo, 0.0, 1.0)?;
+        require_in("solar_derate", self.solar_derate, 0.01, 1.0)?;
+        Ok(())
+    }
+}
+
+/// What the FO supervisor knows of its plant and run.
+#[derive(Debug, Clone)]
+struct Plant {
+    t0_unix_s: f64,
+    wind: Option<WindModel>,
+    solar: Option<SolarModel>,
+    wind_max_kw: f64,
+    solar_max_kw: f64,
+    battery: Option<BatteryLimits>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct BatteryLimits {
+    energy_kwh: f64,
+    e_min_kwh: f64,
+    e_max_kwh: f64,
+    charge_kw: f64,
+    discharge_kw: f64,
+}
+
+/// Current bounds of the static problem, kW.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Bounds {
+    wind_kw: f64,
+    solar_kw: f64,
+    battery_kw: f64,
+}
+
+/// The FO supervisor.
+pub struct Fo {
+    name: String,
+    p: FoParams,
+    u: [f64; 5],
+    started: bool,
+    dt_s: f64,
+    horizon_h: f64,
+    plant: Option<Plant>,
+    qp: Qp,
+    solver: Box<dyn QpSolver + Send>,
+    warnings: Vec<String>,
+}
+
+impl Fo {
+    /// A supervisor called `name`.
+    pub fn new(name: &str, p: FoParams) -> Self {
+        let solver = qp::solver(p.backend);
+        Fo {
+            name: name.to_string(),
+            u: p.u0_kw.unwrap_or([0.0; 5]),
+            started: false,
+            dt_s: 0.0,
+            horizon_h: 0.0,
+            plant: None,
+            qp: Qp::new([0.0; 5]),
+            solver,
+            warnings: Vec::new(),
+            p,
+        }
+    }
+
+    /// Current set points `u`, kW.
+    pub fn u(&self) -> [f64; 5] {
+        self.u
+    }
+
+    fn bounds(&mut self, obs: &Observation) -> Bounds {
+        let pl = self.plant.as_mut().expect("reset before step");
+        let wind_kw = match &pl.wind {
+            Some(w) => w.available_kw(obs.wind_speed_mps).min(pl.wind_max_kw),
+            None => 0.0,
+        };
+        let solar_kw = match pl.solar.as_mut() {
+            Some(s) => s
+                .available_kw(
+                    pl.t0_unix_s + obs.t_s,
+                    obs.dni_w_m2,
+                    obs.dhi_w_m2,
+                    obs.ghi_w_m2,
+                    obs.air_temp_c,
+                )
+                .min(pl.solar_max_kw),
+            None => 0.0,
+        };
+        let battery_kw = match pl.battery {
+            Some(b) => {
+                let e = obs.soc.clamp(0.0, 1.0) * b.energy_kwh;
+                let v = match self.p.mode {
+                    FoMode::Discharging => ((e - b.e_min_kwh) / self.horizon_h).min(b.discharge_kw),
+                    FoMode::Charging => ((b.e_max_kwh - e) / self.horizon_h).min(b.charge_kw),
+                };
+                v.max(0.0)
+            }
+            None => 0.0,
+        };
+        Bounds {
+            wind_kw,
+            solar_kw,
+            battery_kw,
+        }
+    }
+
+    /// Fills `self.qp` for the current `u`, measurements and bounds.
+    fn build_qp(&mut self, obs: &Observation, bnd: &Bounds) {
+        let u = self.u;
+        let beta = self.p.beta;
+        // Outputs split in proportion to the set points.
+        let split = |total: f64, to_load: f64, to_batt: f64| {
+            let s = to_load + to_batt;
+            if s > 0.0 {
+                (total * to_load / s, total * to_batt / s)
+            } else {
+                (total, 0.0)
+            }
+        };
+        let (p_wl, p_wb) = split(obs.wind_kw, u[0], u[3]);
+        let (p_sl, p_sb) = split(obs.solar_kw, u[1], u[4]);
+        let p_bl = obs.battery_kw + p_wb + p_sb;
+        let e = p_wl + p_sl + p_bl - obs.demand_kw;
+        let (qr, qb) = (self.p.qr, self.p.qb);
+        let grad = match self.p.mode {
+            FoMode::Charging => [qr * e, qr * e, qr * e, -qb, -qb],
+            FoMode::Discharging => [qr * e, qr * e, qr * e + qb, 0.0, 0.0],
+        };
+        self.qp.clear(grad.map(|g| -g));
+        for (i, &ui) in u.iter().enumerate() {
+            let mut a = [0.0; 5];
+            a[i] = -1.0;
+            self.qp.push_le(a, beta * ui);
+        }
+        self.qp.push_le(
+            [1.0, 0.0, 0.0, 1.0, 0.0],
+            -beta * (u[0] + u[3] - bnd.wind_kw),
+        );
+        self.qp.push_le(
+            [0.0, 1.0, 0.0, 0.0, 1.0],
+            -beta * (u[1] + u[4] - bnd.solar_kw),
+        );
+        match self.p.mode {
+            FoMode::Discharging => {
+                self.qp
+                    .push_le([0.0, 0.0, 1.0, 0.0, 0.0], -beta * (u[2] - bnd.battery_kw));
+                self.qp
+                    .push_eq([0.0, 0.0, 0.0, 1.0, 1.0], -beta * (u[3] + u[4]));
+            }
+            FoMode::Charging => {
+                self.qp.push_le(
+                    [0.0, 0.0, 0.0, 1.0, 1.0],
+                    -beta * (u[3] + u[4] - bnd.battery_kw),
+                );
+                self.qp.push_eq([0.0, 0.0, 1.0, 0.0, 0.0], -beta * u[2]);
+            }
+        }
+        if let Some(r) = self.p.rate_limits_kw_per_s {
+            for (i, &ri) in r.iter().enumerate() {
+                if ri > 0.0 {
+                    let mut a = [0.0; 5];
+                    a[i] = 1.0;
+                    self.qp.push_le(a, ri);
+                    a[i] = -1.0;
+                    self.qp.push_le(a, ri);
+                }
+            }
+        }
+    }
+
+    /// The documented fallback: hold `u`, clipped onto the current static bounds.
+    fn clip(&self, mut u: [f64; 5], b: &Bounds) -> [f64; 5] {
+        match self.p.mode {
+            FoMode::Charging => u[2] = 0.0,
+            FoMode::Discharging => {
+                u[3] = 0.0;
+                u[4] = 0.0;
+            }
+        }
+        for v in u.iter_mut() {
+            *v = if v.is_finite() { v.max(0.0) } else { 0.0 };
+        }
+        let scale_pair = |u: &mut [f64; 5], i: usize, j: usize, cap: f64| {
+            let s = u[i] + u[j];
+            if s > cap {
+                let f = if s > 0.0 { cap / s } else { 0.0 };
+                u[i] *= f;
+                u[j] *= f;
+            }
+        };
+        scale_pair(&mut u, 0, 3, b.wind_kw);
+        scale_pair(&mut u, 1, 4, b.solar_kw);
+        match self.p.mode {
+            FoMode::Discharging => u[2] = u[2].min(b.battery_kw),
+            FoMode::Charging => scale_pair(&mut u, 3, 4, b.battery_kw),
+        }
+        u
+    }
+}
+
+impl Supervisor for Fo {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
+        self.p.validate().map_err(|e| e.with_field("fo"))?;
+        self.dt_s = self.p.dt_s.unwrap_or(ctx.period_s);
+        self.horizon_h = self.p.energy_horizon_s.unwrap_or(self.dt_s) / 3600.0;
+        let info = &ctx.plant;
+        self.plant = Some(Plant {
+            t0_unix_s: ctx.t0_unix_s,
+            wind: info.wind.as_ref().map(WindModel::new),
+            solar: info
+                .solar
+                .as_ref()
+                .map(|s| SolarModel::new(s, self.p.solar_derate, self.p.albedo)),
+            wind_max_kw: info.wind_rating_kw(),
+            solar_max_kw: info.solar_rating_kw(),
+            battery: info.battery.as_ref().map(|b| BatteryLimits {
+                energy_kwh: b.energy_kwh,
+                e_min_kwh: b.soc_min * b.energy_kwh,
+                e_max_kwh: b.soc_max * b.energy_kwh,
+                charge_kw: b.charge_rate_kw,
+                discharge_kw: b.discharge_rate_kw,
+            }),
+        });
+        self.u = self.p.u0_kw.unwrap_or([0.0; 5]);
+        self.started = false;
+        self.solver = qp::solver(self.p.backend);
+        self.warnings.clear();
+        let n = self.p.mode.load_inputs();
+        let k = self.dt_s * self.p.eta * self.p.qr * n as f64;
+        if k >= 2.0 {
+            self.warnings.push(format!(
+                "supervisor `{}`: dt*eta*Qr*n_free = {} * {} * {} * {n} = {k:.3} >= 2: near the optimum the \
+                 tracking error evolves as e(k+1) = (1 - {k:.3}) e(k), so it oscillates with growing amplitude \
+                 until constraints stop it (lower Qr or dt, e.g. Qr < {:.3})",
+                self.name,
+                self.dt_s,
+                self.p.eta,
+                self.p.qr,
+                2.0 / (self.dt_s * self.p.eta * n as f64)
+            ));
+        }
+        let c = self.dt_s * self.p.eta * self.p.beta;
+        if c > 1.0 {
+            self.warnings.push(format!(
+                "supervisor `{}`: dt*eta*beta = {c:.3} > 1: the discrete CBF update can overshoot a bound \
+                 (lower beta or dt)",
+                self.name
+            ));
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, obs: &Observation, _forecast: &dyn Forecast) -> Result<Decision> {
+        if self.plant.is_none() {
+            return Err(Error::internal(format!(
+                "supervisor `{}` stepped before reset",
+                self.name
+            )));
+        }
+        if !self.started {
+            self.started = true;
+            if self.p.u0_kw.is_none() {
+                self.u = [obs.wind_kw.max(0.0), obs.solar_kw.max(0.0), 0.0, 0.0, 0.0];
+                if self.p.mode == FoMode::Discharging {
+                    self.u[2] = obs.battery_kw.max(0.0);
+                }
+            }
+        }
+        let bnd = self.bounds(obs);
+        self.build_qp(obs, &bnd);
+        let t = Instant::now();
+        let sol = self.solver.solve(&self.qp);
+        let solve_time_s = t.elapsed().as_secs_f64();
+        let status = if sol.status == QpStatus::Solved && sol.theta.iter().all(|v| v.is_finite()) {
+            let k = self.dt_s * self.p.eta;
+            for (ui, th) in self.u.iter_mut().zip(&sol.theta) {
+                // The CBF keeps u_i >= 0 exactly in exact arithmetic; clear rounding residue.
+                *ui = (*ui + k * th).max(0.0);
+            }
+            Status::Ok
+        } else {
+            self.u = self.clip(self.u, &bnd);
+            Status::Fallback
+        };
+        Ok(Decision {
+            set_points: SetPoints::from_array(self.u),
+            status,
+            diagnostics: Diagnostics {
+                mode: Some(self.p.mode.battery_mode()),
+                iterations: sol.iterations,
+                active_constraints: sol.active_ineq as u32,
+                backend: self.solver.name(),
+                solve_time_s,
+            },
+        })
+    }
+
+    fn warnings(&self) -> Vec<String> {
+        self.warnings.clone()
+    }
+
+    fn state_json(&self) -> Option<serde_json::Value> {
+        Some(serde_json::json!({ "u_kw": self.u, "started": self.started }))
+    }
+
+    fn load_state_json(&mut self, state: &serde_json::Value) -> Result<()> {
+        let u: [f64; 5] = serde_json::from_value(state["u_kw"].clone())
+            .map_err(|e| Error::invalid("state.u_kw", format!("not five numbers: {e}")))?;
+        self.u = u;
+        self.started = state["started"].as_bool().unwrap_or(true);
+        Ok(())
+    }
+}

@@ -1,0 +1,249 @@
+//! The controller's own available-power models: the paper's approximations (§3.1), deliberately
+//! simpler than the plant. They use only nameplate data and measurements.
+//!
+//! - Wind (paper eqs. 18-20): a least-squares cubic fitted to the published power curve between
+//!   cut-in and rated speed, evaluated at the *measured ambient* speed for every turbine (wakes
+//!   ignored), times the turbine count.
+//! - Solar (paper eqs. 22-23): `Pbar_s = I_T eta(T_air) A_pv` with the isotropic plane-of-array
+//!   irradiance `I_T` of [`crate::solar::isotropic_poa_w_m2`] on the array's own orientation,
+//!   `A_pv * eta_ref` from the DC rating (1 kW per kW_dc at 1000 W/m2), the temperature
+//!   coefficient applied at a NOCT cell temperature, and a fixed derate for losses and inverter.
+
+use crate::plant::{SolarInfo, WindInfo};
+use crate::scenario::ArrayType;
+use crate::solar::{self, Mount, Orientation, Site};
+
+/// Cubic fit of a turbine power curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CubicCurve {
+    /// Coefficients `c0 + c1 v + c2 v^2 + c3 v^3`, kW.
+    pub c: [f64; 4],
+    /// Lowest speed with power, m/s.
+    pub cut_in_mps: f64,
+    /// Speed where the table first reaches rated power, m/s.
+    pub rated_mps: f64,
+    /// Highest speed with power, m/s.
+    pub cut_out_mps: f64,
+    /// Rated power, kW.
+    pub rated_kw: f64,
+}
+
+impl CubicCurve {
+    /// Least-squares cubic through the table points from cut-in to rated speed.
+    #[allow(clippy::needless_range_loop)] // Gauss-Jordan reads best with indices
+    pub fn fit(speed_mps: &[f64], power_kw: &[f64]) -> Self {
+        let rated_kw = power_kw.iter().cloned().fold(0.0, f64::max);
+        let first = power_kw.iter().position(|&p| p > 0.0).unwrap_or(0);
+        let rated_i = power_kw
+            .iter()
+            .position(|&p| p >= rated_kw)
+            .unwrap_or(power_kw.len() - 1);
+        let last = power_kw
+            .iter()
+            .rposition(|&p| p > 0.0)
+            .unwrap_or(power_kw.len() - 1);
+        // Normal equations of the 4-parameter fit, solved by Gaussian elimination with
+        // partial pivoting (speeds are O(10), so the 4x4 system is well enough conditioned).
+        let mut m = [[0.0f64; 5]; 4];
+        for i in first..=rated_i {
+            let v = speed_mps[i];
+            let pw = [1.0, v, v * v, v * v * v];
+            for r in 0..4 {
+                for c in 0..4 {
+                    m[r][c] += pw[r] * pw[c];
+                }
+                m[r][4] += pw[r] * power_kw[i];
+            }
+        }
+        for col in 0..4 {
+            let piv = (col..4)
+                .max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))
+                .unwrap_or(col);
+            m.swap(col, piv);
+            let d = m[col][col];
+            if d.abs() < 1e-300 {
+                continue;
+            }
+            for r in 0..4 {
+                if r != col {
+                    let f = m[r][col] / d;
+                    for c in col..5 {
+                        m[r][c] -= f * m[col][c];
+                    }
+                }
+            }
+        }
+        let c = std::array::from_fn(|i| {
+            if m[i][i].abs() > 1e-300 {
+                m[i][4] / m[i][i]
+            } else {
+                0.0
+            }
+        });
+        CubicCurve {
+            c,
+            cut_in_mps: speed_mps[first],
+            rated_mps: speed_mps[rated_i],
+            cut_out_mps: speed_mps[last],
+            rated_kw,
+        }
+    }
+
+    /// The fitted available power of one turbine at `v`, kW.
+    pub fn power_kw(&self, v: f64) -> f64 {
+        if !(v >= self.cut_in_mps && v <= self.cut_out_mps) {
+            return 0.0;
+        }
+        if v >= self.rated_mps {
+            return self.rated_kw;
+        }
+        let c = &self.c;
+        (c[0] + v * (c[1] + v * (c[2] + v * c[3]))).clamp(0.0, self.rated_kw)
+    }
+}
+
+/// The wind model: `N_t * cubic(v_ambient)`, capped at the farm rating.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindModel {
+    /// The turbine curve fit.
+    pub curve: CubicCurve,
+    /// Turbines.
+    pub n_turbines: f64,
+    /// Farm rating, kW.
+    pub rating_kw: f64,
+}
+
+impl WindModel {
+    /// From the farm's nameplate data.
+    pub fn new(w: &WindInfo) -> Self {
+        WindModel {
+            curve: CubicCurve::fit(&w.curve_speed_mps, &w.curve_power_kw),
+            n_turbines: w.n_turbines as f64,
+            rating_kw: w.rating_kw,
+        }
+    }
+
+    /// Available farm power at measured ambient speed `v`, kW.
+    pub fn available_kw(&self, v: f64) -> f64 {
+        (self.n_turbines * self.curve.power_kw(v)).min(self.rating_kw)
+    }
+}
+
+/// The solar model of the paper.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolarModel {
+    site: Site,
+    mount: Mount,
+    capacity_dc_kw: f64,
+    capacity_ac_kw: f64,
+    gamma_per_c: f64,
+    derate: f64,
+    albedo: f64,
+    /// Time of the cached orientation, Unix s.
+    cached_at: f64,
+    orientation: Orientation,
+    sun_up: bool,
+}
+
+/// How often the controller recomputes the sun's position, s (it moves 0.004 deg in 1 s).
+pub const SUN_REFRESH_S: f64 = 1.0;
+
+/// The mount of an array described by its nameplate data (PVWatts conventions: rotation limit
+/// 45 deg for trackers).
+pub fn mount_of(s: &SolarInfo) -> Mount {
+    match s.array_type {
+        ArrayType::FixedOpenRack | ArrayType::FixedRoofMount => Mount::Fixed {
+            tilt_deg: s.tilt_deg,
+            azimuth_deg: s.azimuth_deg,
+        },
+        ArrayType::SingleAxis | ArrayType::SingleAxisBacktracking => Mount::SingleAxis {
+            axis_tilt_deg: s.tilt_deg,
+            axis_azimuth_deg: s.azimuth_deg,
+            max_rotation_deg: 45.0,
+            backtrack: s.array_type == ArrayType::SingleAxisBacktracking,
+            gcr: s.gcr,
+        },
+    }
+}
+
+impl SolarModel {
+    /// From the farm's nameplate data; `derate` lumps system losses and the inverter.
+    pub fn new(s: &SolarInfo, derate: f64, albedo: f64) -> Self {
+        SolarModel {
+            site: Site {
+                latitude_deg: s.latitude_deg,
+                longitude_deg: s.longitude_deg,
+                elevation_m: s.elevation_m,
+            },
+            mount: mount_of(s),
+            capacity_dc_kw: s.capacity_dc_kw,
+            capacity_ac_kw: s.capacity_ac_kw,
+            gamma_per_c: s.temp_coefficient_per_c,
+            derate,
+            albedo,
+            cached_at: f64::NEG_INFINITY,
+            orientation: Orientation::default(),
+            sun_up: false,
+        }
+    }
+
+    /// Available AC power at Unix time `unix_s` from measured irradiance and temperature, kW.
+    pub fn available_kw(
+        &mut self,
+        unix_s: f64,
+        dni: f64,
+        dhi: f64,
+        ghi: f64,
+        air_temp_c: f64,
+    ) -> f64 {
+        if (unix_s - self.cached_at).abs() >= SUN_REFRESH_S {
+            let p = solar::sun_position(unix_s, &self.site, air_temp_c);
+            self.sun_up = p.apparent_zenith_deg < 90.0;
+            self.orientation = solar::orient(&self.mount, p.apparent_zenith_deg, p.azimuth_deg);
+            self.cached_at = unix_s;
+        }
+        let beam_dni = if self.sun_up { dni } else { 0.0 };
+        let it = solar::isotropic_poa_w_m2(beam_dni, dhi, ghi, &self.orientation, self.albedo);
+        let t_cell = air_temp_c + it / 800.0 * (45.0 - 20.0);
+        let p = self.capacity_dc_kw * it / 1000.0
+            * self.derate
+            * (1.0 + self.gamma_per_c * (t_cell - 25.0));
+        p.clamp(0.0, self.capacity_ac_kw)
+    }
+
+    /// The orientation last computed.
+    pub fn orientation(&self) -> &Orientation {
+        &self.orientation
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cubic_fit_of_the_nrel_5mw_curve() {
+        let t = crate::plant::turbine::PowerTable::read(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/data/turbines/nrel_5MW.csv"
+        )))
+        .unwrap();
+        let c = CubicCurve::fit(&t.wind_speed_mps, &t.power_kw);
+        assert_eq!(
+            (c.cut_in_mps, c.rated_mps, c.cut_out_mps),
+            (3.0, 11.4, 25.0)
+        );
+        // Within 5 % of rating of the table everywhere (the fit is a model, not the table).
+        for v in [4.0, 6.0, 8.0, 10.0, 11.0, 12.0, 20.0] {
+            let err = (c.power_kw(v) - t.power_kw(v)).abs();
+            assert!(
+                err < 250.0,
+                "v {v}: fit {} table {}",
+                c.power_kw(v),
+                t.power_kw(v)
+            );
+        }
+        assert_eq!(c.power_kw(2.0), 0.0);
+        assert_eq!(c.power_kw(26.0), 0.0);
+    }
+}

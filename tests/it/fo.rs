@@ -1,0 +1,239 @@
+//! The feedback-optimization supervisor shows the paper's behaviour on the paper scenarios.
+
+use super::common::{root, scenario};
+use hwb::workbench::{self, RunResult, TraceSink};
+use hwb::{Row, Scenario, Status, build_inputs};
+
+fn run(name: &str, sup: &str) -> (Scenario, RunResult) {
+    let sc = Scenario::load(&scenario(name)).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let r = workbench::run_entry(
+        &sc,
+        &inputs,
+        sc.supervisor(sup).unwrap(),
+        &TraceSink::Memory,
+    )
+    .unwrap();
+    (sc, r)
+}
+
+fn rows(r: &RunResult) -> &[Row] {
+    &r.trace.as_ref().unwrap().rows
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    s / n.max(1) as f64
+}
+
+#[test]
+fn charging_tracks_charges_and_follows_the_sun() {
+    for sup in ["fo", "fo_tuned"] {
+        let (sc, r) = run("paper_charging", sup);
+        let rows = rows(&r);
+        let b = sc.spec.battery.as_ref().unwrap();
+        // Tracks the ~50 MW demand: after the first 30 s, within 2 % at (nearly) every step.
+        let after: Vec<&Row> = rows.iter().filter(|x| x.t_s > 30.0).collect();
+        let outside = after
+            .iter()
+            .filter(|x| x.error_kw().abs() > 0.02 * x.demand_kw)
+            .count();
+        assert!(
+            outside as f64 <= 0.005 * after.len() as f64,
+            "{sup}: {outside} steps outside 2 %"
+        );
+        assert!((45_000.0..56_000.0).contains(&r.metrics.mean_demand_kw));
+        // The battery only charges, and SOC rises.
+        assert!(
+            rows.iter().all(|x| x.plant.battery_kw <= 1e-6),
+            "{sup}: battery discharged"
+        );
+        assert!(
+            r.metrics.soc_final > b.soc_initial + 0.005,
+            "{sup}: SOC {}",
+            r.metrics.soc_final
+        );
+        // Solar carries most of the load while the irradiance is high.
+        let sunny: Vec<&Row> = rows.iter().filter(|x| x.dni_w_m2 > 600.0).collect();
+        assert!(sunny.len() > 10_000);
+        let solar = mean(sunny.iter().map(|x| x.decision.set_points.solar_to_load_kw));
+        let wind = mean(sunny.iter().map(|x| x.decision.set_points.wind_to_load_kw));
+        assert!(
+            solar > 2.0 * wind,
+            "{sup}: solar {solar} vs wind {wind} to load"
+        );
+        // Through the largest fall of solar availability (DNI ~600 -> ~80 W/m2 near 14:18 MST):
+        // the solar set point follows the availability down, wind takes over, tracking holds.
+        let step = (60.0 / sc.dt_s()) as usize;
+        let (drop, i0) = (0..rows.len() - step)
+            .map(|i| {
+                (
+                    rows[i].plant.solar_available_kw - rows[i + step].plant.solar_available_kw,
+                    i,
+                )
+            })
+            .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
+        assert!(
+            drop > 25_000.0,
+            "{sup}: the scenario has its sudden fall ({drop})"
+        );
+        let cap = sc.spec.solar.as_ref().unwrap().capacity_dc_kw;
+        let window = &rows[i0..(i0 + 2 * step).min(rows.len())];
+        for x in window {
+            let sp = x.decision.set_points.components();
+            assert!(
+                sp.solar_kw <= x.plant.solar_available_kw + 0.02 * cap,
+                "{sup} t {}: solar sp {} avail {}",
+                x.t_s,
+                sp.solar_kw,
+                x.plant.solar_available_kw
+            );
+            assert!(
+                x.error_kw().abs() <= 0.02 * x.demand_kw,
+                "{sup} t {}: error {}",
+                x.t_s,
+                x.error_kw()
+            );
+        }
+        let w0 = window[0].decision.set_points.components().wind_kw;
+        let w1 = window
+            .last()
+            .unwrap()
+            .decision
+            .set_points
+            .components()
+            .wind_kw;
+        assert!(w1 > w0 + 5_000.0, "{sup}: wind set point {w0} -> {w1}");
+    }
+}
+
+#[test]
+fn discharging_uses_wind_and_sun_before_the_battery() {
+    for sup in ["fo", "fo_tuned"] {
+        let (_, r) = run("paper_discharging", sup);
+        let rows = rows(&r);
+        assert!(
+            rows.iter().all(|x| x.plant.battery_kw >= -1e-6),
+            "{sup}: battery charged"
+        );
+        let max_b = rows.iter().map(|x| x.plant.battery_kw).fold(0.0, f64::max);
+        assert!(
+            max_b > 19_900.0,
+            "{sup}: battery reaches its 20 MW limit ({max_b})"
+        );
+        assert!((74_000.0..81_000.0).contains(&r.metrics.mean_demand_kw));
+        // While the battery gives all it can, wind and solar deliver (nearly) all they have.
+        let at_limit: Vec<&Row> = rows
+            .iter()
+            .filter(|x| x.plant.battery_kw > 19_900.0)
+            .collect();
+        assert!(at_limit.len() > 1000);
+        let used = mean(at_limit.iter().map(|x| x.plant.wind_kw + x.plant.solar_kw));
+        let avail = mean(
+            at_limit
+                .iter()
+                .map(|x| x.plant.wind_available_kw + x.plant.solar_available_kw),
+        );
+        assert!(used > 0.95 * avail, "{sup}: used {used} of {avail}");
+        // And when wind and sun have spare power the battery backs off.
+        let spare: Vec<&Row> = rows
+            .iter()
+            .filter(|x| {
+                x.plant.wind_available_kw + x.plant.solar_available_kw > x.demand_kw + 10_000.0
+            })
+            .collect();
+        assert!(!spare.is_empty());
+        assert!(
+            mean(spare.iter().map(|x| x.plant.battery_kw)) < 15_000.0,
+            "{sup}"
+        );
+    }
+}
+
+#[test]
+fn fo_beats_the_rules_and_stays_in_bounds() {
+    for name in ["paper_charging", "paper_discharging"] {
+        let sc = Scenario::load(&scenario(name)).unwrap();
+        let (_, results) = workbench::run_many(&sc, &[], None, false).unwrap();
+        let get = |n: &str| results.iter().find(|r| r.supervisor == n).unwrap();
+        let rule = get("rule").metrics.rmse_kw;
+        for fo in ["fo", "fo_tuned"] {
+            let m = &get(fo).metrics;
+            assert!(
+                m.rmse_kw < rule,
+                "{name}: {fo} RMSE {} vs rule {rule}",
+                m.rmse_kw
+            );
+            assert_eq!(
+                (m.setpoint_violations, m.soc_violations, m.fallbacks),
+                (0, 0, 0),
+                "{name} {fo}"
+            );
+        }
+        // Every set point of every step lies in [0, rating] (checked by the runner per decision).
+        for r in &results {
+            assert_eq!(r.metrics.setpoint_violations, 0, "{name} {}", r.supervisor);
+        }
+    }
+}
+
+#[test]
+fn back_ends_give_the_same_run() {
+    let (_, dense) = run("paper_discharging", "fo");
+    let (_, clar) = run("paper_discharging", "fo_clarabel");
+    let (a, b) = (rows(&dense), rows(&clar));
+    let mut worst = 0.0f64;
+    for (x, y) in a.iter().zip(b) {
+        let (u, v) = (
+            x.decision.set_points.to_array(),
+            y.decision.set_points.to_array(),
+        );
+        for i in 0..5 {
+            worst = worst.max((u[i] - v[i]).abs() / u[i].abs().max(1000.0));
+        }
+        assert_eq!(x.decision.diagnostics.backend, "dense");
+        assert_eq!(y.decision.diagnostics.backend, "clarabel");
+    }
+    assert!(worst < 1e-6, "set points differ by {worst} relative");
+    assert!((dense.metrics.rmse_kw - clar.metrics.rmse_kw).abs() < 1e-6 * dense.metrics.rmse_kw);
+}
+
+#[test]
+fn unstable_gains_are_warned_about_once() {
+    let (_, r) = run("paper_charging", "fo");
+    assert_eq!(r.outcome.warnings.len(), 1, "{:?}", r.outcome.warnings);
+    let w = &r.outcome.warnings[0];
+    assert!(w.contains("0.03 * 0.95 * 45 * 2 = 2.565"), "{w}");
+    let (_, t) = run("paper_charging", "fo_tuned");
+    assert!(t.outcome.warnings.is_empty(), "{:?}", t.outcome.warnings);
+}
+
+#[test]
+fn infeasible_steps_fall_back_and_the_run_goes_on() {
+    let p = root().join("tests/data/fo_fallback.toml");
+    let sc = Scenario::load(&p).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let r = workbench::run_entry(
+        &sc,
+        &inputs,
+        sc.supervisor("fo_rate_limited").unwrap(),
+        &TraceSink::Memory,
+    )
+    .unwrap();
+    let rows = &r.trace.as_ref().unwrap().rows;
+    assert_eq!(rows.len(), inputs.n, "the run completes");
+    assert!(
+        r.metrics.fallbacks >= 1,
+        "fallbacks {}",
+        r.metrics.fallbacks
+    );
+    assert_eq!(rows[0].decision.status, Status::Fallback);
+    assert_eq!(rows.last().unwrap().fallbacks_total, r.metrics.fallbacks);
+    // The fallback clipped u onto the bounds: never above the rating, and later steps are normal.
+    assert_eq!(r.metrics.setpoint_violations, 0);
+    assert!(
+        rows.iter()
+            .skip(10)
+            .any(|x| x.decided && x.decision.status == Status::Ok)
+    );
+}
