@@ -67,23 +67,5 @@ fn supervisors(c: &mut Criterion) {
     bench_step(c, "rule_step", "paper_charging", "rule");
 }
 
-fn plant(c: &mut Criterion) {
-    let sc = scenario("paper_charging");
-    let inputs = build_inputs(&sc).unwrap();
-    let mut p = Plant::new(&sc, &inputs).unwrap();
-    let sp = hwb::ComponentSetPoints {
-        wind_kw: 12_000.0,
-        solar_kw: 40_000.0,
-        battery_kw: -2_000.0,
-    };
-    let mut k = 0;
-    c.bench_function("plant_step", |b| {
-        b.iter(|| {
-            k = (k + 1) % inputs.n;
-            black_box(p.step(k, &inputs, black_box(&sp)))
-        })
-    });
-}
-
-criterion_group!(benches, supervisors, plant);
+criterion_group!(benches, supervisors);
 criterion_main!(benches);

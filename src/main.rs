@@ -79,6 +79,11 @@ enum Cmd {
         #[arg(long, default_value = "baselines")]
         baselines: PathBuf,
     },
+    /// Evaluate one plant component standalone from files (formats in the README).
+    Plant {
+        #[command(subcommand)]
+        component: PlantCmd,
+    },
     /// Re-run scenarios and compare against their baselines; non-zero exit on any change.
     Check {
         /// Scenario files or names (default: every scenario in scenarios/).
@@ -90,6 +95,50 @@ enum Cmd {
         #[arg(long, default_value = "baselines")]
         baselines: PathBuf,
     },
+}
+
+#[derive(Subcommand)]
+enum PlantCmd {
+    /// Wind farm over a table of (speed, direction): farm, no-wake and per-turbine power.
+    Wind {
+        /// Wind system TOML (turbine table, rotor, hub, layout CSV, optional [wake]).
+        system: PathBuf,
+        /// Cases CSV: wind_speed_mps, wind_direction_deg[, turbulence_intensity, wind_shear, air_density_kg_m3].
+        cases: PathBuf,
+        /// Output CSV (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The PVWatts-class chain over a weather file: AC, DC, POA, AOI per row.
+    Solar {
+        /// PVWatts-style system TOML.
+        system: PathBuf,
+        /// Weather CSV: time_utc, ghi_w_m2, dni_w_m2, dhi_w_m2, tdry_c, wspd_mps.
+        weather: PathBuf,
+        /// Output CSV (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The battery over a sequence of requests: power, reject, SOC.
+    Battery {
+        /// Battery TOML (the scenario's [battery] keys).
+        system: PathBuf,
+        /// Requests CSV: dt_s, power_setpoint_kw (+ discharge), local_generation_kw.
+        requests: PathBuf,
+        /// Output CSV (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn emit(text: &str, out: Option<&Path>) -> Result<()> {
+    match out {
+        Some(p) => Ok(files::write_atomic(p, text.as_bytes())?),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -278,6 +327,38 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     path.display()
                 );
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Plant { component } => {
+            use hwb::plant::standalone as sa;
+            let t = Instant::now();
+            let (text, out, n) = match component {
+                PlantCmd::Wind { system, cases, out } => {
+                    let r = sa::wind(&system, &cases)?;
+                    (sa::wind_csv(&r), out, r.len())
+                }
+                PlantCmd::Solar {
+                    system,
+                    weather,
+                    out,
+                } => {
+                    let r = sa::solar(&system, &weather)?;
+                    (sa::solar_csv(&r), out, r.len())
+                }
+                PlantCmd::Battery {
+                    system,
+                    requests,
+                    out,
+                } => {
+                    let r = sa::battery(&system, &requests)?;
+                    (sa::battery_csv(&r), out, r.len())
+                }
+            };
+            emit(&text, out.as_deref())?;
+            eprintln!(
+                "{n} rows evaluated in {:.3} ms",
+                t.elapsed().as_secs_f64() * 1e3
+            );
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Check {

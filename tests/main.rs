@@ -5,6 +5,7 @@ mod it {
     pub mod cli;
     pub mod common;
     pub mod fo;
+    pub mod plant_reference;
     pub mod qp_equivalence;
     pub mod readers;
     pub mod regression;

@@ -289,6 +289,11 @@ impl TimeSeries {
         })
     }
 
+    /// Whether the series has a column called `name`.
+    pub fn has(&self, name: &str) -> bool {
+        self.columns.iter().any(|(n, _)| n == name)
+    }
+
     /// The values of a column by name.
     pub fn get(&self, name: &str) -> Result<&[f64]> {
         self.columns

@@ -24,6 +24,8 @@ pub const COL_DNI: &str = "dni_w_m2";
 pub const COL_DHI: &str = "dhi_w_m2";
 /// Column name of dry-bulb air temperature, deg C.
 pub const COL_AIR_TEMP: &str = "air_temp_c";
+/// Column name of the wind speed at the PV array (for its cell temperature), m/s.
+pub const COL_ARRAY_WIND: &str = "array_wind_mps";
 /// Column name of a normalised regulation signal in [-1, 1].
 pub const COL_SIGNAL: &str = "signal";
 /// Column name of a power, kW.
@@ -141,6 +143,8 @@ pub struct WeatherColumns {
     pub dhi: String,
     /// Air temperature column.
     pub air_temp: String,
+    /// Wind speed column near the array, if the file has one (optional: absent is not an error).
+    pub wind: Option<String>,
 }
 
 impl WeatherColumns {
@@ -153,6 +157,8 @@ impl WeatherColumns {
             dni: "Direct Normal".into(),
             dhi: "Diffuse Horizontal".into(),
             air_temp: "Dry Bulb Temperature".into(),
+            // Hercules 2.2 passes this column to PVWatts as `wspd`.
+            wind: Some("Wind Speed at 19'".into()),
         }
     }
 
@@ -165,6 +171,7 @@ impl WeatherColumns {
             dni: "DNI".into(),
             dhi: "DHI".into(),
             air_temp: "Temperature".into(),
+            wind: Some("Wind Speed".into()),
         }
     }
 }
@@ -188,6 +195,12 @@ fn weather_series(
         (COL_DHI, find(&c.dhi)?, IRRADIANCE_RANGE),
         (COL_AIR_TEMP, find(&c.air_temp)?, AIR_TEMP_RANGE),
     ];
+    let mut cols: Vec<(&str, usize, Range)> = cols.to_vec();
+    if let Some(w) = &c.wind
+        && let Ok(i) = find(w)
+    {
+        cols.push((COL_ARRAY_WIND, i, WIND_SPEED_RANGE));
+    }
     let mut data: Vec<(String, Vec<f64>, Range)> = Vec::new();
     for (_, idx, r) in &cols {
         // The file's own column name is used while checking so errors name it.

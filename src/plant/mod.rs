@@ -2,8 +2,12 @@
 //! the plant step. Supervisors never see this module's state, only measurements.
 
 pub mod battery;
+pub mod exogenous;
+pub mod pvwatts;
 pub mod solar;
+pub mod standalone;
 pub mod turbine;
+pub mod wake;
 pub mod wind;
 
 use crate::error::Result;
@@ -163,10 +167,9 @@ pub struct Plant {
     pub solar: Option<SolarFarm>,
     /// Battery, if any.
     pub battery: Option<Battery>,
-    /// Available solar AC power at every step, kW (precomputed: the weather is known ahead).
-    solar_available_kw: Vec<f64>,
     info: PlantInfo,
     last: PlantStep,
+    density_factor: f64,
 }
 
 impl Plant {
@@ -175,14 +178,20 @@ impl Plant {
         let dt = sc.dt_s();
         let s = &sc.spec;
         let mut info = PlantInfo::default();
+        let mut density_factor = 1.0;
         let wind = match &s.wind {
             Some(w) => {
                 let table = PowerTable::read(&sc.resolve(&w.turbine_table))?;
-                let farm = WindFarm::new(
-                    w,
-                    table.clone(),
-                    dt,
+                density_factor = (w.wake.air_density_kg_m3 / 1.225).cbrt();
+                let wake = inputs
+                    .wake
+                    .as_ref()
+                    .ok_or_else(|| crate::error::Error::internal("inputs lack the wake series"))?;
+                let mut farm = WindFarm::new(w, table.clone(), dt, 0.0);
+                farm.start(
                     inputs.wind_speed_mps.first().copied().unwrap_or(0.0),
+                    wake.at(0),
+                    density_factor,
                 );
                 info.wind = Some(WindInfo {
                     n_turbines: w.n_turbines,
@@ -197,13 +206,9 @@ impl Plant {
             }
             None => None,
         };
-        let mut solar_available_kw = Vec::new();
         let solar = match &s.solar {
             Some(p) => {
                 let farm = SolarFarm::new(p);
-                solar_available_kw = (0..inputs.n)
-                    .map(|k| farm.available_kw(inputs.ghi_w_m2[k], inputs.air_temp_c[k]))
-                    .collect();
                 info.solar = Some(SolarInfo {
                     capacity_ac_kw: farm.capacity_ac_kw(),
                     capacity_dc_kw: p.capacity_dc_kw,
@@ -238,18 +243,22 @@ impl Plant {
             wind,
             solar,
             battery,
-            solar_available_kw,
             info,
             last: PlantStep::default(),
+            density_factor,
         };
-        plant.last = plant.initial_measurement();
+        plant.last = plant.initial_measurement(inputs);
         Ok(plant)
     }
 
     /// What the plant reports before its first step: generators uncurtailed, battery idle.
-    fn initial_measurement(&self) -> PlantStep {
+    fn initial_measurement(&self, inputs: &Inputs) -> PlantStep {
         let wind_kw = self.wind.as_ref().map_or(0.0, |w| w.power_kw());
-        let solar_kw = self.solar_available_kw.first().copied().unwrap_or(0.0);
+        let solar_kw = inputs
+            .pv
+            .as_ref()
+            .and_then(|p| p.available_kw.first().copied())
+            .unwrap_or(0.0);
         let soc = self.battery.as_ref().map_or(0.0, |b| b.soc());
         PlantStep {
             wind_available_kw: wind_kw,
@@ -276,24 +285,24 @@ impl Plant {
     /// Advances step `k` under set points `sp`.
     pub fn step(&mut self, k: usize, inputs: &Inputs, sp: &ComponentSetPoints) -> PlantStep {
         let dt = inputs.dt_s;
-        let (wind_available_kw, wind_kw) = match self.wind.as_mut() {
-            Some(w) => {
+        let (wind_available_kw, wind_kw) = match (self.wind.as_mut(), inputs.wake.as_ref()) {
+            (Some(w), Some(wake)) => {
                 let s = w.step(
                     inputs.wind_speed_mps[k],
-                    inputs.wind_dir_deg[k],
+                    wake.at(k),
+                    self.density_factor,
                     sp.wind_kw,
-                    dt,
                 );
                 (s.available_kw, s.power_kw)
             }
-            None => (0.0, 0.0),
+            _ => (0.0, 0.0),
         };
-        let (solar_available_kw, solar_kw) = match self.solar.as_mut() {
-            Some(s) => {
-                let r = s.step(self.solar_available_kw[k], sp.solar_kw);
+        let (solar_available_kw, solar_kw) = match (self.solar.as_mut(), inputs.pv.as_ref()) {
+            (Some(s), Some(pv)) => {
+                let r = s.step(pv.available_kw[k], sp.solar_kw);
                 (r.available_kw, r.power_kw)
             }
-            None => (0.0, 0.0),
+            _ => (0.0, 0.0),
         };
         let (battery_kw, battery_reject_kw, soc) = match self.battery.as_mut() {
             Some(b) => {

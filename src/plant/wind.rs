@@ -37,7 +37,8 @@ pub struct WindStep {
 }
 
 impl WindFarm {
-    /// A farm running uncurtailed at `initial_speed_mps` (as Hercules initialises its filter).
+    /// A farm running uncurtailed with its turbines at `initial_speed_mps` (rotor average), as
+    /// Hercules initialises its filter.
     pub fn new(spec: &WindSpec, table: PowerTable, dt_s: f64, initial_speed_mps: f64) -> Self {
         let n = spec.n_turbines;
         let rating_kw = spec.rating_kw.unwrap_or(n as f64 * table.rated_kw());
@@ -61,6 +62,18 @@ impl WindFarm {
             rating_kw,
             x_m,
             y_m,
+        }
+    }
+
+    /// Puts every turbine at its available power for free stream `ambient_speed_mps` and wake
+    /// `factors`, uncurtailed (the state before the first step).
+    pub fn start(&mut self, ambient_speed_mps: f64, factors: &[f64], density_factor: f64) {
+        for (i, f) in factors.iter().enumerate().take(self.n) {
+            let v = ambient_speed_mps * f;
+            self.local_speed_mps[i] = v;
+            let p = self.table.power_kw(v * density_factor);
+            self.available_kw[i] = p;
+            self.power_kw[i] = p;
         }
     }
 
@@ -94,24 +107,30 @@ impl WindFarm {
         self.power_kw.iter().sum()
     }
 
-    /// Sets each turbine's local speed from the ambient (free-stream) wind. Without a wake
-    /// model every turbine sees the free stream.
-    fn update_local_speeds(&mut self, ambient_speed_mps: f64, _ambient_dir_deg: f64) {
-        self.local_speed_mps.fill(ambient_speed_mps);
+    /// Per-turbine rotor-average speeds of the last step, m/s.
+    pub fn local_speed_mps(&self) -> &[f64] {
+        &self.local_speed_mps
     }
 
-    /// Advances one step with farm set point `setpoint_kw`.
+    /// Advances one step with farm set point `setpoint_kw`. Each turbine's rotor-average speed is
+    /// the free-stream speed times its factor from the latest wake evaluation (`factors`, one per
+    /// turbine; [`crate::plant::exogenous::WakeSeries`]); `density_factor` is the
+    /// `(rho / 1.225)^(1/3)` scaling of the speed in the power lookup.
     pub fn step(
         &mut self,
         ambient_speed_mps: f64,
-        ambient_dir_deg: f64,
+        factors: &[f64],
+        density_factor: f64,
         setpoint_kw: f64,
-        _dt_s: f64,
     ) -> WindStep {
-        self.update_local_speeds(ambient_speed_mps, ambient_dir_deg);
+        for (v, f) in self.local_speed_mps.iter_mut().zip(factors) {
+            *v = ambient_speed_mps * f;
+        }
         let mut total_avail = 0.0;
         for i in 0..self.n {
-            let a = self.table.power_kw(self.local_speed_mps[i]);
+            let a = self
+                .table
+                .power_kw(self.local_speed_mps[i] * density_factor);
             self.available_kw[i] = a;
             total_avail += a;
         }
@@ -160,6 +179,7 @@ mod tests {
             layout_y_m: vec![],
             rating_kw: None,
             distribution: Distribution::Proportional,
+            wake: Default::default(),
         };
         WindFarm::new(&spec, table, dt, 7.5)
     }
@@ -168,11 +188,11 @@ mod tests {
     fn increases_are_filtered_and_curtailment_is_immediate() {
         let mut f = farm(1.0);
         assert_eq!(f.power_kw(), 5000.0); // 2 x 2500 at 7.5 m/s
-        let s = f.step(12.0, 270.0, 1e9, 1.0);
+        let s = f.step(12.0, &[1.0, 1.0], 1.0, 1e9);
         let alpha = 1.0 - (-1.0f64 / 12.0).exp();
         assert!((s.power_kw - (5000.0 + alpha * 5000.0)).abs() < 1e-9);
         assert_eq!(s.available_kw, 10_000.0);
-        let s = f.step(12.0, 270.0, 3000.0, 1.0);
+        let s = f.step(12.0, &[1.0, 1.0], 1.0, 3000.0);
         assert!((s.power_kw - 3000.0).abs() < 1e-9);
     }
 }

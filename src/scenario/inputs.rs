@@ -30,8 +30,14 @@ pub struct Inputs {
     pub dhi_w_m2: Vec<f64>,
     /// Air temperature, deg C.
     pub air_temp_c: Vec<f64>,
+    /// Wind speed at the PV array (cell temperature), m/s.
+    pub array_wind_mps: Vec<f64>,
     /// Power demand, kW.
     pub demand_kw: Vec<f64>,
+    /// The solar farm's availability (weather-only; computed once).
+    pub pv: Option<crate::plant::exogenous::PvSeries>,
+    /// The wind farm's wake factors (weather-only; computed once).
+    pub wake: Option<crate::plant::exogenous::WakeSeries>,
 }
 
 impl Inputs {
@@ -105,11 +111,13 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
             dni_w_m2,
             dhi_w_m2,
             air_temp_c,
+            wind_speed_mps,
         }) => Some([
             vec![*ghi_w_m2; n],
             vec![*dni_w_m2; n],
             vec![*dhi_w_m2; n],
             vec![*air_temp_c; n],
+            vec![*wind_speed_mps; n],
         ]),
         Some(SolarInput::Srrl {
             path,
@@ -150,6 +158,7 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
             dni_column,
             dhi_column,
             air_temp_column,
+            wind_speed_column,
             utc_offset_override_h,
             anchor_utc,
         }) => {
@@ -160,6 +169,7 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
                 dni: dni_column.clone(),
                 dhi: dhi_column.clone(),
                 air_temp: air_temp_column.clone(),
+                wind: wind_speed_column.clone(),
             };
             let mut s = data::read_weather_csv(&sc.resolve(path), &cols, *utc_offset_override_h)?;
             anchor(
@@ -171,12 +181,19 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
             Some(weather_on_grid(&s, t0, t_last, dt, n, max_gap)?)
         }
     };
-    let [ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c] =
-        weather.unwrap_or_else(|| [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![20.0; n]]);
+    let [ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, array_wind_mps] = weather.unwrap_or_else(|| {
+        [
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![20.0; n],
+            vec![1.0; n],
+        ]
+    });
 
     let demand_kw = build_demand(sc, n, dt, t0, t_last, max_gap)?;
 
-    Ok(Inputs {
+    let mut inputs = Inputs {
         n,
         dt_s: dt,
         t0_unix_s: t0,
@@ -186,8 +203,13 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
         dni_w_m2,
         dhi_w_m2,
         air_temp_c,
+        array_wind_mps,
         demand_kw,
-    })
+        pv: None,
+        wake: None,
+    };
+    crate::plant::exogenous::compute(sc, &mut inputs)?;
+    Ok(inputs)
 }
 
 fn anchor(s: &mut TimeSeries, anchor_utc: Option<&str>, field: &str) -> Result<()> {
@@ -223,13 +245,20 @@ fn weather_on_grid(
     dt: f64,
     n: usize,
     max_gap: Option<f64>,
-) -> Result<[Vec<f64>; 4]> {
+) -> Result<[Vec<f64>; 5]> {
     s.check_window(t0, t_last, max_gap)?;
+    // Without a wind column the array sees 1 m/s (documented default of the cell temperature).
+    let wind = if s.has(data::COL_ARRAY_WIND) {
+        s.resample(data::COL_ARRAY_WIND, t0, dt, n)?
+    } else {
+        vec![1.0; n]
+    };
     Ok([
         s.resample(COL_GHI, t0, dt, n)?,
         s.resample(COL_DNI, t0, dt, n)?,
         s.resample(COL_DHI, t0, dt, n)?,
         s.resample(COL_AIR_TEMP, t0, dt, n)?,
+        wind,
     ])
 }
 

@@ -461,7 +461,14 @@ fn validate_solar_input(s: &ScenarioSpec) -> Result<()> {
             dni_w_m2,
             dhi_w_m2,
             air_temp_c,
+            wind_speed_mps,
         }) => {
+            require_in(
+                "inputs.solar.constant.wind_speed_mps",
+                *wind_speed_mps,
+                0.0,
+                70.0,
+            )?;
             let p = "inputs.solar.constant";
             require_in(&format!("{p}.ghi_w_m2"), *ghi_w_m2, 0.0, 1500.0)?;
             require_in(&format!("{p}.dni_w_m2"), *dni_w_m2, 0.0, 1500.0)?;

@@ -95,10 +95,145 @@ pub struct WindSpec {
     /// How the farm set point is shared among turbines.
     #[serde(default)]
     pub distribution: Distribution,
+    /// Wake model, ambient flow and evaluation cadence.
+    #[serde(default)]
+    pub wake: WakeSpec,
 }
 
 fn default_filter_tau() -> f64 {
     12.0
+}
+
+/// Which wake model the plant uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WakeModelKind {
+    /// Gaussian velocity deficit (FLORIS's default at zero yaw).
+    #[default]
+    Gauss,
+    /// No wakes: every turbine sees the free stream.
+    None,
+}
+
+/// When the wake field is re-evaluated (the per-turbine filter always runs every step).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WakeUpdate {
+    /// At every plant step, with the instantaneous wind.
+    EveryStep,
+    /// Every `window_s`, with the window's mean speed and circular-mean direction (Hercules).
+    Window,
+    /// Whenever the instantaneous speed or direction has moved by more than the thresholds.
+    #[default]
+    Threshold,
+}
+
+/// Wake model and ambient flow of the wind farm (`[wind.wake]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WakeSpec {
+    /// Model.
+    #[serde(default)]
+    pub model: WakeModelKind,
+    /// Evaluation cadence.
+    #[serde(default)]
+    pub update: WakeUpdate,
+    /// Window of `update = "window"`, s.
+    #[serde(default = "default_window")]
+    pub window_s: f64,
+    /// Speed change that triggers `update = "threshold"`, m/s.
+    #[serde(default = "default_speed_threshold")]
+    pub speed_threshold_mps: f64,
+    /// Direction change that triggers `update = "threshold"`, deg.
+    #[serde(default = "default_dir_threshold")]
+    pub direction_threshold_deg: f64,
+    /// Ambient turbulence intensity (fraction).
+    #[serde(default = "default_ti")]
+    pub turbulence_intensity: f64,
+    /// Power-law shear exponent (reference height = hub height).
+    #[serde(default = "default_shear")]
+    pub shear_exponent: f64,
+    /// Air density, kg/m3.
+    #[serde(default = "default_rho")]
+    pub air_density_kg_m3: f64,
+    /// Gaussian model constants (FLORIS defaults): near-wake `alpha`.
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// Near-wake `beta`.
+    #[serde(default = "default_beta")]
+    pub beta: f64,
+    /// Expansion slope `ka`.
+    #[serde(default = "default_ka")]
+    pub ka: f64,
+    /// Expansion offset `kb`.
+    #[serde(default = "default_kb")]
+    pub kb: f64,
+}
+
+fn default_window() -> f64 {
+    300.0
+}
+fn default_speed_threshold() -> f64 {
+    0.1
+}
+fn default_dir_threshold() -> f64 {
+    1.0
+}
+fn default_ti() -> f64 {
+    0.06
+}
+fn default_shear() -> f64 {
+    0.12
+}
+fn default_rho() -> f64 {
+    1.225
+}
+fn default_alpha() -> f64 {
+    0.58
+}
+fn default_beta() -> f64 {
+    0.077
+}
+fn default_ka() -> f64 {
+    0.38
+}
+fn default_kb() -> f64 {
+    0.004
+}
+
+impl Default for WakeSpec {
+    fn default() -> Self {
+        WakeSpec {
+            model: WakeModelKind::Gauss,
+            update: WakeUpdate::Threshold,
+            window_s: default_window(),
+            speed_threshold_mps: default_speed_threshold(),
+            direction_threshold_deg: default_dir_threshold(),
+            turbulence_intensity: default_ti(),
+            shear_exponent: default_shear(),
+            air_density_kg_m3: default_rho(),
+            alpha: default_alpha(),
+            beta: default_beta(),
+            ka: default_ka(),
+            kb: default_kb(),
+        }
+    }
+}
+
+impl WakeSpec {
+    /// The wake model's parameters.
+    pub fn params(&self) -> crate::plant::wake::WakeParams {
+        crate::plant::wake::WakeParams {
+            alpha: self.alpha,
+            beta: self.beta,
+            ka: self.ka,
+            kb: self.kb,
+            turbulence_intensity: self.turbulence_intensity,
+            shear_exponent: self.shear_exponent,
+            air_density_kg_m3: self.air_density_kg_m3,
+            ..Default::default()
+        }
+    }
 }
 
 /// PV array mounting (PVWatts `array_type` names).
@@ -120,8 +255,10 @@ pub enum ArrayType {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolarModelKind {
-    /// Horizontal irradiance times a temperature-corrected efficiency (no geometry).
+    /// The PVWatts v8 chain ([`crate::plant::pvwatts`]).
     #[default]
+    Pvwatts,
+    /// Horizontal irradiance times a temperature-corrected efficiency (no geometry).
     Simple,
 }
 
@@ -159,12 +296,35 @@ pub struct SolarSpec {
     /// Nominal inverter efficiency, %.
     #[serde(default = "default_inv_eff")]
     pub inverter_efficiency_pct: f64,
-    /// Power temperature coefficient, 1/deg C (standard module -0.0037).
+    /// Power temperature coefficient, 1/deg C, of the `simple` model and of the supervisors'
+    /// own models (PVWatts' module model has its own; standard module -0.0037).
     #[serde(default = "default_gamma")]
     pub temp_coefficient_per_c: f64,
     /// Model fidelity.
     #[serde(default)]
     pub model: SolarModelKind,
+    /// PVWatts module type.
+    #[serde(default)]
+    pub module_type: crate::plant::pvwatts::ModuleType,
+    /// Tracker rotation limit, deg.
+    #[serde(default = "default_rotlim")]
+    pub rotation_limit_deg: f64,
+    /// Ground albedo.
+    #[serde(default = "default_albedo_pv")]
+    pub albedo: f64,
+    /// Pressure of the refraction correction, mbar (PVWatts uses 1013.25 when the weather has none).
+    #[serde(default = "default_pressure")]
+    pub pressure_mbar: f64,
+}
+
+fn default_rotlim() -> f64 {
+    45.0
+}
+fn default_albedo_pv() -> f64 {
+    0.2
+}
+fn default_pressure() -> f64 {
+    1013.25
 }
 
 fn one() -> f64 {
@@ -334,6 +494,8 @@ pub enum SolarInput {
         /// Air temperature column name.
         #[serde(default = "temp_name")]
         air_temp_column: String,
+        /// Wind speed column (for the cell temperature); absent means 1 m/s.
+        wind_speed_column: Option<String>,
         /// Read the clock in this zone (h east of UTC) whatever the stamps say.
         utc_offset_override_h: Option<f64>,
         /// Shift the file so its first sample falls at this instant (ISO-8601).
@@ -349,6 +511,9 @@ pub enum SolarInput {
         dhi_w_m2: f64,
         /// Air temperature, deg C.
         air_temp_c: f64,
+        /// Wind speed at the array, m/s.
+        #[serde(default = "one")]
+        wind_speed_mps: f64,
     },
 }
 
@@ -491,10 +656,20 @@ pub struct SupervisorEntry {
 }
 
 /// Output options.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
-    /// Write per-turbine columns into the trace.
-    #[serde(default)]
+    /// Write per-turbine available power and output columns into the trace (default true).
+    #[serde(default = "yes")]
     pub per_turbine: bool,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec { per_turbine: true }
+    }
+}
+
+fn yes() -> bool {
+    true
 }

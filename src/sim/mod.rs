@@ -38,6 +38,10 @@ pub struct Row {
     pub dhi_w_m2: f64,
     /// Air temperature, deg C.
     pub air_temp_c: f64,
+    /// Plane-of-array irradiance of the PV chain, W/m2 (0 without solar).
+    pub poa_w_m2: f64,
+    /// Angle of incidence on the PV modules, deg (0 while the sun is down or without solar).
+    pub aoi_deg: f64,
     /// Plant outputs of the step.
     pub plant: PlantStep,
     /// Whether the supervisor decided at this step.
@@ -187,6 +191,8 @@ pub fn run(
             dni_w_m2: inputs.dni_w_m2[k],
             dhi_w_m2: inputs.dhi_w_m2[k],
             air_temp_c: inputs.air_temp_c[k],
+            poa_w_m2: inputs.pv.as_ref().map_or(0.0, |p| p.poa_w_m2[k]),
+            aoi_deg: inputs.pv.as_ref().map_or(0.0, |p| p.aoi_deg[k]),
             plant: out,
             decided,
             decision,

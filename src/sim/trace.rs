@@ -19,6 +19,8 @@ pub const TRACE_COLUMNS: &[&str] = &[
     "dni_w_m2",
     "dhi_w_m2",
     "air_temp_c",
+    "poa_w_m2",
+    "aoi_deg",
     "wind_available_kw",
     "wind_setpoint_kw",
     "wind_kw",
@@ -55,7 +57,7 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
     let d = &r.decision.diagnostics;
     write!(
         w,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
         r.t_s,
         r.demand_kw,
         p.plant_kw,
@@ -66,6 +68,8 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
         r.dni_w_m2,
         r.dhi_w_m2,
         r.air_temp_c,
+        r.poa_w_m2,
+        r.aoi_deg,
         p.wind_available_kw,
         c.wind_kw,
         p.wind_kw,

@@ -110,17 +110,12 @@ pub fn orient(mount: &Mount, zenith_deg: f64, azimuth_deg: f64) -> Orientation {
             // Marion & Dobos eq. 7: the rotation that puts the sun in the plane of the normal.
             let x = z.sin() * (az - ga).sin();
             let y = z.sin() * (az - ga).cos() * bt.sin() + z.cos() * bt.cos();
+            // Beyond +-90 deg (sun at or below the horizon of the axis plane) the limit below
+            // keeps the modules turned toward the sun's side, as PVWatts does.
             let mut r = x.atan2(y);
-            // atan2 picks the right quadrant but past +-90 deg it means "sun behind the axis
-            // plane": the tracker then lies flat facing the nearer horizon.
-            if r > PI / 2.0 {
-                r -= PI;
-            } else if r < -PI / 2.0 {
-                r += PI;
-            }
-            if backtrack && zenith_deg < 90.0 {
+            if backtrack {
                 // Lorenzo et al. (2011): shading starts when cos(R) < gcr.
-                let t = r.cos() / gcr;
+                let t = r.cos().abs() / gcr;
                 if t < 1.0 {
                     r -= r.signum() * t.clamp(-1.0, 1.0).acos();
                 }

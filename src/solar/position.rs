@@ -1,12 +1,13 @@
-//! Sun position from time and site.
+//! Sun position from time and site, to NREL-SPA-class accuracy.
 //!
-//! The algorithm is the low-precision solar ephemeris of the Astronomical Almanac / Meeus
-//! (*Astronomical Algorithms*, ch. 25: geometric mean longitude and anomaly, equation of centre,
-//! nutation in longitude and obliquity through the Moon's node), Greenwich mean sidereal time for
-//! the hour angle, and the atmospheric refraction correction of NREL's SPA (Reda & Andreas 2004,
-//! eq. 42). Against NREL SPA it agrees to about 0.01 deg in zenith and azimuth over 1950-2050
-//! (the tests check 0.02 deg against pvlib's SPA for the SRRL reference day), far inside what
-//! the PV chain needs (PVWatts' own AOI is validated to 0.5 deg).
+//! The ephemeris is SG2 (Blanc & Wald 2012, "The SG2 algorithm for a fast and accurate
+//! computation of the position of the Sun for multi-decadal time period", Solar Energy 86):
+//! heliocentric longitude, radius vector, nutation in longitude and true obliquity as short
+//! trigonometric fits of VSOP87/IAU series (published coefficients below), accurate to about
+//! 0.003 deg over 1980-2030. The rest follows NREL's SPA (Reda & Andreas 2004): aberration,
+//! apparent sidereal time, topocentric parallax and the refraction correction (its eq. 42, with
+//! pressure and temperature). The tests hold it to 0.01 deg against pvlib's NREL-SPA over the
+//! SRRL reference day (it agrees to about 0.003 deg).
 
 use std::f64::consts::PI;
 
@@ -21,10 +22,18 @@ pub struct SunPosition {
     pub apparent_zenith_deg: f64,
     /// Azimuth, deg clockwise from north.
     pub azimuth_deg: f64,
-    /// Declination, deg.
+    /// Topocentric declination, deg.
     pub declination_deg: f64,
     /// Earth-sun distance, AU.
     pub distance_au: f64,
+}
+
+impl SunPosition {
+    /// Whether the sun is above the horizon in the sense of sunrise and sunset (its upper limb
+    /// with standard refraction: true elevation above -0.8333 deg, SPA's `h0'`).
+    pub fn is_up(&self) -> bool {
+        90.0 - self.zenith_deg > -0.8333
+    }
 }
 
 /// Site of a solar computation.
@@ -34,7 +43,7 @@ pub struct Site {
     pub latitude_deg: f64,
     /// Longitude, deg east.
     pub longitude_deg: f64,
-    /// Elevation, m (sets the pressure of the refraction correction).
+    /// Elevation, m (parallax; and pressure when none is given).
     pub elevation_m: f64,
 }
 
@@ -43,52 +52,107 @@ pub fn pressure_mbar(elevation_m: f64) -> f64 {
     1013.25 * (1.0 - 2.255_77e-5 * elevation_m).max(0.0).powf(5.255_88)
 }
 
-/// The sun's position at Unix time `unix_s` seen from `site`, with refraction for air at
-/// `air_temp_c` and the site's standard pressure.
-pub fn sun_position(unix_s: f64, site: &Site, air_temp_c: f64) -> SunPosition {
-    let jd = unix_s / 86_400.0 + 2_440_587.5;
-    let d = jd - 2_451_545.0;
+/// TT - UT1, s, for a (fractional) year: the Espenak & Meeus polynomials of NASA's eclipse
+/// pages for 1961-2050, a constant 69 s outside.
+pub fn delta_t_s(year: f64) -> f64 {
+    if (1961.0..1986.0).contains(&year) {
+        let t = year - 1975.0;
+        45.45 + 1.067 * t - t * t / 260.0 - t * t * t / 718.0
+    } else if (1986.0..2005.0).contains(&year) {
+        let t = year - 2000.0;
+        63.86 + 0.3345 * t - 0.060374 * t * t
+            + 0.0017275 * t.powi(3)
+            + 0.000651814 * t.powi(4)
+            + 0.00002373599 * t.powi(5)
+    } else if (2005.0..=2050.0).contains(&year) {
+        let t = year - 2000.0;
+        62.92 + 0.32217 * t + 0.005589 * t * t
+    } else {
+        69.0
+    }
+}
+
+/// SG2 heliocentric-longitude terms: (frequency 1/day, amplitude rad, phase rad).
+const SG2_L: [(f64, f64, f64); 10] = [
+    (1.0 / 365.261278, 3.401508e-2, 1.600780),
+    (1.0 / 182.632412, 3.486440e-4, 1.662976),
+    (1.0 / 29.530634, 3.136227e-5, -1.195905),
+    (1.0 / 399.529850, 3.578979e-5, -1.042052),
+    (1.0 / 291.956812, 2.676185e-5, 2.012613),
+    (1.0 / 583.598201, 2.333925e-5, -2.867714),
+    (1.0 / 4652.629372, 1.221214e-5, 1.225038),
+    (1.0 / 1450.236684, 1.217941e-5, -0.828601),
+    (1.0 / 199.459709, 1.343914e-5, -3.108253),
+    (1.0 / 365.355291, 8.499475e-4, -2.353709),
+];
+
+/// The sun's position at Unix time `unix_s` seen from `site`, refraction computed for
+/// `pressure_mbar` and `air_temp_c`.
+pub fn sun_position_p(
+    unix_s: f64,
+    site: &Site,
+    pressure_mbar: f64,
+    air_temp_c: f64,
+) -> SunPosition {
+    let jd_ut = unix_s / 86_400.0 + 2_440_587.5;
+    let year = 1970.0 + unix_s / (365.2425 * 86_400.0);
+    let jd_tt = jd_ut + delta_t_s(year) / 86_400.0;
+    // SG2 time variables: days since 1980-01-01 00:00 (TT and UT).
+    let jt = jd_tt - 2_444_239.5;
+    let tau = 2.0 * PI;
+    let mut l = jt / 58.130101 + 1.742145;
+    for (f, rho, phi) in SG2_L {
+        l += rho * (tau * f * jt - phi).cos();
+    }
+    let r = 1.000140 + 0.016704 * (tau * jt / 365.254902 + 3.091159).cos();
+    let dpsi = 8.329092e-5 * (tau * jt / 6791.164405 + 2.052757).cos();
+    let eps =
+        -6.216374e-9 * jt + 4.091383e-1 + 4.456183e-5 * (tau * jt / 6791.164405 - 2.660352).cos();
+    // Aberration: -20.4898 arcsec / R.
+    let aberr = -20.4898 / 3600.0 * DEG / r;
+    let lambda = l + PI + dpsi + aberr;
+    let (sl, cl) = lambda.sin_cos();
+    let alpha = (sl * eps.cos()).atan2(cl);
+    let delta = (sl * eps.sin()).asin();
+    // Apparent sidereal time at Greenwich (IAU 1982 mean + equation of the equinoxes).
+    let d = jd_ut - 2_451_545.0;
     let t = d / 36_525.0;
-    let l0 = (280.466_46 + 36_000.769_83 * t + 0.000_303_2 * t * t).rem_euclid(360.0);
-    let m = 357.529_11 + 35_999.050_29 * t - 0.000_153_7 * t * t;
-    let e = 0.016_708_634 - 0.000_042_037 * t - 0.000_000_126_7 * t * t;
-    let mr = m * DEG;
-    let c = (1.914_602 - 0.004_817 * t - 0.000_014 * t * t) * mr.sin()
-        + (0.019_993 - 0.000_101 * t) * (2.0 * mr).sin()
-        + 0.000_289 * (3.0 * mr).sin();
-    let true_long = l0 + c;
-    let nu = mr + c * DEG;
-    let distance_au = 1.000_001_018 * (1.0 - e * e) / (1.0 + e * nu.cos());
-    let omega = (125.04 - 1_934.136 * t) * DEG;
-    let lambda = (true_long - 0.005_69 - 0.004_78 * omega.sin()) * DEG;
-    let eps0 =
-        23.0 + (26.0 + (21.448 - t * (46.815 + t * (0.000_59 - t * 0.001_813))) / 60.0) / 60.0;
-    let eps = (eps0 + 0.002_56 * omega.cos()) * DEG;
-    let decl = (eps.sin() * lambda.sin()).asin();
-    let ra = (eps.cos() * lambda.sin()).atan2(lambda.cos());
-    let gmst =
-        280.460_618_37 + 360.985_647_366_29 * d + 0.000_387_933 * t * t - t * t * t / 38_710_000.0;
-    let h = ((gmst + site.longitude_deg) * DEG - ra).rem_euclid(2.0 * PI);
+    let gmst = 280.460_618_37 + 360.985_647_366_29 * d + t * t * (0.000_387_933 - t / 38_710_000.0);
+    let nu = gmst * DEG + dpsi * eps.cos();
+    let h = nu + site.longitude_deg * DEG - alpha;
+    // Topocentric correction (SPA 3.12): parallax of 8.794 arcsec / R.
     let phi = site.latitude_deg * DEG;
-    let cos_z = (phi.sin() * decl.sin() + phi.cos() * decl.cos() * h.cos()).clamp(-1.0, 1.0);
-    // Topocentric parallax of the sun is at most 8.8 arcsec; it is applied to the elevation.
-    let elev0 = 90.0 - cos_z.acos() / DEG - 8.794 / 3600.0 * (cos_z.acos()).sin() / distance_au;
-    let az = (h.sin().atan2(h.cos() * phi.sin() - decl.tan() * phi.cos()) / DEG + 180.0)
-        .rem_euclid(360.0);
-    let p = pressure_mbar(site.elevation_m);
-    let refraction = if elev0 >= -(0.266_67 + 0.566_7) {
-        (p / 1010.0) * (283.0 / (273.0 + air_temp_c)) * 1.02
-            / (60.0 * ((elev0 + 10.3 / (elev0 + 5.11)) * DEG).tan())
+    let xi = 8.794 / 3600.0 * DEG / r;
+    let u = (0.996_647_19 * phi.tan()).atan();
+    let x = u.cos() + site.elevation_m / 6_378_140.0 * phi.cos();
+    let y = 0.996_647_19 * u.sin() + site.elevation_m / 6_378_140.0 * phi.sin();
+    let d_alpha = (-x * xi.sin() * h.sin()).atan2(delta.cos() - x * xi.sin() * h.cos());
+    let delta_p =
+        ((delta.sin() - y * xi.sin()) * d_alpha.cos()).atan2(delta.cos() - x * xi.sin() * h.cos());
+    let h_p = h - d_alpha;
+    let e0 = (phi.sin() * delta_p.sin() + phi.cos() * delta_p.cos() * h_p.cos()).asin() / DEG;
+    let refraction = if e0 >= -(0.266_67 + 0.566_7) {
+        (pressure_mbar / 1010.0) * (283.0 / (273.0 + air_temp_c)) * 1.02
+            / (60.0 * ((e0 + 10.3 / (e0 + 5.11)) * DEG).tan())
     } else {
         0.0
     };
+    let az_astro = h_p
+        .sin()
+        .atan2(h_p.cos() * phi.sin() - delta_p.tan() * phi.cos())
+        / DEG;
     SunPosition {
-        zenith_deg: 90.0 - elev0,
-        apparent_zenith_deg: 90.0 - (elev0 + refraction),
-        azimuth_deg: az,
-        declination_deg: decl / DEG,
-        distance_au,
+        zenith_deg: 90.0 - e0,
+        apparent_zenith_deg: 90.0 - (e0 + refraction),
+        azimuth_deg: (az_astro + 180.0).rem_euclid(360.0),
+        declination_deg: delta_p / DEG,
+        distance_au: r,
     }
+}
+
+/// [`sun_position_p`] with the standard-atmosphere pressure of the site's elevation.
+pub fn sun_position(unix_s: f64, site: &Site, air_temp_c: f64) -> SunPosition {
+    sun_position_p(unix_s, site, pressure_mbar(site.elevation_m), air_temp_c)
 }
 
 /// Extraterrestrial normal irradiance, W/m2 (solar constant 1361 W/m2 over the distance squared).
@@ -113,5 +177,21 @@ mod tests {
         assert!((s.zenith_deg - (39.7442 - 23.4)).abs() < 0.5, "{s:?}");
         assert!((s.azimuth_deg - 180.0).abs() < 5.0, "{s:?}");
         assert!(s.apparent_zenith_deg < s.zenith_deg);
+        assert!(s.is_up());
+    }
+
+    #[test]
+    fn spa_paper_example() {
+        // Reda & Andreas (2004), Table A5.1: 2003-10-17 12:30:30 at -7 h, 39.742476 N,
+        // -105.1786 E, 1830.14 m, 820 mbar, 11 C, dT 67 s: zenith 50.11162, azimuth 194.34024.
+        let site = Site {
+            latitude_deg: 39.742476,
+            longitude_deg: -105.1786,
+            elevation_m: 1830.14,
+        };
+        let unix = crate::time::unix_from_civil(2003, 10, 17, 12, 30, 30.0, -7.0 * 3600.0).unwrap();
+        let s = sun_position_p(unix, &site, 820.0, 11.0);
+        assert!((s.apparent_zenith_deg - 50.11162).abs() < 0.005, "{s:?}");
+        assert!((s.azimuth_deg - 194.34024).abs() < 0.005, "{s:?}");
     }
 }

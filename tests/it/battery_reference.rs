@@ -1,44 +1,22 @@
 //! The battery against Hercules 2.2 `BatterySimple`'s reference run (three cases, 153 rows),
-//! to 1e-6 relative in power, reject and SOC.
+//! to 1e-6 relative in power, reject and SOC, through `hwb plant battery`'s path.
 
-use super::common::root;
-use hwb::plant::battery::{Battery, BatteryParams};
+use super::common::{root, tmp_dir};
+use hwb::plant::standalone;
+use std::fmt::Write as _;
 
-fn params(case: &str) -> (BatteryParams, f64) {
-    let base = BatteryParams {
-        energy_kwh: 80_000.0,
-        charge_rate_kw: 20_000.0,
-        discharge_rate_kw: 20_000.0,
-        soc_min: 0.1,
-        soc_max: 0.9,
-        soc_initial: 0.5,
-        roundtrip_efficiency: 1.0,
-        ramp_up_kw_per_s: f64::INFINITY,
-        ramp_down_kw_per_s: f64::INFINITY,
-        self_discharge_tau_s: f64::INFINITY,
-        allow_grid_charging: false,
-    };
+/// The battery TOML of each reference case (the h_dicts of the reference JSON).
+fn system(case: &str) -> &'static str {
     match case {
-        "regression_simple" => (base, 0.5),
-        "regression_usage_calc" => (
-            BatteryParams {
-                energy_kwh: 8_000.0,
-                charge_rate_kw: 2_000.0,
-                discharge_rate_kw: 2_000.0,
-                soc_initial: 0.23,
-                roundtrip_efficiency: 0.9,
-                self_discharge_tau_s: 100.0,
-                ..base
-            },
-            1.0,
-        ),
-        "sine_rte0.9" => (
-            BatteryParams {
-                roundtrip_efficiency: 0.9,
-                ..base
-            },
-            600.0,
-        ),
+        "regression_simple" => {
+            "charge_rate_kw = 20000.0\ndischarge_rate_kw = 20000.0\nenergy_kwh = 80000.0\nsoc_initial = 0.5\nsoc_min = 0.1\nsoc_max = 0.9\n"
+        }
+        "regression_usage_calc" => {
+            "charge_rate_kw = 2000.0\ndischarge_rate_kw = 2000.0\nenergy_kwh = 8000.0\nsoc_initial = 0.23\nsoc_min = 0.1\nsoc_max = 0.9\nroundtrip_efficiency = 0.9\nself_discharge_tau_s = 100.0\n"
+        }
+        "sine_rte0.9" => {
+            "charge_rate_kw = 20000.0\ndischarge_rate_kw = 20000.0\nenergy_kwh = 80000.0\nsoc_initial = 0.5\nsoc_min = 0.1\nsoc_max = 0.9\nroundtrip_efficiency = 0.9\n"
+        }
         other => panic!("unknown case {other}"),
     }
 }
@@ -49,59 +27,56 @@ fn close(a: f64, b: f64, scale: f64) -> bool {
 
 #[test]
 fn reproduces_hercules_battery_simple() {
-    let path = root().join("tests/data/reference/hercules_battery_simple.csv");
-    let mut rdr = csv::Reader::from_path(&path).unwrap();
-    let mut current: Option<(String, Battery, f64)> = None;
-    let mut rows = 0;
+    let mut rdr =
+        csv::Reader::from_path(root().join("tests/data/reference/hercules_battery_simple.csv"))
+            .unwrap();
+    let mut cases: Vec<(String, Vec<csv::StringRecord>)> = Vec::new();
     for rec in rdr.records() {
         let r = rec.unwrap();
-        let case = r[0].to_string();
-        let num = |i: usize| r[i].parse::<f64>().unwrap();
-        if current.as_ref().is_none_or(|c| c.0 != case) {
-            let (p, dt) = params(&case);
-            current = Some((case.clone(), Battery::new(p), dt));
+        match cases.last_mut() {
+            Some((c, v)) if *c == r[0] => v.push(r),
+            _ => cases.push((r[0].to_string(), vec![r])),
         }
-        let (_, b, dt) = current.as_mut().unwrap();
-        assert_eq!(num(3), *dt);
-        // Hercules' component sign is + = charging; ours is + = discharging.
-        let setpoint_charge = num(4);
-        let local = num(5);
-        let soc_before = num(6);
-        assert!(
-            close(b.soc(), soc_before, 1.0),
-            "{case} step {}: soc before {} vs {}",
-            &r[1],
-            b.soc(),
-            soc_before
-        );
-        let s = b.step(-setpoint_charge, local, *dt);
-        let (p_ref, rej_ref, soc_ref) = (num(7), num(8), num(9));
-        // Powers compare on the scale of the request (1 kW floor), SOC absolutely.
-        let scale = setpoint_charge.abs().max(1.0);
-        assert!(
-            close(-s.power_kw, p_ref, scale),
-            "{case} step {}: power {} vs {p_ref}",
-            &r[1],
-            -s.power_kw
-        );
-        assert!(
-            close(-s.reject_kw, rej_ref, scale),
-            "{case} step {}: reject {} vs {rej_ref}",
-            &r[1],
-            -s.reject_kw
-        );
-        assert!(
-            close(s.soc, soc_ref, 1.0),
-            "{case} step {}: soc {} vs {soc_ref}",
-            &r[1],
-            s.soc
-        );
-        assert!(
-            close(b.stored_kwh(), num(10), 1.0),
-            "{case} step {}: energy",
-            &r[1]
-        );
-        rows += 1;
+    }
+    let mut rows = 0;
+    for (case, recs) in &cases {
+        let dir = tmp_dir(&format!("battery_{case}"));
+        std::fs::write(dir.join("battery.toml"), system(case)).unwrap();
+        // Hercules' component sign is + = charging; the workbench's is + = discharging.
+        let mut req = String::from("dt_s,power_setpoint_kw,local_generation_kw\n");
+        for r in recs {
+            let sp: f64 = r[4].parse().unwrap();
+            writeln!(req, "{},{},{}", &r[3], -sp, &r[5]).unwrap();
+        }
+        std::fs::write(dir.join("requests.csv"), req).unwrap();
+        let out =
+            standalone::battery(&dir.join("battery.toml"), &dir.join("requests.csv")).unwrap();
+        assert_eq!(out.len(), recs.len());
+        for (r, s) in recs.iter().zip(&out) {
+            let num = |i: usize| r[i].parse::<f64>().unwrap();
+            let (p_ref, rej_ref, soc_ref) = (num(7), num(8), num(9));
+            // Powers compare on the scale of the request (1 kW floor), SOC absolutely.
+            let scale = num(4).abs().max(1.0);
+            assert!(
+                close(-s.power_kw, p_ref, scale),
+                "{case} step {}: power {} vs {p_ref}",
+                &r[1],
+                -s.power_kw
+            );
+            assert!(
+                close(-s.reject_kw, rej_ref, scale),
+                "{case} step {}: reject {} vs {rej_ref}",
+                &r[1],
+                -s.reject_kw
+            );
+            assert!(
+                close(s.soc, soc_ref, 1.0),
+                "{case} step {}: soc {} vs {soc_ref}",
+                &r[1],
+                s.soc
+            );
+            rows += 1;
+        }
     }
     assert_eq!(rows, 153);
 }

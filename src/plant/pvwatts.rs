@@ -1,0 +1,625 @@
+//! A PVWatts-v8-class photovoltaic chain, parameterised as PVWatts is.
+//!
+//! Per weather record (instantaneous, as SSC treats minute-stamped data):
+//! 1. sun position ([`crate::solar::position`]); the sun is up when its true elevation exceeds
+//!    -0.8333 deg (SPA's sunrise criterion);
+//! 2. orientation: fixed, or a one-axis tracker at its true-tracking rotation (limit `rotlim`,
+//!    45 deg), backtracked on flat ground (array type 3) when `|cos R| < gcr`;
+//! 3. plane-of-array irradiance by the Perez (1990) model from DNI and DHI, with ground reflection
+//!    `albedo (DNI cos z + DHI) (1 - cos tilt)/2` (isotropic sky near the horizon, z > 87.5 deg);
+//!    the beam is zeroed when `DNI cos z` exceeds the extraterrestrial horizontal irradiance;
+//! 4. self-shading of regular rows (fixed open rack and trackers): the beam fraction shaded by the
+//!    next row (non-backtracking trackers; fixed racks by Appelbaum & Bany's geometry), the sky
+//!    diffuse blocked by neighbouring rows (view-factor integral, a function of tilt and gcr) and
+//!    the reduced ground-reflected view (Deline's `F1, F2, F3` over the array's rows);
+//! 5. transmission through the cover (De Soto 2006 with an anti-reflective coating; sky and ground
+//!    diffuse at Brandemuehl & Beckman's equivalent angles) and De Soto's air-mass modifier;
+//! 6. cell temperature by the NOCT model (NOCT 45 deg C, 49 roof mount; wind factor 0.51);
+//! 7. DC power of the CEC six-parameter single-diode model at its maximum power point for the
+//!    module of the chosen type, scaled to the DC rating, times `1 - losses`;
+//! 8. AC power by the Sandia inverter model with PVWatts' settings (`Pdco = Paco / eta_nom`,
+//!    `Pso = 0.4931 % Paco`, no voltage terms) and clipping at the AC rating.
+//!
+//! The equations are those of the cited papers as PVWatts v8 (NREL SSC `cmod_pvwattsv8`) combines
+//! them; the tests compare this chain with PySAM's output for the SRRL day.
+
+use crate::solar::geometry::{Mount, Orientation};
+use crate::solar::position::{Site, SunPosition, sun_position_p};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+const DEG: f64 = PI / 180.0;
+
+/// PVWatts module types.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModuleType {
+    /// Standard crystalline silicon (PVWatts 0).
+    #[default]
+    Standard,
+    /// Premium (PVWatts 1).
+    Premium,
+    /// Thin film (PVWatts 2).
+    ThinFilm,
+}
+
+/// Parameters of a CEC single-diode module (reference conditions 1000 W/m2, 25 deg C).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CecModule {
+    /// Area, m2.
+    pub area_m2: f64,
+    /// Maximum-power voltage, V.
+    pub vmp: f64,
+    /// Maximum-power current, A.
+    pub imp: f64,
+    /// Short-circuit current temperature coefficient, A/K.
+    pub alpha_isc: f64,
+    /// Modified ideality factor at reference, V.
+    pub a_ref: f64,
+    /// Light current at reference, A.
+    pub il_ref: f64,
+    /// Saturation current at reference, A.
+    pub io_ref: f64,
+    /// Series resistance, ohm.
+    pub rs: f64,
+    /// Shunt resistance at reference, ohm.
+    pub rsh_ref: f64,
+    /// Temperature-coefficient adjustment, %.
+    pub adj: f64,
+    /// Module efficiency used for the array geometry.
+    pub stc_eff: f64,
+}
+
+impl ModuleType {
+    /// PVWatts v8's representative module for the type (its CEC database parameters).
+    pub fn module(self) -> CecModule {
+        match self {
+            // Canadian Solar CS1H-320MS.
+            ModuleType::Standard => CecModule {
+                area_m2: 1.6864,
+                vmp: 35.8,
+                imp: 9.01,
+                alpha_isc: 0.004755,
+                a_ref: 1.65916,
+                il_ref: 9.51393,
+                io_ref: 4.37813e-11,
+                rs: 0.269953,
+                rsh_ref: 654.059,
+                adj: 5.79586,
+                stc_eff: 0.19,
+            },
+            // SunPower SPR-E20-327.
+            ModuleType::Premium => CecModule {
+                area_m2: 1.6297,
+                vmp: 54.7,
+                imp: 5.98,
+                alpha_isc: 0.0026,
+                a_ref: 2.45326,
+                il_ref: 6.4704,
+                io_ref: 2.01784e-11,
+                rs: 0.421231,
+                rsh_ref: 261.723,
+                adj: 9.56482,
+                stc_eff: 0.21,
+            },
+            // First Solar FS-6435A.
+            ModuleType::ThinFilm => CecModule {
+                area_m2: 2.4751,
+                vmp: 183.6,
+                imp: 2.37,
+                alpha_isc: 0.00102,
+                a_ref: 7.97293,
+                il_ref: 2.55475,
+                io_ref: 2.69243e-12,
+                rs: 4.60991,
+                rsh_ref: 2476.95,
+                adj: -2.49865,
+                stc_eff: 0.18,
+            },
+        }
+    }
+}
+
+/// A PVWatts system description.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PvSystem {
+    /// Site.
+    pub site: Site,
+    /// DC rating, kW.
+    pub capacity_dc_kw: f64,
+    /// DC/AC ratio.
+    pub dc_ac_ratio: f64,
+    /// Nominal inverter efficiency, %.
+    pub inverter_efficiency_pct: f64,
+    /// DC system losses, %.
+    pub losses_pct: f64,
+    /// Mounting.
+    pub mount: Mount,
+    /// Roof mount (NOCT 49 deg C, no self-shading).
+    pub roof_mount: bool,
+    /// Ground coverage ratio.
+    pub gcr: f64,
+    /// Module type.
+    pub module_type: ModuleType,
+    /// Ground albedo.
+    pub albedo: f64,
+    /// Pressure used for refraction, mbar (PVWatts uses 1013.25 when the weather has none).
+    pub pressure_mbar: f64,
+}
+
+/// One record's results.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PvRecord {
+    /// Sun above the horizon.
+    pub sun_up: bool,
+    /// Sun position.
+    pub sun: SunPosition,
+    /// Orientation and angle of incidence.
+    pub orientation: Orientation,
+    /// Plane-of-array irradiance (beam + sky + ground, after self-shading), W/m2.
+    pub poa_w_m2: f64,
+    /// Transmitted POA (after the cover), W/m2.
+    pub tpoa_w_m2: f64,
+    /// Cell temperature, deg C.
+    pub tcell_c: f64,
+    /// DC power after losses, kW.
+    pub dc_kw: f64,
+    /// AC power, kW.
+    pub ac_kw: f64,
+    /// Self-shading factor of the beam (1 = none).
+    pub ss_beam: f64,
+    /// Self-shading factor of sky diffuse.
+    pub ss_sky: f64,
+    /// Self-shading factor of ground diffuse.
+    pub ss_gnd: f64,
+}
+
+/// The chain with its precomputed constants.
+#[derive(Debug, Clone)]
+pub struct PvWatts {
+    sys: PvSystem,
+    module: CecModule,
+    nrows: f64,
+    /// Fixed racks: rows two modules high; trackers one.
+    row_height_modules: f64,
+    module_length_m: f64,
+    /// Sky-diffuse derate against surface tilt, 0.1 deg steps over 0..90.
+    sky_table: Vec<f64>,
+}
+
+/// Fresnel transmittance through a layer (incidence `theta1` in deg, indices, extinction `k l`).
+fn transmittance(theta1_deg: f64, n_cover: f64, n_in: f64, kl: f64) -> (f64, f64) {
+    let t1 = theta1_deg * DEG;
+    let t2 = (n_in / n_cover * t1.sin()).asin();
+    let tr = 1.0
+        - 0.5
+            * (((t2 - t1).sin() / (t2 + t1).sin()).powi(2)
+                + ((t2 - t1).tan() / (t2 + t1).tan()).powi(2));
+    (tr * (-kl / t2.cos()).exp(), t2 / DEG)
+}
+
+const N_GLASS: f64 = 1.526;
+const KL_GLASS: f64 = 4.0 * 0.002;
+const N_ARC: f64 = 1.3;
+const KL_ARC: f64 = 4.0 * 0.002 * 0.01;
+
+/// Irradiance reaching the cells through an anti-reflective glass cover (De Soto 2006), W/m2.
+pub fn through_cover(aoi_deg: f64, tilt_deg: f64, beam: f64, sky: f64, gnd: f64) -> f64 {
+    let theta = aoi_deg.clamp(1.0, 89.0);
+    let (tc_n, th_n) = transmittance(1.0, N_ARC, 1.0, KL_ARC);
+    let tau_norm = tc_n * transmittance(th_n, N_GLASS, 1.0, KL_GLASS).0;
+    let (tc_b, th_b) = transmittance(theta, N_ARC, 1.0, KL_ARC);
+    let tau_beam = tc_b * transmittance(th_b, N_GLASS, N_ARC, KL_GLASS).0;
+    let th_sky = 59.7 - 0.1388 * tilt_deg + 0.001497 * tilt_deg * tilt_deg;
+    let th_gnd = 90.0 - 0.5788 * tilt_deg + 0.002693 * tilt_deg * tilt_deg;
+    let tau_sky = transmittance(th_sky, N_GLASS, 1.0, KL_GLASS).0;
+    let tau_gnd = transmittance(th_gnd, N_GLASS, 1.0, KL_GLASS).0;
+    let k = |t: f64| (t / tau_norm).min(1.0);
+    (beam * k(tau_beam) + sky * k(tau_sky) + gnd * k(tau_gnd)).max(0.0)
+}
+
+/// De Soto's air-mass modifier (polycrystalline coefficients) with the elevation correction.
+pub fn air_mass_modifier(zenith_deg: f64, elevation_m: f64) -> f64 {
+    let z = zenith_deg.clamp(0.0, 86.0);
+    let am = 1.0 / ((z * DEG).cos() + 0.5057 * (96.080 - z).powf(-1.634))
+        * (-0.0001184 * elevation_m).exp();
+    let a = [0.918093, 0.086257, -0.024459, 0.002816, -0.000126];
+    let f = a[0] + am * (a[1] + am * (a[2] + am * (a[3] + am * a[4])));
+    f.max(0.0)
+}
+
+/// Perez (1990) sky model: (beam, sky diffuse, ground-reflected) on the plane, W/m2.
+pub fn perez(
+    dni: f64,
+    dhi: f64,
+    albedo: f64,
+    aoi_deg: f64,
+    tilt_deg: f64,
+    zenith_deg: f64,
+) -> (f64, f64, f64) {
+    const F11: [f64; 8] = [
+        -0.0083117, 0.1299457, 0.3296958, 0.5682053, 0.8730280, 1.1326077, 1.0601591, 0.6777470,
+    ];
+    const F12: [f64; 8] = [
+        0.5877285, 0.6825954, 0.4868735, 0.1874525, -0.3920403, -1.2367284, -1.5999137, -0.3272588,
+    ];
+    const F13: [f64; 8] = [
+        -0.0620636, -0.1513752, -0.2210958, -0.2951290, -0.3616149, -0.4118494, -0.3589221,
+        -0.2504286,
+    ];
+    const F21: [f64; 8] = [
+        -0.0596012, -0.0189325, 0.0554140, 0.1088631, 0.2255647, 0.2877813, 0.2642124, 0.1561313,
+    ];
+    const F22: [f64; 8] = [
+        0.0721249, 0.0659650, -0.0639588, -0.1519229, -0.4620442, -0.8230357, -1.1272340,
+        -1.3765031,
+    ];
+    const F23: [f64; 8] = [
+        -0.0220216, -0.0288748, -0.0260542, -0.0139754, 0.0012448, 0.0558651, 0.1310694, 0.2506212,
+    ];
+    const EPS_BINS: [f64; 7] = [1.065, 1.23, 1.5, 1.95, 2.8, 4.5, 6.2];
+    let dn = dni.max(0.0);
+    let df = dhi.max(0.0);
+    let cos_inc = (aoi_deg * DEG).cos();
+    let tilt = tilt_deg * DEG;
+    let zen = zenith_deg * DEG;
+    if !(0.0..=87.5).contains(&zenith_deg) {
+        // Near the horizon: isotropic sky, no ground reflection.
+        let beam = if cos_inc > 0.0 && zenith_deg < 90.0 {
+            dn * cos_inc
+        } else {
+            0.0
+        };
+        return (beam, df * (1.0 + tilt.cos()) / 2.0, 0.0);
+    }
+    let cz = zen.cos();
+    if df <= 0.0 {
+        return (if cos_inc > 0.0 { dn * cos_inc } else { 0.0 }, 0.0, 0.0);
+    }
+    let zh = cz.max(0.087_155_7);
+    let airmass = 1.0 / (cz + 0.15 * (93.9 - zenith_deg).powf(-1.253));
+    let delta = df * airmass / 1367.0;
+    let t = zenith_deg.powi(3);
+    let b2 = 0.000_005_534;
+    let eps = ((dn + df) / df + t * b2) / (1.0 + t * b2);
+    let i = EPS_BINS.iter().position(|&b| eps <= b).unwrap_or(7);
+    let f1 = (F11[i] + F12[i] * delta + F13[i] * zen).max(0.0);
+    let f2 = F21[i] + F22[i] * delta + F23[i] * zen;
+    let zc = cos_inc.max(0.0);
+    let sky = df * (1.0 - f1) * (1.0 + tilt.cos()) / 2.0 + df * f1 * zc / zh + df * f2 * tilt.sin();
+    let gnd = albedo * (dn * cz + df) * (1.0 - tilt.cos()) / 2.0;
+    (dn * zc, sky, gnd)
+}
+
+/// Share of the sky dome a row still sees at surface tilt `tilt_deg` between rows of ground
+/// coverage `gcr`, averaged over the row's height (isotropic sky).
+fn sky_view_derate(tilt_deg: f64, gcr: f64) -> f64 {
+    if tilt_deg == 0.0 {
+        return 1.0;
+    }
+    let n = 250;
+    let step = 1.0 / n as f64;
+    let tilt = tilt_deg * DEG;
+    let a_sky = PI + PI / (1.0 + tilt.tan().powi(2)).sqrt();
+    let mut sum = 0.0;
+    for k in 0..n {
+        let arg = 1.0 / tilt.tan() - 1.0 / (gcr * tilt.sin() * (1.0 - k as f64 * step));
+        let gamma = -PI / 2.0 + arg.atan();
+        let ttg = (tilt + gamma).tan();
+        let mut a = PI + PI / (1.0 + ttg * ttg).sqrt();
+        if a.is_nan() {
+            a = a_sky;
+        } else if tilt + gamma > PI / 2.0 {
+            a = 2.0 * PI - a;
+        }
+        sum += a / a_sky * step;
+    }
+    sum.min(1.0)
+}
+
+impl PvWatts {
+    /// The chain for `sys`, with its constant tables.
+    pub fn new(sys: PvSystem) -> Self {
+        let module = sys.module_type.module();
+        // PVWatts' assumed layout: 300 W modules of aspect ratio 1.7, a square field of rows.
+        let dc_w = sys.capacity_dc_kw * 1000.0;
+        let n_modules = (dc_w / 300.0).ceil().max(1.0);
+        let tracker = matches!(sys.mount, Mount::SingleAxis { .. });
+        let row_height_modules = if tracker { 1.0 } else { 2.0 };
+        let nrows = (n_modules / row_height_modules).sqrt().ceil();
+        let area = 300.0 / module.stc_eff / 1000.0;
+        let width = (area / 1.7).sqrt();
+        let sky_table = (0..=900)
+            .map(|i| sky_view_derate(i as f64 / 10.0, sys.gcr))
+            .collect();
+        PvWatts {
+            sys,
+            module,
+            nrows,
+            row_height_modules,
+            module_length_m: 1.7 * width,
+            sky_table,
+        }
+    }
+
+    /// The system.
+    pub fn system(&self) -> &PvSystem {
+        &self.sys
+    }
+
+    /// AC rating, kW.
+    pub fn capacity_ac_kw(&self) -> f64 {
+        self.sys.capacity_dc_kw / self.sys.dc_ac_ratio
+    }
+
+    fn sky_derate(&self, tilt_deg: f64) -> f64 {
+        let x = (tilt_deg.clamp(0.0, 90.0)) * 10.0;
+        let i = (x.floor() as usize).min(899);
+        let w = x - i as f64;
+        self.sky_table[i] * (1.0 - w) + self.sky_table[i + 1] * w
+    }
+
+    /// Orientation the PVWatts way: rotation limit and backtracking applied to the true-tracking angle.
+    fn orient(&self, zen_deg: f64, az_deg: f64) -> (Orientation, f64) {
+        let o = crate::solar::orient(&self.sys.mount, zen_deg, az_deg);
+        // The true-tracking (unlimited, un-backtracked) rotation, for the shade fraction.
+        let true_rot = match self.sys.mount {
+            Mount::SingleAxis {
+                axis_tilt_deg,
+                axis_azimuth_deg,
+                ..
+            } => {
+                let (z, a) = (zen_deg * DEG, az_deg * DEG);
+                let (bt, ga) = (axis_tilt_deg * DEG, axis_azimuth_deg * DEG);
+                let sx = z.sin() * a.sin();
+                let sy = z.sin() * a.cos();
+                let sz = z.cos();
+                let sxp = sx * ga.cos() - sy * ga.sin();
+                let szp = sx * ga.sin() * bt.sin() + sy * bt.sin() * ga.cos() + sz * bt.cos();
+                sxp.atan2(szp) / DEG
+            }
+            Mount::Fixed { .. } => 0.0,
+        };
+        (o, true_rot)
+    }
+
+    /// Evaluates one instantaneous weather record.
+    pub fn evaluate(
+        &self,
+        unix_s: f64,
+        ghi: f64,
+        dni: f64,
+        dhi: f64,
+        tdry_c: f64,
+        wspd_mps: f64,
+    ) -> PvRecord {
+        let _ = ghi; // PVWatts runs in DNI + DHI mode: GHI is not used.
+        let sys = &self.sys;
+        let sun = sun_position_p(unix_s, &sys.site, sys.pressure_mbar, tdry_c);
+        let mut rec = PvRecord {
+            sun,
+            tcell_c: tdry_c,
+            ss_beam: 1.0,
+            ss_sky: 1.0,
+            ss_gnd: 1.0,
+            ..Default::default()
+        };
+        if !sun.is_up() {
+            return rec;
+        }
+        rec.sun_up = true;
+        let zen = sun.apparent_zenith_deg.clamp(0.0, 180.0);
+        let (o, true_rot) = self.orient(zen, sun.azimuth_deg);
+        rec.orientation = o;
+        let tilt = o.surface_tilt_deg;
+        // Extraterrestrial horizontal irradiance (solar constant 1367, Duffie & Beckman 1.4.1a).
+        let doy = day_of_year(unix_s);
+        let gon = 1367.0 * (1.0 + 0.033 * (360.0 / 365.0 * doy * DEG).cos());
+        let hextra = if zen < 90.0 {
+            gon * (zen * DEG).cos()
+        } else {
+            0.0
+        };
+        if dni.max(0.0) * (zen * DEG).cos() > hextra {
+            return rec;
+        }
+        let (mut beam, mut sky, mut gnd) = perez(dni, dhi, sys.albedo, o.aoi_deg, tilt, zen);
+        if !sys.roof_mount {
+            let gcr = sys.gcr;
+            match sys.mount {
+                Mount::SingleAxis {
+                    backtrack: false, ..
+                } => {
+                    let r = o.rotation_deg * DEG;
+                    let tt = (true_rot * DEG).tan();
+                    let fs = ((gcr * r.cos() + gcr * r.sin() * tt - 1.0)
+                        / (gcr * (r.sin() * tt + r.cos())))
+                    .clamp(0.0, 1.0);
+                    rec.ss_beam = 1.0 - fs;
+                }
+                Mount::Fixed { azimuth_deg, .. } => {
+                    // Appelbaum & Bany: shadow height of the row in front, rows two modules high.
+                    let az_eff = sun.azimuth_deg - azimuth_deg;
+                    let a = self.module_length_m * self.row_height_modules;
+                    let row_space = a / gcr;
+                    let hs = if zen < 90.0 && tilt != 0.0 && az_eff.abs() < 90.0 {
+                        let py = a
+                            * ((tilt * DEG).cos()
+                                + (az_eff * DEG).cos() * (tilt * DEG).sin()
+                                    / ((90.0 - zen) * DEG).tan());
+                        if py == 0.0 {
+                            0.0
+                        } else {
+                            a * (1.0 - row_space / py)
+                        }
+                    } else {
+                        0.0
+                    };
+                    rec.ss_beam = 1.0 - hs.clamp(0.0, a) / a;
+                }
+                _ => {}
+            }
+            beam *= rec.ss_beam;
+            if sky + gnd >= 0.1 {
+                rec.ss_sky = self.sky_derate(tilt);
+                let alt = 90.0 - zen;
+                let gbh = dni * (zen * DEG).cos();
+                let (b, r) = (1.0, 1.0 / gcr);
+                let f1 = sys.albedo * ((tilt / 2.0) * DEG).sin().powi(2);
+                let y1 =
+                    (r - b * ((180.0 - alt - tilt) * DEG).sin() / (alt * DEG).sin()).max(0.00001);
+                let c = ((180.0 - tilt) * DEG).cos();
+                let f2 = 0.5
+                    * sys.albedo
+                    * (1.0 + y1 / b - (y1 * y1 / (b * b) - 2.0 * y1 / b * c + 1.0).sqrt());
+                let f3 = 0.5
+                    * sys.albedo
+                    * (1.0 + r / b - (r * r / (b * b) - 2.0 * r / b * c + 1.0).sqrt());
+                let gr1 = f1 * (gbh + dhi);
+                let nr = self.nrows;
+                let reduced = (f1 + (nr - 1.0) * f2) / nr * gbh + (f1 + (nr - 1.0) * f3) / nr * dhi;
+                if gr1 > 0.0 {
+                    rec.ss_gnd = reduced / gr1;
+                }
+            }
+            sky *= rec.ss_sky;
+            gnd *= rec.ss_gnd;
+        }
+        let poa = beam + sky + gnd;
+        rec.poa_w_m2 = poa;
+        if poa <= 0.0 {
+            return rec;
+        }
+        let cover = through_cover(o.aoi_deg, tilt, beam, sky, gnd);
+        if o.aoi_deg > 0.5 && o.aoi_deg < 89.5 {
+            rec.tpoa_w_m2 = cover.min(poa);
+        }
+        let geff = cover * air_mass_modifier(zen, sys.site.elevation_m);
+        // NOCT cell temperature.
+        let m = &self.module;
+        let eff_ref = m.imp * m.vmp / (1000.0 * m.area_m2);
+        let noct = if sys.roof_mount { 49.0 } else { 45.0 };
+        if geff > 0.0 {
+            let w = (wspd_mps * 0.51).max(0.001);
+            rec.tcell_c = tdry_c
+                + geff / 800.0 * (noct - 20.0) * (1.0 - eff_ref / 0.9) * 9.5 / (5.7 + 3.8 * w);
+        }
+        let p_module = if geff >= 1.0 {
+            cec_max_power(m, geff, rec.tcell_c)
+        } else {
+            0.0
+        };
+        let dc_w = p_module * sys.capacity_dc_kw * 1000.0 / (m.vmp * m.imp)
+            * (1.0 - sys.losses_pct / 100.0);
+        rec.dc_kw = dc_w / 1000.0;
+        let paco = self.capacity_ac_kw() * 1000.0;
+        let pdco = paco / (sys.inverter_efficiency_pct / 100.0);
+        let pso = 0.004931 * paco;
+        let ac = (paco / (pdco - pso) * (dc_w - pso)).min(paco).max(0.0);
+        rec.ac_kw = ac / 1000.0;
+        rec
+    }
+}
+
+fn day_of_year(unix_s: f64) -> f64 {
+    let days = (unix_s / 86_400.0).floor() as i64;
+    let (y, _, _) = crate::time::civil_from_days(days);
+    (days - crate::time::days_from_civil(y, 1, 1) + 1) as f64
+}
+
+/// Maximum power of a CEC module at effective irradiance `geff` (W/m2) and cell temperature
+/// `tcell_c`, W. De Soto's translation of the five parameters to operating conditions, then the
+/// maximum of `V I(V)` over `[0, Voc]` by golden-section search, `I(V)` by Newton's method.
+pub fn cec_max_power(m: &CecModule, geff: f64, tcell_c: f64) -> f64 {
+    const KB: f64 = 8.618e-5;
+    let t = tcell_c + 273.15;
+    let t_ref = 298.15;
+    let mu = m.alpha_isc * (1.0 - m.adj / 100.0);
+    let il = (geff / 1000.0 * (m.il_ref + mu * (t - t_ref))).max(0.0);
+    let eg = 1.12 * (1.0 - 0.0002677 * (t - t_ref));
+    let io = m.io_ref * (t / t_ref).powi(3) * (1.0 / KB * (1.12 / t_ref - eg / t)).exp();
+    let a = m.a_ref * t / t_ref;
+    let rsh = m.rsh_ref * 1000.0 / geff;
+    let rs = m.rs;
+    if il <= 0.0 {
+        return 0.0;
+    }
+    // Open-circuit voltage: il - io (e^{V/a} - 1) - V/rsh = 0.
+    let mut voc = a * (il / io + 1.0).ln();
+    for _ in 0..50 {
+        let e = (voc / a).exp();
+        let f = il - io * (e - 1.0) - voc / rsh;
+        let df = -io * e / a - 1.0 / rsh;
+        let step = f / df;
+        voc -= step;
+        if step.abs() < 1e-12 * voc.abs().max(1.0) {
+            break;
+        }
+    }
+    let current = |v: f64, guess: f64| -> f64 {
+        let mut i = guess;
+        for _ in 0..50 {
+            let e = ((v + i * rs) / a).exp();
+            let f = il - io * (e - 1.0) - (v + i * rs) / rsh - i;
+            let df = -io * e * rs / a - rs / rsh - 1.0;
+            let step = f / df;
+            i -= step;
+            if step.abs() < 1e-13 * il {
+                break;
+            }
+        }
+        i
+    };
+    let gr = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut lo, mut hi) = (0.0, voc);
+    let mut x1 = hi - gr * (hi - lo);
+    let mut x2 = lo + gr * (hi - lo);
+    let mut i1 = current(x1, il);
+    let mut i2 = current(x2, i1);
+    let (mut p1, mut p2) = (x1 * i1, x2 * i2);
+    for _ in 0..80 {
+        if hi - lo < 1e-10 * voc {
+            break;
+        }
+        if p1 < p2 {
+            lo = x1;
+            x1 = x2;
+            p1 = p2;
+            i1 = i2;
+            x2 = lo + gr * (hi - lo);
+            i2 = current(x2, i1);
+            p2 = x2 * i2;
+        } else {
+            hi = x2;
+            x2 = x1;
+            p2 = p1;
+            i2 = i1;
+            x1 = hi - gr * (hi - lo);
+            i1 = current(x1, i2);
+            p1 = x1 * i1;
+        }
+    }
+    p1.max(p2).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cec_module_makes_its_rating_at_stc() {
+        let m = ModuleType::Standard.module();
+        // At 1000 W/m2 and 25 C the model gives the data sheet's Vmp * Imp (322.6 W) closely.
+        let p = cec_max_power(&m, 1000.0, 25.0);
+        assert!((p - m.vmp * m.imp).abs() / (m.vmp * m.imp) < 0.002, "{p}");
+        // Hotter cells make less power.
+        assert!(cec_max_power(&m, 1000.0, 50.0) < p);
+    }
+
+    #[test]
+    fn cover_transmits_less_at_grazing_incidence() {
+        let normal = through_cover(0.0, 0.0, 1000.0, 0.0, 0.0);
+        assert!((normal - 1000.0).abs() < 1.0);
+        assert!(through_cover(75.0, 0.0, 1000.0, 0.0, 0.0) < 0.9 * normal);
+    }
+}
