@@ -2,10 +2,18 @@
 //!
 //! A forecast never exposes the plant's internal state (wakes, the PV chain, the true
 //! available power); planners turn forecast *weather* into available power with their own
-//! simplified models.
+//! simplified models. The one exception is [`OracleForecast`], clearly labelled: it hands the
+//! planner the plant's own available power under perfect weather, to bound what open-loop
+//! planning can achieve. It is never a default.
 
+use crate::data::CsvTable;
+use crate::error::{Error, ErrorKind, Result};
+use crate::rng::Rng;
 use crate::scenario::Inputs;
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::path::Path;
 
 /// Weather at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -32,6 +40,47 @@ pub trait Forecast {
     fn weather(&self, issued_s: f64, at_s: f64) -> Weather;
     /// The demand forecast issued at `issued_s` for time `at_s`, kW.
     fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64;
+    /// The plant's own available power (wind, solar) at `at_s`, kW — only the oracle knows it.
+    fn oracle_available_kw(&self, _at_s: f64) -> Option<(f64, f64)> {
+        None
+    }
+}
+
+/// Linear interpolation of a grid series at time `at_s`.
+fn sample(v: &[f64], dt: f64, at_s: f64) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let x = (at_s / dt).clamp(0.0, (n - 1) as f64);
+    let i = x.floor() as usize;
+    let j = (i + 1).min(n - 1);
+    v[i] + (v[j] - v[i]) * (x - i as f64)
+}
+
+fn truth_weather(x: &Inputs, at_s: f64) -> Weather {
+    let dt = x.dt_s;
+    let k = ((at_s / dt).round().max(0.0) as usize).min(x.n.saturating_sub(1));
+    Weather {
+        wind_speed_mps: sample(&x.wind_speed_mps, dt, at_s),
+        // Direction is taken at the nearest sample rather than interpolated across 360.
+        wind_dir_deg: x.wind_dir_deg.get(k).copied().unwrap_or(270.0),
+        ghi_w_m2: sample(&x.ghi_w_m2, dt, at_s),
+        dni_w_m2: sample(&x.dni_w_m2, dt, at_s),
+        dhi_w_m2: sample(&x.dhi_w_m2, dt, at_s),
+        air_temp_c: sample(&x.air_temp_c, dt, at_s),
+    }
+}
+
+/// How a forecast treats the demand.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DemandForecast {
+    /// The demand is known ahead (a schedule the plant has committed to).
+    #[default]
+    Perfect,
+    /// The demand at the issue time is held.
+    Persistence,
 }
 
 /// The true weather and demand (the resource, not the plant's response to it).
@@ -45,45 +94,421 @@ impl<'a> PerfectForecast<'a> {
     pub fn new(inputs: &'a Inputs) -> Self {
         PerfectForecast { inputs }
     }
-
-    fn index(&self, at_s: f64) -> (usize, usize, f64) {
-        let n = self.inputs.n;
-        let x = (at_s / self.inputs.dt_s).clamp(0.0, (n - 1) as f64);
-        let i = x.floor() as usize;
-        let j = (i + 1).min(n - 1);
-        (i, j, x - i as f64)
-    }
-}
-
-fn lerp(v: &[f64], i: usize, j: usize, w: f64) -> f64 {
-    v[i] + (v[j] - v[i]) * w
 }
 
 impl Forecast for PerfectForecast<'_> {
     fn name(&self) -> &str {
         "perfect"
     }
-
     fn weather(&self, _issued_s: f64, at_s: f64) -> Weather {
-        let (i, j, w) = self.index(at_s);
-        let x = self.inputs;
-        Weather {
-            wind_speed_mps: lerp(&x.wind_speed_mps, i, j, w),
-            // Direction is taken at the nearer sample rather than interpolated across 360.
-            wind_dir_deg: if w < 0.5 {
-                x.wind_dir_deg[i]
-            } else {
-                x.wind_dir_deg[j]
-            },
-            ghi_w_m2: lerp(&x.ghi_w_m2, i, j, w),
-            dni_w_m2: lerp(&x.dni_w_m2, i, j, w),
-            dhi_w_m2: lerp(&x.dhi_w_m2, i, j, w),
-            air_temp_c: lerp(&x.air_temp_c, i, j, w),
+        truth_weather(self.inputs, at_s)
+    }
+    fn demand_kw(&self, _issued_s: f64, at_s: f64) -> f64 {
+        sample(&self.inputs.demand_kw, self.inputs.dt_s, at_s)
+    }
+}
+
+/// Persistence: the weather measured at the issue time is held for every lead.
+#[derive(Debug, Clone, Copy)]
+pub struct PersistenceForecast<'a> {
+    inputs: &'a Inputs,
+    demand: DemandForecast,
+}
+
+impl<'a> PersistenceForecast<'a> {
+    /// Persistence of `inputs`' weather; the demand as `demand` says.
+    pub fn new(inputs: &'a Inputs, demand: DemandForecast) -> Self {
+        PersistenceForecast { inputs, demand }
+    }
+}
+
+fn demand_of(x: &Inputs, mode: DemandForecast, issued_s: f64, at_s: f64) -> f64 {
+    match mode {
+        DemandForecast::Perfect => sample(&x.demand_kw, x.dt_s, at_s),
+        DemandForecast::Persistence => sample(&x.demand_kw, x.dt_s, issued_s),
+    }
+}
+
+impl Forecast for PersistenceForecast<'_> {
+    fn name(&self) -> &str {
+        "persistence"
+    }
+    fn weather(&self, issued_s: f64, _at_s: f64) -> Weather {
+        truth_weather(self.inputs, issued_s)
+    }
+    fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64 {
+        demand_of(self.inputs, self.demand, issued_s, at_s)
+    }
+}
+
+/// Parameters of the noisy forecast's error process.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseParams {
+    /// Standard deviation of the log-error at one hour of lead (e.g. 0.15 for 15 %).
+    pub spread_1h: f64,
+    /// Correlation time of the error along the lead time, s.
+    #[serde(default = "default_corr")]
+    pub correlation_time_s: f64,
+    /// Mean log-error (a systematic over- or under-forecast).
+    #[serde(default)]
+    pub bias: f64,
+    /// Resolution of the error path, s.
+    #[serde(default = "default_res")]
+    pub resolution_s: f64,
+    /// Added to the scenario seed for this forecast's draws.
+    #[serde(default)]
+    pub seed_offset: u64,
+    /// How the demand is forecast.
+    #[serde(default)]
+    pub demand: DemandForecast,
+}
+
+fn default_corr() -> f64 {
+    3.0 * 3600.0
+}
+fn default_res() -> f64 {
+    60.0
+}
+
+/// Noisy: the true resource times `exp(bias + e(lead))`, with `e` an AR(1) process along the
+/// lead time that starts at 0 for zero lead, has correlation time `tau`, and is scaled so its
+/// standard deviation at one hour is `spread_1h`: `sd(L) = s_inf sqrt(1 - exp(-2 L / tau))`.
+/// Wind speed and irradiance (DNI, DHI, GHI together, so the sky stays consistent) get
+/// independent paths; temperature and direction are taken as true. Each issue time draws its
+/// own paths from a sub-stream of the seed named by the issue time, so results do not depend
+/// on the order in which a planner asks.
+pub struct NoisyForecast<'a> {
+    inputs: &'a Inputs,
+    p: NoiseParams,
+    seed: u64,
+    sigma_inf: f64,
+    cache: RefCell<Option<FactorPaths>>,
+}
+
+/// The AR(1) log-error paths along the lead grid of one issue time, extended on demand.
+struct FactorPaths {
+    key: i64,
+    wind: Rng,
+    sun: Rng,
+    w: Vec<f64>,
+    s: Vec<f64>,
+}
+
+impl<'a> NoisyForecast<'a> {
+    /// A noisy forecast of `inputs` with parameters `p` and master seed `seed`.
+    pub fn new(inputs: &'a Inputs, p: NoiseParams, seed: u64) -> Self {
+        let frac = 1.0 - (-2.0 * 3600.0 / p.correlation_time_s).exp();
+        NoisyForecast {
+            inputs,
+            sigma_inf: p.spread_1h / frac.sqrt(),
+            p,
+            seed: seed.wrapping_add(p.seed_offset),
+            cache: RefCell::new(None),
         }
     }
 
+    /// The multiplicative errors (wind, irradiance) of the forecast issued at `issued_s` for `at_s`.
+    pub fn factors(&self, issued_s: f64, at_s: f64) -> (f64, f64) {
+        let lead = (at_s - issued_s).max(0.0);
+        let x = lead / self.p.resolution_s;
+        let i = x.floor() as usize;
+        let key = (issued_s * 1000.0).round() as i64;
+        let mut slot = self.cache.borrow_mut();
+        if slot.as_ref().is_none_or(|c| c.key != key) {
+            // Each issue time has its own substreams, so values do not depend on the order in
+            // which issue times are asked for; one slot suffices because planners ask for one
+            // issue time at a time (memory stays bounded on year-long runs).
+            *slot = Some(FactorPaths {
+                key,
+                wind: Rng::substream(self.seed, &format!("forecast.noisy.wind.{key}")),
+                sun: Rng::substream(self.seed, &format!("forecast.noisy.sun.{key}")),
+                w: vec![0.0],
+                s: vec![0.0],
+            });
+        }
+        let c = slot.as_mut().expect("just filled");
+        let phi = (-self.p.resolution_s / self.p.correlation_time_s).exp();
+        let innov = self.sigma_inf * (1.0 - phi * phi).sqrt();
+        while c.w.len() < i + 2 {
+            let (xw, xs) = (c.w[c.w.len() - 1], c.s[c.s.len() - 1]);
+            c.w.push(phi * xw + innov * c.wind.normal());
+            c.s.push(phi * xs + innov * c.sun.normal());
+        }
+        let f = x - i as f64;
+        let at = |v: &[f64]| v[i] + (v[i + 1] - v[i]) * f;
+        (
+            (self.p.bias + at(&c.w)).exp(),
+            (self.p.bias + at(&c.s)).exp(),
+        )
+    }
+}
+
+impl Forecast for NoisyForecast<'_> {
+    fn name(&self) -> &str {
+        "noisy"
+    }
+    fn weather(&self, issued_s: f64, at_s: f64) -> Weather {
+        let mut w = truth_weather(self.inputs, at_s);
+        let (fw, fs) = self.factors(issued_s, at_s);
+        w.wind_speed_mps *= fw;
+        w.ghi_w_m2 = (w.ghi_w_m2 * fs).min(1500.0);
+        w.dni_w_m2 = (w.dni_w_m2 * fs).min(1500.0);
+        w.dhi_w_m2 = (w.dhi_w_m2 * fs).min(1500.0);
+        w
+    }
+    fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64 {
+        demand_of(self.inputs, self.p.demand, issued_s, at_s)
+    }
+}
+
+/// Forecast values from a CSV (a day-ahead forecast issued once): `time_utc` and any of
+/// `wind_speed_mps, wind_dir_deg, ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, demand_kw`;
+/// missing columns fall back to the truth.
+pub struct FileForecast<'a> {
+    inputs: &'a Inputs,
+    t_s: Vec<f64>,
+    cols: HashMap<&'static str, Vec<f64>>,
+}
+
+const FILE_COLUMNS: [&str; 7] = [
+    "wind_speed_mps",
+    "wind_dir_deg",
+    "ghi_w_m2",
+    "dni_w_m2",
+    "dhi_w_m2",
+    "air_temp_c",
+    "demand_kw",
+];
+
+impl<'a> FileForecast<'a> {
+    /// Reads `path`; times must cover the run.
+    pub fn read(inputs: &'a Inputs, path: &Path) -> Result<Self> {
+        let t = CsvTable::read(path, 0)?;
+        let times =
+            crate::data::parse_times(&t, t.column("time_utc")?, crate::data::TimeFormat::ISO_UTC)?;
+        let t_s: Vec<f64> = times.iter().map(|u| u - inputs.t0_unix_s).collect();
+        let lines = t.lines();
+        for i in 1..t_s.len() {
+            if t_s[i] <= t_s[i - 1] {
+                return Err(Error::new(
+                    ErrorKind::TimeNotIncreasing,
+                    "forecast times must increase",
+                )
+                .in_file(path)
+                .at_line(lines[i])
+                .with_field("time_utc"));
+            }
+        }
+        let end = inputs.n as f64 * inputs.dt_s;
+        if t_s.first().copied().unwrap_or(f64::INFINITY) > 0.0
+            || t_s.last().copied().unwrap_or(0.0) < end - inputs.dt_s
+        {
+            return Err(
+                Error::new(ErrorKind::Coverage, "the forecast does not cover the run")
+                    .in_file(path)
+                    .with_field("time_utc"),
+            );
+        }
+        let mut cols = HashMap::new();
+        for name in FILE_COLUMNS {
+            if let Ok(c) = t.column(name) {
+                cols.insert(name, t.numbers(c)?);
+            }
+        }
+        if cols.is_empty() {
+            return Err(Error::new(
+                ErrorKind::MissingColumn,
+                format!(
+                    "no forecast columns (expected any of {})",
+                    FILE_COLUMNS.join(", ")
+                ),
+            )
+            .in_file(path)
+            .at_line(1));
+        }
+        Ok(FileForecast { inputs, t_s, cols })
+    }
+
+    fn get(&self, name: &str, at_s: f64) -> Option<f64> {
+        let v = self.cols.get(name)?;
+        Some(crate::interp::interp_table(
+            &self.t_s,
+            v,
+            at_s,
+            v[0],
+            v[v.len() - 1],
+        ))
+    }
+}
+
+impl Forecast for FileForecast<'_> {
+    fn name(&self) -> &str {
+        "file"
+    }
+    fn weather(&self, _issued_s: f64, at_s: f64) -> Weather {
+        let t = truth_weather(self.inputs, at_s);
+        Weather {
+            wind_speed_mps: self.get("wind_speed_mps", at_s).unwrap_or(t.wind_speed_mps),
+            wind_dir_deg: self.get("wind_dir_deg", at_s).unwrap_or(t.wind_dir_deg),
+            ghi_w_m2: self.get("ghi_w_m2", at_s).unwrap_or(t.ghi_w_m2),
+            dni_w_m2: self.get("dni_w_m2", at_s).unwrap_or(t.dni_w_m2),
+            dhi_w_m2: self.get("dhi_w_m2", at_s).unwrap_or(t.dhi_w_m2),
+            air_temp_c: self.get("air_temp_c", at_s).unwrap_or(t.air_temp_c),
+        }
+    }
     fn demand_kw(&self, _issued_s: f64, at_s: f64) -> f64 {
-        let (i, j, w) = self.index(at_s);
-        lerp(&self.inputs.demand_kw, i, j, w)
+        self.get("demand_kw", at_s)
+            .unwrap_or_else(|| sample(&self.inputs.demand_kw, self.inputs.dt_s, at_s))
+    }
+}
+
+/// The **oracle**: perfect weather and demand, plus the plant's own available power. It bounds
+/// what open-loop planning can achieve; a planner given it is not a fair baseline.
+pub struct OracleForecast<'a> {
+    perfect: PerfectForecast<'a>,
+    wind_kw: Vec<f64>,
+    dt_s: f64,
+}
+
+impl<'a> OracleForecast<'a> {
+    /// The oracle of `inputs`, with the plant's wind availability per step (`wind_kw`).
+    pub fn new(inputs: &'a Inputs, wind_kw: Vec<f64>) -> Self {
+        OracleForecast {
+            perfect: PerfectForecast::new(inputs),
+            dt_s: inputs.dt_s,
+            wind_kw,
+        }
+    }
+}
+
+impl Forecast for OracleForecast<'_> {
+    fn name(&self) -> &str {
+        "oracle"
+    }
+    fn weather(&self, issued_s: f64, at_s: f64) -> Weather {
+        self.perfect.weather(issued_s, at_s)
+    }
+    fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64 {
+        self.perfect.demand_kw(issued_s, at_s)
+    }
+    fn oracle_available_kw(&self, at_s: f64) -> Option<(f64, f64)> {
+        let solar = self
+            .perfect
+            .inputs
+            .pv
+            .as_ref()
+            .map_or(0.0, |p| sample(&p.available_kw, self.dt_s, at_s));
+        Some((sample(&self.wind_kw, self.dt_s, at_s), solar))
+    }
+}
+
+/// Which forecast a supervisor gets (`[supervisor.forecast.*]`; default perfect).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ForecastSpec {
+    /// True weather and demand.
+    Perfect {},
+    /// Weather at the issue time held.
+    Persistence {
+        /// How the demand is forecast.
+        #[serde(default)]
+        demand: DemandForecast,
+    },
+    /// True resource times a seeded lead-dependent error.
+    Noisy(NoiseParams),
+    /// Values from a CSV.
+    File {
+        /// The CSV (relative to the scenario).
+        path: std::path::PathBuf,
+    },
+    /// The plant's own available power with perfect weather (an upper bound, not a baseline).
+    Oracle {},
+}
+
+impl ForecastSpec {
+    /// Checks ranges (field names relative to the table).
+    pub fn validate(&self) -> Result<()> {
+        if let ForecastSpec::Noisy(p) = self {
+            crate::error::require_in("noisy.spread_1h", p.spread_1h, 0.0, 3.0)?;
+            crate::error::require_positive("noisy.correlation_time_s", p.correlation_time_s)?;
+            crate::error::require_in("noisy.bias", p.bias, -2.0, 2.0)?;
+            crate::error::require_positive("noisy.resolution_s", p.resolution_s)?;
+        }
+        Ok(())
+    }
+
+    /// A short label (`noisy 15 %`).
+    pub fn label(&self) -> String {
+        match self {
+            ForecastSpec::Perfect {} => "perfect".into(),
+            ForecastSpec::Persistence { .. } => "persistence".into(),
+            ForecastSpec::Noisy(p) => format!("noisy {:.0} % at 1 h", 100.0 * p.spread_1h),
+            ForecastSpec::File { .. } => "file".into(),
+            ForecastSpec::Oracle {} => "oracle".into(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs(n: usize) -> Inputs {
+        Inputs {
+            n,
+            dt_s: 60.0,
+            t0_unix_s: 0.0,
+            wind_speed_mps: vec![8.0; n],
+            wind_dir_deg: vec![270.0; n],
+            ghi_w_m2: vec![600.0; n],
+            dni_w_m2: vec![700.0; n],
+            dhi_w_m2: vec![100.0; n],
+            air_temp_c: vec![20.0; n],
+            array_wind_mps: vec![1.0; n],
+            demand_kw: (0..n).map(|k| 1000.0 + k as f64).collect(),
+            pv: None,
+            wake: None,
+        }
+    }
+
+    #[test]
+    fn noisy_spread_grows_with_lead_and_matches_one_hour() {
+        let x = inputs(24 * 60);
+        let p = NoiseParams {
+            spread_1h: 0.15,
+            correlation_time_s: 3.0 * 3600.0,
+            bias: 0.0,
+            resolution_s: 60.0,
+            seed_offset: 0,
+            demand: DemandForecast::Perfect,
+        };
+        let f = NoisyForecast::new(&x, p, 1);
+        let sd = |lead: f64| {
+            let v: Vec<f64> = (0..400)
+                .map(|i| f.factors(i as f64 * 60.0, i as f64 * 60.0 + lead).0.ln())
+                .collect();
+            (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        let (s0, s15, s60, s240) = (sd(0.0), sd(900.0), sd(3600.0), sd(4.0 * 3600.0));
+        assert_eq!(s0, 0.0);
+        assert!(s15 < s60 && s60 < s240, "{s15} {s60} {s240}");
+        assert!((s60 - 0.15).abs() < 0.03, "{s60}");
+        // Same issue time, same seed: same forecast whatever the order of the questions.
+        let g = NoisyForecast::new(&x, p, 1);
+        assert_eq!(g.weather(600.0, 4000.0), f.weather(600.0, 4000.0));
+        assert_ne!(
+            NoisyForecast::new(&x, p, 2).weather(600.0, 4000.0),
+            f.weather(600.0, 4000.0)
+        );
+    }
+
+    #[test]
+    fn persistence_holds_the_issue_time() {
+        let mut x = inputs(100);
+        x.wind_speed_mps = (0..100).map(|k| k as f64 / 10.0).collect();
+        let f = PersistenceForecast::new(&x, DemandForecast::Persistence);
+        assert_eq!(f.weather(600.0, 3000.0).wind_speed_mps, 1.0);
+        assert_eq!(f.demand_kw(600.0, 3000.0), 1010.0);
     }
 }

@@ -10,6 +10,27 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+/// `println!` that ends the program quietly when stdout is closed (e.g. piped into `head`),
+/// instead of panicking.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
+/// `print!` with the same behaviour.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if write!(std::io::stdout(), $($t)*).is_err() {
+            std::process::exit(0);
+        }
+    }};
+}
+
 #[derive(Parser)]
 #[command(
     name = "hwb",
@@ -17,6 +38,9 @@ use std::time::Instant;
     about = "Benchmark supervisory controllers of wind + solar + battery hybrid plants"
 )]
 struct Cli {
+    /// Show solver (HiGHS) output.
+    #[arg(long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -79,6 +103,21 @@ enum Cmd {
         #[arg(long, default_value = "baselines")]
         baselines: PathBuf,
     },
+    /// Run the scenario's planners down the forecast rungs (oracle, perfect, noisy spreads) beside
+    /// its forecast-free supervisors; Markdown table to stdout, CSV under <out>/<scenario>/.
+    ForecastStudy {
+        /// Scenario file or name.
+        scenario: String,
+        /// Noisy-forecast spreads at one hour of lead (fractions).
+        #[arg(long, value_delimiter = ',', default_values_t = vec![0.05, 0.15, 0.30])]
+        spreads: Vec<f64>,
+        /// Seeds per noisy rung.
+        #[arg(long, default_value_t = 3)]
+        seeds: usize,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+    },
     /// Evaluate one plant component standalone from files (formats in the README).
     Plant {
         #[command(subcommand)]
@@ -135,7 +174,7 @@ fn emit(text: &str, out: Option<&Path>) -> Result<()> {
     match out {
         Some(p) => Ok(files::write_atomic(p, text.as_bytes())?),
         None => {
-            print!("{text}");
+            out!("{text}");
             Ok(())
         }
     }
@@ -190,7 +229,7 @@ fn print_timing(results: &[RunResult]) {
         for w in &r.outcome.warnings {
             eprintln!("warning: {w}");
         }
-        println!(
+        outln!(
             "{}: {} steps ({} decisions) in {:.3} s wall, {:.0}x real time",
             r.supervisor,
             r.outcome.n_steps,
@@ -209,6 +248,7 @@ fn rows(results: &[RunResult]) -> Vec<(String, Metrics)> {
 }
 
 fn dispatch(cli: Cli) -> Result<ExitCode> {
+    hwb::supervisor::dispatch::lp::set_verbose(cli.verbose);
     match cli.cmd {
         Cmd::Run {
             scenario,
@@ -222,11 +262,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
             let (_, results) = workbench::run_many(&sc, &supervisors, trace_dir.as_deref(), false)?;
             workbench::write_metrics(&dir, &sc, &results)?;
-            print!("{}", metrics::format_table(&rows(&results)));
+            out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
             let sim_s = sc.spec.time.duration_s * results.len() as f64;
             let wall = t.elapsed().as_secs_f64();
-            println!(
+            outln!(
                 "wrote {}; total {:.3} s wall for {:.0} s simulated per supervisor ({:.0}x real time overall)",
                 dir.display(),
                 wall,
@@ -253,10 +293,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             };
             let md = workbench::summary_markdown(&sc, &results, &command);
             files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
-            print!("{}", metrics::format_table(&rows(&results)));
+            out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
             let wall = t.elapsed().as_secs_f64();
-            println!(
+            outln!(
                 "wrote {}; total {:.3} s wall ({:.0}x real time over {} supervisors)",
                 dir.display(),
                 wall,
@@ -270,15 +310,15 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             if dir.is_dir() {
                 for p in scenario_files(&dir)? {
                     match Scenario::load(&p) {
-                        Ok(sc) => println!("{:<24} {}", sc.name, sc.spec.description),
-                        Err(e) => println!("{:<24} (invalid: {e})", p.display()),
+                        Ok(sc) => outln!("{:<24} {}", sc.name, sc.spec.description),
+                        Err(e) => outln!("{:<24} (invalid: {e})", p.display()),
                     }
                     listed = true;
                 }
             }
             if !listed {
                 let sc = Scenario::builtin_default()?;
-                println!("{:<24} {} (built in)", sc.name, sc.spec.description);
+                outln!("{:<24} {} (built in)", sc.name, sc.spec.description);
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -307,7 +347,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 None => None,
             };
             let out = hwb::workbench::decide(&sc, &supervisor, &obs, state.as_ref())?;
-            println!("{}", serde_json::to_string_pretty(&out)?);
+            outln!("{}", serde_json::to_string_pretty(&out)?);
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Bless {
@@ -320,13 +360,49 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 let b = baseline::make(&sc, &rows(&results))?;
                 let path = baselines.join(format!("{}.json", sc.name));
                 baseline::write(&path, &b)?;
-                println!(
+                outln!(
                     "blessed {} ({} supervisors) -> {}",
                     sc.name,
                     results.len(),
                     path.display()
                 );
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::ForecastStudy {
+            scenario,
+            spreads,
+            seeds,
+            out,
+        } => {
+            let t = Instant::now();
+            let sc = load_scenario(Some(&scenario))?;
+            let rows = workbench::forecast_study(&sc, &spreads, seeds)?;
+            let md = workbench::study_markdown(&rows);
+            out!("{md}");
+            let mut csv = String::from(
+                "supervisor,forecast,seeds,rmse_kw,rmse_max_kw,shortfall_mwh,curtailment_mwh\n",
+            );
+            for r in &rows {
+                csv.push_str(&format!(
+                    "{},{},{},{},{},{},{}\n",
+                    r.supervisor,
+                    r.forecast,
+                    r.seeds,
+                    r.rmse_kw,
+                    r.rmse_max_kw,
+                    r.shortfall_mwh,
+                    r.curtailment_mwh
+                ));
+            }
+            let dir = out.join(&sc.name);
+            files::write_atomic(&dir.join("forecast_study.csv"), csv.as_bytes())?;
+            files::write_atomic(&dir.join("forecast_study.md"), md.as_bytes())?;
+            outln!(
+                "wrote {}/forecast_study.{{csv,md}} in {:.1} s",
+                dir.display(),
+                t.elapsed().as_secs_f64()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Plant { component } => {
@@ -374,14 +450,16 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 let new = baseline::make(&sc, &rows(&results))?;
                 let mism = baseline::compare(&old, &new);
                 if old.scenario_hash != new.scenario_hash {
-                    println!(
+                    outln!(
                         "{}: scenario or data changed since blessing (hash {} -> {})",
-                        sc.name, old.scenario_hash, new.scenario_hash
+                        sc.name,
+                        old.scenario_hash,
+                        new.scenario_hash
                     );
                     failed = true;
                 }
                 if mism.is_empty() {
-                    println!(
+                    outln!(
                         "{}: {} supervisors match {}",
                         sc.name,
                         results.len(),
@@ -390,7 +468,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 } else {
                     failed = true;
                     for m in mism {
-                        println!("{}: {m}", sc.name);
+                        outln!("{}: {m}", sc.name);
                     }
                 }
             }

@@ -2,7 +2,7 @@
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::files;
-use crate::forecast::PerfectForecast;
+use crate::forecast::{Forecast, PerfectForecast};
 use crate::metrics::{self, Metrics, MetricsAccumulator};
 use crate::scenario::{Inputs, Scenario, SupervisorEntry, build_inputs};
 use crate::sim::{self, CsvTraceWriter, Observer, RunOutcome, TraceBuffer};
@@ -35,6 +35,31 @@ pub struct RunResult {
     pub trace: Option<TraceBuffer>,
 }
 
+/// The forecast an entry asked for (perfect by default).
+pub fn build_forecast<'a>(
+    sc: &Scenario,
+    inputs: &'a Inputs,
+    entry: &SupervisorEntry,
+) -> Result<Box<dyn Forecast + 'a>> {
+    use crate::forecast::{
+        FileForecast, ForecastSpec, NoisyForecast, OracleForecast, PersistenceForecast,
+    };
+    Ok(match &entry.forecast {
+        None | Some(ForecastSpec::Perfect {}) => Box::new(PerfectForecast::new(inputs)),
+        Some(ForecastSpec::Persistence { demand }) => {
+            Box::new(PersistenceForecast::new(inputs, *demand))
+        }
+        Some(ForecastSpec::Noisy(p)) => Box::new(NoisyForecast::new(inputs, *p, sc.spec.time.seed)),
+        Some(ForecastSpec::File { path }) => {
+            Box::new(FileForecast::read(inputs, &sc.resolve(path))?)
+        }
+        Some(ForecastSpec::Oracle {}) => Box::new(OracleForecast::new(
+            inputs,
+            crate::plant::exogenous::wind_available_series(sc, inputs)?,
+        )),
+    })
+}
+
 /// Runs one supervisor entry of `sc` on `inputs`.
 pub fn run_entry(
     sc: &Scenario,
@@ -43,7 +68,7 @@ pub fn run_entry(
     sink: &TraceSink,
 ) -> Result<RunResult> {
     let mut sup = supervisor::build(entry, sc)?;
-    let forecast = PerfectForecast::new(inputs);
+    let forecast = build_forecast(sc, inputs, entry)?;
     let mut acc = MetricsAccumulator::new();
     let per_turbine = sc.spec.output.per_turbine;
     let mut buf = TraceBuffer::new(per_turbine);
@@ -60,7 +85,7 @@ pub fn run_entry(
         if let Some(w) = writer.as_mut() {
             obs.push(w);
         }
-        sim::run(sc, inputs, entry, sup.as_mut(), &forecast, &mut obs)?
+        sim::run(sc, inputs, entry, sup.as_mut(), forecast.as_ref(), &mut obs)?
     };
     Ok(RunResult {
         supervisor: entry.name.clone(),
@@ -220,16 +245,125 @@ pub fn decide(
         dt_s: dt,
         period_s: sc.period_steps(entry).max(1) as f64 * dt,
     };
-    let forecast = PerfectForecast::new(&inputs);
+    let forecast = build_forecast(sc, &inputs, entry)?;
     let mut sup = supervisor::build(entry, sc)?;
-    sup.reset(&ctx, &forecast)?;
+    sup.reset(&ctx, forecast.as_ref())?;
     if let Some(s) = state {
         sup.load_state_json(s)?;
     }
-    let d = sup.step(obs, &forecast)?;
+    let d = sup.step(obs, forecast.as_ref())?;
     Ok(DecideOutput {
         decision: d,
         components: d.set_points.components(),
         state: sup.state_json(),
     })
+}
+
+/// One row of a forecast study.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StudyRow {
+    /// Supervisor (scenario entry).
+    pub supervisor: String,
+    /// Forecast rung (`oracle`, `perfect`, `noisy 15 % at 1 h`, or `none` for supervisors
+    /// that use no forecast).
+    pub forecast: String,
+    /// Seeds run for this rung.
+    pub seeds: usize,
+    /// Median over seeds of the RMSE, kW.
+    pub rmse_kw: f64,
+    /// Largest RMSE over seeds, kW.
+    pub rmse_max_kw: f64,
+    /// Median shortfall, MWh.
+    pub shortfall_mwh: f64,
+    /// Median curtailment, MWh.
+    pub curtailment_mwh: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Runs every supervisor of `sc` down the forecast rungs: planners (dispatch entries) with the
+/// oracle, perfect weather through their own models, and noisy forecasts of each spread at one
+/// hour (seeds `1..=seeds`, the forecast's seed offset); supervisors without forecasts once.
+pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Vec<StudyRow>> {
+    use crate::forecast::{DemandForecast, ForecastSpec, NoiseParams};
+    let inputs = build_inputs(sc)?;
+    let mut rows = Vec::new();
+    let summarize = |name: &str, label: String, ms: &[Metrics]| StudyRow {
+        supervisor: name.to_string(),
+        forecast: label,
+        seeds: ms.len(),
+        rmse_kw: median(ms.iter().map(|m| m.rmse_kw).collect()),
+        rmse_max_kw: ms
+            .iter()
+            .map(|m| m.rmse_kw)
+            .fold(f64::NEG_INFINITY, f64::max),
+        shortfall_mwh: median(ms.iter().map(|m| m.shortfall_mwh).collect()),
+        curtailment_mwh: median(ms.iter().map(|m| m.curtailment_mwh).collect()),
+    };
+    for e in &sc.spec.supervisor {
+        if e.dispatch.is_none() {
+            let r = run_entry(sc, &inputs, e, &TraceSink::None)?;
+            rows.push(summarize(&e.name, "none".into(), &[r.metrics]));
+            continue;
+        }
+        let mut rungs: Vec<(String, Vec<ForecastSpec>)> = vec![
+            ("oracle".into(), vec![ForecastSpec::Oracle {}]),
+            ("perfect".into(), vec![ForecastSpec::Perfect {}]),
+        ];
+        for &s in spreads {
+            let specs = (1..=seeds.max(1) as u64)
+                .map(|k| {
+                    ForecastSpec::Noisy(NoiseParams {
+                        spread_1h: s,
+                        correlation_time_s: 3.0 * 3600.0,
+                        bias: 0.0,
+                        resolution_s: 60.0,
+                        seed_offset: k,
+                        demand: DemandForecast::Perfect,
+                    })
+                })
+                .collect();
+            rungs.push((format!("noisy {:.0} % at 1 h", 100.0 * s), specs));
+        }
+        for (label, specs) in rungs {
+            let mut ms = Vec::new();
+            for f in specs {
+                let mut entry = e.clone();
+                entry.forecast = Some(f);
+                ms.push(run_entry(sc, &inputs, &entry, &TraceSink::None)?.metrics);
+            }
+            rows.push(summarize(&e.name, label, &ms));
+        }
+    }
+    Ok(rows)
+}
+
+/// The study as a Markdown table.
+pub fn study_markdown(rows: &[StudyRow]) -> String {
+    let mut s = String::from(
+        "| supervisor | forecast | seeds | RMSE kW (median) | RMSE kW (max) | shortfall MWh | curtailment MWh |\n|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {:.0} | {:.0} | {:.3} | {:.3} |\n",
+            r.supervisor,
+            r.forecast,
+            r.seeds,
+            r.rmse_kw,
+            r.rmse_max_kw,
+            r.shortfall_mwh,
+            r.curtailment_mwh
+        ));
+    }
+    s
 }

@@ -4,6 +4,7 @@ mod it {
     pub mod battery_reference;
     pub mod cli;
     pub mod common;
+    pub mod dispatch;
     pub mod fo;
     pub mod plant_reference;
     pub mod qp_equivalence;

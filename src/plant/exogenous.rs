@@ -237,3 +237,23 @@ pub fn compute(sc: &Scenario, inputs: &mut Inputs) -> Result<()> {
     }
     Ok(())
 }
+
+/// The wind farm's available power at every step as the plant computes it (wakes, filter
+/// excluded), kW: what only the oracle forecast may hand a planner.
+pub fn wind_available_series(sc: &Scenario, inputs: &Inputs) -> Result<Vec<f64>> {
+    let (Some(w), Some(wake)) = (&sc.spec.wind, &inputs.wake) else {
+        return Ok(vec![0.0; inputs.n]);
+    };
+    let table = PowerTable::read(&sc.resolve(&w.turbine_table))?;
+    let rating = w
+        .rating_kw
+        .unwrap_or(w.n_turbines as f64 * table.rated_kw());
+    let rho = (w.wake.air_density_kg_m3 / 1.225).cbrt();
+    Ok((0..inputs.n)
+        .map(|k| {
+            let u = inputs.wind_speed_mps[k];
+            let total: f64 = wake.at(k).iter().map(|f| table.power_kw(u * f * rho)).sum();
+            total.min(rating)
+        })
+        .collect())
+}

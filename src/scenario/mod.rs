@@ -152,6 +152,11 @@ impl Scenario {
             }
             _ => {}
         }
+        for e in &s.supervisor {
+            if let Some(crate::forecast::ForecastSpec::File { path }) = &e.forecast {
+                out.push(self.resolve(path));
+            }
+        }
         out
     }
 }
@@ -355,13 +360,13 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(p) = e.period_s {
             require_multiple(&f("period_s"), p, t.dt_s)?;
         }
-        let kinds = [e.rule_based.is_some(), e.fo.is_some()];
+        let kinds = [e.rule_based.is_some(), e.fo.is_some(), e.dispatch.is_some()];
         let n = kinds.iter().filter(|k| **k).count();
         if n != 1 {
             return Err(Error::new(
                 ErrorKind::MissingKey,
                 format!(
-                    "supervisor `{}` needs exactly one kind table ([supervisor.rule_based] or [supervisor.fo]), found {n}",
+                    "supervisor `{}` needs exactly one kind table ([supervisor.rule_based], [supervisor.fo] or [supervisor.dispatch]), found {n}",
                     e.name
                 ),
             )

@@ -653,6 +653,10 @@ pub struct SupervisorEntry {
     pub rule_based: Option<crate::supervisor::rule::RuleParams>,
     /// The seed paper's feedback optimization.
     pub fo: Option<crate::supervisor::fo::FoParams>,
+    /// The offline (open-loop, forecast-based) dispatch baseline.
+    pub dispatch: Option<crate::supervisor::dispatch::DispatchParams>,
+    /// The forecast the supervisor is given (planners); default perfect.
+    pub forecast: Option<crate::forecast::ForecastSpec>,
 }
 
 /// Output options.

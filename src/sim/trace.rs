@@ -47,6 +47,10 @@ pub const TRACE_COLUMNS: &[&str] = &[
     "compute_us",
     "within_bounds",
     "fallbacks_total",
+    "plan_plant_kw",
+    "plan_soc",
+    "plan_wind_available_kw",
+    "plan_solar_available_kw",
 ];
 
 /// Writes one row's fixed columns as CSV (no newline).
@@ -102,7 +106,15 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
     } else {
         write!(w, ",,")?;
     }
-    write!(w, "{},{}", u8::from(r.within_bounds), r.fallbacks_total)
+    write!(w, "{},{}", u8::from(r.within_bounds), r.fallbacks_total)?;
+    match d.plan {
+        Some(p) => write!(
+            w,
+            ",{},{},{},{}",
+            p.plant_kw, p.soc, p.wind_available_kw, p.solar_available_kw
+        ),
+        None => write!(w, ",,,,"),
+    }
 }
 
 fn header(n_turbines: usize) -> String {

@@ -2,7 +2,9 @@
 //! [`Observation`] (measurements only) in, a [`Decision`] (set points in the paper's five-way
 //! split, a status and diagnostics) out.
 
+pub mod dispatch;
 pub mod fo;
+pub mod models;
 pub mod rule;
 
 use crate::error::{Error, Result};
@@ -147,6 +149,19 @@ impl Status {
     }
 }
 
+/// A planner's schedule at the current instant, recorded beside what the plant delivered.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlanPoint {
+    /// Planned plant output, kW.
+    pub plant_kw: f64,
+    /// Planned state of charge.
+    pub soc: f64,
+    /// Wind power the plan expected to be available, kW.
+    pub wind_available_kw: f64,
+    /// Solar power the plan expected to be available, kW.
+    pub solar_available_kw: f64,
+}
+
 /// Small typed diagnostics of one supervisory step, recorded in the trace.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Diagnostics {
@@ -161,6 +176,8 @@ pub struct Diagnostics {
     pub backend: &'static str,
     /// Time spent in the solver, s (the runner measures the whole step separately).
     pub solve_time_s: f64,
+    /// The planned schedule at this instant, for planners.
+    pub plan: Option<PlanPoint>,
 }
 
 /// A supervisor's answer for one period.
@@ -252,6 +269,9 @@ pub fn build(entry: &SupervisorEntry, _scenario: &Scenario) -> Result<Box<dyn Su
     }
     if let Some(p) = &entry.fo {
         return Ok(Box::new(fo::Fo::new(&entry.name, p.clone())));
+    }
+    if let Some(p) = &entry.dispatch {
+        return Ok(Box::new(dispatch::Dispatch::new(&entry.name, p.clone())));
     }
     Err(Error::internal(format!(
         "supervisor `{}` has no kind",

@@ -29,15 +29,13 @@
 //! fails numerically, the set points are held and clipped onto the current bounds (mode
 //! equality, non-negativity, then each coupled sum scaled down to its bound), and the run goes on.
 
-pub mod models;
-
+use super::models::{SolarModel, WindModel};
 use super::{
     BatteryMode, Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor,
 };
 use crate::error::{Error, Result, require_in, require_positive};
 use crate::forecast::Forecast;
 use crate::qp::{self, Backend, Qp, QpSolver, QpStatus};
-use models::{SolarModel, WindModel};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -439,6 +437,7 @@ impl Supervisor for Fo {
                 active_constraints: sol.active_ineq as u32,
                 backend: self.solver.name(),
                 solve_time_s,
+                plan: None,
             },
         })
     }

@@ -1,5 +1,6 @@
-//! The controller's own available-power models: the paper's approximations (§3.1), deliberately
-//! simpler than the plant. They use only nameplate data and measurements.
+//! The supervisors' own available-power models — FO's constraints and the planners' forecasts of
+//! available power: the paper's approximations (§3.1), deliberately simpler than the plant. They
+//! use only nameplate data and (measured or forecast) weather.
 //!
 //! - Wind (paper eqs. 18-20): a least-squares cubic fitted to the published power curve between
 //!   cut-in and rated speed, evaluated at the *measured ambient* speed for every turbine (wakes

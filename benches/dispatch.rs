@@ -1,0 +1,52 @@
+//! Criterion benchmarks of the dispatch planner: the 24-h problem of `day_realistic` at 5-min
+//! periods (288 periods, perfect weather through the planner's models, battery at 50 % SOC)
+//! solved by HiGHS as an LP and as the `no_simultaneous` MILP. One iteration builds the good_lp
+//! model and solves it, as one re-plan of the supervisor does.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hwb::supervisor::dispatch::Dispatch;
+use hwb::supervisor::dispatch::lp::{DispatchLp, LpBackend};
+use hwb::supervisor::{RunContext, Supervisor};
+use hwb::{PerfectForecast, Plant, Scenario, build_inputs};
+use std::hint::black_box;
+use std::path::Path;
+
+/// The day-ahead problem of `day_realistic`'s `dispatch_da` entry.
+fn day_problem() -> DispatchLp {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/day_realistic.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let plant = Plant::new(&sc, &inputs).unwrap();
+    let entry = sc.supervisor("dispatch_da").unwrap();
+    let ctx = RunContext {
+        plant: plant.info().clone(),
+        t0_unix_s: inputs.t0_unix_s,
+        duration_s: inputs.n as f64 * inputs.dt_s,
+        dt_s: inputs.dt_s,
+        period_s: sc.period_steps(entry) as f64 * inputs.dt_s,
+    };
+    let f = PerfectForecast::new(&inputs);
+    let mut d = Dispatch::new("bench", entry.dispatch.clone().unwrap());
+    d.reset(&ctx, &f).unwrap();
+    d.problem(0.0, 0.5, &f)
+}
+
+fn dispatch(c: &mut Criterion) {
+    let lp = day_problem();
+    assert_eq!(lp.periods.len(), 288);
+    let mut milp = lp.clone();
+    milp.no_simultaneous = true;
+    c.bench_function("dispatch LP 288 periods (HiGHS)", |b| {
+        b.iter(|| black_box(lp.solve(LpBackend::Highs, 10.0).unwrap().objective))
+    });
+    c.bench_function("dispatch MILP 288 periods (HiGHS)", |b| {
+        b.iter(|| black_box(milp.solve(LpBackend::Highs, 10.0).unwrap().objective))
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30);
+    targets = dispatch
+}
+criterion_main!(benches);

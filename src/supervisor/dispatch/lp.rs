@@ -1,0 +1,406 @@
+//! The dispatch LP/MILP over a horizon of periods, built with good_lp and solved with HiGHS (or,
+//! for cross-checks, good_lp's pure-Rust `microlp`).
+//!
+//! Per period `p` (average powers in kW over `dt_h` hours):
+//! `wl + sl + bl + short - surplus = demand`, `wl + wb + wc = wind`, `sl + sb + sc = solar`
+//! (`wc, sc` curtailment), charge `wb + sb <= charge_max`, discharge `bl <= discharge_max`, and
+//! the battery's energy `E(p+1) = E(p) + dt_h (eta_c (wb + sb) - bl / eta_d)` within
+//! `[E_min, E_max]`, with a soft terminal target `E(P) + deficit >= E_target`. Minimised:
+//! `dt_h * sum(w_track (short + surplus) + w_throughput (wb + sb + bl) + w_curtail (wc + sc))
+//! + w_terminal deficit`. With `no_simultaneous`, a binary per period forbids charging and
+//! discharging in the same period (`wb + sb <= charge_max z`, `bl <= discharge_max (1 - z)`).
+//!
+//! HiGHS runs with one thread ([`HIGHS_THREADS`]) for the whole process: it fixes its thread
+//! count at the first solve, and one thread is deterministic. Its output is silent unless
+//! [`set_verbose`] was called.
+
+use good_lp::{
+    Expression, ProblemVariables, ResolutionError, Solution, SolutionStatus, SolverModel, Variable,
+    variable,
+};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Threads HiGHS uses, for every solve of the process.
+pub const HIGHS_THREADS: u32 = 1;
+
+static VERBOSE: AtomicBool = AtomicBool::new(false);
+
+/// Makes HiGHS print its log (the CLI's `--verbose`).
+pub fn set_verbose(on: bool) {
+    VERBOSE.store(on, Ordering::Relaxed);
+}
+
+/// One period's forecast.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Period {
+    /// Demand, kW.
+    pub demand_kw: f64,
+    /// Available wind power, kW.
+    pub wind_kw: f64,
+    /// Available solar power, kW.
+    pub solar_kw: f64,
+}
+
+/// The battery as the planner models it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatteryLp {
+    /// Energy at the start of the horizon, kWh.
+    pub e0_kwh: f64,
+    /// Lowest energy, kWh.
+    pub e_min_kwh: f64,
+    /// Highest energy, kWh.
+    pub e_max_kwh: f64,
+    /// Charge power limit, kW.
+    pub charge_kw: f64,
+    /// Discharge power limit, kW.
+    pub discharge_kw: f64,
+    /// Energy stored per kWh charged.
+    pub eta_c: f64,
+    /// kWh delivered per kWh of stored energy.
+    pub eta_d: f64,
+    /// Terminal energy target, kWh.
+    pub e_target_kwh: f64,
+}
+
+/// Objective weights (per kWh).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Weights {
+    /// Tracking error (shortfall and surplus).
+    #[serde(default = "w_track")]
+    pub track_per_kwh: f64,
+    /// Battery throughput (charge + discharge).
+    #[serde(default = "w_thru")]
+    pub throughput_per_kwh: f64,
+    /// Curtailment.
+    #[serde(default = "w_curt")]
+    pub curtail_per_kwh: f64,
+    /// Missing terminal energy.
+    #[serde(default = "w_term")]
+    pub terminal_per_kwh: f64,
+}
+
+fn w_track() -> f64 {
+    1000.0
+}
+fn w_thru() -> f64 {
+    1.0
+}
+fn w_curt() -> f64 {
+    5.0
+}
+fn w_term() -> f64 {
+    50.0
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Weights {
+            track_per_kwh: w_track(),
+            throughput_per_kwh: w_thru(),
+            curtail_per_kwh: w_curt(),
+            terminal_per_kwh: w_term(),
+        }
+    }
+}
+
+/// A dispatch problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DispatchLp {
+    /// Periods.
+    pub periods: Vec<Period>,
+    /// Period length, h.
+    pub dt_h: f64,
+    /// Battery, if any.
+    pub battery: Option<BatteryLp>,
+    /// Weights.
+    pub weights: Weights,
+    /// One binary per period against simultaneous charge and discharge.
+    pub no_simultaneous: bool,
+}
+
+/// One period of a plan, kW.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlanPeriod {
+    /// Wind to load.
+    pub wind_to_load_kw: f64,
+    /// Solar to load.
+    pub solar_to_load_kw: f64,
+    /// Battery to load.
+    pub battery_to_load_kw: f64,
+    /// Wind to battery.
+    pub wind_to_battery_kw: f64,
+    /// Solar to battery.
+    pub solar_to_battery_kw: f64,
+    /// Wind curtailed.
+    pub wind_curtail_kw: f64,
+    /// Solar curtailed.
+    pub solar_curtail_kw: f64,
+    /// Shortfall slack.
+    pub shortfall_kw: f64,
+    /// Surplus slack.
+    pub surplus_kw: f64,
+    /// Battery energy at the period's start, kWh.
+    pub energy_kwh: f64,
+}
+
+impl PlanPeriod {
+    /// Planned plant output, kW.
+    pub fn plant_kw(&self) -> f64 {
+        self.wind_to_load_kw + self.solar_to_load_kw + self.battery_to_load_kw
+    }
+}
+
+/// How the solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LpStatus {
+    /// Proven optimal.
+    Optimal,
+    /// A feasible point when the time limit stopped the solver.
+    TimeLimit,
+    /// Stopped at the MIP gap tolerance.
+    GapLimit,
+}
+
+/// A solved plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Periods.
+    pub periods: Vec<PlanPeriod>,
+    /// Objective value.
+    pub objective: f64,
+    /// Status.
+    pub status: LpStatus,
+    /// Solver wall time, s.
+    pub solve_time_s: f64,
+}
+
+/// Which LP solver to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LpBackend {
+    /// HiGHS (compiled from source by the highs-sys crate).
+    Highs,
+    /// good_lp's pure-Rust simplex (small problems and cross-checks).
+    Microlp,
+}
+
+/// Why a solve failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LpError {
+    /// No feasible plan.
+    Infeasible,
+    /// The objective is unbounded (a modelling bug).
+    Unbounded,
+    /// The solver failed.
+    Solver(String),
+    /// A forecast or limit was not a finite number (checked before calling the solver, which
+    /// would otherwise be handed NaN bounds).
+    BadInput(String),
+}
+
+impl std::fmt::Display for LpError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LpError::Infeasible => write!(f, "infeasible"),
+            LpError::Unbounded => write!(f, "unbounded"),
+            LpError::Solver(m) => write!(f, "solver error: {m}"),
+            LpError::BadInput(m) => write!(f, "bad input: {m}"),
+        }
+    }
+}
+
+struct Vars {
+    wl: Variable,
+    sl: Variable,
+    bl: Variable,
+    wb: Variable,
+    sb: Variable,
+    wc: Variable,
+    sc: Variable,
+    short: Variable,
+    surplus: Variable,
+    z: Option<Variable>,
+}
+
+impl DispatchLp {
+    fn check(&self) -> Result<(), LpError> {
+        if self.periods.is_empty() {
+            return Err(LpError::BadInput("no periods".into()));
+        }
+        if !(self.dt_h.is_finite() && self.dt_h > 0.0) {
+            return Err(LpError::BadInput(format!("period length {} h", self.dt_h)));
+        }
+        for (i, p) in self.periods.iter().enumerate() {
+            for (n, v) in [
+                ("demand_kw", p.demand_kw),
+                ("wind_kw", p.wind_kw),
+                ("solar_kw", p.solar_kw),
+            ] {
+                if !v.is_finite() {
+                    return Err(LpError::BadInput(format!("period {i}: {n} = {v}")));
+                }
+            }
+        }
+        if let Some(b) = self.battery {
+            let all = [
+                b.e0_kwh,
+                b.e_min_kwh,
+                b.e_max_kwh,
+                b.charge_kw,
+                b.discharge_kw,
+                b.eta_c,
+                b.eta_d,
+                b.e_target_kwh,
+            ];
+            if all.iter().any(|v| !v.is_finite()) || b.eta_d <= 0.0 || b.e_min_kwh > b.e_max_kwh {
+                return Err(LpError::BadInput(format!("battery {b:?}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves the problem with `backend` (time limit in s for HiGHS).
+    pub fn solve(&self, backend: LpBackend, time_limit_s: f64) -> Result<Plan, LpError> {
+        let t0 = std::time::Instant::now();
+        self.check()?;
+        let mut vars = ProblemVariables::new();
+        let b = self.battery;
+        let (cmax, dmax) = b.map_or((0.0, 0.0), |b| {
+            (b.charge_kw.max(0.0), b.discharge_kw.max(0.0))
+        });
+        let mut pv = Vec::with_capacity(self.periods.len());
+        for p in &self.periods {
+            let wa = p.wind_kw.max(0.0);
+            let sa = p.solar_kw.max(0.0);
+            pv.push(Vars {
+                wl: vars.add(variable().min(0.0).max(wa)),
+                sl: vars.add(variable().min(0.0).max(sa)),
+                bl: vars.add(variable().min(0.0).max(dmax)),
+                wb: vars.add(variable().min(0.0).max(wa.min(cmax))),
+                sb: vars.add(variable().min(0.0).max(sa.min(cmax))),
+                wc: vars.add(variable().min(0.0).max(wa)),
+                sc: vars.add(variable().min(0.0).max(sa)),
+                short: vars.add(variable().min(0.0)),
+                surplus: vars.add(variable().min(0.0)),
+                z: (self.no_simultaneous && b.is_some()).then(|| vars.add(variable().binary())),
+            });
+        }
+        // Energy states at period starts and the end, and the terminal deficit.
+        let energy: Vec<Variable> = match b {
+            Some(b) => (0..=self.periods.len())
+                .map(|i| {
+                    if i == 0 {
+                        vars.add(variable().min(b.e0_kwh).max(b.e0_kwh))
+                    } else {
+                        vars.add(variable().min(b.e_min_kwh).max(b.e_max_kwh))
+                    }
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let deficit = vars.add(variable().min(0.0));
+        let w = self.weights;
+        let dt = self.dt_h;
+        let mut obj = Expression::from(0.0);
+        for v in &pv {
+            obj += (w.track_per_kwh * dt) * (v.short + v.surplus);
+            obj += (w.throughput_per_kwh * dt) * (v.wb + v.sb + v.bl);
+            obj += (w.curtail_per_kwh * dt) * (v.wc + v.sc);
+        }
+        obj += w.terminal_per_kwh * deficit;
+        let mut constraints = Vec::with_capacity(self.periods.len() * 6 + 2);
+        for (i, (p, v)) in self.periods.iter().zip(&pv).enumerate() {
+            constraints.push((v.wl + v.sl + v.bl + v.short - v.surplus).eq(p.demand_kw));
+            constraints.push((v.wl + v.wb + v.wc).eq(p.wind_kw.max(0.0)));
+            constraints.push((v.sl + v.sb + v.sc).eq(p.solar_kw.max(0.0)));
+            if let Some(bb) = b {
+                constraints.push((v.wb + v.sb).leq(cmax));
+                constraints.push(
+                    (energy[i + 1] - energy[i] - (bb.eta_c * dt) * (v.wb + v.sb)
+                        + (dt / bb.eta_d) * v.bl)
+                        .eq(0.0),
+                );
+                if let Some(z) = v.z {
+                    constraints.push((v.wb + v.sb - cmax * z).leq(0.0));
+                    constraints.push((v.bl + dmax * z).leq(dmax));
+                }
+            } else {
+                constraints.push((v.wb + v.sb + v.bl).eq(0.0));
+            }
+        }
+        if let Some(bb) = b {
+            constraints.push((energy[self.periods.len()] + deficit).geq(bb.e_target_kwh));
+        }
+        let unsolved = vars.minimise(obj.clone());
+        let map_err = |e: ResolutionError| match e {
+            ResolutionError::Infeasible => LpError::Infeasible,
+            ResolutionError::Unbounded => LpError::Unbounded,
+            other => LpError::Solver(other.to_string()),
+        };
+        let (periods, objective, status) = match backend {
+            LpBackend::Highs => {
+                let verbose = VERBOSE.load(Ordering::Relaxed);
+                let mut m = unsolved
+                    .using(good_lp::solvers::highs::highs)
+                    .set_threads(HIGHS_THREADS)
+                    .set_time_limit(time_limit_s)
+                    .set_option("output_flag", verbose)
+                    .set_option("random_seed", 1);
+                if self.no_simultaneous {
+                    m = m.set_option("mip_rel_gap", 1e-6);
+                }
+                m.set_verbose(verbose);
+                for c in constraints {
+                    m.add_constraint(c);
+                }
+                let sol = m.solve().map_err(map_err)?;
+                extract(&sol, &pv, &energy, &obj)
+            }
+            LpBackend::Microlp => {
+                let mut m = unsolved.using(good_lp::solvers::microlp::microlp);
+                for c in constraints {
+                    m.add_constraint(c);
+                }
+                let sol = m.solve().map_err(map_err)?;
+                extract(&sol, &pv, &energy, &obj)
+            }
+        };
+        Ok(Plan {
+            periods,
+            objective,
+            status,
+            solve_time_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+fn extract<S: Solution>(
+    sol: &S,
+    pv: &[Vars],
+    energy: &[Variable],
+    obj: &Expression,
+) -> (Vec<PlanPeriod>, f64, LpStatus) {
+    let status = match sol.status() {
+        SolutionStatus::Optimal => LpStatus::Optimal,
+        SolutionStatus::TimeLimit => LpStatus::TimeLimit,
+        SolutionStatus::GapLimit => LpStatus::GapLimit,
+    };
+    let val = |v: Variable| sol.value(v);
+    let periods = pv
+        .iter()
+        .enumerate()
+        .map(|(i, v)| PlanPeriod {
+            wind_to_load_kw: val(v.wl).max(0.0),
+            solar_to_load_kw: val(v.sl).max(0.0),
+            battery_to_load_kw: val(v.bl).max(0.0),
+            wind_to_battery_kw: val(v.wb).max(0.0),
+            solar_to_battery_kw: val(v.sb).max(0.0),
+            wind_curtail_kw: val(v.wc).max(0.0),
+            solar_curtail_kw: val(v.sc).max(0.0),
+            shortfall_kw: val(v.short).max(0.0),
+            surplus_kw: val(v.surplus).max(0.0),
+            energy_kwh: energy.get(i).map_or(0.0, |e| val(*e)),
+        })
+        .collect();
+    (periods, obj.eval_with(sol), status)
+}

@@ -1,0 +1,518 @@
+//! The offline dispatch baseline: an LP (or MILP) schedule solved from forecasts, once for the
+//! whole run (day-ahead) or every `replan_every_s` from the latest measured SOC and fresh
+//! forecasts (rolling horizon), and played open loop — the plant saturates it.
+//!
+//! The planner forecasts available power from forecast weather with its own simplified models
+//! ([`crate::supervisor::models`], the approximations FO uses), averaged over
+//! `samples_per_period` instants of each period; only the clearly labelled oracle forecast hands
+//! it the plant's own availability. It counts battery energy in deliverable kWh (SOC x capacity):
+//! a kWh charged stores the round-trip efficiency, a kWh discharged removes one — the accounting
+//! of the plant's battery.
+//!
+//! Between period boundaries the schedule is held, or linearly interpolated between period
+//! centres (`interpolate = true`). A generator the plan does not curtail is sent its rating
+//! (`uncap_uncurtailed`, default off), so the plant delivers what the weather gives rather than
+//! the forecast's average; a curtailed one is sent the planned power. Diagnostics: `active_constraints` bit 1 = re-planned at this
+//! step, 2 = the solver stopped at its time limit, 4 = at its MIP gap; `mode` = charging or
+//! discharging as the period's plan says. Fallback (status `Fallback`, counted): when a solve
+//! fails, the previous plan is kept if there is one; otherwise set points follow the forecast
+//! availability to the load and the battery covers the forecast deficit within its limits.
+
+pub mod lp;
+
+use super::models::{SolarModel, WindModel};
+use super::{
+    BatteryMode, Decision, Diagnostics, Observation, PlanPoint, RunContext, SetPoints, Status,
+    Supervisor,
+};
+use crate::error::{Error, Result, require_in, require_positive};
+use crate::forecast::Forecast;
+use lp::{BatteryLp, DispatchLp, LpBackend, LpStatus, Period, Plan, PlanPeriod, Weights};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the dispatch supervisor (`[supervisor.dispatch]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DispatchParams {
+    /// Dispatch resolution, s (default 300).
+    #[serde(default = "default_period")]
+    pub period_s: f64,
+    /// Re-plan period, s (a multiple of `period_s`); absent = solve once at the start (day-ahead).
+    pub replan_every_s: Option<f64>,
+    /// Horizon of each plan, s; default to the end of the run.
+    pub horizon_s: Option<f64>,
+    /// A binary per period so the battery cannot charge and discharge in the same period (MILP).
+    #[serde(default)]
+    pub no_simultaneous: bool,
+    /// Interpolate the schedule between period centres instead of holding it.
+    #[serde(default)]
+    pub interpolate: bool,
+    /// Send a generator its rating, not the forecast, when the plan does not curtail it, so the
+    /// plant delivers what the weather actually gives (an operator curtails only on purpose).
+    #[serde(default)]
+    pub uncap_uncurtailed: bool,
+    /// Objective weights.
+    #[serde(default)]
+    pub weights: Weights,
+    /// Terminal SOC target; default the SOC measured at the first plan.
+    pub terminal_soc: Option<f64>,
+    /// Forecast samples averaged per period.
+    #[serde(default = "default_samples")]
+    pub samples_per_period: usize,
+    /// Solver time limit per plan, s.
+    #[serde(default = "default_time_limit")]
+    pub time_limit_s: f64,
+    /// Farm efficiency the planner applies to its wake-free wind model (1 = the paper's model);
+    /// an operator would calibrate it on history (wake and availability losses).
+    #[serde(default = "default_one")]
+    pub wind_efficiency: f64,
+    /// Derate of the planner's solar model (losses and inverter).
+    #[serde(default = "default_derate")]
+    pub solar_derate: f64,
+    /// Albedo of the planner's solar model.
+    #[serde(default = "default_albedo")]
+    pub albedo: f64,
+}
+
+fn default_period() -> f64 {
+    300.0
+}
+fn default_samples() -> usize {
+    5
+}
+fn default_time_limit() -> f64 {
+    10.0
+}
+fn default_derate() -> f64 {
+    (1.0 - 0.1408) * 0.96
+}
+fn default_one() -> f64 {
+    1.0
+}
+fn default_albedo() -> f64 {
+    0.2
+}
+
+impl DispatchParams {
+    /// Checks ranges; field names relative to the table.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("period_s", self.period_s)?;
+        if let Some(r) = self.replan_every_s {
+            require_positive("replan_every_s", r)?;
+            let k = (r / self.period_s).round();
+            if k < 1.0 || (k * self.period_s - r).abs() > 1e-9 * r {
+                return Err(Error::invalid(
+                    "replan_every_s",
+                    format!("{r} s is not a multiple of period_s = {} s", self.period_s),
+                ));
+            }
+        }
+        if let Some(h) = self.horizon_s {
+            require_positive("horizon_s", h)?;
+        }
+        if let Some(s) = self.terminal_soc {
+            require_in("terminal_soc", s, 0.0, 1.0)?;
+        }
+        if self.samples_per_period == 0 {
+            return Err(Error::invalid("samples_per_period", "must be at least 1"));
+        }
+        require_positive("time_limit_s", self.time_limit_s)?;
+        require_in("solar_derate", self.solar_derate, 0.01, 1.0)?;
+        require_in("wind_efficiency", self.wind_efficiency, 0.01, 1.0)?;
+        require_in("albedo", self.albedo, 0.0, 1.0)?;
+        let w = &self.weights;
+        for (n, v) in [
+            ("weights.track_per_kwh", w.track_per_kwh),
+            ("weights.throughput_per_kwh", w.throughput_per_kwh),
+            ("weights.curtail_per_kwh", w.curtail_per_kwh),
+            ("weights.terminal_per_kwh", w.terminal_per_kwh),
+        ] {
+            crate::error::require_non_negative(n, v)?;
+        }
+        Ok(())
+    }
+}
+
+/// The dispatch supervisor.
+pub struct Dispatch {
+    name: String,
+    p: DispatchParams,
+    ctx: Option<RunContext>,
+    wind: Option<WindModel>,
+    solar: Option<SolarModel>,
+    plan: Option<Plan>,
+    /// Forecast availability of each planned period (wind, solar), kW.
+    plan_avail: Vec<(f64, f64)>,
+    plan_start_s: f64,
+    next_replan_s: f64,
+    target_soc: Option<f64>,
+    fallbacks: u64,
+    /// The previous plan's set points and availability at the last re-plan (interpolation start).
+    anchor: Option<(PlanPeriod, (f64, f64))>,
+    /// Why the last failed solve failed.
+    last_error: Option<String>,
+}
+
+impl Dispatch {
+    /// A supervisor called `name`.
+    pub fn new(name: &str, p: DispatchParams) -> Self {
+        Dispatch {
+            name: name.to_string(),
+            p,
+            ctx: None,
+            wind: None,
+            solar: None,
+            plan: None,
+            plan_avail: Vec::new(),
+            plan_start_s: 0.0,
+            next_replan_s: 0.0,
+            target_soc: None,
+            fallbacks: 0,
+            anchor: None,
+            last_error: None,
+        }
+    }
+
+    /// The current plan.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.plan.as_ref()
+    }
+
+    /// Forecast periods from `t_s` over the horizon: demand and available power.
+    fn forecast_periods(&mut self, t_s: f64, forecast: &dyn Forecast) -> Vec<Period> {
+        let ctx = self.ctx.as_ref().expect("reset before step");
+        let end = ctx.duration_s;
+        let horizon_end = self.p.horizon_s.map_or(end, |h| (t_s + h).min(end));
+        let dt = self.p.period_s;
+        let n = (((horizon_end - t_s) / dt).ceil() as usize).max(1);
+        let m = self.p.samples_per_period;
+        let mut out = Vec::with_capacity(n);
+        for i in 0..n {
+            let (mut d, mut w, mut s) = (0.0, 0.0, 0.0);
+            for j in 0..m {
+                let at = t_s + (i as f64 + (j as f64 + 0.5) / m as f64) * dt;
+                d += forecast.demand_kw(t_s, at);
+                if let Some((ow, os)) = forecast.oracle_available_kw(at) {
+                    w += ow;
+                    s += os;
+                } else {
+                    let wx = forecast.weather(t_s, at);
+                    // The planner's models map NaN speeds to zero power; a broken forecast must
+                    // fail the solve (and take the documented fallback) instead.
+                    let fields = [
+                        wx.wind_speed_mps,
+                        wx.dni_w_m2,
+                        wx.dhi_w_m2,
+                        wx.ghi_w_m2,
+                        wx.air_temp_c,
+                    ];
+                    if fields.iter().any(|v| !v.is_finite()) {
+                        w = f64::NAN;
+                    }
+                    w += self
+                        .wind
+                        .as_ref()
+                        .map_or(0.0, |m| m.available_kw(wx.wind_speed_mps))
+                        * self.p.wind_efficiency;
+                    let unix = ctx.t0_unix_s + at;
+                    s += self.solar.as_mut().map_or(0.0, |m| {
+                        m.available_kw(unix, wx.dni_w_m2, wx.dhi_w_m2, wx.ghi_w_m2, wx.air_temp_c)
+                    });
+                }
+            }
+            let k = m as f64;
+            out.push(Period {
+                demand_kw: d / k,
+                wind_kw: w / k,
+                solar_kw: s / k,
+            });
+        }
+        out
+    }
+
+    fn battery_lp(&self, soc: f64) -> Option<BatteryLp> {
+        let b = self.ctx.as_ref()?.plant.battery.as_ref()?;
+        let c = b.energy_kwh;
+        let target = self.target_soc.unwrap_or(soc);
+        Some(BatteryLp {
+            e0_kwh: (soc.clamp(b.soc_min, b.soc_max)) * c,
+            e_min_kwh: b.soc_min * c,
+            e_max_kwh: b.soc_max * c,
+            charge_kw: b.charge_rate_kw,
+            discharge_kw: b.discharge_rate_kw,
+            eta_c: b.roundtrip_efficiency,
+            eta_d: 1.0,
+            e_target_kwh: target.clamp(b.soc_min, b.soc_max) * c,
+        })
+    }
+
+    /// The greedy fallback plan: forecast availability to the load, the battery on the deficit.
+    fn greedy(&self, periods: &[Period], soc: f64) -> Plan {
+        let b = self.battery_lp(soc);
+        let mut e = b.map_or(0.0, |b| b.e0_kwh);
+        let dt_h = self.p.period_s / 3600.0;
+        let ctx = self.ctx.as_ref().expect("reset before step");
+        let (wind_rating, solar_rating) = (ctx.plant.wind_rating_kw(), ctx.plant.solar_rating_kw());
+        let plan = periods
+            .iter()
+            .map(|p| {
+                // An unusable forecast value: assume the rating (the plant saturates set points
+                // at what is really there) and no demand rather than propagate NaN.
+                let finite = |v: f64, or: f64| if v.is_finite() { v.max(0.0) } else { or };
+                let p = Period {
+                    demand_kw: finite(p.demand_kw, 0.0),
+                    wind_kw: finite(p.wind_kw, wind_rating),
+                    solar_kw: finite(p.solar_kw, solar_rating),
+                };
+                let generation = p.wind_kw + p.solar_kw;
+                let (wl, sl) = if generation > p.demand_kw && generation > 0.0 {
+                    let f = p.demand_kw / generation;
+                    (p.wind_kw * f, p.solar_kw * f)
+                } else {
+                    (p.wind_kw, p.solar_kw)
+                };
+                let deficit = (p.demand_kw - wl - sl).max(0.0);
+                let bl = b.map_or(0.0, |b| {
+                    deficit
+                        .min(b.discharge_kw)
+                        .min(((e - b.e_min_kwh) / dt_h).max(0.0))
+                });
+                let e_start = e;
+                e -= bl * dt_h;
+                PlanPeriod {
+                    wind_to_load_kw: wl,
+                    solar_to_load_kw: sl,
+                    battery_to_load_kw: bl,
+                    shortfall_kw: (deficit - bl).max(0.0),
+                    energy_kwh: e_start,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        Plan {
+            periods: plan,
+            objective: f64::NAN,
+            status: LpStatus::Optimal,
+            solve_time_s: 0.0,
+        }
+    }
+
+    /// The dispatch problem this supervisor would solve at `t_s` with SOC `soc` (after
+    /// [`Supervisor::reset`]; the terminal target is the first plan's SOC unless configured).
+    pub fn problem(&mut self, t_s: f64, soc: f64, forecast: &dyn Forecast) -> DispatchLp {
+        let periods = self.forecast_periods(t_s, forecast);
+        let battery = {
+            let saved = self.target_soc;
+            self.target_soc = Some(saved.or(self.p.terminal_soc).unwrap_or(soc));
+            let b = self.battery_lp(soc);
+            self.target_soc = saved;
+            b
+        };
+        DispatchLp {
+            periods,
+            dt_h: self.p.period_s / 3600.0,
+            battery,
+            weights: self.p.weights,
+            no_simultaneous: self.p.no_simultaneous,
+        }
+    }
+
+    fn replan(&mut self, obs: &Observation, forecast: &dyn Forecast) -> (bool, Status, f64) {
+        if self.target_soc.is_none() {
+            self.target_soc = Some(self.p.terminal_soc.unwrap_or(obs.soc));
+        }
+        let problem = self.problem(obs.t_s, obs.soc, forecast);
+        let periods = problem.periods.clone();
+        let t = std::time::Instant::now();
+        let result = problem.solve(LpBackend::Highs, self.p.time_limit_s);
+        let solve_s = t.elapsed().as_secs_f64();
+        let status = match result {
+            Ok(plan) => {
+                // Keep the old schedule's value now so interpolation starts from it, not with a
+                // step to the new plan's first period.
+                self.anchor = self.plan.as_ref().map(|_| self.schedule_at(obs.t_s));
+                self.plan = Some(plan);
+                self.plan_avail = periods.iter().map(|p| (p.wind_kw, p.solar_kw)).collect();
+                self.plan_start_s = obs.t_s;
+                Status::Ok
+            }
+            Err(e) => {
+                self.fallbacks += 1;
+                self.last_error = Some(format!("t = {} s: {e}", obs.t_s));
+                if self.plan.is_none() {
+                    self.plan = Some(self.greedy(&periods, obs.soc));
+                    self.plan_avail = periods.iter().map(|p| (p.wind_kw, p.solar_kw)).collect();
+                    self.plan_start_s = obs.t_s;
+                }
+                Status::Fallback
+            }
+        };
+        (true, status, solve_s)
+    }
+
+    /// The plan's set points at time `t_s`.
+    fn schedule_at(&self, t_s: f64) -> (PlanPeriod, (f64, f64)) {
+        let plan = self.plan.as_ref().expect("planned before use");
+        let n = plan.periods.len();
+        let dt = self.p.period_s;
+        let x = ((t_s - self.plan_start_s) / dt).max(0.0);
+        let i = (x.floor() as usize).min(n - 1);
+        if !self.p.interpolate || n == 1 {
+            return (plan.periods[i], self.plan_avail[i]);
+        }
+        // Between the centres of periods j and j+1.
+        let c = x - 0.5;
+        let j = (c.floor().max(0.0) as usize).min(n - 1);
+        let k = (j + 1).min(n - 1);
+        let w = if c < 0.0 {
+            0.0
+        } else {
+            (c - j as f64).clamp(0.0, 1.0)
+        };
+        let (a, b) = (plan.periods[j], plan.periods[k]);
+        let l = |u: f64, v: f64| u + (v - u) * w;
+        let p = PlanPeriod {
+            wind_to_load_kw: l(a.wind_to_load_kw, b.wind_to_load_kw),
+            solar_to_load_kw: l(a.solar_to_load_kw, b.solar_to_load_kw),
+            battery_to_load_kw: l(a.battery_to_load_kw, b.battery_to_load_kw),
+            wind_to_battery_kw: l(a.wind_to_battery_kw, b.wind_to_battery_kw),
+            solar_to_battery_kw: l(a.solar_to_battery_kw, b.solar_to_battery_kw),
+            energy_kwh: l(a.energy_kwh, b.energy_kwh),
+            ..a
+        };
+        let (fa, fb) = (self.plan_avail[j], self.plan_avail[k]);
+        if c < 0.0
+            && let Some((ap, aa)) = self.anchor
+        {
+            // First half period after a re-plan: from the previous schedule to this period's centre.
+            let w = x / 0.5;
+            let l = |u: f64, v: f64| u + (v - u) * w;
+            let b = plan.periods[0];
+            let q = PlanPeriod {
+                wind_to_load_kw: l(ap.wind_to_load_kw, b.wind_to_load_kw),
+                solar_to_load_kw: l(ap.solar_to_load_kw, b.solar_to_load_kw),
+                battery_to_load_kw: l(ap.battery_to_load_kw, b.battery_to_load_kw),
+                wind_to_battery_kw: l(ap.wind_to_battery_kw, b.wind_to_battery_kw),
+                solar_to_battery_kw: l(ap.solar_to_battery_kw, b.solar_to_battery_kw),
+                energy_kwh: l(ap.energy_kwh, b.energy_kwh),
+                ..b
+            };
+            return (q, (l(aa.0, fa.0), l(aa.1, fa.1)));
+        }
+        (p, (l(fa.0, fb.0), l(fa.1, fb.1)))
+    }
+}
+
+impl Supervisor for Dispatch {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
+        self.p.validate().map_err(|e| e.with_field("dispatch"))?;
+        self.wind = ctx.plant.wind.as_ref().map(WindModel::new);
+        self.solar = ctx
+            .plant
+            .solar
+            .as_ref()
+            .map(|s| SolarModel::new(s, self.p.solar_derate, self.p.albedo));
+        self.ctx = Some(ctx.clone());
+        self.plan = None;
+        self.plan_avail.clear();
+        self.next_replan_s = 0.0;
+        self.target_soc = None;
+        self.fallbacks = 0;
+        self.anchor = None;
+        self.last_error = None;
+        Ok(())
+    }
+
+    fn step(&mut self, obs: &Observation, forecast: &dyn Forecast) -> Result<Decision> {
+        if self.ctx.is_none() {
+            return Err(Error::internal(format!(
+                "supervisor `{}` stepped before reset",
+                self.name
+            )));
+        }
+        let mut bits = 0;
+        let mut status = Status::Ok;
+        let mut solve_time_s = 0.0;
+        let due = match self.p.replan_every_s {
+            None => self.plan.is_none(),
+            Some(_) => self.plan.is_none() || obs.t_s + 1e-9 >= self.next_replan_s,
+        };
+        if due {
+            let (_, st, s) = self.replan(obs, forecast);
+            bits |= 1;
+            status = st;
+            solve_time_s = s;
+            if let Some(r) = self.p.replan_every_s {
+                self.next_replan_s = obs.t_s + r;
+            }
+            if let Some(plan) = &self.plan {
+                match plan.status {
+                    LpStatus::TimeLimit => bits |= 2,
+                    LpStatus::GapLimit => bits |= 4,
+                    LpStatus::Optimal => {}
+                }
+            }
+        }
+        let (pp, avail) = self.schedule_at(obs.t_s);
+        let mut sp = SetPoints {
+            wind_to_load_kw: pp.wind_to_load_kw,
+            solar_to_load_kw: pp.solar_to_load_kw,
+            battery_to_load_kw: pp.battery_to_load_kw,
+            wind_to_battery_kw: pp.wind_to_battery_kw,
+            solar_to_battery_kw: pp.solar_to_battery_kw,
+        };
+        if self.p.uncap_uncurtailed {
+            let ctx = self.ctx.as_ref().expect("reset");
+            let uncurtailed = |curtail: f64, forecast: f64| curtail <= (0.005 * forecast).max(10.0);
+            if uncurtailed(pp.wind_curtail_kw, avail.0) {
+                sp.wind_to_load_kw = (ctx.plant.wind_rating_kw() - sp.wind_to_battery_kw).max(0.0);
+            }
+            if uncurtailed(pp.solar_curtail_kw, avail.1) {
+                sp.solar_to_load_kw =
+                    (ctx.plant.solar_rating_kw() - sp.solar_to_battery_kw).max(0.0);
+            }
+        }
+        let charge = pp.wind_to_battery_kw + pp.solar_to_battery_kw;
+        let mode = if charge > pp.battery_to_load_kw + 1e-6 {
+            BatteryMode::Charging
+        } else if pp.battery_to_load_kw > 1e-6 {
+            BatteryMode::Discharging
+        } else {
+            BatteryMode::Idle
+        };
+        let cap = self
+            .ctx
+            .as_ref()
+            .and_then(|c| c.plant.battery.as_ref())
+            .map_or(1.0, |b| b.energy_kwh);
+        Ok(Decision {
+            set_points: sp,
+            status,
+            diagnostics: Diagnostics {
+                mode: Some(mode),
+                iterations: 0,
+                active_constraints: bits,
+                backend: "highs",
+                solve_time_s,
+                plan: Some(PlanPoint {
+                    plant_kw: pp.plant_kw(),
+                    soc: pp.energy_kwh / cap,
+                    wind_available_kw: avail.0,
+                    solar_available_kw: avail.1,
+                }),
+            },
+        })
+    }
+
+    fn state_json(&self) -> Option<serde_json::Value> {
+        Some(serde_json::json!({
+            "fallbacks": self.fallbacks,
+            "plan_start_s": self.plan_start_s,
+            "last_error": self.last_error,
+        }))
+    }
+}
