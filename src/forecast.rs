@@ -313,7 +313,25 @@ impl<'a> FileForecast<'a> {
         let mut cols = HashMap::new();
         for name in FILE_COLUMNS {
             if let Ok(c) = t.column(name) {
-                cols.insert(name, t.numbers(c)?);
+                let v = t.numbers(c)?;
+                // The same physical ranges the weather readers enforce.
+                let (lo, hi) = match name {
+                    "wind_speed_mps" => (0.0, 70.0),
+                    "wind_dir_deg" => (0.0, 360.0),
+                    "ghi_w_m2" | "dni_w_m2" | "dhi_w_m2" => (0.0, 1500.0),
+                    "air_temp_c" => (-60.0, 60.0),
+                    _ => (0.0, f64::INFINITY),
+                };
+                if let Some(i) = v.iter().position(|x| !(lo..=hi).contains(x)) {
+                    return Err(Error::new(
+                        ErrorKind::OutOfRange,
+                        format!("{} is outside [{lo}, {hi}]", v[i]),
+                    )
+                    .in_file(path)
+                    .at_line(lines[i])
+                    .with_field(name));
+                }
+                cols.insert(name, v);
             }
         }
         if cols.is_empty() {

@@ -370,3 +370,98 @@ fn the_default_forecast_is_perfect_not_the_oracle() {
         }
     }
 }
+
+/// `paper_charging` with a `dispatch_file` entry reading `fc.csv`, written into `dir`.
+fn file_forecast_scenario(dir: &std::path::Path, csv_text: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(scenario("paper_charging")).unwrap();
+    let data = super::common::root().join("scenarios/data/");
+    let mut text = text.replace("\"data/", &format!("\"{}", data.display()));
+    text.push_str("\n[[supervisor]]\nname = \"dispatch_file\"\n[supervisor.dispatch]\nperiod_s = 60.0\ninterpolate = true\n[supervisor.forecast.file]\npath = \"fc.csv\"\n");
+    std::fs::write(dir.join("fc.csv"), csv_text).unwrap();
+    let p = dir.join("scenario.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A forecast CSV at 1-min steps from 20:50 to 21:30 UTC on the charging case's day.
+fn forecast_csv(row: impl Fn(usize) -> String) -> String {
+    let mut s = String::from("time_utc,wind_speed_mps\n");
+    for i in 0..=40 {
+        s.push_str(&format!(
+            "2024-06-24T{:02}:{:02}:00Z,{}\n",
+            20 + (50 + i) / 60,
+            (50 + i) % 60,
+            row(i)
+        ));
+    }
+    s
+}
+
+#[test]
+fn file_forecasts_drive_the_planner_and_bad_files_are_named() {
+    let dir = tmp_dir("file_forecast");
+    // 6 m/s instead of the true 8 m/s: the planner expects far less wind.
+    let p = file_forecast_scenario(&dir, &forecast_csv(|_| "6.0".into()));
+    let sc = Scenario::load(&p).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let run = |name: &str| {
+        let r = workbench::run_entry(
+            &sc,
+            &inputs,
+            sc.supervisor(name).unwrap(),
+            &TraceSink::Memory,
+        )
+        .unwrap();
+        let t = r.trace.unwrap();
+        t.rows
+            .iter()
+            .map(|row| row.decision.diagnostics.plan.unwrap().wind_available_kw)
+            .sum::<f64>()
+            / t.rows.len() as f64
+    };
+    let (from_file, perfect) = (run("dispatch_file"), run("dispatch_da"));
+    // The power curve at a steady 6 m/s (about 0.73 MW per turbine, 7.3 MW for the farm)
+    // against the turbulent 8 m/s series (24 MW on average through the planner's curve).
+    assert!((from_file - 7300.0).abs() < 300.0, "{from_file}");
+    assert!(perfect > 20_000.0, "{perfect}");
+
+    let line_of = |bad_row: usize| bad_row + 2;
+    for (csv_text, kind, line, field) in [
+        (
+            forecast_csv(|i| if i == 7 { "-1".into() } else { "6".into() }),
+            hwb::ErrorKind::OutOfRange,
+            Some(line_of(7)),
+            "wind_speed_mps",
+        ),
+        (
+            forecast_csv(|i| if i == 9 { "NaN".into() } else { "6".into() }),
+            hwb::ErrorKind::NonFinite,
+            Some(line_of(9)),
+            "wind_speed_mps",
+        ),
+        (
+            forecast_csv(|_| "6".into()).replace("2024-06-24T21:00:00Z", "2024-06-24T20:00:00Z"),
+            hwb::ErrorKind::TimeNotIncreasing,
+            Some(line_of(10)),
+            "time_utc",
+        ),
+        (
+            forecast_csv(|_| "6".into())
+                .lines()
+                .take(20)
+                .collect::<Vec<_>>()
+                .join("\n"),
+            hwb::ErrorKind::Coverage,
+            None,
+            "time_utc",
+        ),
+    ] {
+        let p = file_forecast_scenario(&dir, &csv_text);
+        let sc = Scenario::load(&p).unwrap();
+        let inputs = build_inputs(&sc).unwrap();
+        let e = workbench::build_forecast(&sc, &inputs, sc.supervisor("dispatch_file").unwrap())
+            .err()
+            .unwrap_or_else(|| panic!("{kind:?} accepted"));
+        super::common::assert_error(&e, kind, &dir.join("fc.csv"), line, Some(field));
+    }
+}
