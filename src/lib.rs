@@ -26,6 +26,7 @@ pub mod interp;
 pub mod metrics;
 pub mod plant;
 pub mod qp;
+pub mod report;
 pub mod rng;
 pub mod scenario;
 pub mod sim;

@@ -61,16 +61,25 @@ enum Cmd {
         #[arg(long)]
         no_trace: bool,
     },
-    /// Run every supervisor of a scenario on the same inputs; table to stdout, files under <out>/<scenario>/.
+    /// Run every supervisor of a scenario on the same inputs; table to stdout; summary, metrics,
+    /// figures and traces under <out>/<scenario>/.
     Compare {
         /// Scenario file or name (default: the built-in default scenario).
         scenario: Option<String>,
         /// Output root directory.
         #[arg(long, default_value = "reports")]
         out: PathBuf,
-        /// Do not write traces.
+        /// Do not write traces (figures are still drawn; `hwb plot` then cannot redraw them).
         #[arg(long)]
         no_trace: bool,
+        /// Do not draw figures.
+        #[arg(long)]
+        no_figures: bool,
+    },
+    /// Redraw a report's figures and summary from its saved traces, without re-running.
+    Plot {
+        /// A report directory written by `hwb compare` (holding report.json, metrics.json, traces/).
+        dir: PathBuf,
     },
     /// List the scenarios with their one-line descriptions.
     Scenarios {
@@ -260,7 +269,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let sc = load_scenario(scenario.as_deref())?;
             let dir = out.join(&sc.name).join("run");
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
-            let (_, results) = workbench::run_many(&sc, &supervisors, trace_dir.as_deref(), false)?;
+            let (_, results) =
+                workbench::run_many(&sc, &supervisors, trace_dir.as_deref(), false, false)?;
             workbench::write_metrics(&dir, &sc, &results)?;
             out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
@@ -279,22 +289,43 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             scenario,
             out,
             no_trace,
+            no_figures,
         } => {
             let t = Instant::now();
             let arg = scenario.clone();
             let sc = load_scenario(arg.as_deref())?;
             let dir = out.join(&sc.name);
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
-            let (_, results) = workbench::run_many(&sc, &[], trace_dir.as_deref(), false)?;
+            let (_, mut results) =
+                workbench::run_many(&sc, &[], trace_dir.as_deref(), false, !no_figures)?;
             workbench::write_metrics(&dir, &sc, &results)?;
             let command = match &scenario {
                 Some(s) => format!("hwb compare {s}"),
                 None => "hwb compare".to_string(),
             };
-            let md = workbench::summary_markdown(&sc, &results, &command);
+            let mut figs = Vec::new();
+            let mut draw_s = None;
+            if !no_figures {
+                let series: Vec<hwb::report::Series> =
+                    results.iter_mut().filter_map(|r| r.series.take()).collect();
+                let meta = hwb::report::ReportMeta {
+                    figure: workbench::figure_meta(&sc),
+                    header_md: workbench::summary_header(&sc),
+                    supervisors: results.iter().map(|r| r.supervisor.clone()).collect(),
+                    command: command.clone(),
+                };
+                let td = Instant::now();
+                figs = hwb::report::render(&dir, &meta.figure, &series, &rows(&results))?;
+                draw_s = Some(td.elapsed().as_secs_f64());
+                hwb::report::write_meta(&dir, &meta)?;
+            }
+            let md = workbench::summary_markdown(&sc, &results, &figs, &command);
             files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
             out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
+            if let Some(d) = draw_s {
+                outln!("drew {} figures in {:.3} s wall", figs.len(), d);
+            }
             let wall = t.elapsed().as_secs_f64();
             outln!(
                 "wrote {}; total {:.3} s wall ({:.0}x real time over {} supervisors)",
@@ -302,6 +333,16 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 wall,
                 sc.spec.time.duration_s * results.len() as f64 / wall,
                 results.len()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Plot { dir } => {
+            let (figs, wall) = hwb::report::replot(&dir)?;
+            outln!(
+                "drew {} figures in {:.3} s wall; wrote {}",
+                figs.len(),
+                wall,
+                dir.join("summary.md").display()
             );
             Ok(ExitCode::SUCCESS)
         }
@@ -356,7 +397,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             baselines,
         } => {
             for sc in selected(&scenarios, &dir)? {
-                let (_, results) = workbench::run_many(&sc, &[], None, false)?;
+                let (_, results) = workbench::run_many(&sc, &[], None, false, false)?;
                 let b = baseline::make(&sc, &rows(&results))?;
                 let path = baselines.join(format!("{}.json", sc.name));
                 baseline::write(&path, &b)?;
@@ -446,7 +487,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             for sc in selected(&scenarios, &dir)? {
                 let path = baselines.join(format!("{}.json", sc.name));
                 let old = baseline::read(&path)?;
-                let (_, results) = workbench::run_many(&sc, &[], None, false)?;
+                let (_, results) = workbench::run_many(&sc, &[], None, false, false)?;
                 let new = baseline::make(&sc, &rows(&results))?;
                 let mism = baseline::compare(&old, &new);
                 if old.scenario_hash != new.scenario_hash {

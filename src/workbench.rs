@@ -33,6 +33,8 @@ pub struct RunResult {
     pub outcome: RunOutcome,
     /// The trace, when kept in memory.
     pub trace: Option<TraceBuffer>,
+    /// The figure columns, when recorded.
+    pub series: Option<crate::report::Series>,
 }
 
 /// The forecast an entry asked for (perfect by default).
@@ -67,6 +69,18 @@ pub fn run_entry(
     entry: &SupervisorEntry,
     sink: &TraceSink,
 ) -> Result<RunResult> {
+    run_entry_with_series(sc, inputs, entry, sink, false)
+}
+
+/// [`run_entry`], also recording the columns the report's figures draw when `series`.
+pub fn run_entry_with_series(
+    sc: &Scenario,
+    inputs: &Inputs,
+    entry: &SupervisorEntry,
+    sink: &TraceSink,
+    series: bool,
+) -> Result<RunResult> {
+    let mut rec = series.then(|| crate::report::SeriesRecorder::new(&entry.name));
     let mut sup = supervisor::build(entry, sc)?;
     let forecast = build_forecast(sc, inputs, entry)?;
     let mut acc = MetricsAccumulator::new();
@@ -85,6 +99,9 @@ pub fn run_entry(
         if let Some(w) = writer.as_mut() {
             obs.push(w);
         }
+        if let Some(r) = rec.as_mut() {
+            obs.push(r);
+        }
         sim::run(sc, inputs, entry, sup.as_mut(), forecast.as_ref(), &mut obs)?
     };
     Ok(RunResult {
@@ -92,6 +109,7 @@ pub fn run_entry(
         metrics: acc.finish(),
         outcome,
         trace: keep.then_some(buf),
+        series: rec.map(|r| r.series),
     })
 }
 
@@ -101,6 +119,7 @@ pub fn run_many(
     names: &[String],
     trace_dir: Option<&Path>,
     keep_traces: bool,
+    series: bool,
 ) -> Result<(Inputs, Vec<RunResult>)> {
     let inputs = build_inputs(sc)?;
     let entries: Vec<&SupervisorEntry> = if names.is_empty() {
@@ -127,7 +146,7 @@ pub fn run_many(
             (None, true) => TraceSink::Memory,
             (None, false) => TraceSink::None,
         };
-        out.push(run_entry(sc, &inputs, e, &sink)?);
+        out.push(run_entry_with_series(sc, &inputs, e, &sink, series)?);
     }
     Ok((inputs, out))
 }
@@ -154,8 +173,39 @@ pub fn write_metrics(dir: &Path, sc: &Scenario, results: &[RunResult]) -> Result
     files::write_atomic(&dir.join("metrics.csv"), metrics::to_csv(&rows).as_bytes())
 }
 
-/// A Markdown summary of a comparison.
-pub fn summary_markdown(sc: &Scenario, results: &[RunResult], command: &str) -> String {
+/// A Markdown summary of a comparison: scenario, metrics, figures (when drawn), command.
+pub fn summary_markdown(
+    sc: &Scenario,
+    results: &[RunResult],
+    figures: &[crate::report::Figure],
+    command: &str,
+) -> String {
+    let rows: Vec<(String, Metrics)> = results
+        .iter()
+        .map(|r| (r.supervisor.clone(), r.metrics.clone()))
+        .collect();
+    format!(
+        "{}{}",
+        summary_header(sc),
+        crate::report::summary_body(&rows, figures, command)
+    )
+}
+
+/// The figures' facts of `sc`.
+pub fn figure_meta(sc: &Scenario) -> crate::report::FigureMeta {
+    let s = &sc.spec;
+    crate::report::FigureMeta {
+        scenario: sc.name.clone(),
+        start_utc: s.time.start_utc.clone(),
+        duration_s: s.time.duration_s,
+        soc_limits: s.battery.as_ref().map(|b| (b.soc_min, b.soc_max)),
+        has_wind: s.wind.is_some(),
+        has_solar: s.solar.is_some(),
+    }
+}
+
+/// The summary's scenario section.
+pub fn summary_header(sc: &Scenario) -> String {
     let s = &sc.spec;
     let mut md = format!("# {}\n\n{}\n\n", sc.name, s.description);
     md.push_str(&format!(
@@ -187,32 +237,6 @@ pub fn summary_markdown(sc: &Scenario, results: &[RunResult], command: &str) -> 
             b.roundtrip_efficiency
         ));
     }
-    md.push_str("\n## Metrics\n\n| supervisor | RMSE kW | RMSE % | MAE kW | max |e| kW | within ±2 % | shortfall MWh | surplus MWh | curtailment MWh | cycles | SOC range | fallbacks | median µs | p99 µs |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for r in results {
-        let m = &r.metrics;
-        md.push_str(&format!(
-            "| {} | {:.1} | {:.2} | {:.1} | {:.1} | {:.1} % | {:.3} | {:.3} | {:.3} | {:.4} | {:.4}–{:.4} | {} | {:.2} | {:.2} |\n",
-            r.supervisor,
-            m.rmse_kw,
-            m.rmse_pct,
-            m.mae_kw,
-            m.max_abs_error_kw,
-            100.0 * m.within_2pct_share,
-            m.shortfall_mwh,
-            m.surplus_mwh,
-            m.curtailment_mwh,
-            m.battery_cycles,
-            m.soc_min,
-            m.soc_max,
-            m.fallbacks,
-            m.compute_median_us,
-            m.compute_p99_us
-        ));
-    }
-    md.push_str(&format!(
-        "\nProduced by `{command}` (workbench {}).\n",
-        crate::VERSION
-    ));
     md
 }
 

@@ -10,6 +10,7 @@ mod it {
     pub mod qp_equivalence;
     pub mod readers;
     pub mod regression;
+    pub mod report;
     pub mod runs;
     pub mod scenarios;
 }

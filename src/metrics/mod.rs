@@ -1,5 +1,7 @@
 //! Run metrics (`../shared/docs/MODELS.md` §5), accumulated in one streaming pass so a run of any
-//! length needs no stored trace.
+//! length needs no stored trace (the PJM score keeps only 10-s averages).
+
+pub mod pjm;
 
 use crate::error::Result;
 use crate::plant::Plant;
@@ -80,13 +82,24 @@ pub struct Metrics {
     pub compute_p99_us: f64,
     /// Largest supervisor wall time per decision, us.
     pub compute_max_us: f64,
+    /// PJM regulation performance score (mean over hours; [`pjm`]), absent for runs shorter than
+    /// one 5-minute window.
+    pub pjm_score: Option<f64>,
+    /// PJM accuracy score.
+    pub pjm_accuracy: Option<f64>,
+    /// PJM delay score.
+    pub pjm_delay: Option<f64>,
+    /// PJM precision score.
+    pub pjm_precision: Option<f64>,
+    /// Share of scored hours at or above the passing score 0.75.
+    pub pjm_pass_share: Option<f64>,
 }
 
 impl Metrics {
     /// The deterministic metrics as `(name, value)` pairs (compute times excluded: they depend
     /// on the machine), for baselines and regression comparisons.
     pub fn deterministic(&self) -> Vec<(&'static str, f64)> {
-        vec![
+        let mut out = vec![
             ("n_steps", self.n_steps as f64),
             ("n_decisions", self.n_decisions as f64),
             ("mean_demand_kw", self.mean_demand_kw),
@@ -109,7 +122,18 @@ impl Metrics {
             ("setpoint_violations", self.setpoint_violations as f64),
             ("fallbacks", self.fallbacks as f64),
             ("degraded", self.degraded as f64),
-        ]
+        ];
+        for (k, v) in [
+            ("pjm_score", self.pjm_score),
+            ("pjm_accuracy", self.pjm_accuracy),
+            ("pjm_delay", self.pjm_delay),
+            ("pjm_precision", self.pjm_precision),
+        ] {
+            if let Some(v) = v {
+                out.push((k, v));
+            }
+        }
+        out
     }
 }
 
@@ -145,6 +169,8 @@ pub struct MetricsAccumulator {
     fallbacks: u64,
     degraded: u64,
     compute_s: Vec<f32>,
+    pjm: pjm::PjmBins,
+    end_s: f64,
 }
 
 impl MetricsAccumulator {
@@ -181,6 +207,8 @@ impl MetricsAccumulator {
             let i = ((ct.len() - 1) as f64 * p).round() as usize;
             ct[i] as f64 * 1e6
         };
+        let (sig, resp) = self.pjm.samples(self.end_s);
+        let pjm = pjm::score(&sig, &resp);
         let (soc_min, soc_max) = if self.has_battery && self.n > 0 {
             (self.soc_min, self.soc_max)
         } else {
@@ -225,6 +253,11 @@ impl MetricsAccumulator {
             compute_median_us: q(0.5),
             compute_p99_us: q(0.99),
             compute_max_us: ct.last().map_or(0.0, |v| *v as f64 * 1e6),
+            pjm_score: pjm.map(|p| p.score),
+            pjm_accuracy: pjm.map(|p| p.accuracy),
+            pjm_delay: pjm.map(|p| p.delay),
+            pjm_precision: pjm.map(|p| p.precision),
+            pjm_pass_share: pjm.map(|p| p.pass_share),
         }
     }
 }
@@ -255,6 +288,8 @@ impl Observer for MetricsAccumulator {
         self.sum_abs += e.abs();
         self.max_abs = self.max_abs.max(e.abs());
         self.sum_demand += r.demand_kw;
+        self.pjm.push(r.t_s, r.demand_kw, p.plant_kw);
+        self.end_s = r.t_s + dt;
         if e.abs() <= WITHIN_BAND_FRACTION * r.demand_kw.abs() {
             self.within += 1;
         }
@@ -307,6 +342,7 @@ pub const TABLE_COLUMNS: &[(&str, &str)] = &[
     ("setpoint_violations", "sp viol"),
     ("soc_violations", "SOC viol"),
     ("fallbacks", "fallbk"),
+    ("pjm_score", "PJM"),
     ("compute_median_us", "med µs"),
     ("compute_p99_us", "p99 µs"),
 ];
@@ -335,6 +371,8 @@ pub fn format_table(rows: &[(String, Metrics)]) -> String {
         for (key, _) in TABLE_COLUMNS {
             let v = metric_value(m, key);
             let cell = match *key {
+                _ if v.is_nan() => "–".to_string(),
+                "pjm_score" => format!("{v:.3}"),
                 "within_2pct_share" => format!("{:.1} %", 100.0 * v),
                 "soc_min" | "soc_max" => format!("{v:.4}"),
                 "setpoint_violations" | "soc_violations" | "fallbacks" => format!("{v:.0}"),
@@ -361,7 +399,10 @@ pub fn to_csv(rows: &[(String, Metrics)]) -> String {
         let v = serde_json::to_value(m).unwrap_or_default();
         let cells: Vec<String> = fields
             .iter()
-            .map(|f| v.get(f).map_or(String::new(), |x| x.to_string()))
+            .map(|f| match v.get(f) {
+                None | Some(serde_json::Value::Null) => String::new(),
+                Some(x) => x.to_string(),
+            })
             .collect();
         out.push_str(&format!("{name},{}\n", cells.join(",")));
     }

@@ -1,0 +1,264 @@
+//! The PJM regulation performance score (PJM Manual 12 §4.5.6, as summarised in MODELS.md §5):
+//! accuracy, delay and precision over 5-minute windows of 10-s samples, averaged per hour.
+//!
+//! Choices the Manual leaves open, made here:
+//! - **Samples**: the demand (the "signal") and the plant output (the "response") are averaged
+//!   over consecutive 10-s bins from the run's start (`floor(t / 10 s)`); a last incomplete bin is
+//!   dropped. Bin averages rather than instantaneous samples, so a step period that does not
+//!   divide 10 s (the paper's 0.03 s) gives no aliasing.
+//! - **Regulation signal**: PJM scores the deviation from a base point that is not itself scored.
+//!   The workbench's demand is a total; its base point is taken as the hourly mean of the demand,
+//!   subtracted from signal and response alike (correlation does not change; precision is
+//!   normalised by the mean |deviation|, the Manual's "hourly average regulation signal").
+//! - **Windows**: 5 min = 30 samples, aligned with the run's start; hours are consecutive
+//!   blocks of 12 windows from the start. A window is scored only when the data reach 5 min past
+//!   its end (every shift can be tried), so the last 5 min of a run serve only as delayed
+//!   response; an incomplete last hour is scored on the windows it has.
+//! - **Accuracy and delay**: for shifts `delta` of 0…5 min in 10-s steps (only shifts whose
+//!   shifted window lies inside the data), accuracy = Pearson correlation of the window's signal
+//!   with the response `delta` later, negative or undefined (constant series) counted as 0;
+//!   delay = `|(delta − 5 min) / 5 min|`; the `delta` maximising accuracy + delay is kept (the
+//!   smallest on ties).
+//! - **Precision**: `1 − mean|response − signal| / mean|signal|` over the window without shift,
+//!   signal deviations normalised by the hour's mean |deviation|, clipped to [0, 1]; when the
+//!   hour's signal has no deviation at all precision is 1 for an exact response, else 0.
+//! - **Score**: per window the mean of the three; per hour the mean over its windows; the run's
+//!   score and components the mean over hours; an hour passes at ≥ 0.75.
+
+/// Seconds per sample.
+pub const SAMPLE_S: f64 = 10.0;
+/// Samples per 5-minute window (and the largest shift).
+pub const WINDOW_SAMPLES: usize = 30;
+/// Samples per hour.
+pub const HOUR_SAMPLES: usize = 360;
+/// The passing hourly score.
+pub const PASS_SCORE: f64 = 0.75;
+
+/// A run's PJM performance score.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PjmScore {
+    /// Mean accuracy score over hours.
+    pub accuracy: f64,
+    /// Mean delay score over hours.
+    pub delay: f64,
+    /// Mean precision score over hours.
+    pub precision: f64,
+    /// Mean composite score over hours.
+    pub score: f64,
+    /// Hours scored (the last may be partial).
+    pub hours: usize,
+    /// 5-minute windows scored.
+    pub windows: usize,
+    /// Share of hours scoring at least [`PASS_SCORE`].
+    pub pass_share: f64,
+}
+
+/// Accumulates 10-s bin averages of signal and response from a stream of steps.
+#[derive(Debug, Clone, Default)]
+pub struct PjmBins {
+    signal: Vec<f64>,
+    response: Vec<f64>,
+    sum_s: f64,
+    sum_r: f64,
+    count: usize,
+    bin: usize,
+    /// Steps per bin, when the bin was complete (the first complete count fixes it).
+    full: usize,
+}
+
+impl PjmBins {
+    /// Adds one step at time `t_s` after the start (steps in increasing time).
+    pub fn push(&mut self, t_s: f64, signal: f64, response: f64) {
+        let b = (t_s / SAMPLE_S + 1e-9).floor().max(0.0) as usize;
+        if b != self.bin && self.count > 0 {
+            self.close();
+        }
+        self.bin = b;
+        self.sum_s += signal;
+        self.sum_r += response;
+        self.count += 1;
+    }
+
+    fn close(&mut self) {
+        let k = self.count as f64;
+        self.signal.push(self.sum_s / k);
+        self.response.push(self.sum_r / k);
+        self.full = self.full.max(self.count);
+        self.sum_s = 0.0;
+        self.sum_r = 0.0;
+        self.count = 0;
+    }
+
+    /// The completed samples (signal, response), including the last bin when `end_s` completes it.
+    pub fn samples(&self, end_s: f64) -> (Vec<f64>, Vec<f64>) {
+        let (mut s, mut r) = (self.signal.clone(), self.response.clone());
+        let last_complete = ((self.bin + 1) as f64 * SAMPLE_S) <= end_s + 1e-9;
+        if self.count > 0 && last_complete {
+            s.push(self.sum_s / self.count as f64);
+            r.push(self.sum_r / self.count as f64);
+        }
+        (s, r)
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Pearson correlation; 0 when either series is constant.
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        let (dx, dy) = (x - ma, y - mb);
+        sab += dx * dy;
+        saa += dx * dx;
+        sbb += dy * dy;
+    }
+    // Relative threshold: a series constant up to rounding has no defined correlation.
+    let scale = (ma.abs() + mb.abs()).max(1.0);
+    let tiny = 1e-24 * scale * scale * a.len() as f64;
+    if saa <= tiny || sbb <= tiny {
+        0.0
+    } else {
+        sab / (saa * sbb).sqrt()
+    }
+}
+
+/// The score of 10-s samples `signal` and `response` (same length); `None` when the data are
+/// shorter than 10 min (one window and its 5-min shift range).
+pub fn score(signal: &[f64], response: &[f64]) -> Option<PjmScore> {
+    let n = signal.len().min(response.len());
+    if n < 2 * WINDOW_SAMPLES {
+        return None;
+    }
+    let mut hours = Vec::new();
+    let mut windows = 0;
+    let mut h0 = 0;
+    while h0 + 2 * WINDOW_SAMPLES <= n {
+        let h1 = (h0 + HOUR_SAMPLES).min(n);
+        let base = mean(&signal[h0..h1]);
+        let dev: Vec<f64> = signal[h0..h1].iter().map(|s| s - base).collect();
+        let norm = mean(&dev.iter().map(|d| d.abs()).collect::<Vec<_>>());
+        let (mut acc, mut del, mut pre, mut k) = (0.0, 0.0, 0.0, 0);
+        let mut w0 = h0;
+        while w0 + WINDOW_SAMPLES <= h1 && w0 + 2 * WINDOW_SAMPLES <= n {
+            let sig = &signal[w0..w0 + WINDOW_SAMPLES];
+            let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+            for d in 0..=WINDOW_SAMPLES {
+                let a = correlation(sig, &response[w0 + d..w0 + d + WINDOW_SAMPLES]).max(0.0);
+                let dl = ((d as f64 - WINDOW_SAMPLES as f64) / WINDOW_SAMPLES as f64).abs();
+                if a + dl > best.0 + 1e-12 {
+                    best = (a + dl, a, dl);
+                }
+            }
+            let err = mean(
+                &(w0..w0 + WINDOW_SAMPLES)
+                    .map(|i| (response[i] - signal[i]).abs())
+                    .collect::<Vec<_>>(),
+            );
+            let p = if norm > 1e-12 * base.abs().max(1.0) {
+                (1.0 - err / norm).clamp(0.0, 1.0)
+            } else if err <= 1e-9 * base.abs().max(1.0) {
+                1.0
+            } else {
+                0.0
+            };
+            acc += best.1;
+            del += best.2;
+            pre += p;
+            k += 1;
+            w0 += WINDOW_SAMPLES;
+        }
+        let k_f = k as f64;
+        hours.push((acc / k_f, del / k_f, pre / k_f));
+        windows += k;
+        h0 += HOUR_SAMPLES;
+    }
+    let nh = hours.len() as f64;
+    let comp = |f: fn(&(f64, f64, f64)) -> f64| hours.iter().map(f).sum::<f64>() / nh;
+    let hour_score = |h: &(f64, f64, f64)| (h.0 + h.1 + h.2) / 3.0;
+    Some(PjmScore {
+        accuracy: comp(|h| h.0),
+        delay: comp(|h| h.1),
+        precision: comp(|h| h.2),
+        score: comp(|h| (h.0 + h.1 + h.2) / 3.0),
+        hours: hours.len(),
+        windows,
+        pass_share: hours.iter().filter(|h| hour_score(h) >= PASS_SCORE).count() as f64 / nh,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// A regulation-like signal around 50 MW: 10-s samples, lightly smoothed noise, so its
+    /// correlation with itself shifted by a minute or more is small.
+    fn signal(n: usize, seed: u64) -> Vec<f64> {
+        let mut r = Rng::new(seed);
+        let mut x = 0.0;
+        (0..n)
+            .map(|_| {
+                x = 0.3 * x + r.normal();
+                50_000.0 + 5_000.0 * x
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_perfect_response_scores_one() {
+        let s = signal(2 * HOUR_SAMPLES + WINDOW_SAMPLES, 1);
+        let p = score(&s, &s).unwrap();
+        assert!((p.accuracy - 1.0).abs() < 1e-12, "{p:?}");
+        assert_eq!(p.delay, 1.0);
+        assert_eq!(p.precision, 1.0);
+        assert!((p.score - 1.0).abs() < 1e-12);
+        assert_eq!((p.hours, p.windows, p.pass_share), (2, 24, 1.0));
+    }
+
+    #[test]
+    fn a_two_minute_delay_scores_delay_0_6_with_full_accuracy() {
+        // One hour of windows and the 5 min after it.
+        let n = HOUR_SAMPLES + WINDOW_SAMPLES;
+        let s = signal(n, 2);
+        // response(t) = signal(t - 2 min), the first sample held before the start.
+        let resp: Vec<f64> = (0..n).map(|i| s[i.saturating_sub(12)]).collect();
+        let p = score(&s, &resp).unwrap();
+        assert_eq!((p.hours, p.windows), (1, 12));
+        assert!(p.accuracy > 0.999, "{p:?}");
+        assert!((p.delay - 0.6).abs() < 1e-12, "{p:?}");
+        // Precision of a late response is poor: it is scored without the shift.
+        assert!(p.precision < 0.3, "{p:?}");
+    }
+
+    #[test]
+    fn a_constant_response_scores_low() {
+        let s = signal(HOUR_SAMPLES + WINDOW_SAMPLES, 3);
+        let resp = vec![50_000.0; s.len()];
+        let p = score(&s, &resp).unwrap();
+        assert_eq!(p.accuracy, 0.0);
+        assert!(p.precision < 0.1, "{p:?}");
+        assert!(p.score < 0.5 && p.pass_share == 0.0, "{p:?}");
+    }
+
+    #[test]
+    fn bins_average_steps_that_do_not_divide_ten_seconds() {
+        let mut b = PjmBins::default();
+        let dt = 0.03;
+        let n = (65.0 / dt) as usize;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            b.push(t, t, 2.0 * t);
+        }
+        let (s, r) = b.samples(n as f64 * dt);
+        assert_eq!(s.len(), 6, "the partial bin at 60-65 s is dropped");
+        for (i, (x, y)) in s.iter().zip(&r).enumerate() {
+            let mid = 10.0 * i as f64 + 5.0;
+            assert!((x - mid).abs() < 0.02, "{i}: {x}");
+            assert!((y - 2.0 * x).abs() < 1e-9);
+        }
+        assert!(score(&s, &r).is_none(), "shorter than 10 min");
+    }
+}

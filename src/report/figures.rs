@@ -1,0 +1,991 @@
+//! The report's figures: the paper's per-supervisor set and the comparisons across supervisors.
+//!
+//! Every figure has a bold title, a legend strip of its own above the plot (so no legend covers
+//! data), axis descriptions with units, and the time axis in minutes or hours. Long series are
+//! decimated to min/max per pixel column ([`super::draw::minmax`]), never subsampled.
+
+use super::draw::{self, PngFile, TimeAxis, component, minmax, plot_err, range};
+use super::series::Series;
+use crate::error::Result;
+use crate::metrics::Metrics;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// What the figures need to know about the scenario.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FigureMeta {
+    /// Scenario name.
+    pub scenario: String,
+    /// Start, ISO-8601.
+    pub start_utc: String,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// SOC limits, when there is a battery.
+    pub soc_limits: Option<(f64, f64)>,
+    /// Whether the plant has a wind farm.
+    pub has_wind: bool,
+    /// Whether the plant has a solar farm.
+    pub has_solar: bool,
+}
+
+/// How a legend entry is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mark {
+    Line,
+    Dashed,
+    Thin,
+}
+
+const KW_PER_MW: f64 = 1000.0;
+/// Demand over the black plant output in the per-supervisor figure: both stay visible where
+/// they coincide.
+const DEMAND_RED: RGBColor = RGBColor(200, 30, 30);
+
+/// Axis tick label with as few decimals as the value needs (0, 2.5, 0.25, ...).
+fn tick(v: &f64) -> String {
+    let v = *v;
+    for d in 0..4 {
+        let s = format!("{v:.d$}");
+        if let Ok(back) = s.parse::<f64>()
+            && (back - v).abs() <= 1e-9 * v.abs().max(1.0)
+        {
+            return if s == "-0" { "0".into() } else { s };
+        }
+    }
+    format!("{v:.3}")
+}
+/// Drawing columns for decimation: about the plot width in pixels.
+const COLUMNS: usize = 1400;
+
+fn font(px: u32) -> FontDesc<'static> {
+    (draw::FONT, px).into_font()
+}
+
+/// The figure frame: white page, title, a centred legend strip; returns the plot area.
+fn frame<'a>(
+    root: &DrawingArea<BitMapBackend<'a>, Shift>,
+    title: &str,
+    legend: &[(String, RGBColor, Mark)],
+) -> Result<DrawingArea<BitMapBackend<'a>, Shift>> {
+    let e = |x: DrawingAreaErrorKind<_>| crate::error::Error::internal(format!("drawing: {x:?}"));
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.margin(12, 0, 0, 0);
+    let titled = root
+        .titled(title, font(draw::TITLE_PX).style(FontStyle::Bold))
+        .map_err(e)?;
+    // Entries on centred lines, wrapped when they do not fit the width.
+    let f = font(draw::TICK_PX);
+    let w = titled.dim_in_pixel().0;
+    let widths: Vec<u32> = legend
+        .iter()
+        .map(|(l, _, _)| {
+            titled
+                .estimate_text_size(l, &TextStyle::from(f.clone()))
+                .map_or(10 * l.len() as u32, |s| s.0)
+                + 56
+        })
+        .collect();
+    let mut lines: Vec<Vec<usize>> = vec![Vec::new()];
+    let mut used = 0;
+    for (i, wd) in widths.iter().enumerate() {
+        let line = lines.last_mut().expect("one line");
+        if !line.is_empty() && used + wd > w.saturating_sub(40) {
+            lines.push(vec![i]);
+            used = *wd;
+        } else {
+            line.push(i);
+            used += wd;
+        }
+    }
+    const LINE_PX: u32 = 36;
+    let (strip, plot) = titled.split_vertically(LINE_PX * lines.len() as u32 + 10);
+    for (row, line) in lines.iter().enumerate() {
+        let total: u32 = line.iter().map(|&i| widths[i]).sum();
+        let mut x = (w.saturating_sub(total) / 2) as i32;
+        let y = (LINE_PX * row as u32 + LINE_PX / 2 + 4) as i32;
+        for &i in line {
+            let (label, colour, mark) = &legend[i];
+            let style = match mark {
+                Mark::Thin => colour.stroke_width(2),
+                _ => colour.stroke_width(4),
+            };
+            match mark {
+                Mark::Dashed => {
+                    for k in 0..3 {
+                        let x0 = x + k * 12;
+                        strip
+                            .draw(&PathElement::new(vec![(x0, y), (x0 + 7, y)], style))
+                            .map_err(e)?;
+                    }
+                }
+                _ => strip
+                    .draw(&PathElement::new(vec![(x, y), (x + 34, y)], style))
+                    .map_err(e)?,
+            }
+            strip
+                .draw(&Text::new(label.clone(), (x + 42, y - 11), f.clone()))
+                .map_err(e)?;
+            x += widths[i] as i32;
+        }
+    }
+    Ok(plot)
+}
+
+/// A polyline as separate two-point segments: plotters joins wide polylines with miters, which
+/// shoot far out of the plot at the sharp reversals min/max decimation produces.
+fn segs<I: IntoIterator<Item = (f64, f64)>>(
+    points: I,
+    style: ShapeStyle,
+) -> Vec<PathElement<(f64, f64)>> {
+    let pts: Vec<(f64, f64)> = points.into_iter().collect();
+    if style.stroke_width <= 1 || pts.len() < 3 {
+        return vec![PathElement::new(pts, style)];
+    }
+    pts.windows(2)
+        .map(|w| PathElement::new(vec![w[0], w[1]], style))
+        .collect()
+}
+
+fn line_style(c: RGBColor, mark: Mark) -> ShapeStyle {
+    match mark {
+        Mark::Thin => c.stroke_width(1),
+        _ => c.stroke_width(2),
+    }
+}
+
+/// Per-supervisor figure 1: plant output and demand with the wind, solar and battery
+/// contributions (the paper's "subsystem outputs").
+pub fn outputs(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let legend = vec![
+            ("demand".to_string(), DEMAND_RED, Mark::Dashed),
+            ("plant output".to_string(), component::DEMAND, Mark::Line),
+            ("wind".to_string(), component::WIND, Mark::Line),
+            ("solar".to_string(), component::SOLAR, Mark::Line),
+            (
+                "battery (+ discharging)".to_string(),
+                component::BATTERY,
+                Mark::Line,
+            ),
+        ];
+        let title = format!(
+            "{} — {}: plant output and subsystem contributions",
+            meta.scenario, s.supervisor
+        );
+        let plot = frame(&root, &title, &legend)?;
+        let (y0, y1) = range(
+            &[
+                &s.demand_kw,
+                &s.plant_kw,
+                &s.wind_kw,
+                &s.solar_kw,
+                &s.battery_kw,
+            ],
+            KW_PER_MW,
+            true,
+        );
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .build_cartesian_2d(0.0..ax.end, y0..y1)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc(ax.label.as_str())
+            .x_labels(ax.ticks)
+            .y_desc("power (MW)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        let d = |v: &[f32]| minmax(&s.t_s, v, ax.unit_s, KW_PER_MW, 0.0, ax.end, COLUMNS);
+        for (v, c) in [
+            (&s.wind_kw, component::WIND),
+            (&s.solar_kw, component::SOLAR),
+            (&s.battery_kw, component::BATTERY),
+        ] {
+            chart
+                .draw_series(segs(d(v), line_style(c, Mark::Line)))
+                .map_err(&err)?;
+        }
+        chart
+            .draw_series(segs(d(&s.plant_kw), component::DEMAND.stroke_width(3)))
+            .map_err(&err)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                d(&s.demand_kw),
+                10,
+                6,
+                DEMAND_RED.stroke_width(2),
+            ))
+            .map_err(&err)?;
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// Per-supervisor figure 2: solar available vs delivered, with DNI and the angle of incidence
+/// below on their own axes.
+pub fn solar(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let legend = vec![
+            ("available".to_string(), component::SOLAR, Mark::Dashed),
+            ("delivered".to_string(), component::SOLAR, Mark::Line),
+            (
+                "DNI (lower, left axis)".to_string(),
+                component::WEATHER,
+                Mark::Line,
+            ),
+            (
+                "angle of incidence (lower, right axis)".to_string(),
+                component::WEATHER2,
+                Mark::Line,
+            ),
+        ];
+        let title = format!("{} — {}: solar farm", meta.scenario, s.supervisor);
+        let plot = frame(&root, &title, &legend)?;
+        let (upper, lower) = plot.split_vertically((plot.dim_in_pixel().1 as f64 * 0.6) as u32);
+        let (y0, y1) = range(&[&s.solar_available_kw, &s.solar_kw], KW_PER_MW, true);
+        let mut top = ChartBuilder::on(&upper)
+            .margin(16)
+            .margin_right(40 + 96)
+            .x_label_area_size(30)
+            .y_label_area_size(96)
+            .build_cartesian_2d(0.0..ax.end, y0..y1)
+            .map_err(&err)?;
+        top.configure_mesh()
+            .x_labels(ax.ticks)
+            .y_desc("solar power (MW)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        let d = |v: &[f32], scale: f64| minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS);
+        top.draw_series(segs(
+            d(&s.solar_kw, KW_PER_MW),
+            component::SOLAR.stroke_width(3),
+        ))
+        .map_err(&err)?;
+        top.draw_series(DashedLineSeries::new(
+            d(&s.solar_available_kw, KW_PER_MW),
+            10,
+            6,
+            RGBColor(150, 100, 0).stroke_width(2),
+        ))
+        .map_err(&err)?;
+        let (_, dni_hi) = range(&[&s.dni_w_m2], 1.0, true);
+        // The trace holds 0 while the sun is down: drawn as a gap, not as a perfect angle.
+        let aoi: Vec<f32> = s
+            .aoi_deg
+            .iter()
+            .zip(&s.solar_available_kw)
+            .map(|(&a, &p)| {
+                if a.is_finite() && a > 0.0 && a < 90.0 && p > 0.0 {
+                    a
+                } else {
+                    f32::NAN
+                }
+            })
+            .collect();
+        let mut bottom = ChartBuilder::on(&lower)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .right_y_label_area_size(96)
+            .build_cartesian_2d(0.0..ax.end, 0.0..dni_hi.max(1.0))
+            .map_err(&err)?
+            .set_secondary_coord(0.0..ax.end, 0.0..90.0);
+        bottom
+            .configure_mesh()
+            .x_desc(ax.label.as_str())
+            .x_labels(ax.ticks)
+            .y_desc("DNI (W/m²)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        bottom
+            .configure_secondary_axes()
+            .y_desc("angle of incidence (°)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .y_label_formatter(&tick)
+            .draw()
+            .map_err(&err)?;
+        bottom
+            .draw_series(segs(
+                d(&s.dni_w_m2, 1.0),
+                component::WEATHER.stroke_width(2),
+            ))
+            .map_err(&err)?;
+        // Night (no angle) breaks the line rather than joining across it.
+        for seg in segments(&s.t_s, &aoi) {
+            bottom
+                .draw_secondary_series(segs(
+                    minmax(
+                        &s.t_s[seg.clone()],
+                        &aoi[seg],
+                        ax.unit_s,
+                        1.0,
+                        0.0,
+                        ax.end,
+                        COLUMNS,
+                    ),
+                    component::WEATHER2.stroke_width(2),
+                ))
+                .map_err(&err)?;
+        }
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// Index ranges of the finite runs of `v`.
+fn segments(t: &[f32], v: &[f32]) -> Vec<std::ops::Range<usize>> {
+    let n = t.len().min(v.len());
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, x) in v.iter().enumerate().take(n) {
+        match (x.is_finite(), start) {
+            (true, None) => start = Some(i),
+            (false, Some(s0)) => {
+                out.push(s0..i);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s0) = start {
+        out.push(s0..n);
+    }
+    out
+}
+
+/// Per-supervisor figure 3: wind available vs delivered, wind speed on the right axis.
+pub fn wind(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let legend = vec![
+            ("available".to_string(), component::WIND, Mark::Dashed),
+            ("delivered".to_string(), component::WIND, Mark::Line),
+            (
+                "ambient wind speed (right axis)".to_string(),
+                component::WEATHER,
+                Mark::Thin,
+            ),
+        ];
+        let title = format!("{} — {}: wind farm", meta.scenario, s.supervisor);
+        let plot = frame(&root, &title, &legend)?;
+        let (y0, y1) = range(&[&s.wind_available_kw, &s.wind_kw], KW_PER_MW, true);
+        let (v0, v1) = range(&[&s.wind_speed_mps], 1.0, true);
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .right_y_label_area_size(96)
+            .build_cartesian_2d(0.0..ax.end, y0..y1)
+            .map_err(&err)?
+            .set_secondary_coord(0.0..ax.end, v0..v1);
+        chart
+            .configure_mesh()
+            .x_desc(ax.label.as_str())
+            .x_labels(ax.ticks)
+            .y_desc("wind power (MW)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        chart
+            .configure_secondary_axes()
+            .y_desc("wind speed (m/s)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .y_label_formatter(&tick)
+            .draw()
+            .map_err(&err)?;
+        let d = |v: &[f32], scale: f64| minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS);
+        chart
+            .draw_secondary_series(segs(
+                d(&s.wind_speed_mps, 1.0),
+                component::WEATHER.stroke_width(1),
+            ))
+            .map_err(&err)?;
+        chart
+            .draw_series(segs(
+                d(&s.wind_kw, KW_PER_MW),
+                component::WIND.stroke_width(3),
+            ))
+            .map_err(&err)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                d(&s.wind_available_kw, KW_PER_MW),
+                10,
+                6,
+                RGBColor(0, 60, 110).stroke_width(2),
+            ))
+            .map_err(&err)?;
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// Per-supervisor figure 4: battery power and SOC, with the SOC limits.
+pub fn battery(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    let (lo, hi) = meta.soc_limits.unwrap_or((0.0, 1.0));
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let legend = vec![
+            (
+                "battery power (+ discharging, left axis)".to_string(),
+                component::BATTERY,
+                Mark::Line,
+            ),
+            (
+                "SOC (right axis)".to_string(),
+                component::DEMAND,
+                Mark::Line,
+            ),
+            (
+                format!("SOC limits {lo:.2}–{hi:.2}"),
+                RGBColor(200, 0, 0),
+                Mark::Dashed,
+            ),
+        ];
+        let title = format!("{} — {}: battery", meta.scenario, s.supervisor);
+        let plot = frame(&root, &title, &legend)?;
+        let (y0, y1) = range(&[&s.battery_kw], KW_PER_MW, true);
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .right_y_label_area_size(96)
+            .build_cartesian_2d(0.0..ax.end, y0..y1)
+            .map_err(&err)?
+            .set_secondary_coord(0.0..ax.end, 0.0..1.0);
+        chart
+            .configure_mesh()
+            .x_desc(ax.label.as_str())
+            .x_labels(ax.ticks)
+            .y_desc("battery power (MW)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        chart
+            .configure_secondary_axes()
+            .y_desc("state of charge")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .y_label_formatter(&tick)
+            .draw()
+            .map_err(&err)?;
+        let d = |v: &[f32], scale: f64| minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS);
+        chart
+            .draw_series(segs(
+                d(&s.battery_kw, KW_PER_MW),
+                component::BATTERY.stroke_width(2),
+            ))
+            .map_err(&err)?;
+        for limit in [lo, hi] {
+            chart
+                .draw_secondary_series(DashedLineSeries::new(
+                    vec![(0.0, limit), (ax.end, limit)],
+                    10,
+                    6,
+                    RGBColor(200, 0, 0).stroke_width(2),
+                ))
+                .map_err(&err)?;
+        }
+        chart
+            .draw_secondary_series(segs(d(&s.soc, 1.0), component::DEMAND.stroke_width(3)))
+            .map_err(&err)?;
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// A supervisor's series with its report colour.
+pub type Coloured<'a> = (&'a Series, RGBColor);
+
+/// Comparison figure 5: every supervisor's plant output over the demand.
+pub fn compare_output(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let mut legend = vec![("demand".to_string(), component::DEMAND, Mark::Dashed)];
+        legend.extend(
+            all.iter()
+                .map(|(s, c)| (s.supervisor.clone(), *c, Mark::Line)),
+        );
+        let plot = frame(
+            &root,
+            &format!("{} — plant output of every supervisor", meta.scenario),
+            &legend,
+        )?;
+        let mut vals: Vec<&[f32]> = all.iter().map(|(s, _)| s.plant_kw.as_slice()).collect();
+        if let Some((s, _)) = all.first() {
+            vals.push(&s.demand_kw);
+        }
+        let (y0, y1) = range(&vals, KW_PER_MW, false);
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .build_cartesian_2d(0.0..ax.end, y0..y1)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc(ax.label.as_str())
+            .x_labels(ax.ticks)
+            .y_desc("power (MW)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        for (s, c) in all {
+            chart
+                .draw_series(segs(
+                    minmax(
+                        &s.t_s,
+                        &s.plant_kw,
+                        ax.unit_s,
+                        KW_PER_MW,
+                        0.0,
+                        ax.end,
+                        COLUMNS,
+                    ),
+                    c.stroke_width(2),
+                ))
+                .map_err(&err)?;
+        }
+        if let Some((s, _)) = all.first() {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    minmax(
+                        &s.t_s,
+                        &s.demand_kw,
+                        ax.unit_s,
+                        KW_PER_MW,
+                        0.0,
+                        ax.end,
+                        COLUMNS,
+                    ),
+                    10,
+                    6,
+                    component::DEMAND.stroke_width(2),
+                ))
+                .map_err(&err)?;
+        }
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// Comparison figure 6: tracking error (plant − demand) over time.
+pub fn compare_error(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let legend: Vec<_> = all
+            .iter()
+            .map(|(s, c)| (s.supervisor.clone(), *c, Mark::Line))
+            .collect();
+        let plot = frame(
+            &root,
+            &format!("{} — tracking error (plant output − demand)", meta.scenario),
+            &legend,
+        )?;
+        let errors: Vec<Vec<f32>> = all
+            .iter()
+            .map(|(s, _)| (0..s.len()).map(|i| s.error_kw(i)).collect())
+            .collect();
+        let refs: Vec<&[f32]> = errors.iter().map(|v| v.as_slice()).collect();
+        let (y0, y1) = range(&refs, KW_PER_MW, true);
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .build_cartesian_2d(0.0..ax.end, y0..y1)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc(ax.label.as_str())
+            .x_labels(ax.ticks)
+            .y_desc("tracking error (MW)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        chart
+            .draw_series(segs(vec![(0.0, 0.0), (ax.end, 0.0)], BLACK.stroke_width(1)))
+            .map_err(&err)?;
+        for ((s, c), e) in all.iter().zip(&errors) {
+            chart
+                .draw_series(segs(
+                    minmax(&s.t_s, e, ax.unit_s, KW_PER_MW, 0.0, ax.end, COLUMNS),
+                    c.stroke_width(2),
+                ))
+                .map_err(&err)?;
+        }
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// Comparison figure 7: distribution of |tracking error| (empirical CDF, log axis).
+pub fn error_cdf(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    // Below 1 kW an error is drawn at 1 kW (the axis floor).
+    let floor_mw = 1e-3;
+    let curves: Vec<Vec<(f64, f64)>> = all
+        .iter()
+        .map(|(s, _)| {
+            let mut e: Vec<f64> = (0..s.len())
+                .map(|i| (s.error_kw(i) as f64).abs() / KW_PER_MW)
+                .filter(|v| v.is_finite())
+                .collect();
+            e.sort_by(f64::total_cmp);
+            let n = e.len();
+            if n == 0 {
+                return Vec::new();
+            }
+            // 2 000 quantiles plus the extremes: the curve is exact at the resolution drawn.
+            let k = 2000.min(n);
+            let mut pts: Vec<(f64, f64)> = (0..=k)
+                .map(|j| {
+                    let idx = ((n - 1) * j) / k;
+                    (e[idx].max(floor_mw), (idx + 1) as f64 / n as f64)
+                })
+                .collect();
+            pts.insert(0, (e[0].max(floor_mw), 0.0));
+            pts
+        })
+        .collect();
+    let hi = curves
+        .iter()
+        .flatten()
+        .map(|p| p.0)
+        .fold(floor_mw * 10.0, f64::max)
+        * 1.5;
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let legend: Vec<_> = all
+            .iter()
+            .map(|(s, c)| (s.supervisor.clone(), *c, Mark::Line))
+            .collect();
+        let plot = frame(
+            &root,
+            &format!("{} — distribution of the tracking error", meta.scenario),
+            &legend,
+        )?;
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .build_cartesian_2d((floor_mw..hi).log_scale(), 0.0..100.0)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc("|plant output − demand| (MW, log scale; below 1 kW drawn at 1 kW)")
+            .y_desc("share of time with a smaller error (%)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&|v| format_log_tick(*v))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        for ((_, c), pts) in all.iter().zip(&curves) {
+            chart
+                .draw_series(segs(
+                    pts.iter().map(|(x, y)| (*x, 100.0 * y)),
+                    c.stroke_width(3),
+                ))
+                .map_err(&err)?;
+        }
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// Tick label of a log axis: no trailing zeros, no exponent for ordinary magnitudes.
+fn format_log_tick(v: f64) -> String {
+    if v >= 1.0 {
+        format!("{v:.0}")
+    } else {
+        let s = format!("{v:.6}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// Comparison figure 8: RMSE, shortfall, curtailment and battery cycles, one bar per supervisor.
+pub fn metrics_bars(
+    path: &Path,
+    meta: &FigureMeta,
+    rows: &[(String, &Metrics, RGBColor)],
+) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    {
+        let root = BitMapBackend::new(&png.tmp, (1600, 1000)).into_drawing_area();
+        let legend: Vec<_> = rows
+            .iter()
+            .map(|(n, _, c)| (n.clone(), *c, Mark::Line))
+            .collect();
+        let plot = frame(
+            &root,
+            &format!("{} — metrics of every supervisor", meta.scenario),
+            &legend,
+        )?;
+        let panels = plot.split_evenly((2, 2));
+        type Get = fn(&Metrics) -> f64;
+        let specs: [(&str, Get); 4] = [
+            ("tracking RMSE (MW)", |m| m.rmse_kw / KW_PER_MW),
+            ("shortfall (MWh)", |m| m.shortfall_mwh),
+            ("curtailment (MWh)", |m| m.curtailment_mwh),
+            ("battery equivalent full cycles", |m| m.battery_cycles),
+        ];
+        let n = rows.len();
+        let names: Vec<String> = rows.iter().map(|(n, _, _)| n.clone()).collect();
+        for (area, (label, get)) in panels.iter().zip(specs) {
+            let vals: Vec<f64> = rows.iter().map(|(_, m, _)| get(m)).collect();
+            let vmax = vals
+                .iter()
+                .cloned()
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max);
+            let xmax = if vmax > 0.0 { vmax * 1.25 } else { 1.0 };
+            let mut chart = ChartBuilder::on(area)
+                .caption(label, font(draw::DESC_PX))
+                .margin(18)
+                .x_label_area_size(44)
+                .y_label_area_size(230)
+                .build_cartesian_2d(0.0..xmax, (0..n.saturating_sub(1)).into_segmented())
+                .map_err(&err)?;
+            chart
+                .configure_mesh()
+                .disable_y_mesh()
+                .label_style(font(draw::TICK_PX))
+                .y_labels(n)
+                .y_label_formatter(&|seg| match seg {
+                    SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+                    _ => String::new(),
+                })
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(&err)?;
+            chart
+                .draw_series(
+                    Histogram::horizontal(&chart)
+                        .style_func(|seg, _| {
+                            let i = match seg {
+                                SegmentValue::Exact(i) | SegmentValue::CenterOf(i) => *i,
+                                SegmentValue::Last => 0,
+                            };
+                            rows.get(i).map_or(BLACK, |r| r.2).filled()
+                        })
+                        .margin(10)
+                        .data(
+                            vals.iter()
+                                .enumerate()
+                                .map(|(i, v)| (i, if v.is_finite() { *v } else { 0.0 })),
+                        ),
+                )
+                .map_err(&err)?;
+            chart
+                .draw_series(vals.iter().enumerate().map(|(i, v)| {
+                    Text::new(
+                        format_value(*v),
+                        (v.max(0.0) + 0.01 * xmax, SegmentValue::CenterOf(i)),
+                        font(draw::TICK_PX),
+                    )
+                }))
+                .map_err(&err)?;
+        }
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+/// A bar's value label with 3–4 significant digits.
+fn format_value(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v == 0.0 {
+        "0".into()
+    } else if v.abs() >= 100.0 {
+        format!("{v:.0}")
+    } else if v.abs() >= 10.0 {
+        format!("{v:.1}")
+    } else if v.abs() >= 1.0 {
+        format!("{v:.2}")
+    } else if v.abs() >= 0.01 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.5}")
+    }
+}
+
+/// Comparison figure 9: supervisor compute time per decision — its distribution on a log axis
+/// (every decision counts; the right end of a curve is the slowest decision).
+pub fn compute(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    let err = plot_err(path);
+    let sorted: Vec<Vec<f64>> = all
+        .iter()
+        .map(|(s, _)| {
+            let mut v: Vec<f64> = s
+                .compute_us
+                .iter()
+                .filter(|x| x.is_finite())
+                .map(|&x| x as f64)
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v
+        })
+        .collect();
+    // The timer resolves tens of ns; a zero reading is drawn at the axis floor.
+    let positive = sorted.iter().flatten().filter(|&&x| x > 0.0);
+    let lo = positive.clone().cloned().fold(f64::INFINITY, f64::min);
+    let hi = positive.cloned().fold(0.0f64, f64::max);
+    let (lo, hi) = if lo.is_finite() {
+        (lo, hi)
+    } else {
+        (0.01, 1.0)
+    };
+    let floor = lo / 2.0;
+    let top = (hi * 2.0).max(floor * 10.0);
+    {
+        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+        let legend: Vec<_> = all
+            .iter()
+            .zip(&sorted)
+            .map(|((s, c), v)| {
+                let q = |p: f64| {
+                    v.get(((v.len().max(1) - 1) as f64 * p).round() as usize)
+                        .copied()
+                        .unwrap_or(f64::NAN)
+                };
+                (
+                    format!(
+                        "{} (median {}, p99 {}, max {})",
+                        s.supervisor,
+                        format_us(q(0.5)),
+                        format_us(q(0.99)),
+                        format_us(q(1.0))
+                    ),
+                    *c,
+                    Mark::Line,
+                )
+            })
+            .collect();
+        let plot = frame(
+            &root,
+            &format!("{} — supervisor compute time per decision", meta.scenario),
+            &legend,
+        )?;
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(96)
+            .build_cartesian_2d((floor..top).log_scale(), 0.0..100.0)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .x_desc("compute time per decision (µs, log scale)")
+            .y_desc("share of decisions taking less (%)")
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .x_label_formatter(&|v| format_log_tick(*v))
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        for ((_, c), v) in all.iter().zip(&sorted) {
+            let n = v.len();
+            if n == 0 {
+                continue;
+            }
+            let k = 2000.min(n);
+            let pts = (0..=k).map(|j| {
+                let idx = ((n - 1) * j) / k;
+                (v[idx].max(floor), 100.0 * (idx + 1) as f64 / n as f64)
+            });
+            chart
+                .draw_series(segs(pts, c.stroke_width(3)))
+                .map_err(&err)?;
+        }
+        root.present().map_err(&err)?;
+    }
+    png.commit()
+}
+
+fn format_us(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v >= 1000.0 {
+        format!("{:.1} ms", v / 1000.0)
+    } else if v >= 1.0 {
+        format!("{v:.1} µs")
+    } else {
+        format!("{:.0} ns", v * 1000.0)
+    }
+}

@@ -1,0 +1,207 @@
+//! The columns figures draw, recorded compactly during a run or read back from a trace CSV.
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::plant::Plant;
+use crate::sim::{Observer, Row, RunInfo};
+use std::path::Path;
+
+/// One supervisor's run, the columns the figures need (f32: drawing needs no more, and a day at
+/// 1 s stays a few MB per supervisor).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Series {
+    /// Supervisor name.
+    pub supervisor: String,
+    /// Time after the start, s.
+    pub t_s: Vec<f32>,
+    /// Demand, kW.
+    pub demand_kw: Vec<f32>,
+    /// Plant output, kW.
+    pub plant_kw: Vec<f32>,
+    /// Wind available, kW.
+    pub wind_available_kw: Vec<f32>,
+    /// Wind delivered, kW.
+    pub wind_kw: Vec<f32>,
+    /// Solar available, kW.
+    pub solar_available_kw: Vec<f32>,
+    /// Solar delivered, kW.
+    pub solar_kw: Vec<f32>,
+    /// Battery power, kW (+ discharging).
+    pub battery_kw: Vec<f32>,
+    /// State of charge.
+    pub soc: Vec<f32>,
+    /// Ambient wind speed, m/s.
+    pub wind_speed_mps: Vec<f32>,
+    /// Direct normal irradiance, W/m².
+    pub dni_w_m2: Vec<f32>,
+    /// Angle of incidence on the array, degrees (NaN while the sun is down or without PV).
+    pub aoi_deg: Vec<f32>,
+    /// Supervisor compute time of the decision at this step, µs (NaN when it did not decide).
+    pub compute_us: Vec<f32>,
+}
+
+impl Series {
+    /// An empty series for `supervisor`.
+    pub fn new(supervisor: &str) -> Self {
+        Series {
+            supervisor: supervisor.to_string(),
+            ..Default::default()
+        }
+    }
+
+    /// Steps recorded.
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// Whether nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// Tracking error plant − demand, kW, at step `i`.
+    pub fn error_kw(&self, i: usize) -> f32 {
+        self.plant_kw[i] - self.demand_kw[i]
+    }
+
+    /// Reads the columns from a trace CSV written by the runner.
+    pub fn read_trace(path: &Path, supervisor: &str) -> Result<Series> {
+        let t = crate::data::CsvTable::read(path, 0)?;
+        let col = |name: &str| t.column(name);
+        let required = [
+            "t_s",
+            "demand_kw",
+            "plant_kw",
+            "wind_available_kw",
+            "wind_kw",
+            "solar_available_kw",
+            "solar_kw",
+            "battery_kw",
+            "soc",
+        ];
+        let mut s = Series::new(supervisor);
+        let mut req: Vec<Vec<f32>> = Vec::new();
+        for name in required {
+            req.push(
+                t.numbers(col(name)?)?
+                    .into_iter()
+                    .map(|v| v as f32)
+                    .collect(),
+            );
+        }
+        // Optional columns: empty cells (no decision, no sun) become NaN.
+        let optional = |name: &str| -> Result<Vec<f32>> {
+            let c = col(name)?;
+            let lines = t.lines();
+            t.strings(c)
+                .iter()
+                .zip(lines)
+                .map(|(cell, line)| {
+                    let cell = cell.trim();
+                    if cell.is_empty() || cell.eq_ignore_ascii_case("nan") {
+                        Ok(f32::NAN)
+                    } else {
+                        cell.parse::<f32>().map_err(|_| {
+                            Error::new(ErrorKind::NonNumeric, format!("not a number: {cell:?}"))
+                                .in_file(path)
+                                .at_line(line)
+                                .with_field(name)
+                        })
+                    }
+                })
+                .collect()
+        };
+        s.wind_speed_mps = optional("wind_speed_mps")?;
+        s.dni_w_m2 = optional("dni_w_m2")?;
+        s.aoi_deg = optional("aoi_deg")?;
+        s.compute_us = optional("compute_us")?;
+        let mut it = req.into_iter();
+        let mut next = || it.next().unwrap_or_default();
+        s.t_s = next();
+        s.demand_kw = next();
+        s.plant_kw = next();
+        s.wind_available_kw = next();
+        s.wind_kw = next();
+        s.solar_available_kw = next();
+        s.solar_kw = next();
+        s.battery_kw = next();
+        s.soc = next();
+        if let Some(i) = s.t_s.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(
+                Error::new(ErrorKind::TimeNotIncreasing, "trace times must increase")
+                    .in_file(path)
+                    .at_line(t.lines()[i + 1])
+                    .with_field("t_s"),
+            );
+        }
+        if s.is_empty() {
+            return Err(Error::new(ErrorKind::Coverage, "the trace has no rows").in_file(path));
+        }
+        Ok(s)
+    }
+}
+
+/// An [`Observer`] that records a [`Series`].
+#[derive(Debug, Clone, Default)]
+pub struct SeriesRecorder {
+    /// What was recorded.
+    pub series: Series,
+}
+
+impl SeriesRecorder {
+    /// A recorder for `supervisor`.
+    pub fn new(supervisor: &str) -> Self {
+        SeriesRecorder {
+            series: Series::new(supervisor),
+        }
+    }
+}
+
+impl Observer for SeriesRecorder {
+    fn on_start(&mut self, info: &RunInfo) -> Result<()> {
+        let name = std::mem::take(&mut self.series.supervisor);
+        self.series = Series::new(&name);
+        let n = info.n_steps;
+        let s = &mut self.series;
+        for v in [
+            &mut s.t_s,
+            &mut s.demand_kw,
+            &mut s.plant_kw,
+            &mut s.wind_available_kw,
+            &mut s.wind_kw,
+            &mut s.solar_available_kw,
+            &mut s.solar_kw,
+            &mut s.battery_kw,
+            &mut s.soc,
+            &mut s.wind_speed_mps,
+            &mut s.dni_w_m2,
+            &mut s.aoi_deg,
+            &mut s.compute_us,
+        ] {
+            v.reserve(n);
+        }
+        Ok(())
+    }
+
+    fn on_step(&mut self, r: &Row, _plant: &Plant) -> Result<()> {
+        let s = &mut self.series;
+        let p = &r.plant;
+        s.t_s.push(r.t_s as f32);
+        s.demand_kw.push(r.demand_kw as f32);
+        s.plant_kw.push(p.plant_kw as f32);
+        s.wind_available_kw.push(p.wind_available_kw as f32);
+        s.wind_kw.push(p.wind_kw as f32);
+        s.solar_available_kw.push(p.solar_available_kw as f32);
+        s.solar_kw.push(p.solar_kw as f32);
+        s.battery_kw.push(p.battery_kw as f32);
+        s.soc.push(p.soc as f32);
+        s.wind_speed_mps.push(r.wind_speed_mps as f32);
+        s.dni_w_m2.push(r.dni_w_m2 as f32);
+        s.aoi_deg.push(r.aoi_deg as f32);
+        s.compute_us.push(if r.decided {
+            (r.compute_s * 1e6) as f32
+        } else {
+            f32::NAN
+        });
+        Ok(())
+    }
+}
