@@ -1,12 +1,15 @@
 //! Criterion benchmarks of the dispatch planner: the 24-h problem of `day_realistic` at 5-min
 //! periods (288 periods, perfect weather through the planner's models, battery at 50 % SOC)
 //! solved by HiGHS as an LP and as the `no_simultaneous` MILP. One iteration builds the good_lp
-//! model and solves it, as one re-plan of the supervisor does.
+//! model and solves it, as one re-plan of the supervisor does. The mode selector's MILP (60
+//! one-minute intervals with mode binaries, dwell and switching) is measured at three times of
+//! `day_switching`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hwb::supervisor::dispatch::Dispatch;
 use hwb::supervisor::dispatch::lp::{DispatchLp, LpBackend};
-use hwb::supervisor::{RunContext, Supervisor};
+use hwb::supervisor::mode::{Milp, ModeSelector};
+use hwb::supervisor::{BatteryMode, RunContext, Supervisor};
 use hwb::{PerfectForecast, Plant, Scenario, build_inputs};
 use std::hint::black_box;
 use std::path::Path;
@@ -31,6 +34,28 @@ fn day_problem() -> DispatchLp {
     d.problem(0.0, 0.5, &f)
 }
 
+/// The mode-selection MILP of `day_switching`'s `fo_switching_milp` entry at `t_s` (60 one-minute
+/// intervals, dwell 5), battery at 50 % SOC, charging since the start.
+fn mode_problem(t_s: f64) -> DispatchLp {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/day_switching.toml");
+    let sc = Scenario::load(&path).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let plant = Plant::new(&sc, &inputs).unwrap();
+    let entry = sc.supervisor("fo_switching_milp").unwrap();
+    let ctx = RunContext {
+        plant: plant.info().clone(),
+        t0_unix_s: inputs.t0_unix_s,
+        duration_s: inputs.n as f64 * inputs.dt_s,
+        dt_s: inputs.dt_s,
+        period_s: sc.period_steps(entry) as f64 * inputs.dt_s,
+    };
+    let p = entry.fo_switching.clone().unwrap();
+    let mut m = Milp::new(p.milp, p.hysteresis);
+    m.reset(&ctx).unwrap();
+    let f = PerfectForecast::new(&inputs);
+    m.problem(t_s, 0.5, &f, BatteryMode::Charging, 0.0).unwrap()
+}
+
 fn dispatch(c: &mut Criterion) {
     let lp = day_problem();
     assert_eq!(lp.periods.len(), 288);
@@ -42,6 +67,15 @@ fn dispatch(c: &mut Criterion) {
     c.bench_function("dispatch MILP 288 periods (HiGHS)", |b| {
         b.iter(|| black_box(milp.solve(LpBackend::Highs, 10.0).unwrap().objective))
     });
+    // Mode-selector re-plans at three times of day: night deficit, sunny surplus, evening peak.
+    for (label, t_s) in [("02h", 7200.0), ("09h", 32400.0), ("18h", 64800.0)] {
+        let lp = mode_problem(t_s);
+        assert_eq!(lp.periods.len(), 60);
+        c.bench_function(
+            &format!("mode MILP re-plan 60 intervals at {label} (HiGHS)"),
+            |b| b.iter(|| black_box(lp.solve(LpBackend::Highs, 10.0).unwrap().objective)),
+        );
+    }
 }
 
 criterion_group! {

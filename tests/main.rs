@@ -6,6 +6,7 @@ mod it {
     pub mod common;
     pub mod dispatch;
     pub mod fo;
+    pub mod modes;
     pub mod plant_reference;
     pub mod qp_equivalence;
     pub mod readers;

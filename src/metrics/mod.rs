@@ -82,6 +82,8 @@ pub struct Metrics {
     pub compute_p99_us: f64,
     /// Largest supervisor wall time per decision, us.
     pub compute_max_us: f64,
+    /// Changes of the reported battery mode between decisions (mode-aware supervisors).
+    pub mode_switches: u64,
     /// PJM regulation performance score (mean over hours; [`pjm`]), absent for runs shorter than
     /// one 5-minute window.
     pub pjm_score: Option<f64>,
@@ -122,6 +124,7 @@ impl Metrics {
             ("setpoint_violations", self.setpoint_violations as f64),
             ("fallbacks", self.fallbacks as f64),
             ("degraded", self.degraded as f64),
+            ("mode_switches", self.mode_switches as f64),
         ];
         for (k, v) in [
             ("pjm_score", self.pjm_score),
@@ -171,6 +174,8 @@ pub struct MetricsAccumulator {
     compute_s: Vec<f32>,
     pjm: pjm::PjmBins,
     end_s: f64,
+    last_mode: Option<crate::supervisor::BatteryMode>,
+    mode_switches: u64,
 }
 
 impl MetricsAccumulator {
@@ -253,6 +258,7 @@ impl MetricsAccumulator {
             compute_median_us: q(0.5),
             compute_p99_us: q(0.99),
             compute_max_us: ct.last().map_or(0.0, |v| *v as f64 * 1e6),
+            mode_switches: self.mode_switches,
             pjm_score: pjm.map(|p| p.score),
             pjm_accuracy: pjm.map(|p| p.accuracy),
             pjm_delay: pjm.map(|p| p.delay),
@@ -312,6 +318,12 @@ impl Observer for MetricsAccumulator {
         self.soc_final = p.soc;
         if r.decided {
             self.decisions += 1;
+            if let Some(m) = r.decision.diagnostics.mode {
+                if self.last_mode.is_some_and(|l| l != m) {
+                    self.mode_switches += 1;
+                }
+                self.last_mode = Some(m);
+            }
             self.compute_s.push(r.compute_s as f32);
             if !r.within_bounds {
                 self.sp_violations += 1;
@@ -337,6 +349,7 @@ pub const TABLE_COLUMNS: &[(&str, &str)] = &[
     ("surplus_mwh", "surpl MWh"),
     ("curtailment_mwh", "curt MWh"),
     ("battery_cycles", "cycles"),
+    ("mode_switches", "switches"),
     ("soc_min", "SOC min"),
     ("soc_max", "SOC max"),
     ("setpoint_violations", "sp viol"),
@@ -375,7 +388,9 @@ pub fn format_table(rows: &[(String, Metrics)]) -> String {
                 "pjm_score" => format!("{v:.3}"),
                 "within_2pct_share" => format!("{:.1} %", 100.0 * v),
                 "soc_min" | "soc_max" => format!("{v:.4}"),
-                "setpoint_violations" | "soc_violations" | "fallbacks" => format!("{v:.0}"),
+                "setpoint_violations" | "soc_violations" | "fallbacks" | "mode_switches" => {
+                    format!("{v:.0}")
+                }
                 "battery_cycles" => format!("{v:.4}"),
                 _ if v.abs() >= 1000.0 => format!("{v:.0}"),
                 _ if v.abs() >= 10.0 => format!("{v:.1}"),

@@ -216,11 +216,11 @@ fn run_jobs(jobs: Vec<(Figure, Job)>) -> Result<Vec<Figure>> {
 /// The summary's Markdown body after the scenario section: metrics table, figures, command.
 pub fn summary_body(rows: &[(String, Metrics)], figures: &[Figure], command: &str) -> String {
     let mut md = String::from(
-        "\n## Metrics\n\n| supervisor | RMSE kW | RMSE % | MAE kW | max \\|e\\| kW | within ±2 % | shortfall MWh | surplus MWh | curtailment MWh | cycles | SOC range | PJM score | fallbacks | median µs | p99 µs |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n## Metrics\n\n| supervisor | RMSE kW | RMSE % | MAE kW | max \\|e\\| kW | within ±2 % | shortfall MWh | surplus MWh | curtailment MWh | cycles | mode switches | SOC range | PJM score | fallbacks | median µs | p99 µs |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (name, m) in rows {
         md.push_str(&format!(
-            "| {} | {:.1} | {:.2} | {:.1} | {:.1} | {:.1} % | {:.3} | {:.3} | {:.3} | {:.4} | {:.4}–{:.4} | {} | {} | {:.2} | {:.2} |\n",
+            "| {} | {:.1} | {:.2} | {:.1} | {:.1} | {:.1} % | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.4}–{:.4} | {} | {} | {:.2} | {:.2} |\n",
             name,
             m.rmse_kw,
             m.rmse_pct,
@@ -231,6 +231,7 @@ pub fn summary_body(rows: &[(String, Metrics)], figures: &[Figure], command: &st
             m.surplus_mwh,
             m.curtailment_mwh,
             m.battery_cycles,
+            m.mode_switches,
             m.soc_min,
             m.soc_max,
             m.pjm_score.map_or("–".into(), |s| format!("{s:.3}")),

@@ -360,13 +360,18 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(p) = e.period_s {
             require_multiple(&f("period_s"), p, t.dt_s)?;
         }
-        let kinds = [e.rule_based.is_some(), e.fo.is_some(), e.dispatch.is_some()];
+        let kinds = [
+            e.rule_based.is_some(),
+            e.fo.is_some(),
+            e.dispatch.is_some(),
+            e.fo_switching.is_some(),
+        ];
         let n = kinds.iter().filter(|k| **k).count();
         if n != 1 {
             return Err(Error::new(
                 ErrorKind::MissingKey,
                 format!(
-                    "supervisor `{}` needs exactly one kind table ([supervisor.rule_based], [supervisor.fo] or [supervisor.dispatch]), found {n}",
+                    "supervisor `{}` needs exactly one kind table ([supervisor.rule_based], [supervisor.fo], [supervisor.dispatch] or [supervisor.fo_switching]), found {n}",
                     e.name
                 ),
             )
@@ -375,6 +380,17 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(r) = &e.rule_based {
             r.validate()
                 .map_err(|err| prefix_field(err, &f("rule_based")))?;
+        }
+        if let Some(p) = &e.fo {
+            p.validate().map_err(|err| prefix_field(err, &f("fo")))?;
+        }
+        if let Some(p) = &e.dispatch {
+            p.validate()
+                .map_err(|err| prefix_field(err, &f("dispatch")))?;
+        }
+        if let Some(p) = &e.fo_switching {
+            p.validate()
+                .map_err(|err| prefix_field(err, &f("fo_switching")))?;
         }
     }
     Ok((t0, n_steps))

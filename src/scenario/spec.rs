@@ -655,6 +655,8 @@ pub struct SupervisorEntry {
     pub fo: Option<crate::supervisor::fo::FoParams>,
     /// The offline (open-loop, forecast-based) dispatch baseline.
     pub dispatch: Option<crate::supervisor::dispatch::DispatchParams>,
+    /// FO with its battery mode chosen by a mode selector (MILP or hysteresis).
+    pub fo_switching: Option<crate::supervisor::fo_switching::FoSwitchingParams>,
     /// The forecast the supervisor is given (planners); default perfect.
     pub forecast: Option<crate::forecast::ForecastSpec>,
 }

@@ -40,6 +40,7 @@ pub const TRACE_COLUMNS: &[&str] = &[
     "decided",
     "status",
     "mode",
+    "mode_reason",
     "iterations",
     "active_constraints",
     "backend",
@@ -93,10 +94,11 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
     )?;
     write!(
         w,
-        "{},{},{},{},{},{},",
+        "{},{},{},{},{},{},{},",
         u8::from(r.decided),
         r.decision.status.label(),
         d.mode.map_or("", |m| m.label()),
+        d.mode_reason,
         d.iterations,
         d.active_constraints,
         d.backend,

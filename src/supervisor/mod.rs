@@ -4,6 +4,8 @@
 
 pub mod dispatch;
 pub mod fo;
+pub mod fo_switching;
+pub mod mode;
 pub mod models;
 pub mod rule;
 
@@ -178,6 +180,9 @@ pub struct Diagnostics {
     pub solve_time_s: f64,
     /// The planned schedule at this instant, for planners.
     pub plan: Option<PlanPoint>,
+    /// Why the mode is what it is (mode-switching supervisors), or "".
+    #[serde(skip_deserializing)]
+    pub mode_reason: &'static str,
 }
 
 /// A supervisor's answer for one period.
@@ -272,6 +277,12 @@ pub fn build(entry: &SupervisorEntry, _scenario: &Scenario) -> Result<Box<dyn Su
     }
     if let Some(p) = &entry.dispatch {
         return Ok(Box::new(dispatch::Dispatch::new(&entry.name, p.clone())));
+    }
+    if let Some(p) = &entry.fo_switching {
+        return Ok(Box::new(fo_switching::FoSwitching::new(
+            &entry.name,
+            p.clone(),
+        )));
     }
     Err(Error::internal(format!(
         "supervisor `{}` has no kind",

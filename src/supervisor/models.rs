@@ -248,3 +248,95 @@ mod tests {
         assert_eq!(c.power_kw(26.0), 0.0);
     }
 }
+
+/// A planner's view of the plant's available power: the models above applied to forecast
+/// weather (or, from the labelled oracle only, the plant's own availability), averaged per
+/// period. Shared by the dispatch planner and the MILP mode selector.
+#[derive(Debug, Clone)]
+pub struct PlannerModels {
+    t0_unix_s: f64,
+    wind: Option<WindModel>,
+    solar: Option<SolarModel>,
+    wind_efficiency: f64,
+}
+
+impl PlannerModels {
+    /// The models of `ctx`'s plant; `wind_efficiency` scales the wake-free wind model.
+    pub fn new(
+        ctx: &super::RunContext,
+        solar_derate: f64,
+        albedo: f64,
+        wind_efficiency: f64,
+    ) -> Self {
+        PlannerModels {
+            t0_unix_s: ctx.t0_unix_s,
+            wind: ctx.plant.wind.as_ref().map(WindModel::new),
+            solar: ctx
+                .plant
+                .solar
+                .as_ref()
+                .map(|s| SolarModel::new(s, solar_derate, albedo)),
+            wind_efficiency,
+        }
+    }
+
+    /// Available (wind, solar) power, kW, from weather `wx` at `t_s` after the start. A weather
+    /// field that is not finite gives NaN wind, so a broken forecast fails the solve it feeds
+    /// (the models would map a NaN speed to zero power).
+    pub fn available_kw(&mut self, t_s: f64, wx: &crate::forecast::Weather) -> (f64, f64) {
+        let fields = [
+            wx.wind_speed_mps,
+            wx.dni_w_m2,
+            wx.dhi_w_m2,
+            wx.ghi_w_m2,
+            wx.air_temp_c,
+        ];
+        let w = if fields.iter().any(|v| !v.is_finite()) {
+            f64::NAN
+        } else {
+            self.wind
+                .as_ref()
+                .map_or(0.0, |m| m.available_kw(wx.wind_speed_mps))
+                * self.wind_efficiency
+        };
+        let unix = self.t0_unix_s + t_s;
+        let s = self.solar.as_mut().map_or(0.0, |m| {
+            m.available_kw(unix, wx.dni_w_m2, wx.dhi_w_m2, wx.ghi_w_m2, wx.air_temp_c)
+        });
+        (w, s)
+    }
+
+    /// `n` periods of `dt_s` from `t_s`: demand and available power forecast at `t_s`, each the
+    /// mean of `samples` evenly spaced forecast samples.
+    pub fn periods(
+        &mut self,
+        t_s: f64,
+        n: usize,
+        dt_s: f64,
+        samples: usize,
+        forecast: &dyn crate::forecast::Forecast,
+    ) -> Vec<crate::supervisor::dispatch::lp::Period> {
+        let m = samples.max(1);
+        (0..n)
+            .map(|i| {
+                let (mut d, mut w, mut s) = (0.0, 0.0, 0.0);
+                for j in 0..m {
+                    let at = t_s + (i as f64 + (j as f64 + 0.5) / m as f64) * dt_s;
+                    d += forecast.demand_kw(t_s, at);
+                    let (ow, os) = match forecast.oracle_available_kw(at) {
+                        Some(v) => v,
+                        None => self.available_kw(at, &forecast.weather(t_s, at)),
+                    };
+                    w += ow;
+                    s += os;
+                }
+                let k = m as f64;
+                crate::supervisor::dispatch::lp::Period {
+                    demand_kw: d / k,
+                    wind_kw: w / k,
+                    solar_kw: s / k,
+                }
+            })
+            .collect()
+    }
+}

@@ -34,6 +34,7 @@ fn small_instance(n: usize, battery: bool) -> DispatchLp {
         }),
         weights: Weights::default(),
         no_simultaneous: false,
+        modes: None,
     }
 }
 
@@ -115,6 +116,7 @@ fn burn_instance() -> DispatchLp {
             ..Weights::default()
         },
         no_simultaneous: false,
+        modes: None,
     }
 }
 

@@ -10,10 +10,20 @@
 //! + w_terminal deficit`. With `no_simultaneous`, a binary per period forbids charging and
 //! discharging in the same period (`wb + sb <= charge_max z`, `bl <= discharge_max (1 - z)`).
 //!
+//! With [`ModeSpec`] (the mode selector's MILP) each period gets two binaries, charge `c` and
+//! discharge `d` with `c + d <= 1` (neither = idle): `wb + sb <= charge_max c`, `bl <=
+//! discharge_max d` (big-M with the power limits as M), a start indicator per mode (charge,
+//! discharge, idle `1 - c - d`) `y(p) >= m(p) - m(p-1)` priced at `switch_penalty` (the mode
+//! before the horizon given; every switch starts one mode), a small `mode_cost` on `c + d` so a
+//! period without battery flow is idle, minimum dwell — a mode entered at `p` stays on for
+//! `dwell` periods: `sum(y(q), q in p-dwell+1..=p) <= m(p)` — and the first `carry` periods held
+//! in the current mode (the part of its dwell still owed from before the horizon).
+//!
 //! HiGHS runs with one thread ([`HIGHS_THREADS`]) for the whole process: it fixes its thread
 //! count at the first solve, and one thread is deterministic. Its output is silent unless
 //! [`set_verbose`] was called.
 
+use crate::supervisor::BatteryMode;
 use good_lp::{
     Expression, ProblemVariables, ResolutionError, Solution, SolutionStatus, SolverModel, Variable,
     variable,
@@ -117,6 +127,26 @@ pub struct DispatchLp {
     pub weights: Weights,
     /// One binary per period against simultaneous charge and discharge.
     pub no_simultaneous: bool,
+    /// Battery modes as binaries (the mode selector's MILP); supersedes `no_simultaneous`.
+    pub modes: Option<ModeSpec>,
+}
+
+/// The mode-selection part of the MILP.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeSpec {
+    /// The mode in force before the first period.
+    pub previous: BatteryMode,
+    /// Periods at the start that must stay in `previous` (dwell still owed).
+    pub carry: usize,
+    /// Minimum periods a mode lasts once entered (1 = no constraint).
+    pub dwell: usize,
+    /// Cost of one change of the charge or discharge binary, per change (objective units, as
+    /// the per-kWh weights times kWh).
+    pub switch_penalty: f64,
+    /// Cost per period of being in a non-idle mode (breaks ties towards idle).
+    pub mode_cost: f64,
+    /// Relative MIP gap at which HiGHS may stop (only the first periods' modes are used).
+    pub mip_gap: f64,
 }
 
 /// One period of a plan, kW.
@@ -142,6 +172,8 @@ pub struct PlanPeriod {
     pub surplus_kw: f64,
     /// Battery energy at the period's start, kWh.
     pub energy_kwh: f64,
+    /// The period's battery mode, when modes were planned.
+    pub mode: Option<BatteryMode>,
 }
 
 impl PlanPeriod {
@@ -220,6 +252,8 @@ struct Vars {
     short: Variable,
     surplus: Variable,
     z: Option<Variable>,
+    /// Charge and discharge mode binaries.
+    cd: Option<(Variable, Variable)>,
 }
 
 impl DispatchLp {
@@ -282,7 +316,10 @@ impl DispatchLp {
                 sc: vars.add(variable().min(0.0).max(sa)),
                 short: vars.add(variable().min(0.0)),
                 surplus: vars.add(variable().min(0.0)),
-                z: (self.no_simultaneous && b.is_some()).then(|| vars.add(variable().binary())),
+                z: (self.no_simultaneous && self.modes.is_none() && b.is_some())
+                    .then(|| vars.add(variable().binary())),
+                cd: (self.modes.is_some() && b.is_some())
+                    .then(|| (vars.add(variable().binary()), vars.add(variable().binary()))),
             });
         }
         // Energy states at period starts and the end, and the terminal deficit.
@@ -331,6 +368,10 @@ impl DispatchLp {
         if let Some(bb) = b {
             constraints.push((energy[self.periods.len()] + deficit).geq(bb.e_target_kwh));
         }
+        if let (Some(m), Some(_)) = (self.modes, b) {
+            add_modes(&mut vars, &pv, &m, (cmax, dmax), &mut obj, &mut constraints);
+        }
+        let mip = self.no_simultaneous || self.modes.is_some();
         let unsolved = vars.minimise(obj.clone());
         let map_err = |e: ResolutionError| match e {
             ResolutionError::Infeasible => LpError::Infeasible,
@@ -346,8 +387,8 @@ impl DispatchLp {
                     .set_time_limit(time_limit_s)
                     .set_option("output_flag", verbose)
                     .set_option("random_seed", 1);
-                if self.no_simultaneous {
-                    m = m.set_option("mip_rel_gap", 1e-6);
+                if mip {
+                    m = m.set_option("mip_rel_gap", self.modes.map_or(1e-6, |s| s.mip_gap));
                 }
                 m.set_verbose(verbose);
                 for c in constraints {
@@ -371,6 +412,66 @@ impl DispatchLp {
             status,
             solve_time_s: t0.elapsed().as_secs_f64(),
         })
+    }
+}
+
+/// Adds the mode binaries' coupling, switching, dwell and carry constraints (see the module).
+/// Dwell uses the start-up formulation of minimum up times (Rajan & Takriti 2005): a start
+/// variable `y(m, p) >= m(p) - m(p-1)` per mode, and `sum(y(m, q), q in p-dwell+1..=p) <= m(p)`,
+/// whose LP relaxation is much tighter than pairwise "stay on" rows; a switch starts exactly one
+/// mode, so the switching cost is `switch_penalty * sum(y)`.
+fn add_modes(
+    vars: &mut ProblemVariables,
+    pv: &[Vars],
+    m: &ModeSpec,
+    (cmax, dmax): (f64, f64),
+    obj: &mut Expression,
+    constraints: &mut Vec<good_lp::Constraint>,
+) {
+    let prev_ind = match m.previous {
+        BatteryMode::Charging => [1.0, 0.0, 0.0],
+        BatteryMode::Discharging => [0.0, 1.0, 0.0],
+        BatteryMode::Idle => [0.0, 0.0, 1.0],
+    };
+    let cd: Vec<(Variable, Variable)> = pv.iter().filter_map(|v| v.cd).collect();
+    let n = cd.len();
+    // Indicator of mode k (0 charge, 1 discharge, 2 idle) at period p.
+    let ind = |k: usize, p: usize| -> Expression {
+        match k {
+            0 => Expression::from(cd[p].0),
+            1 => Expression::from(cd[p].1),
+            _ => 1.0 - cd[p].0 - cd[p].1,
+        }
+    };
+    for (v, &(c, d)) in pv.iter().zip(&cd) {
+        constraints.push((v.wb + v.sb - cmax * c).leq(0.0));
+        constraints.push((v.bl - dmax * d).leq(0.0));
+        constraints.push((c + d).leq(1.0));
+        *obj += m.mode_cost * (c + d);
+    }
+    let dwell = m.dwell.max(1);
+    for (k, &was) in prev_ind.iter().enumerate() {
+        let starts: Vec<Variable> = (0..n)
+            .map(|_| vars.add(variable().min(0.0).max(1.0)))
+            .collect();
+        for p in 0..n {
+            let before = if p == 0 {
+                Expression::from(was)
+            } else {
+                ind(k, p - 1)
+            };
+            constraints.push((starts[p] - ind(k, p) + before).geq(0.0));
+            *obj += m.switch_penalty * starts[p];
+            if dwell > 1 {
+                let first = (p + 1).saturating_sub(dwell);
+                let recent: Expression = starts[first..=p].iter().copied().sum();
+                constraints.push((recent - ind(k, p)).leq(0.0));
+            }
+        }
+    }
+    let held = prev_ind.iter().position(|&x| x == 1.0).unwrap_or(2);
+    for p in 0..m.carry.min(n) {
+        constraints.push(ind(held, p).geq(1.0));
     }
 }
 
@@ -400,6 +501,15 @@ fn extract<S: Solution>(
             shortfall_kw: val(v.short).max(0.0),
             surplus_kw: val(v.surplus).max(0.0),
             energy_kwh: energy.get(i).map_or(0.0, |e| val(*e)),
+            mode: v.cd.map(|(c, d)| {
+                if val(c) > 0.5 {
+                    BatteryMode::Charging
+                } else if val(d) > 0.5 {
+                    BatteryMode::Discharging
+                } else {
+                    BatteryMode::Idle
+                }
+            }),
         })
         .collect();
     (periods, obj.eval_with(sol), status)

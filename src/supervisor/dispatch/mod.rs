@@ -20,7 +20,7 @@
 
 pub mod lp;
 
-use super::models::{SolarModel, WindModel};
+use super::models::PlannerModels;
 use super::{
     BatteryMode, Decision, Diagnostics, Observation, PlanPoint, RunContext, SetPoints, Status,
     Supervisor,
@@ -138,8 +138,7 @@ pub struct Dispatch {
     name: String,
     p: DispatchParams,
     ctx: Option<RunContext>,
-    wind: Option<WindModel>,
-    solar: Option<SolarModel>,
+    models: Option<PlannerModels>,
     plan: Option<Plan>,
     /// Forecast availability of each planned period (wind, solar), kW.
     plan_avail: Vec<(f64, f64)>,
@@ -160,8 +159,7 @@ impl Dispatch {
             name: name.to_string(),
             p,
             ctx: None,
-            wind: None,
-            solar: None,
+            models: None,
             plan: None,
             plan_avail: Vec::new(),
             plan_start_s: 0.0,
@@ -185,49 +183,8 @@ impl Dispatch {
         let horizon_end = self.p.horizon_s.map_or(end, |h| (t_s + h).min(end));
         let dt = self.p.period_s;
         let n = (((horizon_end - t_s) / dt).ceil() as usize).max(1);
-        let m = self.p.samples_per_period;
-        let mut out = Vec::with_capacity(n);
-        for i in 0..n {
-            let (mut d, mut w, mut s) = (0.0, 0.0, 0.0);
-            for j in 0..m {
-                let at = t_s + (i as f64 + (j as f64 + 0.5) / m as f64) * dt;
-                d += forecast.demand_kw(t_s, at);
-                if let Some((ow, os)) = forecast.oracle_available_kw(at) {
-                    w += ow;
-                    s += os;
-                } else {
-                    let wx = forecast.weather(t_s, at);
-                    // The planner's models map NaN speeds to zero power; a broken forecast must
-                    // fail the solve (and take the documented fallback) instead.
-                    let fields = [
-                        wx.wind_speed_mps,
-                        wx.dni_w_m2,
-                        wx.dhi_w_m2,
-                        wx.ghi_w_m2,
-                        wx.air_temp_c,
-                    ];
-                    if fields.iter().any(|v| !v.is_finite()) {
-                        w = f64::NAN;
-                    }
-                    w += self
-                        .wind
-                        .as_ref()
-                        .map_or(0.0, |m| m.available_kw(wx.wind_speed_mps))
-                        * self.p.wind_efficiency;
-                    let unix = ctx.t0_unix_s + at;
-                    s += self.solar.as_mut().map_or(0.0, |m| {
-                        m.available_kw(unix, wx.dni_w_m2, wx.dhi_w_m2, wx.ghi_w_m2, wx.air_temp_c)
-                    });
-                }
-            }
-            let k = m as f64;
-            out.push(Period {
-                demand_kw: d / k,
-                wind_kw: w / k,
-                solar_kw: s / k,
-            });
-        }
-        out
+        let models = self.models.as_mut().expect("reset before step");
+        models.periods(t_s, n, dt, self.p.samples_per_period, forecast)
     }
 
     fn battery_lp(&self, soc: f64) -> Option<BatteryLp> {
@@ -314,6 +271,7 @@ impl Dispatch {
             battery,
             weights: self.p.weights,
             no_simultaneous: self.p.no_simultaneous,
+            modes: None,
         }
     }
 
@@ -410,12 +368,12 @@ impl Supervisor for Dispatch {
 
     fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
         self.p.validate().map_err(|e| e.with_field("dispatch"))?;
-        self.wind = ctx.plant.wind.as_ref().map(WindModel::new);
-        self.solar = ctx
-            .plant
-            .solar
-            .as_ref()
-            .map(|s| SolarModel::new(s, self.p.solar_derate, self.p.albedo));
+        self.models = Some(PlannerModels::new(
+            ctx,
+            self.p.solar_derate,
+            self.p.albedo,
+            self.p.wind_efficiency,
+        ));
         self.ctx = Some(ctx.clone());
         self.plan = None;
         self.plan_avail.clear();
@@ -504,6 +462,7 @@ impl Supervisor for Dispatch {
                     wind_available_kw: avail.0,
                     solar_available_kw: avail.1,
                 }),
+                mode_reason: "",
             },
         })
     }

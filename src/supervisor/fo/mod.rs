@@ -47,6 +47,9 @@ pub enum FoMode {
     Charging,
     /// Cost `Qr/2 e^2 + Qb P_bl`, equality `P_wdb + P_sdb = 0`.
     Discharging,
+    /// Cost `Qr/2 e^2`, both equalities `P_bdl = 0` and `P_wdb + P_sdb = 0` (the battery path
+    /// decays through the CBF; used between modes by `fo_switching`).
+    Idle,
 }
 
 impl FoMode {
@@ -55,13 +58,23 @@ impl FoMode {
         match self {
             FoMode::Charging => BatteryMode::Charging,
             FoMode::Discharging => BatteryMode::Discharging,
+            FoMode::Idle => BatteryMode::Idle,
+        }
+    }
+
+    /// The FO mode of a battery mode.
+    pub fn from_battery_mode(m: BatteryMode) -> Self {
+        match m {
+            BatteryMode::Charging => FoMode::Charging,
+            BatteryMode::Discharging => FoMode::Discharging,
+            BatteryMode::Idle => FoMode::Idle,
         }
     }
 
     /// Inputs on the load path that are free in this mode (for the stability check).
     pub fn load_inputs(self) -> usize {
         match self {
-            FoMode::Charging => 2,
+            FoMode::Charging | FoMode::Idle => 2,
             FoMode::Discharging => 3,
         }
     }
@@ -210,6 +223,29 @@ impl Fo {
         self.u
     }
 
+    /// The mode it runs in.
+    pub fn mode(&self) -> FoMode {
+        self.p.mode
+    }
+
+    /// Changes the mode (and its battery weight `qb`) from the next step on; the set points carry
+    /// over, so the path the new mode forbids decays through its CBF equality (bumpless).
+    pub fn set_mode(&mut self, mode: FoMode, qb: f64) {
+        self.p.mode = mode;
+        self.p.qb = qb;
+    }
+
+    /// Sets the battery-to-load input (`charge = false`) or the charging inputs to zero: the
+    /// last residue of a decayed path when a switch completes.
+    pub fn zero_battery_path(&mut self, charge: bool) {
+        if charge {
+            self.u[3] = 0.0;
+            self.u[4] = 0.0;
+        } else {
+            self.u[2] = 0.0;
+        }
+    }
+
     fn bounds(&mut self, obs: &Observation) -> Bounds {
         let pl = self.plant.as_mut().expect("reset before step");
         let wind_kw = match &pl.wind {
@@ -234,6 +270,7 @@ impl Fo {
                 let v = match self.p.mode {
                     FoMode::Discharging => ((e - b.e_min_kwh) / self.horizon_h).min(b.discharge_kw),
                     FoMode::Charging => ((b.e_max_kwh - e) / self.horizon_h).min(b.charge_kw),
+                    FoMode::Idle => 0.0,
                 };
                 v.max(0.0)
             }
@@ -267,6 +304,7 @@ impl Fo {
         let grad = match self.p.mode {
             FoMode::Charging => [qr * e, qr * e, qr * e, -qb, -qb],
             FoMode::Discharging => [qr * e, qr * e, qr * e + qb, 0.0, 0.0],
+            FoMode::Idle => [qr * e, qr * e, qr * e, 0.0, 0.0],
         };
         self.qp.clear(grad.map(|g| -g));
         for (i, &ui) in u.iter().enumerate() {
@@ -296,6 +334,11 @@ impl Fo {
                 );
                 self.qp.push_eq([0.0, 0.0, 1.0, 0.0, 0.0], -beta * u[2]);
             }
+            FoMode::Idle => {
+                self.qp.push_eq([0.0, 0.0, 1.0, 0.0, 0.0], -beta * u[2]);
+                self.qp
+                    .push_eq([0.0, 0.0, 0.0, 1.0, 1.0], -beta * (u[3] + u[4]));
+            }
         }
         if let Some(r) = self.p.rate_limits_kw_per_s {
             for (i, &ri) in r.iter().enumerate() {
@@ -318,6 +361,11 @@ impl Fo {
                 u[3] = 0.0;
                 u[4] = 0.0;
             }
+            FoMode::Idle => {
+                u[2] = 0.0;
+                u[3] = 0.0;
+                u[4] = 0.0;
+            }
         }
         for v in u.iter_mut() {
             *v = if v.is_finite() { v.max(0.0) } else { 0.0 };
@@ -335,6 +383,7 @@ impl Fo {
         match self.p.mode {
             FoMode::Discharging => u[2] = u[2].min(b.battery_kw),
             FoMode::Charging => scale_pair(&mut u, 3, 4, b.battery_kw),
+            FoMode::Idle => {}
         }
         u
     }
@@ -423,6 +472,19 @@ impl Supervisor for Fo {
                 // The CBF keeps u_i >= 0 exactly in exact arithmetic; clear rounding residue.
                 *ui = (*ui + k * th).max(0.0);
             }
+            // A path the mode's equality holds at zero keeps rounding residue (1e-14 kW): clear
+            // it, so charge and discharge set points are never positive together. A path still
+            // decaying after a mode change is far above this and is left to its CBF.
+            const RESIDUE_KW: f64 = 1e-6;
+            let charge_residue = self.u[3] + self.u[4] < RESIDUE_KW;
+            let discharge_residue = self.u[2] < RESIDUE_KW;
+            if matches!(self.p.mode, FoMode::Discharging | FoMode::Idle) && charge_residue {
+                self.u[3] = 0.0;
+                self.u[4] = 0.0;
+            }
+            if matches!(self.p.mode, FoMode::Charging | FoMode::Idle) && discharge_residue {
+                self.u[2] = 0.0;
+            }
             Status::Ok
         } else {
             self.u = self.clip(self.u, &bnd);
@@ -438,6 +500,7 @@ impl Supervisor for Fo {
                 backend: self.solver.name(),
                 solve_time_s,
                 plan: None,
+                mode_reason: "",
             },
         })
     }

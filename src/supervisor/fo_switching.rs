@@ -1,0 +1,282 @@
+//! `fo_switching`: FO whose battery mode follows a mode selector ([`super::mode`]) — the paper's
+//! future work. Every `select_every_s` the selector names the mode; FO's cost and equality
+//! constraints follow it with a bumpless switch: the path the new mode forbids is driven to zero
+//! through its CBF equality (FO runs in `idle`, both battery equalities, until that path is below
+//! `switch_threshold_kw`), then its last residue is zeroed and the new mode starts from there.
+//! So the charging and the battery-to-load set points are never positive together. The trace
+//! shows the selected mode and the reason of each selection (`mode_reason`).
+
+use super::fo::{Fo, FoMode, FoParams};
+use super::mode::{Hysteresis, HysteresisParams, Milp, MilpParams, ModeSelector};
+use super::{BatteryMode, Decision, Observation, RunContext, Status, Supervisor};
+use crate::error::{Error, Result, require_non_negative, require_positive};
+use crate::forecast::Forecast;
+use crate::qp::Backend;
+use serde::{Deserialize, Serialize};
+
+/// Which selector drives the modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SelectorKind {
+    /// The receding-horizon MILP (hysteresis as its fallback).
+    #[default]
+    Milp,
+    /// The hysteresis rule.
+    Hysteresis,
+}
+
+fn default_eta() -> f64 {
+    0.95
+}
+fn default_beta() -> f64 {
+    1.0
+}
+fn default_threshold() -> f64 {
+    1.0
+}
+fn default_albedo() -> f64 {
+    0.2
+}
+fn default_derate() -> f64 {
+    (1.0 - 0.1408) * 0.96
+}
+
+/// Parameters of `[supervisor.fo_switching]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoSwitchingParams {
+    /// The selector.
+    #[serde(default)]
+    pub selector: SelectorKind,
+    /// FO gain `eta`.
+    #[serde(default = "default_eta")]
+    pub eta: f64,
+    /// FO CBF gain `beta`, 1/s.
+    #[serde(default = "default_beta")]
+    pub beta: f64,
+    /// Tracking weight `Qr`, 1/kW.
+    pub qr: f64,
+    /// Battery weight `Qb` while charging.
+    pub qb_charging: f64,
+    /// Battery weight `Qb` while discharging.
+    pub qb_discharging: f64,
+    /// Euler step, s; default the supervisory period.
+    pub dt_s: Option<f64>,
+    /// Rate limits `|theta_i| <= r_i`, kW/s.
+    pub rate_limits_kw_per_s: Option<[f64; 5]>,
+    /// QP back end.
+    #[serde(default)]
+    pub backend: Backend,
+    /// `dT` of the battery energy bounds, s.
+    pub energy_horizon_s: Option<f64>,
+    /// Albedo of FO's solar model.
+    #[serde(default = "default_albedo")]
+    pub albedo: f64,
+    /// Derate of FO's solar model.
+    #[serde(default = "default_derate")]
+    pub solar_derate: f64,
+    /// How often the selector is asked, s; default the MILP interval (60 s).
+    pub select_every_s: Option<f64>,
+    /// A switch completes when the outgoing battery path is below this, kW.
+    #[serde(default = "default_threshold")]
+    pub switch_threshold_kw: f64,
+    /// MILP selector parameters.
+    #[serde(default)]
+    pub milp: MilpParams,
+    /// Hysteresis parameters (the selector, or the MILP's fallback).
+    #[serde(default)]
+    pub hysteresis: HysteresisParams,
+}
+
+impl FoSwitchingParams {
+    /// Checks ranges; field names relative to the table.
+    pub fn validate(&self) -> Result<()> {
+        self.fo_params(FoMode::Idle).validate()?;
+        require_non_negative("qb_charging", self.qb_charging)?;
+        require_non_negative("qb_discharging", self.qb_discharging)?;
+        if let Some(s) = self.select_every_s {
+            require_positive("select_every_s", s)?;
+        }
+        require_non_negative("switch_threshold_kw", self.switch_threshold_kw)?;
+        self.milp.validate()?;
+        self.hysteresis.validate()
+    }
+
+    fn qb(&self, mode: FoMode) -> f64 {
+        match mode {
+            FoMode::Charging => self.qb_charging,
+            FoMode::Discharging => self.qb_discharging,
+            FoMode::Idle => 0.0,
+        }
+    }
+
+    /// The FO parameters in `mode`.
+    pub fn fo_params(&self, mode: FoMode) -> FoParams {
+        FoParams {
+            mode,
+            eta: self.eta,
+            beta: self.beta,
+            qr: self.qr,
+            qb: self.qb(mode),
+            dt_s: self.dt_s,
+            rate_limits_kw_per_s: self.rate_limits_kw_per_s,
+            u0_kw: None,
+            backend: self.backend,
+            energy_horizon_s: self.energy_horizon_s,
+            albedo: self.albedo,
+            solar_derate: self.solar_derate,
+        }
+    }
+}
+
+/// "Since" time of the initial state, s: long enough ago that no dwell is owed.
+const NO_DWELL_OWED_S: f64 = -1e9;
+
+/// The `fo_switching` supervisor.
+pub struct FoSwitching {
+    name: String,
+    p: FoSwitchingParams,
+    fo: Fo,
+    selector: Box<dyn ModeSelector>,
+    select_every_s: f64,
+    next_select_s: f64,
+    selected: BatteryMode,
+    since_s: f64,
+    reason: &'static str,
+    switches: u64,
+    fallbacks: u64,
+}
+
+impl FoSwitching {
+    /// A supervisor called `name`.
+    pub fn new(name: &str, p: FoSwitchingParams) -> Self {
+        let selector: Box<dyn ModeSelector> = match p.selector {
+            SelectorKind::Milp => Box::new(Milp::new(p.milp, p.hysteresis)),
+            SelectorKind::Hysteresis => Box::new(Hysteresis::new(p.hysteresis)),
+        };
+        FoSwitching {
+            name: name.to_string(),
+            fo: Fo::new(name, p.fo_params(FoMode::Idle)),
+            selector,
+            select_every_s: 60.0,
+            next_select_s: 0.0,
+            selected: BatteryMode::Idle,
+            since_s: NO_DWELL_OWED_S,
+            reason: "",
+            switches: 0,
+            fallbacks: 0,
+            p,
+        }
+    }
+
+    /// The FO mode to run now towards the selected mode (idle while the outgoing path decays).
+    fn effective_mode(&mut self) -> (FoMode, bool) {
+        let target = FoMode::from_battery_mode(self.selected);
+        let u = self.fo.u();
+        let thr = self.p.switch_threshold_kw;
+        let charge_path = u[3] + u[4];
+        let discharge_path = u[2];
+        match target {
+            FoMode::Charging if discharge_path > thr => (FoMode::Idle, true),
+            FoMode::Discharging if charge_path > thr => (FoMode::Idle, true),
+            _ => {
+                // The residue below the threshold of the path the mode forbids is cleared.
+                match target {
+                    FoMode::Charging => self.fo.zero_battery_path(false),
+                    FoMode::Discharging => self.fo.zero_battery_path(true),
+                    FoMode::Idle => {}
+                }
+                (target, false)
+            }
+        }
+    }
+}
+
+impl Supervisor for FoSwitching {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, ctx: &RunContext, forecast: &dyn Forecast) -> Result<()> {
+        self.p
+            .validate()
+            .map_err(|e| e.with_field("fo_switching"))?;
+        self.fo = Fo::new(&self.name, self.p.fo_params(FoMode::Idle));
+        self.fo.reset(ctx, forecast)?;
+        self.selector
+            .reset(ctx)
+            .map_err(|e| e.with_field("fo_switching"))?;
+        let every = self.p.select_every_s.unwrap_or(match self.p.selector {
+            SelectorKind::Milp => self.p.milp.interval_s,
+            SelectorKind::Hysteresis => 60.0,
+        });
+        self.select_every_s = every.max(ctx.period_s);
+        self.next_select_s = 0.0;
+        self.selected = BatteryMode::Idle;
+        // No dwell is owed by the initial idle state: the first selection is free.
+        self.since_s = NO_DWELL_OWED_S;
+        self.reason = "";
+        self.switches = 0;
+        self.fallbacks = 0;
+        Ok(())
+    }
+
+    fn step(&mut self, obs: &Observation, forecast: &dyn Forecast) -> Result<Decision> {
+        let mut status = Status::Ok;
+        let mut solve_s = 0.0;
+        if obs.t_s + 1e-9 >= self.next_select_s {
+            self.next_select_s = obs.t_s + self.select_every_s;
+            let sel = self
+                .selector
+                .select(obs, forecast, self.selected, self.since_s);
+            if sel.mode != self.selected {
+                self.selected = sel.mode;
+                self.since_s = obs.t_s;
+                self.switches += 1;
+            }
+            self.reason = sel.reason;
+            if sel.status == Status::Fallback {
+                status = Status::Fallback;
+                self.fallbacks += 1;
+            }
+            solve_s = sel.solve_time_s;
+        }
+        let (mode, switching) = self.effective_mode();
+        if mode != self.fo.mode() {
+            self.fo.set_mode(mode, self.p.qb(mode));
+        }
+        let mut d = self.fo.step(obs, forecast)?;
+        if d.status == Status::Fallback {
+            status = Status::Fallback;
+        }
+        d.status = status;
+        d.diagnostics.mode = Some(self.selected);
+        d.diagnostics.mode_reason = if switching {
+            "switching: outgoing path decaying"
+        } else {
+            self.reason
+        };
+        d.diagnostics.solve_time_s += solve_s;
+        if !d.set_points.is_finite() {
+            return Err(Error::internal(format!(
+                "supervisor `{}` produced non-finite set points",
+                self.name
+            )));
+        }
+        Ok(d)
+    }
+
+    fn warnings(&self) -> Vec<String> {
+        self.fo.warnings()
+    }
+
+    fn state_json(&self) -> Option<serde_json::Value> {
+        Some(serde_json::json!({
+            "selected": self.selected,
+            "since_s": self.since_s,
+            "switches": self.switches,
+            "selector_fallbacks": self.fallbacks,
+            "fo": self.fo.state_json(),
+        }))
+    }
+}

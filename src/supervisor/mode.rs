@@ -1,0 +1,579 @@
+//! Battery-mode selectors: which mode (charge, discharge, idle) FO should run in for the coming
+//! period(s) — the paper's future work, as a MILP over a receding horizon and as a hysteresis
+//! rule to compare it with.
+
+use super::dispatch::lp::{BatteryLp, DispatchLp, LpBackend, ModeSpec, Weights};
+use super::models::PlannerModels;
+use super::{BatteryMode, Observation, RunContext, Status};
+use crate::error::{Error, Result, require_in, require_non_negative, require_positive};
+use crate::forecast::Forecast;
+use serde::{Deserialize, Serialize};
+
+/// One selection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Selection {
+    /// The mode for the coming period.
+    pub mode: BatteryMode,
+    /// Why (a short label for the trace).
+    pub reason: &'static str,
+    /// `Fallback` when the MILP failed and the hysteresis rule decided.
+    pub status: Status,
+    /// Solver time, s (0 without a solve).
+    pub solve_time_s: f64,
+}
+
+/// Chooses the battery mode from measurements and forecasts.
+pub trait ModeSelector: Send {
+    /// Short name (`milp`, `hysteresis`).
+    fn name(&self) -> &'static str;
+    /// Prepares for a run.
+    fn reset(&mut self, ctx: &RunContext) -> Result<()>;
+    /// The mode from `obs.t_s` on, given the mode in force (`current`) and when it began.
+    fn select(
+        &mut self,
+        obs: &Observation,
+        forecast: &dyn Forecast,
+        current: BatteryMode,
+        since_s: f64,
+    ) -> Selection;
+}
+
+fn default_band() -> f64 {
+    2000.0
+}
+fn default_margin() -> f64 {
+    0.005
+}
+fn default_dwell_s() -> f64 {
+    300.0
+}
+fn default_filter() -> f64 {
+    60.0
+}
+fn default_derate() -> f64 {
+    (1.0 - 0.1408) * 0.96
+}
+fn default_albedo() -> f64 {
+    0.2
+}
+fn default_one() -> f64 {
+    1.0
+}
+
+/// Parameters of the hysteresis selector (`[supervisor.fo_switching.hysteresis]`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HysteresisParams {
+    /// Dead band on the filtered surplus (available generation − demand), kW: charge above
+    /// `+band`, discharge below `−band`, keep the mode in between.
+    #[serde(default = "default_band")]
+    pub band_kw: f64,
+    /// Stop charging (idle) within this SOC of the upper limit, discharging within it of the lower.
+    #[serde(default = "default_margin")]
+    pub soc_margin: f64,
+    /// A mode lasts at least this long, s.
+    #[serde(default = "default_dwell_s")]
+    pub min_dwell_s: f64,
+    /// Time constant of the surplus filter, s.
+    #[serde(default = "default_filter")]
+    pub filter_s: f64,
+    /// Farm efficiency applied to the wake-free wind model.
+    #[serde(default = "default_one")]
+    pub wind_efficiency: f64,
+}
+
+impl Default for HysteresisParams {
+    fn default() -> Self {
+        HysteresisParams {
+            band_kw: default_band(),
+            soc_margin: default_margin(),
+            min_dwell_s: default_dwell_s(),
+            filter_s: default_filter(),
+            wind_efficiency: 1.0,
+        }
+    }
+}
+
+impl HysteresisParams {
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<()> {
+        require_non_negative("hysteresis.band_kw", self.band_kw)?;
+        require_in("hysteresis.soc_margin", self.soc_margin, 0.0, 0.5)?;
+        require_non_negative("hysteresis.min_dwell_s", self.min_dwell_s)?;
+        require_non_negative("hysteresis.filter_s", self.filter_s)?;
+        require_in(
+            "hysteresis.wind_efficiency",
+            self.wind_efficiency,
+            0.01,
+            1.0,
+        )?;
+        Ok(())
+    }
+}
+
+/// The hysteresis rule: surplus or deficit of the available generation (the FO's own models at
+/// the measured weather) against the measured demand, filtered, with a dead band, SOC limits and
+/// a minimum dwell.
+pub struct Hysteresis {
+    p: HysteresisParams,
+    models: Option<PlannerModels>,
+    soc: (f64, f64),
+    surplus_kw: Option<f64>,
+    last_t_s: f64,
+}
+
+impl Hysteresis {
+    /// A selector with parameters `p`.
+    pub fn new(p: HysteresisParams) -> Self {
+        Hysteresis {
+            p,
+            models: None,
+            soc: (0.0, 1.0),
+            surplus_kw: None,
+            last_t_s: 0.0,
+        }
+    }
+
+    /// The filtered surplus, updated with `obs`.
+    fn surplus(&mut self, obs: &Observation) -> f64 {
+        let wx = crate::forecast::Weather {
+            wind_speed_mps: obs.wind_speed_mps,
+            wind_dir_deg: obs.wind_dir_deg,
+            ghi_w_m2: obs.ghi_w_m2,
+            dni_w_m2: obs.dni_w_m2,
+            dhi_w_m2: obs.dhi_w_m2,
+            air_temp_c: obs.air_temp_c,
+        };
+        let (w, s) = self
+            .models
+            .as_mut()
+            .map_or((0.0, 0.0), |m| m.available_kw(obs.t_s, &wx));
+        let raw = w.max(0.0) + s.max(0.0) - obs.demand_kw;
+        let raw = if raw.is_finite() { raw } else { 0.0 };
+        let x = match self.surplus_kw {
+            None => raw,
+            Some(prev) => {
+                let dt = (obs.t_s - self.last_t_s).max(0.0);
+                let a = if self.p.filter_s > 0.0 {
+                    1.0 - (-dt / self.p.filter_s).exp()
+                } else {
+                    1.0
+                };
+                prev + a * (raw - prev)
+            }
+        };
+        self.surplus_kw = Some(x);
+        self.last_t_s = obs.t_s;
+        x
+    }
+}
+
+impl ModeSelector for Hysteresis {
+    fn name(&self) -> &'static str {
+        "hysteresis"
+    }
+
+    fn reset(&mut self, ctx: &RunContext) -> Result<()> {
+        self.p.validate()?;
+        self.models = Some(PlannerModels::new(
+            ctx,
+            default_derate(),
+            default_albedo(),
+            self.p.wind_efficiency,
+        ));
+        self.soc = ctx
+            .plant
+            .battery
+            .as_ref()
+            .map_or((0.0, 1.0), |b| (b.soc_min, b.soc_max));
+        self.surplus_kw = None;
+        self.last_t_s = 0.0;
+        Ok(())
+    }
+
+    fn select(
+        &mut self,
+        obs: &Observation,
+        _forecast: &dyn Forecast,
+        current: BatteryMode,
+        since_s: f64,
+    ) -> Selection {
+        let x = self.surplus(obs);
+        let (lo, hi) = self.soc;
+        let m = self.p.soc_margin;
+        let (want, reason) = if x > self.p.band_kw {
+            if obs.soc < hi - m {
+                (BatteryMode::Charging, "surplus")
+            } else {
+                (BatteryMode::Idle, "surplus, battery full")
+            }
+        } else if x < -self.p.band_kw {
+            if obs.soc > lo + m {
+                (BatteryMode::Discharging, "deficit")
+            } else {
+                (BatteryMode::Idle, "deficit, battery empty")
+            }
+        } else {
+            (current, "dead band")
+        };
+        let (mode, reason) = if want != current && obs.t_s - since_s + 1e-9 < self.p.min_dwell_s {
+            (current, "dwell")
+        } else {
+            (want, reason)
+        };
+        Selection {
+            mode,
+            reason,
+            status: Status::Ok,
+            solve_time_s: 0.0,
+        }
+    }
+}
+
+fn default_interval() -> f64 {
+    60.0
+}
+fn default_horizon() -> f64 {
+    3600.0
+}
+fn default_replan() -> f64 {
+    300.0
+}
+fn default_dwell() -> usize {
+    5
+}
+fn default_switch_penalty() -> f64 {
+    500.0
+}
+fn default_mode_cost() -> f64 {
+    0.01
+}
+fn default_stored() -> f64 {
+    10.0
+}
+fn default_samples() -> usize {
+    3
+}
+fn default_time_limit() -> f64 {
+    1.0
+}
+fn default_gap() -> f64 {
+    1e-3
+}
+
+/// Parameters of the MILP selector (`[supervisor.fo_switching.milp]`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MilpParams {
+    /// Interval of one mode binary, s (default 60).
+    #[serde(default = "default_interval")]
+    pub interval_s: f64,
+    /// Receding horizon, s (default 3600: 60 intervals).
+    #[serde(default = "default_horizon")]
+    pub horizon_s: f64,
+    /// Re-plan period, s, a multiple of `interval_s` (default 300); between re-plans the plan's
+    /// mode of the current interval is used.
+    #[serde(default = "default_replan")]
+    pub replan_every_s: f64,
+    /// Minimum intervals a mode lasts once entered.
+    #[serde(default = "default_dwell")]
+    pub dwell_intervals: usize,
+    /// Cost of switching a mode binary (objective units: the weights are per kWh).
+    #[serde(default = "default_switch_penalty")]
+    pub switch_penalty: f64,
+    /// Cost per interval of a non-idle mode (ties go to idle).
+    #[serde(default = "default_mode_cost")]
+    pub mode_cost: f64,
+    /// Value of energy left in the battery at the horizon's end, per kWh below the upper limit.
+    #[serde(default = "default_stored")]
+    pub stored_value_per_kwh: f64,
+    /// Tracking, throughput and curtailment weights (the terminal weight is `stored_value_per_kwh`).
+    #[serde(default)]
+    pub weights: Weights,
+    /// Forecast samples averaged per interval.
+    #[serde(default = "default_samples")]
+    pub samples_per_interval: usize,
+    /// Relative MIP gap at which the solve stops (default 1e-3).
+    #[serde(default = "default_gap")]
+    pub mip_gap: f64,
+    /// Solver time limit, s (the selector runs in the loop).
+    #[serde(default = "default_time_limit")]
+    pub time_limit_s: f64,
+    /// Farm efficiency applied to the wake-free wind model.
+    #[serde(default = "default_one")]
+    pub wind_efficiency: f64,
+    /// Derate of the solar model.
+    #[serde(default = "default_derate")]
+    pub solar_derate: f64,
+    /// Albedo of the solar model.
+    #[serde(default = "default_albedo")]
+    pub albedo: f64,
+}
+
+impl Default for MilpParams {
+    fn default() -> Self {
+        MilpParams {
+            interval_s: default_interval(),
+            horizon_s: default_horizon(),
+            replan_every_s: default_replan(),
+            dwell_intervals: default_dwell(),
+            switch_penalty: default_switch_penalty(),
+            mode_cost: default_mode_cost(),
+            stored_value_per_kwh: default_stored(),
+            weights: Weights::default(),
+            samples_per_interval: default_samples(),
+            time_limit_s: default_time_limit(),
+            mip_gap: default_gap(),
+            wind_efficiency: 1.0,
+            solar_derate: default_derate(),
+            albedo: default_albedo(),
+        }
+    }
+}
+
+impl MilpParams {
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("milp.interval_s", self.interval_s)?;
+        require_positive("milp.horizon_s", self.horizon_s)?;
+        require_positive("milp.replan_every_s", self.replan_every_s)?;
+        let k = (self.replan_every_s / self.interval_s).round();
+        if k < 1.0 || (k * self.interval_s - self.replan_every_s).abs() > 1e-9 * self.replan_every_s
+        {
+            return Err(Error::invalid(
+                "milp.replan_every_s",
+                format!(
+                    "{} s is not a multiple of interval_s = {} s",
+                    self.replan_every_s, self.interval_s
+                ),
+            ));
+        }
+        if self.horizon_s < self.replan_every_s {
+            return Err(Error::invalid(
+                "milp.horizon_s",
+                "shorter than replan_every_s",
+            ));
+        }
+        if self.dwell_intervals == 0 {
+            return Err(Error::invalid("milp.dwell_intervals", "must be at least 1"));
+        }
+        if self.samples_per_interval == 0 {
+            return Err(Error::invalid(
+                "milp.samples_per_interval",
+                "must be at least 1",
+            ));
+        }
+        for (n, v) in [
+            ("milp.switch_penalty", self.switch_penalty),
+            ("milp.mode_cost", self.mode_cost),
+            ("milp.stored_value_per_kwh", self.stored_value_per_kwh),
+            ("milp.weights.track_per_kwh", self.weights.track_per_kwh),
+            (
+                "milp.weights.throughput_per_kwh",
+                self.weights.throughput_per_kwh,
+            ),
+            ("milp.weights.curtail_per_kwh", self.weights.curtail_per_kwh),
+        ] {
+            require_non_negative(n, v)?;
+        }
+        require_positive("milp.time_limit_s", self.time_limit_s)?;
+        require_in("milp.mip_gap", self.mip_gap, 0.0, 1.0)?;
+        require_in("milp.wind_efficiency", self.wind_efficiency, 0.01, 1.0)?;
+        require_in("milp.solar_derate", self.solar_derate, 0.01, 1.0)?;
+        require_in("milp.albedo", self.albedo, 0.0, 1.0)?;
+        Ok(())
+    }
+}
+
+/// The MILP selector: a receding-horizon mode plan (see [`super::dispatch::lp`] with
+/// [`ModeSpec`]), re-planned every `replan_every_s` from the measured SOC; a failed or timed-out
+/// solve falls back to the hysteresis rule for that period (reported as `Fallback`).
+pub struct Milp {
+    p: MilpParams,
+    models: Option<PlannerModels>,
+    battery: Option<crate::plant::BatteryInfo>,
+    end_s: f64,
+    /// Modes of the current plan per interval, and when it starts.
+    plan: Vec<BatteryMode>,
+    plan_start_s: f64,
+    next_replan_s: f64,
+    fallback: Hysteresis,
+    /// Failed solves so far.
+    pub failures: u64,
+    /// Why the last failed solve failed.
+    pub last_error: Option<String>,
+}
+
+impl Milp {
+    /// A selector with parameters `p`, falling back to `fallback`.
+    pub fn new(p: MilpParams, fallback: HysteresisParams) -> Self {
+        Milp {
+            p,
+            models: None,
+            battery: None,
+            end_s: 0.0,
+            plan: Vec::new(),
+            plan_start_s: 0.0,
+            next_replan_s: 0.0,
+            fallback: Hysteresis::new(fallback),
+            failures: 0,
+            last_error: None,
+        }
+    }
+
+    /// The MILP this selector solves at `t_s` with SOC `soc`, in mode `current` since `since_s`.
+    pub fn problem(
+        &mut self,
+        t_s: f64,
+        soc: f64,
+        forecast: &dyn Forecast,
+        current: BatteryMode,
+        since_s: f64,
+    ) -> Option<DispatchLp> {
+        let b = self.battery.as_ref()?;
+        let dt = self.p.interval_s;
+        let n = (((self.end_s - t_s).min(self.p.horizon_s) / dt).ceil() as usize).max(1);
+        let periods =
+            self.models
+                .as_mut()?
+                .periods(t_s, n, dt, self.p.samples_per_interval, forecast);
+        let c = b.energy_kwh;
+        let elapsed = ((t_s - since_s) / dt + 1e-9).floor().max(0.0) as usize;
+        Some(DispatchLp {
+            periods,
+            dt_h: dt / 3600.0,
+            battery: Some(BatteryLp {
+                e0_kwh: soc.clamp(b.soc_min, b.soc_max) * c,
+                e_min_kwh: b.soc_min * c,
+                e_max_kwh: b.soc_max * c,
+                charge_kw: b.charge_rate_kw,
+                discharge_kw: b.discharge_rate_kw,
+                eta_c: b.roundtrip_efficiency,
+                eta_d: 1.0,
+                e_target_kwh: b.soc_max * c,
+            }),
+            weights: Weights {
+                terminal_per_kwh: self.p.stored_value_per_kwh,
+                ..self.p.weights
+            },
+            no_simultaneous: false,
+            modes: Some(ModeSpec {
+                previous: current,
+                carry: self.p.dwell_intervals.saturating_sub(elapsed),
+                dwell: self.p.dwell_intervals,
+                switch_penalty: self.p.switch_penalty,
+                mode_cost: self.p.mode_cost,
+                mip_gap: self.p.mip_gap,
+            }),
+        })
+    }
+}
+
+impl ModeSelector for Milp {
+    fn name(&self) -> &'static str {
+        "milp"
+    }
+
+    fn reset(&mut self, ctx: &RunContext) -> Result<()> {
+        self.p.validate()?;
+        self.models = Some(PlannerModels::new(
+            ctx,
+            self.p.solar_derate,
+            self.p.albedo,
+            self.p.wind_efficiency,
+        ));
+        self.battery = ctx.plant.battery.clone();
+        self.end_s = ctx.duration_s;
+        self.plan.clear();
+        self.plan_start_s = 0.0;
+        self.next_replan_s = 0.0;
+        self.failures = 0;
+        self.last_error = None;
+        self.fallback.reset(ctx)
+    }
+
+    fn select(
+        &mut self,
+        obs: &Observation,
+        forecast: &dyn Forecast,
+        current: BatteryMode,
+        since_s: f64,
+    ) -> Selection {
+        // The fallback's filter follows the measurements every period, so it is warm when needed.
+        let rule = self.fallback.select(obs, forecast, current, since_s);
+        if self.battery.is_none() {
+            return Selection {
+                mode: BatteryMode::Idle,
+                reason: "no battery",
+                ..rule
+            };
+        }
+        let mut solve_time_s = 0.0;
+        if self.plan.is_empty() || obs.t_s + 1e-9 >= self.next_replan_s {
+            self.next_replan_s = obs.t_s + self.p.replan_every_s;
+            let t = std::time::Instant::now();
+            let result = self
+                .problem(obs.t_s, obs.soc, forecast, current, since_s)
+                .ok_or_else(|| "no battery".to_string())
+                .and_then(|lp| {
+                    lp.solve(LpBackend::Highs, self.p.time_limit_s)
+                        .map_err(|e| e.to_string())
+                });
+            solve_time_s = t.elapsed().as_secs_f64();
+            match result {
+                Ok(plan)
+                    if plan.status == super::dispatch::lp::LpStatus::Optimal
+                        || plan.status == super::dispatch::lp::LpStatus::GapLimit =>
+                {
+                    self.plan = plan
+                        .periods
+                        .iter()
+                        .map(|p| p.mode.unwrap_or(BatteryMode::Idle))
+                        .collect();
+                    self.plan_start_s = obs.t_s;
+                }
+                other => {
+                    self.failures += 1;
+                    self.last_error = Some(match other {
+                        Ok(_) => format!(
+                            "t = {} s: time limit {} s reached",
+                            obs.t_s, self.p.time_limit_s
+                        ),
+                        Err(e) => format!("t = {} s: {e}", obs.t_s),
+                    });
+                    // Until the next re-plan the rule decides.
+                    self.plan.clear();
+                    self.plan_start_s = obs.t_s;
+                    return Selection {
+                        status: Status::Fallback,
+                        reason: "fallback: hysteresis",
+                        solve_time_s,
+                        ..rule
+                    };
+                }
+            }
+        }
+        if self.plan.is_empty() {
+            return Selection {
+                status: Status::Fallback,
+                reason: "fallback: hysteresis",
+                ..rule
+            };
+        }
+        let k = (((obs.t_s - self.plan_start_s) / self.p.interval_s) + 1e-9)
+            .floor()
+            .max(0.0) as usize;
+        let mode = self.plan[k.min(self.plan.len() - 1)];
+        let reason = if mode == current {
+            "milp: hold"
+        } else {
+            "milp: switch"
+        };
+        Selection {
+            mode,
+            reason,
+            status: Status::Ok,
+            solve_time_s,
+        }
+    }
+}

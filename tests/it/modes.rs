@@ -1,0 +1,286 @@
+//! Battery-mode selection: the mode MILP's constraints, `fo_switching` on `day_switching` against
+//! FO in fixed modes, the MILP's fallback to the hysteresis rule, and the scenario keys.
+
+use super::common::scenario;
+use hwb::supervisor::BatteryMode;
+use hwb::supervisor::dispatch::lp::{
+    BatteryLp, DispatchLp, LpBackend, ModeSpec, Period, Plan, Weights,
+};
+use hwb::workbench::{self, TraceSink};
+use hwb::{Scenario, Status, build_inputs};
+
+/// Surplus and deficit alternating every `flip` periods, so a free plan would switch often.
+fn alternating(n: usize, flip: usize, modes: ModeSpec) -> DispatchLp {
+    let periods = (0..n)
+        .map(|i| Period {
+            demand_kw: 40_000.0,
+            wind_kw: if (i / flip) % 2 == 0 {
+                55_000.0
+            } else {
+                25_000.0
+            },
+            solar_kw: 0.0,
+        })
+        .collect();
+    DispatchLp {
+        periods,
+        dt_h: 1.0 / 60.0,
+        battery: Some(BatteryLp {
+            e0_kwh: 40_000.0,
+            e_min_kwh: 8_000.0,
+            e_max_kwh: 72_000.0,
+            charge_kw: 20_000.0,
+            discharge_kw: 20_000.0,
+            eta_c: 0.9,
+            eta_d: 1.0,
+            e_target_kwh: 72_000.0,
+        }),
+        weights: Weights {
+            terminal_per_kwh: 10.0,
+            ..Weights::default()
+        },
+        no_simultaneous: false,
+        modes: Some(modes),
+    }
+}
+
+fn spec(previous: BatteryMode, carry: usize, dwell: usize, switch_penalty: f64) -> ModeSpec {
+    ModeSpec {
+        previous,
+        carry,
+        dwell,
+        switch_penalty,
+        mode_cost: 0.01,
+        mip_gap: 1e-6,
+    }
+}
+
+/// Runs of equal modes: (mode, length).
+fn runs(modes: &[BatteryMode]) -> Vec<(BatteryMode, usize)> {
+    let mut out: Vec<(BatteryMode, usize)> = Vec::new();
+    for &m in modes {
+        match out.last_mut() {
+            Some((l, k)) if *l == m => *k += 1,
+            _ => out.push((m, 1)),
+        }
+    }
+    out
+}
+
+fn modes_of(p: &Plan) -> Vec<BatteryMode> {
+    p.periods.iter().map(|q| q.mode.unwrap()).collect()
+}
+
+#[test]
+fn mode_milp_respects_dwell_carry_and_exclusive_modes() {
+    for (dwell, carry, previous) in [
+        (4, 0, BatteryMode::Idle),
+        (6, 3, BatteryMode::Discharging),
+        (1, 0, BatteryMode::Charging),
+    ] {
+        let lp = alternating(40, 3, spec(previous, carry, dwell, 0.0));
+        let plan = lp.solve(LpBackend::Highs, 10.0).unwrap();
+        let modes = modes_of(&plan);
+        let r = runs(&modes);
+        // Every run but the last (cut by the horizon) lasts the dwell; the first also counts the
+        // periods before the horizon, so it is checked through the carry.
+        for (i, (m, k)) in r.iter().enumerate() {
+            if i > 0 && i + 1 < r.len() {
+                assert!(
+                    *k >= dwell,
+                    "dwell {dwell}: run {i} of {m:?} lasts {k}: {modes:?}"
+                );
+            }
+        }
+        assert!(
+            modes[..carry].iter().all(|m| *m == previous),
+            "carry {carry}: {modes:?}"
+        );
+        for q in &plan.periods {
+            let charge = q.wind_to_battery_kw + q.solar_to_battery_kw;
+            assert!(
+                !(charge > 1e-6 && q.battery_to_load_kw > 1e-6),
+                "simultaneous: {q:?}"
+            );
+            match q.mode.unwrap() {
+                BatteryMode::Charging => assert!(q.battery_to_load_kw < 1e-6),
+                BatteryMode::Discharging => assert!(charge < 1e-6),
+                BatteryMode::Idle => assert!(charge < 1e-6 && q.battery_to_load_kw < 1e-6),
+            }
+        }
+    }
+}
+
+#[test]
+fn dwell_and_switching_penalty_reduce_switches() {
+    let switches = |dwell, penalty| {
+        let plan = alternating(40, 3, spec(BatteryMode::Idle, 0, dwell, penalty))
+            .solve(LpBackend::Highs, 10.0)
+            .unwrap();
+        runs(&modes_of(&plan)).len() - 1
+    };
+    let free = switches(1, 0.0);
+    assert!(free >= 10, "the instance alternates: {free} switches");
+    assert!(switches(5, 0.0) < free);
+    assert!(switches(1, 1e6) <= 1);
+}
+
+#[test]
+fn mode_milp_agrees_between_highs_and_microlp() {
+    let lp = alternating(12, 2, spec(BatteryMode::Charging, 1, 3, 500.0));
+    let h = lp.solve(LpBackend::Highs, 10.0).unwrap();
+    let m = lp.solve(LpBackend::Microlp, 10.0).unwrap();
+    assert!(
+        (h.objective - m.objective).abs() <= 1e-6 * h.objective.abs().max(1.0),
+        "{} vs {}",
+        h.objective,
+        m.objective
+    );
+}
+
+#[test]
+fn fo_switching_beats_fixed_modes_on_day_switching() {
+    let sc = Scenario::load(&scenario("day_switching")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let run = |name: &str| {
+        workbench::run_entry(
+            &sc,
+            &inputs,
+            sc.supervisor(name).unwrap(),
+            &TraceSink::Memory,
+        )
+        .unwrap()
+    };
+    let milp = run("fo_switching_milp");
+    let hyst = run("fo_switching_hysteresis");
+    for fixed in ["fo_charging", "fo_discharging"] {
+        let f = run(fixed);
+        assert!(
+            milp.metrics.rmse_kw < f.metrics.rmse_kw,
+            "{fixed}: {} vs {}",
+            milp.metrics.rmse_kw,
+            f.metrics.rmse_kw
+        );
+        assert!(
+            milp.metrics.shortfall_mwh < f.metrics.shortfall_mwh,
+            "{fixed}"
+        );
+    }
+    let b = sc.spec.battery.as_ref().unwrap();
+    for r in [&milp, &hyst] {
+        let m = &r.metrics;
+        assert_eq!(m.soc_violations, 0);
+        assert!(m.soc_min >= b.soc_min - 1e-9 && m.soc_max <= b.soc_max + 1e-9);
+        assert!(
+            m.mode_switches >= 4,
+            "{}: the day needs switching ({})",
+            r.supervisor,
+            m.mode_switches
+        );
+        let rows = &r.trace.as_ref().unwrap().rows;
+        // Never charging and discharging at once.
+        for row in rows {
+            let sp = &row.decision.set_points;
+            let charge = sp.wind_to_battery_kw + sp.solar_to_battery_kw;
+            assert!(
+                !(charge > 0.0 && sp.battery_to_load_kw > 0.0),
+                "{} t = {}: {sp:?}",
+                r.supervisor,
+                row.t_s
+            );
+        }
+        // Every mode but the last lasts the 5-min dwell.
+        let mut since = 0.0;
+        let mut current = rows[0].decision.diagnostics.mode;
+        for row in rows {
+            let m = row.decision.diagnostics.mode;
+            if m != current {
+                if since > 0.0 {
+                    assert!(
+                        row.t_s - since >= 300.0 - 1e-9,
+                        "{}: {current:?} from {since} to {}",
+                        r.supervisor,
+                        row.t_s
+                    );
+                }
+                since = row.t_s;
+                current = m;
+            }
+        }
+        // Switches are explained in the trace, and the bumpless transition is visible.
+        let reasons: std::collections::HashSet<&str> = rows
+            .iter()
+            .map(|row| row.decision.diagnostics.mode_reason)
+            .collect();
+        assert!(
+            reasons.contains("switching: outgoing path decaying"),
+            "{reasons:?}"
+        );
+    }
+    let reasons: std::collections::HashSet<&str> = milp
+        .trace
+        .as_ref()
+        .unwrap()
+        .rows
+        .iter()
+        .map(|row| row.decision.diagnostics.mode_reason)
+        .collect();
+    assert!(
+        reasons.contains("milp: switch") && reasons.contains("milp: hold"),
+        "{reasons:?}"
+    );
+    assert_eq!(milp.metrics.fallbacks, 0);
+}
+
+#[test]
+fn a_failing_milp_falls_back_to_hysteresis_and_is_counted() {
+    let text = std::fs::read_to_string(scenario("day_switching"))
+        .unwrap()
+        .replace("duration_s = 86400.0", "duration_s = 3600.0");
+    let sc = Scenario::from_text(&text, &scenario("day_switching")).unwrap();
+    assert_eq!(sc.spec.time.duration_s, 3600.0);
+    let inputs = build_inputs(&sc).unwrap();
+    let mut entry = sc.supervisor("fo_switching_milp").unwrap().clone();
+    entry.fo_switching.as_mut().unwrap().milp.time_limit_s = 1e-7;
+    let r = workbench::run_entry(&sc, &inputs, &entry, &TraceSink::Memory).unwrap();
+    // One selection per minute, every one by the rule.
+    assert_eq!(r.metrics.fallbacks, 60, "{:?}", r.metrics);
+    let rows = &r.trace.unwrap().rows;
+    let fallback_rows: Vec<_> = rows
+        .iter()
+        .filter(|row| row.decision.status == Status::Fallback)
+        .collect();
+    assert_eq!(fallback_rows.len(), 60);
+    assert!(
+        fallback_rows.iter().all(|row| row
+            .decision
+            .diagnostics
+            .mode_reason
+            .starts_with("fallback"))
+    );
+    assert!(r.metrics.plant_mwh > 0.0 && r.metrics.soc_violations == 0);
+}
+
+#[test]
+fn fo_switching_keys_are_checked_with_their_line() {
+    let text = std::fs::read_to_string(scenario("day_switching")).unwrap();
+    let bad = text.replacen(
+        "qb_discharging = 30.0",
+        "qb_discharging = 30.0\n[supervisor.fo_switching.milp]\ndwell_intervalz = 3",
+        1,
+    );
+    let path = scenario("day_switching");
+    let e = Scenario::from_text(&bad, &path).expect_err("unknown key accepted");
+    assert_eq!(e.kind, hwb::ErrorKind::UnknownKey, "{e}");
+    assert!(
+        e.to_string().contains("dwell_intervalz") && e.line.is_some(),
+        "{e}"
+    );
+    let bad = text.replacen(
+        "qb_discharging = 30.0",
+        "qb_discharging = 30.0\n[supervisor.fo_switching.milp]\nreplan_every_s = 90.0",
+        1,
+    );
+    let e = Scenario::from_text(&bad, &path).expect_err("non-multiple re-plan accepted");
+    assert!(e.to_string().contains("replan_every_s"), "{e}");
+}
