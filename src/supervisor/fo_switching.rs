@@ -257,6 +257,7 @@ impl Supervisor for FoSwitching {
             self.reason
         };
         d.diagnostics.solve_time_s += solve_s;
+        d.diagnostics.plan = self.selector.plan_point(obs.t_s);
         if !d.set_points.is_finite() {
             return Err(Error::internal(format!(
                 "supervisor `{}` produced non-finite set points",

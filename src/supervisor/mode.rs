@@ -4,7 +4,7 @@
 
 use super::dispatch::lp::{BatteryLp, DispatchLp, LpBackend, ModeSpec, Weights};
 use super::models::PlannerModels;
-use super::{BatteryMode, Observation, RunContext, Status};
+use super::{BatteryMode, Observation, PlanPoint, RunContext, Status};
 use crate::error::{Error, Result, require_in, require_non_negative, require_positive};
 use crate::forecast::Forecast;
 use serde::{Deserialize, Serialize};
@@ -36,6 +36,10 @@ pub trait ModeSelector: Send {
         current: BatteryMode,
         since_s: f64,
     ) -> Selection;
+    /// The plan at `t_s` (planned output, SOC and forecast availability), for the trace.
+    fn plan_point(&self, _t_s: f64) -> Option<PlanPoint> {
+        None
+    }
 }
 
 fn default_band() -> f64 {
@@ -395,6 +399,8 @@ pub struct Milp {
     end_s: f64,
     /// Modes of the current plan per interval, and when it starts.
     plan: Vec<BatteryMode>,
+    /// The plan's output, SOC and forecast availability per interval.
+    points: Vec<PlanPoint>,
     plan_start_s: f64,
     next_replan_s: f64,
     fallback: Hysteresis,
@@ -413,6 +419,7 @@ impl Milp {
             battery: None,
             end_s: 0.0,
             plan: Vec::new(),
+            points: Vec::new(),
             plan_start_s: 0.0,
             next_replan_s: 0.0,
             fallback: Hysteresis::new(fallback),
@@ -474,6 +481,16 @@ impl ModeSelector for Milp {
         "milp"
     }
 
+    fn plan_point(&self, t_s: f64) -> Option<PlanPoint> {
+        if self.points.is_empty() {
+            return None;
+        }
+        let k = (((t_s - self.plan_start_s) / self.p.interval_s) + 1e-9)
+            .floor()
+            .max(0.0) as usize;
+        self.points.get(k.min(self.points.len() - 1)).copied()
+    }
+
     fn reset(&mut self, ctx: &RunContext) -> Result<()> {
         self.p.validate()?;
         self.models = Some(PlannerModels::new(
@@ -485,6 +502,7 @@ impl ModeSelector for Milp {
         self.battery = ctx.plant.battery.clone();
         self.end_s = ctx.duration_s;
         self.plan.clear();
+        self.points.clear();
         self.plan_start_s = 0.0;
         self.next_replan_s = 0.0;
         self.failures = 0;
@@ -512,13 +530,14 @@ impl ModeSelector for Milp {
         if self.plan.is_empty() || obs.t_s + 1e-9 >= self.next_replan_s {
             self.next_replan_s = obs.t_s + self.p.replan_every_s;
             let t = std::time::Instant::now();
-            let result = self
-                .problem(obs.t_s, obs.soc, forecast, current, since_s)
-                .ok_or_else(|| "no battery".to_string())
-                .and_then(|lp| {
-                    lp.solve(LpBackend::Highs, self.p.time_limit_s)
-                        .map_err(|e| e.to_string())
-                });
+            let lp = self.problem(obs.t_s, obs.soc, forecast, current, since_s);
+            let avail: Vec<(f64, f64)> = lp.as_ref().map_or(Vec::new(), |lp| {
+                lp.periods.iter().map(|p| (p.wind_kw, p.solar_kw)).collect()
+            });
+            let result = lp.ok_or_else(|| "no battery".to_string()).and_then(|lp| {
+                lp.solve(LpBackend::Highs, self.p.time_limit_s)
+                    .map_err(|e| e.to_string())
+            });
             solve_time_s = t.elapsed().as_secs_f64();
             match result {
                 Ok(plan)
@@ -529,6 +548,18 @@ impl ModeSelector for Milp {
                         .periods
                         .iter()
                         .map(|p| p.mode.unwrap_or(BatteryMode::Idle))
+                        .collect();
+                    let cap = self.battery.as_ref().map_or(1.0, |b| b.energy_kwh);
+                    self.points = plan
+                        .periods
+                        .iter()
+                        .zip(&avail)
+                        .map(|(p, a)| PlanPoint {
+                            plant_kw: p.plant_kw(),
+                            soc: p.energy_kwh / cap,
+                            wind_available_kw: a.0,
+                            solar_available_kw: a.1,
+                        })
                         .collect();
                     self.plan_start_s = obs.t_s;
                 }
@@ -543,6 +574,7 @@ impl ModeSelector for Milp {
                     });
                     // Until the next re-plan the rule decides.
                     self.plan.clear();
+                    self.points.clear();
                     self.plan_start_s = obs.t_s;
                     return Selection {
                         status: Status::Fallback,

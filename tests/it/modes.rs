@@ -230,6 +230,25 @@ fn fo_switching_beats_fixed_modes_on_day_switching() {
         "{reasons:?}"
     );
     assert_eq!(milp.metrics.fallbacks, 0);
+    // The MILP's plan (output, SOC) is in the trace beside what the plant did.
+    let planned = milp
+        .trace
+        .as_ref()
+        .unwrap()
+        .rows
+        .iter()
+        .filter_map(|row| row.decision.diagnostics.plan)
+        .collect::<Vec<_>>();
+    assert_eq!(planned.len(), milp.metrics.n_steps as usize);
+    assert!(planned.iter().all(|p| (0.0..=1.0).contains(&p.soc)));
+    assert!(
+        hyst.trace
+            .as_ref()
+            .unwrap()
+            .rows
+            .iter()
+            .all(|row| row.decision.diagnostics.plan.is_none())
+    );
 }
 
 #[test]
