@@ -8,7 +8,9 @@ use super::draw::{self, PngFile, TimeAxis, component, minmax, plot_err, range};
 use super::series::Series;
 use crate::error::Result;
 use crate::metrics::Metrics;
+use plotters::chart::DualCoordChartContext;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -154,15 +156,140 @@ fn line_style(c: RGBColor, mark: Mark) -> ShapeStyle {
     }
 }
 
+/// Type of a drawing area of the figures.
+type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
+/// A chart with time on x and one y axis.
+type TimeChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// A chart with time on x and a second y axis on the right.
+type DualChart<'a, 'b> = DualCoordChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<RangedCoordf64, RangedCoordf64>,
+    Cartesian2d<RangedCoordf64, RangedCoordf64>,
+>;
+
+/// Draws a figure of `size` px into `path` through `body`: fonts registered, the PNG written
+/// under a temporary name and moved into place only when complete.
+fn with_png(
+    path: &Path,
+    size: (u32, u32),
+    body: impl FnOnce(&Area) -> Result<()>,
+) -> Result<PathBuf> {
+    draw::register_fonts();
+    let png = PngFile::new(path)?;
+    {
+        let root = BitMapBackend::new(&png.tmp, size).into_drawing_area();
+        body(&root)?;
+        root.present().map_err(plot_err(path))?;
+    }
+    png.commit()
+}
+
+/// A time chart on `area`: y range and description, the x description unless `bare_x`, and a
+/// right gutter as wide as a secondary axis when `gutter` (so stacked panels line up).
+fn time_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    path: &Path,
+    ax: &TimeAxis,
+    (y0, y1): (f64, f64),
+    y_desc: &str,
+    bare_x: bool,
+    gutter: bool,
+) -> Result<TimeChart<'a, 'b>> {
+    let err = plot_err(path);
+    let mut chart = ChartBuilder::on(area)
+        .margin(16)
+        .margin_right(if gutter { 40 + 96 } else { 40 })
+        .x_label_area_size(if bare_x { 30 } else { 64 })
+        .y_label_area_size(96)
+        .build_cartesian_2d(0.0..ax.end, y0..y1)
+        .map_err(&err)?;
+    let mut mesh = chart.configure_mesh();
+    if !bare_x {
+        mesh.x_desc(ax.label.as_str());
+    }
+    mesh.x_labels(ax.ticks)
+        .y_desc(y_desc)
+        .axis_desc_style(font(draw::DESC_PX))
+        .label_style(font(draw::TICK_PX))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(&err)?;
+    Ok(chart)
+}
+
+/// A time chart with a secondary y axis on the right.
+fn dual_time_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    path: &Path,
+    ax: &TimeAxis,
+    (y0, y1): (f64, f64),
+    y_desc: &str,
+    (z0, z1): (f64, f64),
+    z_desc: &str,
+) -> Result<DualChart<'a, 'b>> {
+    let err = plot_err(path);
+    let mut chart = ChartBuilder::on(area)
+        .margin(16)
+        .margin_right(40)
+        .x_label_area_size(64)
+        .y_label_area_size(96)
+        .right_y_label_area_size(96)
+        .build_cartesian_2d(0.0..ax.end, y0..y1)
+        .map_err(&err)?
+        .set_secondary_coord(0.0..ax.end, z0..z1);
+    chart
+        .configure_mesh()
+        .x_desc(ax.label.as_str())
+        .x_labels(ax.ticks)
+        .y_desc(y_desc)
+        .axis_desc_style(font(draw::DESC_PX))
+        .label_style(font(draw::TICK_PX))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(&err)?;
+    chart
+        .configure_secondary_axes()
+        .y_desc(z_desc)
+        .axis_desc_style(font(draw::DESC_PX))
+        .label_style(font(draw::TICK_PX))
+        .y_label_formatter(&tick)
+        .draw()
+        .map_err(&err)?;
+    Ok(chart)
+}
+
+/// `v` over time, decimated for drawing, scaled by `scale`.
+fn decimated(s: &Series, v: &[f32], ax: &TimeAxis, scale: f64) -> Vec<(f64, f64)> {
+    minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS)
+}
+
+/// A dashed line (plotters' dashes are short segments, so wide ones stay within the plot).
+fn dashed(
+    points: Vec<(f64, f64)>,
+    c: RGBColor,
+) -> DashedLineSeries<std::vec::IntoIter<(f64, f64)>, i32> {
+    DashedLineSeries::new(points, 10, 6, c.stroke_width(2))
+}
+
+/// Legend entries, one line per supervisor in its colour.
+fn supervisor_legend(all: &[Coloured]) -> Vec<(String, RGBColor, Mark)> {
+    all.iter()
+        .map(|(s, c)| (s.supervisor.clone(), *c, Mark::Line))
+        .collect()
+}
+
 /// Per-supervisor figure 1: plant output and demand with the wind, solar and battery
 /// contributions (the paper's "subsystem outputs").
 pub fn outputs(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
     let err = plot_err(path);
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+    with_png(path, draw::SIZE, |root| {
         let legend = vec![
             ("demand".to_string(), DEMAND_RED, Mark::Dashed),
             ("plant output".to_string(), component::DEMAND, Mark::Line),
@@ -178,8 +305,8 @@ pub fn outputs(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
             "{} — {}: plant output and subsystem contributions",
             meta.scenario, s.supervisor
         );
-        let plot = frame(&root, &title, &legend)?;
-        let (y0, y1) = range(
+        let plot = frame(root, &title, &legend)?;
+        let y = range(
             &[
                 &s.demand_kw,
                 &s.plant_kw,
@@ -190,60 +317,41 @@ pub fn outputs(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
             KW_PER_MW,
             true,
         );
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(16)
-            .margin_right(40)
-            .x_label_area_size(64)
-            .y_label_area_size(96)
-            .build_cartesian_2d(0.0..ax.end, y0..y1)
-            .map_err(&err)?;
-        chart
-            .configure_mesh()
-            .x_desc(ax.label.as_str())
-            .x_labels(ax.ticks)
-            .y_desc("power (MW)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
-        let d = |v: &[f32]| minmax(&s.t_s, v, ax.unit_s, KW_PER_MW, 0.0, ax.end, COLUMNS);
+        let mut chart = time_chart(&plot, path, &ax, y, "power (MW)", false, false)?;
         for (v, c) in [
             (&s.wind_kw, component::WIND),
             (&s.solar_kw, component::SOLAR),
             (&s.battery_kw, component::BATTERY),
         ] {
             chart
-                .draw_series(segs(d(v), line_style(c, Mark::Line)))
+                .draw_series(segs(
+                    decimated(s, v, &ax, KW_PER_MW),
+                    line_style(c, Mark::Line),
+                ))
                 .map_err(&err)?;
         }
         chart
-            .draw_series(segs(d(&s.plant_kw), component::DEMAND.stroke_width(3)))
-            .map_err(&err)?;
-        chart
-            .draw_series(DashedLineSeries::new(
-                d(&s.demand_kw),
-                10,
-                6,
-                DEMAND_RED.stroke_width(2),
+            .draw_series(segs(
+                decimated(s, &s.plant_kw, &ax, KW_PER_MW),
+                component::DEMAND.stroke_width(3),
             ))
             .map_err(&err)?;
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        chart
+            .draw_series(dashed(
+                decimated(s, &s.demand_kw, &ax, KW_PER_MW),
+                DEMAND_RED,
+            ))
+            .map_err(&err)?;
+        Ok(())
+    })
 }
 
 /// Per-supervisor figure 2: solar available vs delivered, with DNI and the angle of incidence
 /// below on their own axes.
 pub fn solar(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
     let err = plot_err(path);
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+    with_png(path, draw::SIZE, |root| {
         let legend = vec![
             ("available".to_string(), component::SOLAR, Mark::Dashed),
             ("delivered".to_string(), component::SOLAR, Mark::Line),
@@ -258,38 +366,22 @@ pub fn solar(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
                 Mark::Line,
             ),
         ];
-        let title = format!("{} — {}: solar farm", meta.scenario, s.supervisor);
-        let plot = frame(&root, &title, &legend)?;
+        let plot = frame(
+            root,
+            &format!("{} — {}: solar farm", meta.scenario, s.supervisor),
+            &legend,
+        )?;
         let (upper, lower) = plot.split_vertically((plot.dim_in_pixel().1 as f64 * 0.6) as u32);
-        let (y0, y1) = range(&[&s.solar_available_kw, &s.solar_kw], KW_PER_MW, true);
-        let mut top = ChartBuilder::on(&upper)
-            .margin(16)
-            .margin_right(40 + 96)
-            .x_label_area_size(30)
-            .y_label_area_size(96)
-            .build_cartesian_2d(0.0..ax.end, y0..y1)
-            .map_err(&err)?;
-        top.configure_mesh()
-            .x_labels(ax.ticks)
-            .y_desc("solar power (MW)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
-        let d = |v: &[f32], scale: f64| minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS);
+        let y = range(&[&s.solar_available_kw, &s.solar_kw], KW_PER_MW, true);
+        let mut top = time_chart(&upper, path, &ax, y, "solar power (MW)", true, true)?;
         top.draw_series(segs(
-            d(&s.solar_kw, KW_PER_MW),
+            decimated(s, &s.solar_kw, &ax, KW_PER_MW),
             component::SOLAR.stroke_width(3),
         ))
         .map_err(&err)?;
-        top.draw_series(DashedLineSeries::new(
-            d(&s.solar_available_kw, KW_PER_MW),
-            10,
-            6,
-            RGBColor(150, 100, 0).stroke_width(2),
+        top.draw_series(dashed(
+            decimated(s, &s.solar_available_kw, &ax, KW_PER_MW),
+            RGBColor(150, 100, 0),
         ))
         .map_err(&err)?;
         let (_, dni_hi) = range(&[&s.dni_w_m2], 1.0, true);
@@ -306,61 +398,38 @@ pub fn solar(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
                 }
             })
             .collect();
-        let mut bottom = ChartBuilder::on(&lower)
-            .margin(16)
-            .margin_right(40)
-            .x_label_area_size(64)
-            .y_label_area_size(96)
-            .right_y_label_area_size(96)
-            .build_cartesian_2d(0.0..ax.end, 0.0..dni_hi.max(1.0))
-            .map_err(&err)?
-            .set_secondary_coord(0.0..ax.end, 0.0..90.0);
-        bottom
-            .configure_mesh()
-            .x_desc(ax.label.as_str())
-            .x_labels(ax.ticks)
-            .y_desc("DNI (W/m²)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
-        bottom
-            .configure_secondary_axes()
-            .y_desc("angle of incidence (°)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .y_label_formatter(&tick)
-            .draw()
-            .map_err(&err)?;
+        let mut bottom = dual_time_chart(
+            &lower,
+            path,
+            &ax,
+            (0.0, dni_hi.max(1.0)),
+            "DNI (W/m²)",
+            (0.0, 90.0),
+            "angle of incidence (°)",
+        )?;
         bottom
             .draw_series(segs(
-                d(&s.dni_w_m2, 1.0),
+                decimated(s, &s.dni_w_m2, &ax, 1.0),
                 component::WEATHER.stroke_width(2),
             ))
             .map_err(&err)?;
         // Night (no angle) breaks the line rather than joining across it.
         for seg in segments(&s.t_s, &aoi) {
+            let pts = minmax(
+                &s.t_s[seg.clone()],
+                &aoi[seg],
+                ax.unit_s,
+                1.0,
+                0.0,
+                ax.end,
+                COLUMNS,
+            );
             bottom
-                .draw_secondary_series(segs(
-                    minmax(
-                        &s.t_s[seg.clone()],
-                        &aoi[seg],
-                        ax.unit_s,
-                        1.0,
-                        0.0,
-                        ax.end,
-                        COLUMNS,
-                    ),
-                    component::WEATHER2.stroke_width(2),
-                ))
+                .draw_secondary_series(segs(pts, component::WEATHER2.stroke_width(2)))
                 .map_err(&err)?;
         }
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        Ok(())
+    })
 }
 
 /// Index ranges of the finite runs of `v`.
@@ -386,12 +455,9 @@ fn segments(t: &[f32], v: &[f32]) -> Vec<std::ops::Range<usize>> {
 
 /// Per-supervisor figure 3: wind available vs delivered, wind speed on the right axis.
 pub fn wind(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
     let err = plot_err(path);
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+    with_png(path, draw::SIZE, |root| {
         let legend = vec![
             ("available".to_string(), component::WIND, Mark::Dashed),
             ("delivered".to_string(), component::WIND, Mark::Line),
@@ -401,74 +467,50 @@ pub fn wind(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
                 Mark::Thin,
             ),
         ];
-        let title = format!("{} — {}: wind farm", meta.scenario, s.supervisor);
-        let plot = frame(&root, &title, &legend)?;
-        let (y0, y1) = range(&[&s.wind_available_kw, &s.wind_kw], KW_PER_MW, true);
-        let (v0, v1) = range(&[&s.wind_speed_mps], 1.0, true);
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(16)
-            .margin_right(40)
-            .x_label_area_size(64)
-            .y_label_area_size(96)
-            .right_y_label_area_size(96)
-            .build_cartesian_2d(0.0..ax.end, y0..y1)
-            .map_err(&err)?
-            .set_secondary_coord(0.0..ax.end, v0..v1);
-        chart
-            .configure_mesh()
-            .x_desc(ax.label.as_str())
-            .x_labels(ax.ticks)
-            .y_desc("wind power (MW)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
-        chart
-            .configure_secondary_axes()
-            .y_desc("wind speed (m/s)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .y_label_formatter(&tick)
-            .draw()
-            .map_err(&err)?;
-        let d = |v: &[f32], scale: f64| minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS);
+        let plot = frame(
+            root,
+            &format!("{} — {}: wind farm", meta.scenario, s.supervisor),
+            &legend,
+        )?;
+        let y = range(&[&s.wind_available_kw, &s.wind_kw], KW_PER_MW, true);
+        let v = range(&[&s.wind_speed_mps], 1.0, true);
+        let mut chart = dual_time_chart(
+            &plot,
+            path,
+            &ax,
+            y,
+            "wind power (MW)",
+            v,
+            "wind speed (m/s)",
+        )?;
         chart
             .draw_secondary_series(segs(
-                d(&s.wind_speed_mps, 1.0),
+                decimated(s, &s.wind_speed_mps, &ax, 1.0),
                 component::WEATHER.stroke_width(1),
             ))
             .map_err(&err)?;
         chart
             .draw_series(segs(
-                d(&s.wind_kw, KW_PER_MW),
+                decimated(s, &s.wind_kw, &ax, KW_PER_MW),
                 component::WIND.stroke_width(3),
             ))
             .map_err(&err)?;
         chart
-            .draw_series(DashedLineSeries::new(
-                d(&s.wind_available_kw, KW_PER_MW),
-                10,
-                6,
-                RGBColor(0, 60, 110).stroke_width(2),
+            .draw_series(dashed(
+                decimated(s, &s.wind_available_kw, &ax, KW_PER_MW),
+                RGBColor(0, 60, 110),
             ))
             .map_err(&err)?;
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        Ok(())
+    })
 }
 
 /// Per-supervisor figure 4: battery power and SOC, with the SOC limits.
 pub fn battery(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
     let err = plot_err(path);
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
     let (lo, hi) = meta.soc_limits.unwrap_or((0.0, 1.0));
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+    with_png(path, draw::SIZE, |root| {
         let legend = vec![
             (
                 "battery power (+ discharging, left axis)".to_string(),
@@ -486,61 +528,43 @@ pub fn battery(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
                 Mark::Dashed,
             ),
         ];
-        let title = format!("{} — {}: battery", meta.scenario, s.supervisor);
-        let plot = frame(&root, &title, &legend)?;
-        let (y0, y1) = range(&[&s.battery_kw], KW_PER_MW, true);
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(16)
-            .margin_right(40)
-            .x_label_area_size(64)
-            .y_label_area_size(96)
-            .right_y_label_area_size(96)
-            .build_cartesian_2d(0.0..ax.end, y0..y1)
-            .map_err(&err)?
-            .set_secondary_coord(0.0..ax.end, 0.0..1.0);
-        chart
-            .configure_mesh()
-            .x_desc(ax.label.as_str())
-            .x_labels(ax.ticks)
-            .y_desc("battery power (MW)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
-        chart
-            .configure_secondary_axes()
-            .y_desc("state of charge")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .y_label_formatter(&tick)
-            .draw()
-            .map_err(&err)?;
-        let d = |v: &[f32], scale: f64| minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS);
+        let plot = frame(
+            root,
+            &format!("{} — {}: battery", meta.scenario, s.supervisor),
+            &legend,
+        )?;
+        let y = range(&[&s.battery_kw], KW_PER_MW, true);
+        let mut chart = dual_time_chart(
+            &plot,
+            path,
+            &ax,
+            y,
+            "battery power (MW)",
+            (0.0, 1.0),
+            "state of charge",
+        )?;
         chart
             .draw_series(segs(
-                d(&s.battery_kw, KW_PER_MW),
+                decimated(s, &s.battery_kw, &ax, KW_PER_MW),
                 component::BATTERY.stroke_width(2),
             ))
             .map_err(&err)?;
         for limit in [lo, hi] {
             chart
-                .draw_secondary_series(DashedLineSeries::new(
+                .draw_secondary_series(dashed(
                     vec![(0.0, limit), (ax.end, limit)],
-                    10,
-                    6,
-                    RGBColor(200, 0, 0).stroke_width(2),
+                    RGBColor(200, 0, 0),
                 ))
                 .map_err(&err)?;
         }
         chart
-            .draw_secondary_series(segs(d(&s.soc, 1.0), component::DEMAND.stroke_width(3)))
+            .draw_secondary_series(segs(
+                decimated(s, &s.soc, &ax, 1.0),
+                component::DEMAND.stroke_width(3),
+            ))
             .map_err(&err)?;
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        Ok(())
+    })
 }
 
 /// A supervisor's series with its report colour.
@@ -548,19 +572,13 @@ pub type Coloured<'a> = (&'a Series, RGBColor);
 
 /// Comparison figure 5: every supervisor's plant output over the demand.
 pub fn compare_output(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
     let err = plot_err(path);
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
+    with_png(path, draw::SIZE, |root| {
         let mut legend = vec![("demand".to_string(), component::DEMAND, Mark::Dashed)];
-        legend.extend(
-            all.iter()
-                .map(|(s, c)| (s.supervisor.clone(), *c, Mark::Line)),
-        );
+        legend.extend(supervisor_legend(all));
         let plot = frame(
-            &root,
+            root,
             &format!("{} — plant output of every supervisor", meta.scenario),
             &legend,
         )?;
@@ -568,199 +586,158 @@ pub fn compare_output(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Resul
         if let Some((s, _)) = all.first() {
             vals.push(&s.demand_kw);
         }
-        let (y0, y1) = range(&vals, KW_PER_MW, false);
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(16)
-            .margin_right(40)
-            .x_label_area_size(64)
-            .y_label_area_size(96)
-            .build_cartesian_2d(0.0..ax.end, y0..y1)
-            .map_err(&err)?;
-        chart
-            .configure_mesh()
-            .x_desc(ax.label.as_str())
-            .x_labels(ax.ticks)
-            .y_desc("power (MW)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
+        let mut chart = time_chart(
+            &plot,
+            path,
+            &ax,
+            range(&vals, KW_PER_MW, false),
+            "power (MW)",
+            false,
+            false,
+        )?;
         for (s, c) in all {
             chart
                 .draw_series(segs(
-                    minmax(
-                        &s.t_s,
-                        &s.plant_kw,
-                        ax.unit_s,
-                        KW_PER_MW,
-                        0.0,
-                        ax.end,
-                        COLUMNS,
-                    ),
+                    decimated(s, &s.plant_kw, &ax, KW_PER_MW),
                     c.stroke_width(2),
                 ))
                 .map_err(&err)?;
         }
         if let Some((s, _)) = all.first() {
             chart
-                .draw_series(DashedLineSeries::new(
-                    minmax(
-                        &s.t_s,
-                        &s.demand_kw,
-                        ax.unit_s,
-                        KW_PER_MW,
-                        0.0,
-                        ax.end,
-                        COLUMNS,
-                    ),
-                    10,
-                    6,
-                    component::DEMAND.stroke_width(2),
+                .draw_series(dashed(
+                    decimated(s, &s.demand_kw, &ax, KW_PER_MW),
+                    component::DEMAND,
                 ))
                 .map_err(&err)?;
         }
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        Ok(())
+    })
 }
 
 /// Comparison figure 6: tracking error (plant − demand) over time.
 pub fn compare_error(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
     let err = plot_err(path);
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
-        let legend: Vec<_> = all
-            .iter()
-            .map(|(s, c)| (s.supervisor.clone(), *c, Mark::Line))
-            .collect();
+    with_png(path, draw::SIZE, |root| {
         let plot = frame(
-            &root,
+            root,
             &format!("{} — tracking error (plant output − demand)", meta.scenario),
-            &legend,
+            &supervisor_legend(all),
         )?;
         let errors: Vec<Vec<f32>> = all
             .iter()
             .map(|(s, _)| (0..s.len()).map(|i| s.error_kw(i)).collect())
             .collect();
         let refs: Vec<&[f32]> = errors.iter().map(|v| v.as_slice()).collect();
-        let (y0, y1) = range(&refs, KW_PER_MW, true);
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(16)
-            .margin_right(40)
-            .x_label_area_size(64)
-            .y_label_area_size(96)
-            .build_cartesian_2d(0.0..ax.end, y0..y1)
-            .map_err(&err)?;
-        chart
-            .configure_mesh()
-            .x_desc(ax.label.as_str())
-            .x_labels(ax.ticks)
-            .y_desc("tracking error (MW)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
+        let mut chart = time_chart(
+            &plot,
+            path,
+            &ax,
+            range(&refs, KW_PER_MW, true),
+            "tracking error (MW)",
+            false,
+            false,
+        )?;
         chart
             .draw_series(segs(vec![(0.0, 0.0), (ax.end, 0.0)], BLACK.stroke_width(1)))
             .map_err(&err)?;
         for ((s, c), e) in all.iter().zip(&errors) {
             chart
-                .draw_series(segs(
-                    minmax(&s.t_s, e, ax.unit_s, KW_PER_MW, 0.0, ax.end, COLUMNS),
-                    c.stroke_width(2),
-                ))
+                .draw_series(segs(decimated(s, e, &ax, KW_PER_MW), c.stroke_width(2)))
                 .map_err(&err)?;
         }
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        Ok(())
+    })
 }
 
-/// Comparison figure 7: distribution of |tracking error| (empirical CDF, log axis).
-pub fn error_cdf(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
+/// Points of the empirical CDF of sorted `v` (2 000 quantiles and the extremes: exact at the
+/// resolution drawn), values below `floor` drawn at `floor`, shares in %.
+fn cdf_points(v: &[f64], floor: f64) -> Vec<(f64, f64)> {
+    let n = v.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let k = 2000.min(n);
+    let mut pts = vec![(v[0].max(floor), 0.0)];
+    pts.extend((0..=k).map(|j| {
+        let idx = ((n - 1) * j) / k;
+        (v[idx].max(floor), 100.0 * (idx + 1) as f64 / n as f64)
+    }));
+    pts
+}
+
+/// A distribution chart: log x from `floor` to `top`, share in % on y, one CDF per supervisor.
+fn cdf_chart(
+    path: &Path,
+    title: &str,
+    legend: &[(String, RGBColor, Mark)],
+    (floor, top): (f64, f64),
+    (x_desc, y_desc): (&str, &str),
+    curves: &[(Vec<(f64, f64)>, RGBColor)],
+) -> Result<PathBuf> {
     let err = plot_err(path);
-    // Below 1 kW an error is drawn at 1 kW (the axis floor).
-    let floor_mw = 1e-3;
-    let curves: Vec<Vec<(f64, f64)>> = all
-        .iter()
-        .map(|(s, _)| {
-            let mut e: Vec<f64> = (0..s.len())
-                .map(|i| (s.error_kw(i) as f64).abs() / KW_PER_MW)
-                .filter(|v| v.is_finite())
-                .collect();
-            e.sort_by(f64::total_cmp);
-            let n = e.len();
-            if n == 0 {
-                return Vec::new();
-            }
-            // 2 000 quantiles plus the extremes: the curve is exact at the resolution drawn.
-            let k = 2000.min(n);
-            let mut pts: Vec<(f64, f64)> = (0..=k)
-                .map(|j| {
-                    let idx = ((n - 1) * j) / k;
-                    (e[idx].max(floor_mw), (idx + 1) as f64 / n as f64)
-                })
-                .collect();
-            pts.insert(0, (e[0].max(floor_mw), 0.0));
-            pts
-        })
-        .collect();
-    let hi = curves
-        .iter()
-        .flatten()
-        .map(|p| p.0)
-        .fold(floor_mw * 10.0, f64::max)
-        * 1.5;
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
-        let legend: Vec<_> = all
-            .iter()
-            .map(|(s, c)| (s.supervisor.clone(), *c, Mark::Line))
-            .collect();
-        let plot = frame(
-            &root,
-            &format!("{} — distribution of the tracking error", meta.scenario),
-            &legend,
-        )?;
+    with_png(path, draw::SIZE, |root| {
+        let plot = frame(root, title, legend)?;
         let mut chart = ChartBuilder::on(&plot)
             .margin(16)
             .margin_right(40)
             .x_label_area_size(64)
             .y_label_area_size(96)
-            .build_cartesian_2d((floor_mw..hi).log_scale(), 0.0..100.0)
+            .build_cartesian_2d((floor..top).log_scale(), 0.0..100.0)
             .map_err(&err)?;
         chart
             .configure_mesh()
-            .x_desc("|plant output − demand| (MW, log scale; below 1 kW drawn at 1 kW)")
-            .y_desc("share of time with a smaller error (%)")
+            .x_desc(x_desc)
+            .y_desc(y_desc)
             .axis_desc_style(font(draw::DESC_PX))
             .label_style(font(draw::TICK_PX))
             .x_label_formatter(&|v| format_log_tick(*v))
+            .y_label_formatter(&tick)
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(&err)?;
-        for ((_, c), pts) in all.iter().zip(&curves) {
+        for (pts, c) in curves {
             chart
-                .draw_series(segs(
-                    pts.iter().map(|(x, y)| (*x, 100.0 * y)),
-                    c.stroke_width(3),
-                ))
+                .draw_series(segs(pts.iter().copied(), c.stroke_width(3)))
                 .map_err(&err)?;
         }
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        Ok(())
+    })
+}
+
+/// Comparison figure 7: distribution of |tracking error| (empirical CDF, log axis).
+pub fn error_cdf(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
+    // Below 1 kW an error is drawn at 1 kW (the axis floor).
+    let floor_mw = 1e-3;
+    let curves: Vec<(Vec<(f64, f64)>, RGBColor)> = all
+        .iter()
+        .map(|(s, c)| {
+            let mut e: Vec<f64> = (0..s.len())
+                .map(|i| (s.error_kw(i) as f64).abs() / KW_PER_MW)
+                .filter(|v| v.is_finite())
+                .collect();
+            e.sort_by(f64::total_cmp);
+            (cdf_points(&e, floor_mw), *c)
+        })
+        .collect();
+    let hi = curves
+        .iter()
+        .flat_map(|c| c.0.iter())
+        .map(|p| p.0)
+        .fold(floor_mw * 10.0, f64::max)
+        * 1.5;
+    cdf_chart(
+        path,
+        &format!("{} — distribution of the tracking error", meta.scenario),
+        &supervisor_legend(all),
+        (floor_mw, hi),
+        (
+            "|plant output − demand| (MW, log scale; below 1 kW drawn at 1 kW)",
+            "share of time with a smaller error (%)",
+        ),
+        &curves,
+    )
 }
 
 /// Tick label of a log axis: no trailing zeros, no exponent for ordinary magnitudes.
@@ -779,17 +756,14 @@ pub fn metrics_bars(
     meta: &FigureMeta,
     rows: &[(String, &Metrics, RGBColor)],
 ) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
     let err = plot_err(path);
-    {
-        let root = BitMapBackend::new(&png.tmp, (1600, 1000)).into_drawing_area();
+    with_png(path, (1600, 1000), |root| {
         let legend: Vec<_> = rows
             .iter()
             .map(|(n, _, c)| (n.clone(), *c, Mark::Line))
             .collect();
         let plot = frame(
-            &root,
+            root,
             &format!("{} — metrics of every supervisor", meta.scenario),
             &legend,
         )?;
@@ -858,9 +832,8 @@ pub fn metrics_bars(
                 }))
                 .map_err(&err)?;
         }
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+        Ok(())
+    })
 }
 
 /// A bar's value label with 3–4 significant digits.
@@ -885,9 +858,6 @@ fn format_value(v: f64) -> String {
 /// Comparison figure 9: supervisor compute time per decision — its distribution on a log axis
 /// (every decision counts; the right end of a curve is the slowest decision).
 pub fn compute(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
-    draw::register_fonts();
-    let png = PngFile::new(path)?;
-    let err = plot_err(path);
     let sorted: Vec<Vec<f64>> = all
         .iter()
         .map(|(s, _)| {
@@ -912,70 +882,44 @@ pub fn compute(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathB
     };
     let floor = lo / 2.0;
     let top = (hi * 2.0).max(floor * 10.0);
-    {
-        let root = BitMapBackend::new(&png.tmp, draw::SIZE).into_drawing_area();
-        let legend: Vec<_> = all
-            .iter()
-            .zip(&sorted)
-            .map(|((s, c), v)| {
-                let q = |p: f64| {
-                    v.get(((v.len().max(1) - 1) as f64 * p).round() as usize)
-                        .copied()
-                        .unwrap_or(f64::NAN)
-                };
-                (
-                    format!(
-                        "{} (median {}, p99 {}, max {})",
-                        s.supervisor,
-                        format_us(q(0.5)),
-                        format_us(q(0.99)),
-                        format_us(q(1.0))
-                    ),
-                    *c,
-                    Mark::Line,
-                )
-            })
-            .collect();
-        let plot = frame(
-            &root,
-            &format!("{} — supervisor compute time per decision", meta.scenario),
-            &legend,
-        )?;
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(16)
-            .margin_right(40)
-            .x_label_area_size(64)
-            .y_label_area_size(96)
-            .build_cartesian_2d((floor..top).log_scale(), 0.0..100.0)
-            .map_err(&err)?;
-        chart
-            .configure_mesh()
-            .x_desc("compute time per decision (µs, log scale)")
-            .y_desc("share of decisions taking less (%)")
-            .axis_desc_style(font(draw::DESC_PX))
-            .label_style(font(draw::TICK_PX))
-            .x_label_formatter(&|v| format_log_tick(*v))
-            .y_label_formatter(&tick)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(&err)?;
-        for ((_, c), v) in all.iter().zip(&sorted) {
-            let n = v.len();
-            if n == 0 {
-                continue;
-            }
-            let k = 2000.min(n);
-            let pts = (0..=k).map(|j| {
-                let idx = ((n - 1) * j) / k;
-                (v[idx].max(floor), 100.0 * (idx + 1) as f64 / n as f64)
-            });
-            chart
-                .draw_series(segs(pts, c.stroke_width(3)))
-                .map_err(&err)?;
-        }
-        root.present().map_err(&err)?;
-    }
-    png.commit()
+    let legend: Vec<_> = all
+        .iter()
+        .zip(&sorted)
+        .map(|((s, c), v)| {
+            let q = |p: f64| {
+                v.get(((v.len().max(1) - 1) as f64 * p).round() as usize)
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            };
+            (
+                format!(
+                    "{} (median {}, p99 {}, max {})",
+                    s.supervisor,
+                    format_us(q(0.5)),
+                    format_us(q(0.99)),
+                    format_us(q(1.0))
+                ),
+                *c,
+                Mark::Line,
+            )
+        })
+        .collect();
+    let curves: Vec<(Vec<(f64, f64)>, RGBColor)> = all
+        .iter()
+        .zip(&sorted)
+        .map(|((_, c), v)| (cdf_points(v, floor), *c))
+        .collect();
+    cdf_chart(
+        path,
+        &format!("{} — supervisor compute time per decision", meta.scenario),
+        &legend,
+        (floor, top),
+        (
+            "compute time per decision (µs, log scale)",
+            "share of decisions taking less (%)",
+        ),
+        &curves,
+    )
 }
 
 fn format_us(v: f64) -> String {
