@@ -9,7 +9,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hwb::supervisor::dispatch::Dispatch;
 use hwb::supervisor::dispatch::lp::{DispatchLp, LpBackend};
 use hwb::supervisor::mode::{Milp, ModeSelector};
-use hwb::supervisor::{BatteryMode, RunContext, Supervisor};
+use hwb::supervisor::{BatteryMode, Supervisor};
 use hwb::{PerfectForecast, Plant, Scenario, build_inputs};
 use std::hint::black_box;
 use std::path::Path;
@@ -21,13 +21,7 @@ fn day_problem() -> DispatchLp {
     let inputs = build_inputs(&sc).unwrap();
     let plant = Plant::new(&sc, &inputs).unwrap();
     let entry = sc.supervisor("dispatch_da").unwrap();
-    let ctx = RunContext {
-        plant: plant.info().clone(),
-        t0_unix_s: inputs.t0_unix_s,
-        duration_s: inputs.n as f64 * inputs.dt_s,
-        dt_s: inputs.dt_s,
-        period_s: sc.period_steps(entry) as f64 * inputs.dt_s,
-    };
+    let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
     let f = PerfectForecast::new(&inputs);
     let mut d = Dispatch::new("bench", entry.dispatch.clone().unwrap());
     d.reset(&ctx, &f).unwrap();
@@ -42,13 +36,7 @@ fn mode_problem(t_s: f64) -> DispatchLp {
     let inputs = build_inputs(&sc).unwrap();
     let plant = Plant::new(&sc, &inputs).unwrap();
     let entry = sc.supervisor("fo_switching_milp").unwrap();
-    let ctx = RunContext {
-        plant: plant.info().clone(),
-        t0_unix_s: inputs.t0_unix_s,
-        duration_s: inputs.n as f64 * inputs.dt_s,
-        dt_s: inputs.dt_s,
-        period_s: sc.period_steps(entry) as f64 * inputs.dt_s,
-    };
+    let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
     let p = entry.fo_switching.clone().unwrap();
     let mut m = Milp::new(p.milp, p.hysteresis);
     m.reset(&ctx).unwrap();

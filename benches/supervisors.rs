@@ -22,13 +22,7 @@ fn recorded(sc: &Scenario, sup: &str, n: usize) -> (Vec<Observation>, RunContext
     let inputs = build_inputs(sc).unwrap();
     let mut plant = Plant::new(sc, &inputs).unwrap();
     let entry = sc.supervisor(sup).unwrap();
-    let ctx = RunContext {
-        plant: plant.info().clone(),
-        t0_unix_s: inputs.t0_unix_s,
-        duration_s: inputs.n as f64 * inputs.dt_s,
-        dt_s: inputs.dt_s,
-        period_s: sc.period_steps(entry) as f64 * inputs.dt_s,
-    };
+    let ctx = hwb::sim::context(sc, &inputs, entry, plant.info());
     let f = PerfectForecast::new(&inputs);
     let mut s = supervisor::build(entry, sc).unwrap();
     s.reset(&ctx, &f).unwrap();

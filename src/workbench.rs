@@ -261,14 +261,7 @@ pub fn decide(
     let entry = sc.supervisor(name)?;
     let inputs = build_inputs(sc)?;
     let plant = crate::plant::Plant::new(sc, &inputs)?;
-    let dt = inputs.dt_s;
-    let ctx = crate::supervisor::RunContext {
-        plant: plant.info().clone(),
-        t0_unix_s: inputs.t0_unix_s,
-        duration_s: inputs.n as f64 * dt,
-        dt_s: dt,
-        period_s: sc.period_steps(entry).max(1) as f64 * dt,
-    };
+    let ctx = sim::context(sc, &inputs, entry, plant.info());
     let forecast = build_forecast(sc, &inputs, entry)?;
     let mut sup = supervisor::build(entry, sc)?;
     sup.reset(&ctx, forecast.as_ref())?;

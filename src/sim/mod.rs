@@ -117,6 +117,23 @@ pub struct RunOutcome {
     pub speedup: f64,
 }
 
+/// What supervisor `entry` of `sc` is told about its run (plant facts, times, its period).
+pub fn context(
+    sc: &Scenario,
+    inputs: &Inputs,
+    entry: &SupervisorEntry,
+    plant: &crate::plant::PlantInfo,
+) -> RunContext {
+    let dt = inputs.dt_s;
+    RunContext {
+        plant: plant.clone(),
+        t0_unix_s: inputs.t0_unix_s,
+        duration_s: inputs.n as f64 * dt,
+        dt_s: dt,
+        period_s: sc.period_steps(entry).max(1) as f64 * dt,
+    }
+}
+
 /// Runs one supervisor over the scenario's inputs.
 pub fn run(
     sc: &Scenario,
@@ -130,13 +147,7 @@ pub fn run(
     let mut plant = Plant::new(sc, inputs)?;
     let period_steps = sc.period_steps(entry).max(1);
     let dt = inputs.dt_s;
-    let ctx = RunContext {
-        plant: plant.info().clone(),
-        t0_unix_s: inputs.t0_unix_s,
-        duration_s: inputs.n as f64 * dt,
-        dt_s: dt,
-        period_s: period_steps as f64 * dt,
-    };
+    let ctx = context(sc, inputs, entry, plant.info());
     let info = RunInfo {
         scenario: sc.name.clone(),
         supervisor: entry.name.clone(),
