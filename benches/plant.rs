@@ -1,5 +1,7 @@
 //! Criterion benchmarks of the plant models: one wake evaluation of the paper's 10-turbine farm,
-//! one whole plant step, and the PV chain precomputed for a day at 1 s.
+//! one step of each component (wind farm with its turbine filter, battery), one whole plant
+//! step, and the PV chain precomputed for a day at 1 s (the solar farm's per-step work is then a
+//! lookup and a saturation).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hwb::plant::exogenous;
@@ -57,6 +59,32 @@ fn plant_step(c: &mut Criterion) {
     });
 }
 
+fn components(c: &mut Criterion) {
+    let sc = Scenario::load(&root().join("scenarios/paper_charging.toml")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let p = Plant::new(&sc, &inputs).unwrap();
+    let mut farm = p.wind.clone().unwrap();
+    let factors = vec![0.9; farm.n_turbines()];
+    let mut k = 0usize;
+    c.bench_function("wind_farm_step_10_turbines", |b| {
+        b.iter(|| {
+            k = (k + 1) % 600;
+            // A set point moving up and down exercises both branches of the turbine filter.
+            let sp = if k < 300 { 10_000.0 } else { 30_000.0 };
+            black_box(farm.step(black_box(8.0), &factors, 1.0, sp))
+        })
+    });
+    let mut battery = p.battery.clone().unwrap();
+    let mut j = 0usize;
+    c.bench_function("battery_step", |b| {
+        b.iter(|| {
+            j = (j + 1) % 1000;
+            let request = if j < 500 { -15_000.0 } else { 15_000.0 };
+            black_box(battery.step(black_box(request), 40_000.0, 0.03))
+        })
+    });
+}
+
 fn solar_day(c: &mut Criterion) {
     let sc = Scenario::load(&root().join("scenarios/day_realistic.toml")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
@@ -69,5 +97,5 @@ fn solar_day(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, wake, plant_step, solar_day);
+criterion_group!(benches, wake, components, plant_step, solar_day);
 criterion_main!(benches);

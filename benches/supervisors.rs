@@ -61,5 +61,24 @@ fn supervisors(c: &mut Criterion) {
     bench_step(c, "rule_step", "paper_charging", "rule");
 }
 
-criterion_group!(benches, supervisors);
+/// A full closed-loop hour at the paper's 0.03 s (120 000 plant steps and FO decisions on the
+/// dense back end, no trace): what `hwb run paper_charging_1h -s fo --no-trace` times.
+fn closed_loop_hour(c: &mut Criterion) {
+    let sc = scenario("paper_charging_1h");
+    let inputs = build_inputs(&sc).unwrap();
+    let entry = sc.supervisor("fo").unwrap();
+    let mut g = c.benchmark_group("closed_loop");
+    g.sample_size(10);
+    g.bench_function("paper_charging_1h_fo_dense_120000_steps", |b| {
+        b.iter(|| {
+            let r =
+                hwb::workbench::run_entry(&sc, &inputs, entry, &hwb::workbench::TraceSink::None)
+                    .unwrap();
+            black_box(r.metrics.rmse_kw)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, supervisors, closed_loop_hour);
 criterion_main!(benches);

@@ -32,6 +32,7 @@ pub mod scenario;
 pub mod sim;
 pub mod solar;
 pub mod supervisor;
+pub mod sweep;
 pub mod time;
 pub mod workbench;
 

@@ -127,6 +127,39 @@ enum Cmd {
         #[arg(long, default_value = "reports")]
         out: PathBuf,
     },
+    /// Run a Monte Carlo sweep (file format in the README) in parallel; runs.csv, summary and
+    /// figures under <out>/<name>/ (a shard: <out>/<name>/shard_<i>_of_<n>/).
+    Sweep {
+        /// The sweep file.
+        file: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Run only shard `i/n` (0 <= i < n): the runs with id % n == i.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Write every run's trace under <out>/<name>/traces/.
+        #[arg(long)]
+        keep_traces: bool,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// No progress output on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge shard outputs of a sweep into the same runs.csv, summary and figures as an unsharded
+    /// run, under <out>/<name>/.
+    SweepMerge {
+        /// The sweep file.
+        file: PathBuf,
+        /// Shard directories (each with runs.csv and sweep.json).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+    },
     /// Evaluate one plant component standalone from files (formats in the README).
     Plant {
         #[command(subcommand)]
@@ -333,6 +366,67 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 wall,
                 sc.spec.time.duration_s * results.len() as f64 / wall,
                 results.len()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Sweep {
+            file,
+            jobs,
+            shard,
+            keep_traces,
+            out,
+            quiet,
+        } => {
+            let t = Instant::now();
+            let sweep = hwb::sweep::Sweep::load(&file)?;
+            let shard = shard.as_deref().map(hwb::sweep::parse_shard).transpose()?;
+            let mut dir = out.join(&sweep.name);
+            if let Some((i, n)) = shard {
+                dir = dir.join(format!("shard_{i}_of_{n}"));
+            }
+            let traces = keep_traces.then(|| dir.join("traces"));
+            if let Some(d) = &traces {
+                std::fs::create_dir_all(d).map_err(|e| hwb::Error::io(d, &e))?;
+            }
+            let opt = hwb::sweep::SweepOptions {
+                jobs,
+                shard,
+                keep_traces: traces,
+                progress: !quiet,
+            };
+            let results = hwb::sweep::execute(&sweep, &opt)?;
+            let run_s = t.elapsed().as_secs_f64();
+            let lines = hwb::sweep::summary::rows_text(&sweep, &results);
+            hwb::sweep::summary::write_outputs(&dir, &sweep, &lines, shard)?;
+            if shard.is_none() {
+                out!("{}", files::read_to_string(&dir.join("summary.md"))?);
+            }
+            let threads = if jobs == 0 {
+                rayon::current_num_threads()
+            } else {
+                jobs
+            };
+            outln!(
+                "sweep {}: {} of {} runs on {threads} threads in {run_s:.2} s ({:.1} runs/s); total {:.2} s; wrote {}",
+                sweep.name,
+                results.len(),
+                sweep.runs.len(),
+                results.len() as f64 / run_s.max(1e-9),
+                t.elapsed().as_secs_f64(),
+                dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::SweepMerge { file, shards, out } => {
+            let sweep = hwb::sweep::Sweep::load(&file)?;
+            let dir = out.join(&sweep.name);
+            hwb::sweep::summary::merge(&dir, &sweep, &shards)?;
+            out!("{}", files::read_to_string(&dir.join("summary.md"))?);
+            outln!(
+                "merged {} shards ({} runs) into {}",
+                shards.len(),
+                sweep.runs.len(),
+                dir.display()
             );
             Ok(ExitCode::SUCCESS)
         }

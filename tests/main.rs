@@ -14,4 +14,5 @@ mod it {
     pub mod report;
     pub mod runs;
     pub mod scenarios;
+    pub mod sweep;
 }

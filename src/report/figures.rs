@@ -933,3 +933,202 @@ fn format_us(v: f64) -> String {
         format!("{:.0} ns", v * 1000.0)
     }
 }
+
+/// One box of a box plot: whiskers at p5 and p95, box p25–p75, median line, mean marker.
+#[derive(Debug, Clone)]
+pub struct BoxStats {
+    /// Label (supervisor).
+    pub label: String,
+    /// Colour.
+    pub colour: RGBColor,
+    /// p5, p25, median, p75, p95, mean.
+    pub q: [f64; 6],
+    /// Runs.
+    pub n: usize,
+}
+
+/// A box plot of one metric across supervisors (sweeps).
+pub fn boxplot(path: &Path, title: &str, y_desc: &str, boxes: &[BoxStats]) -> Result<PathBuf> {
+    let err = plot_err(path);
+    with_png(path, draw::SIZE, |root| {
+        let legend: Vec<_> = boxes
+            .iter()
+            .map(|b| (format!("{} (n = {})", b.label, b.n), b.colour, Mark::Line))
+            .collect();
+        let plot = frame(root, title, &legend)?;
+        let vals: Vec<f64> = boxes
+            .iter()
+            .flat_map(|b| b.q)
+            .filter(|v| v.is_finite())
+            .collect();
+        let lo = vals.iter().copied().fold(f64::INFINITY, f64::min).min(0.0);
+        let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = if hi.is_finite() && hi > lo {
+            (lo, hi + 0.08 * (hi - lo))
+        } else {
+            (0.0, 1.0)
+        };
+        let n = boxes.len();
+        let names: Vec<String> = boxes.iter().map(|b| b.label.clone()).collect();
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(110)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)
+            .map_err(&err)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n.max(1))
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    names.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .x_desc("box p25–p75, line median, whiskers p5–p95, dot mean")
+            .y_desc(y_desc)
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .y_label_formatter(&tick)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(&err)?;
+        for (i, b) in boxes.iter().enumerate() {
+            let x = i as f64;
+            let [p5, p25, med, p75, p95, mean] = b.q;
+            if !med.is_finite() {
+                continue;
+            }
+            let w = 0.3;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x - w, p25), (x + w, p75)],
+                    b.colour.mix(0.35).filled(),
+                )))
+                .map_err(&err)?;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x - w, p25), (x + w, p75)],
+                    b.colour.stroke_width(2),
+                )))
+                .map_err(&err)?;
+            for seg in [
+                vec![(x - w, med), (x + w, med)],
+                vec![(x, p75), (x, p95)],
+                vec![(x, p5), (x, p25)],
+                vec![(x - w / 2.0, p95), (x + w / 2.0, p95)],
+                vec![(x - w / 2.0, p5), (x + w / 2.0, p5)],
+            ] {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        seg,
+                        BLACK.stroke_width(2),
+                    )))
+                    .map_err(&err)?;
+            }
+            chart
+                .draw_series(std::iter::once(Circle::new((x, mean), 6, BLACK.filled())))
+                .map_err(&err)?;
+        }
+        Ok(())
+    })
+}
+
+/// A heat map of `values[iy][ix]` over two parameter grids, each cell labelled with its value.
+pub fn heatmap(
+    path: &Path,
+    title: &str,
+    (x_key, xs): (&str, &[f64]),
+    (y_key, ys): (&str, &[f64]),
+    values: &[Vec<f64>],
+    value_desc: &str,
+) -> Result<PathBuf> {
+    let err = plot_err(path);
+    let finite: Vec<f64> = values
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let vmin = finite.iter().copied().fold(f64::INFINITY, f64::min);
+    let vmax = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // Low (good) values light, high values dark: a sequential blue ramp.
+    let colour = |v: f64| {
+        if !v.is_finite() {
+            return RGBColor(220, 220, 220);
+        }
+        let t = if vmax > vmin {
+            (v - vmin) / (vmax - vmin)
+        } else {
+            0.0
+        };
+        let lerp = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
+        RGBColor(lerp(239.0, 8.0), lerp(243.0, 48.0), lerp(255.0, 107.0))
+    };
+    with_png(path, draw::SIZE, |root| {
+        let legend = vec![(
+            format!(
+                "{value_desc}: light {} … dark {}",
+                format_value(vmin),
+                format_value(vmax)
+            ),
+            RGBColor(8, 48, 107),
+            Mark::Line,
+        )];
+        let plot = frame(root, title, &legend)?;
+        let (nx, ny) = (xs.len(), ys.len());
+        let mut chart = ChartBuilder::on(&plot)
+            .margin(16)
+            .margin_right(40)
+            .x_label_area_size(64)
+            .y_label_area_size(110)
+            .build_cartesian_2d(-0.5..(nx as f64 - 0.5), -0.5..(ny as f64 - 0.5))
+            .map_err(&err)?;
+        let label_at = |vals: &[f64], x: f64| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 {
+                vals.get(i as usize).map_or(String::new(), tick)
+            } else {
+                String::new()
+            }
+        };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(nx.max(1))
+            .y_labels(ny.max(1))
+            .x_label_formatter(&|x| label_at(xs, *x))
+            .y_label_formatter(&|y| label_at(ys, *y))
+            .x_desc(x_key)
+            .y_desc(y_key)
+            .axis_desc_style(font(draw::DESC_PX))
+            .label_style(font(draw::TICK_PX))
+            .draw()
+            .map_err(&err)?;
+        for (iy, row) in values.iter().enumerate() {
+            for (ix, v) in row.iter().enumerate() {
+                let (x, y) = (ix as f64, iy as f64);
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)],
+                        colour(*v).filled(),
+                    )))
+                    .map_err(&err)?;
+                let dark = vmax > vmin && (v - vmin) / (vmax - vmin) > 0.5;
+                let text_colour = if dark { WHITE } else { BLACK };
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format_value(*v),
+                        (x - 0.15, y + 0.05),
+                        font(draw::TICK_PX).color(&text_colour),
+                    )))
+                    .map_err(&err)?;
+            }
+        }
+        Ok(())
+    })
+}

@@ -1,0 +1,542 @@
+//! Monte Carlo sweeps: a sweep file names a base scenario, the supervisors to run and the axes
+//! to vary (seeds of the resource, the forecast error and the demand; the forecast spread;
+//! supervisor parameters). `hwb sweep` expands it into runs, executes them in parallel (rayon),
+//! and writes one metrics row per run, a summary (mean, median, p5, p95 per supervisor and axis
+//! value) and box plots / heat maps. Results do not depend on the number of jobs, and
+//! `--shard i/n` + `hwb sweep-merge` reproduce an unsharded sweep exactly.
+//!
+//! Axis semantics:
+//! - `seed`: the scenario's master seed (`[time] seed`): every random input draws from it — the
+//!   synthetic wind's perturbations, the REG-A-like demand, and the noisy forecast's errors.
+//! - `demand_seed`: `seed_offset` of a `[demand.rega]` demand (another signal, all else equal).
+//! - `forecast_seed`, `forecast_spread`: planners (dispatch and `fo_switching`) get a noisy
+//!   forecast with this `seed_offset` and spread at one hour (the other noise parameters at their
+//!   defaults); supervisors without forecasts are run once per remaining axis value, not once per
+//!   forecast value.
+//! - `[[axes.param]]`: a value grid for one key of one supervisor's table (dotted path relative
+//!   to its `[[supervisor]]` entry, e.g. `fo.qr`); only that supervisor's runs expand over it.
+
+pub mod figures;
+pub mod summary;
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::metrics::Metrics;
+use crate::scenario::{Scenario, build_inputs};
+use crate::workbench::{self, TraceSink};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A list of seeds: `[1, 2, 3]` or `{ from = 1, to = 50 }` (inclusive).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum SeedList {
+    /// Explicit values.
+    List(Vec<u64>),
+    /// An inclusive range.
+    Range {
+        /// First seed.
+        from: u64,
+        /// Last seed.
+        to: u64,
+    },
+}
+
+impl SeedList {
+    fn values(&self) -> Vec<u64> {
+        match self {
+            SeedList::List(v) => v.clone(),
+            SeedList::Range { from, to } => (*from..=*to).collect(),
+        }
+    }
+}
+
+/// A parameter grid axis.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamAxis {
+    /// The supervisor (scenario entry name) whose key varies.
+    pub supervisor: String,
+    /// Dotted key inside the entry, e.g. `fo.qr`.
+    pub key: String,
+    /// Values.
+    pub values: Vec<f64>,
+}
+
+/// The axes of a sweep.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axes {
+    /// Master seeds (default: the scenario's own).
+    pub seed: Option<SeedList>,
+    /// Demand `seed_offset`s.
+    pub demand_seed: Option<SeedList>,
+    /// Noisy-forecast `seed_offset`s for planners.
+    pub forecast_seed: Option<SeedList>,
+    /// Noisy-forecast spreads at 1 h for planners.
+    pub forecast_spread: Option<Vec<f64>>,
+    /// Parameter grids.
+    #[serde(default)]
+    pub param: Vec<ParamAxis>,
+}
+
+/// A sweep file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Name (default: the file stem); outputs go to `<out>/<name>/`.
+    pub name: Option<String>,
+    /// The base scenario, relative to the sweep file.
+    pub base: PathBuf,
+    /// Supervisors (scenario entry names) to run; default all.
+    #[serde(default)]
+    pub supervisors: Vec<String>,
+    /// The axes.
+    #[serde(default)]
+    pub axes: Axes,
+}
+
+/// One run of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSpec {
+    /// Index in the expansion (the deterministic order of the output).
+    pub id: usize,
+    /// Supervisor.
+    pub supervisor: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Demand seed offset (`None`: the scenario's).
+    pub demand_seed: Option<u64>,
+    /// Forecast seed offset (`None`: no noisy forecast imposed).
+    pub forecast_seed: Option<u64>,
+    /// Forecast spread (`None`: none imposed).
+    pub forecast_spread: Option<f64>,
+    /// Parameter values, `(key, value)`.
+    pub params: Vec<(String, f64)>,
+}
+
+/// A loaded sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// Name.
+    pub name: String,
+    /// The sweep file.
+    pub path: PathBuf,
+    /// Its spec.
+    pub spec: SweepSpec,
+    /// The base scenario's text and path.
+    pub base_text: String,
+    /// The base scenario file.
+    pub base_path: PathBuf,
+    /// The base scenario as loaded.
+    pub base: Scenario,
+    /// The runs, in order.
+    pub runs: Vec<RunSpec>,
+    /// Hash of the sweep file and base scenario (shards must agree).
+    pub hash: u64,
+}
+
+/// Whether an entry uses forecasts (planners).
+fn is_planner(e: &crate::scenario::SupervisorEntry) -> bool {
+    e.dispatch.is_some() || e.fo_switching.is_some()
+}
+
+fn fnv(bytes: &[u8], mut h: u64) -> u64 {
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+impl Sweep {
+    /// Reads and expands a sweep file; errors name the file, line and field.
+    pub fn load(path: &Path) -> Result<Sweep> {
+        let text = crate::files::read_to_string(path)?;
+        let spec: SweepSpec = toml::from_str(&text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start].lines().count().max(1));
+            let mut err = Error::new(ErrorKind::TomlSyntax, e.message().to_string()).in_file(path);
+            if let Some(l) = line {
+                err = err.at_line(l);
+            }
+            if e.message().contains("unknown field") {
+                err.kind = ErrorKind::UnknownKey;
+            }
+            err
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let base_path = dir.join(&spec.base);
+        let base_text = crate::files::read_to_string(&base_path)?;
+        let base = Scenario::from_text(&base_text, &base_path)?;
+        let name = spec.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map_or("sweep".into(), |s| s.to_string_lossy().into_owned())
+        });
+        let bad = |field: &str, msg: String| Error::invalid(field, msg).in_file(path);
+        let sups: Vec<String> = if spec.supervisors.is_empty() {
+            base.spec
+                .supervisor
+                .iter()
+                .map(|e| e.name.clone())
+                .collect()
+        } else {
+            spec.supervisors.clone()
+        };
+        for s in &sups {
+            base.supervisor(s).map_err(|_| {
+                bad(
+                    "supervisors",
+                    format!("the base scenario has no supervisor `{s}`"),
+                )
+            })?;
+        }
+        let a = &spec.axes;
+        let seeds = a
+            .seed
+            .as_ref()
+            .map_or(vec![base.spec.time.seed], SeedList::values);
+        let dseeds: Vec<Option<u64>> = a
+            .demand_seed
+            .as_ref()
+            .map_or(vec![None], |l| l.values().into_iter().map(Some).collect());
+        let fseeds: Vec<Option<u64>> = a
+            .forecast_seed
+            .as_ref()
+            .map_or(vec![None], |l| l.values().into_iter().map(Some).collect());
+        let spreads: Vec<Option<f64>> = a
+            .forecast_spread
+            .as_ref()
+            .map_or(vec![None], |v| v.iter().copied().map(Some).collect());
+        for (field, empty) in [
+            ("axes.seed", seeds.is_empty()),
+            ("axes.demand_seed", dseeds.is_empty()),
+            ("axes.forecast_seed", fseeds.is_empty()),
+            ("axes.forecast_spread", spreads.is_empty()),
+        ] {
+            if empty {
+                return Err(bad(field, "no values".into()));
+            }
+        }
+        for s in spreads.iter().flatten() {
+            if !(s.is_finite() && (0.0..=3.0).contains(s)) {
+                return Err(bad(
+                    "axes.forecast_spread",
+                    format!("{s} is outside [0, 3]"),
+                ));
+            }
+        }
+        if dseeds.iter().any(Option::is_some)
+            && !matches!(base.spec.demand, crate::scenario::DemandSpec::Rega { .. })
+        {
+            return Err(bad(
+                "axes.demand_seed",
+                "the base scenario's demand is not `rega`".into(),
+            ));
+        }
+        for p in &a.param {
+            base.supervisor(&p.supervisor).map_err(|_| {
+                bad(
+                    "axes.param.supervisor",
+                    format!("no supervisor `{}`", p.supervisor),
+                )
+            })?;
+            if p.values.is_empty() || p.values.iter().any(|v| !v.is_finite()) {
+                return Err(bad(
+                    "axes.param.values",
+                    format!("`{}`: values must be finite and not empty", p.key),
+                ));
+            }
+        }
+        let mut runs = Vec::new();
+        for s in &sups {
+            let planner = is_planner(base.supervisor(s)?);
+            let grid: Vec<&ParamAxis> = a.param.iter().filter(|p| &p.supervisor == s).collect();
+            let mut points: Vec<Vec<(String, f64)>> = vec![Vec::new()];
+            for axis in &grid {
+                points = points
+                    .into_iter()
+                    .flat_map(|pt| {
+                        axis.values.iter().map(move |v| {
+                            let mut q = pt.clone();
+                            q.push((axis.key.clone(), *v));
+                            q
+                        })
+                    })
+                    .collect();
+            }
+            let (fs, sp): (Vec<Option<u64>>, Vec<Option<f64>>) = if planner {
+                (fseeds.clone(), spreads.clone())
+            } else {
+                (vec![None], vec![None])
+            };
+            for &seed in &seeds {
+                for &d in &dseeds {
+                    for &f in &fs {
+                        for &x in &sp {
+                            for pt in &points {
+                                runs.push(RunSpec {
+                                    id: runs.len(),
+                                    supervisor: s.clone(),
+                                    seed,
+                                    demand_seed: d,
+                                    forecast_seed: f,
+                                    forecast_spread: x,
+                                    params: pt.clone(),
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let hash = fnv(
+            base_text.as_bytes(),
+            fnv(text.as_bytes(), 0xcbf29ce484222325),
+        );
+        Ok(Sweep {
+            name,
+            path: path.to_path_buf(),
+            spec,
+            base_text,
+            base_path,
+            base,
+            runs,
+            hash,
+        })
+    }
+
+    /// The scenario of one run: the base with its seeds, forecast and parameters applied and only
+    /// its supervisor kept.
+    pub fn scenario_for(&self, run: &RunSpec) -> Result<Scenario> {
+        let mut v: toml::Table = toml::from_str(&self.base_text).map_err(|e| {
+            Error::new(ErrorKind::TomlSyntax, e.to_string()).in_file(&self.base_path)
+        })?;
+        let in_sweep = |field: &str, msg: String| Error::invalid(field, msg).in_file(&self.path);
+        let time = v
+            .get_mut("time")
+            .and_then(|t| t.as_table_mut())
+            .ok_or_else(|| in_sweep("base", "no [time] table".into()))?;
+        time.insert("seed".into(), toml::Value::Integer(run.seed as i64));
+        if let Some(d) = run.demand_seed {
+            let rega = v
+                .get_mut("demand")
+                .and_then(|t| t.get_mut("rega"))
+                .and_then(|t| t.as_table_mut())
+                .ok_or_else(|| in_sweep("axes.demand_seed", "no [demand.rega]".into()))?;
+            rega.insert("seed_offset".into(), toml::Value::Integer(d as i64));
+        }
+        let entries = v
+            .get_mut("supervisor")
+            .and_then(|s| s.as_array_mut())
+            .ok_or_else(|| in_sweep("base", "no [[supervisor]]".into()))?;
+        let mut entry = entries
+            .iter()
+            .find(|e| e.get("name").and_then(|n| n.as_str()) == Some(run.supervisor.as_str()))
+            .cloned()
+            .ok_or_else(|| {
+                in_sweep("supervisors", format!("no supervisor `{}`", run.supervisor))
+            })?;
+        let t = entry
+            .as_table_mut()
+            .ok_or_else(|| in_sweep("supervisors", "not a table".into()))?;
+        if run.forecast_spread.is_some() || run.forecast_seed.is_some() {
+            let mut noisy = toml::Table::new();
+            noisy.insert(
+                "spread_1h".into(),
+                toml::Value::Float(run.forecast_spread.unwrap_or(0.15)),
+            );
+            noisy.insert(
+                "seed_offset".into(),
+                toml::Value::Integer(run.forecast_seed.unwrap_or(0) as i64),
+            );
+            let mut f = toml::Table::new();
+            f.insert("noisy".into(), toml::Value::Table(noisy));
+            t.insert("forecast".into(), toml::Value::Table(f));
+        }
+        for (key, value) in &run.params {
+            let mut parts: Vec<&str> = key.split('.').collect();
+            let leaf = parts.pop().unwrap_or_default();
+            let mut cur: &mut toml::Table = t;
+            for p in parts {
+                cur = cur
+                    .get_mut(p)
+                    .and_then(|x| x.as_table_mut())
+                    .ok_or_else(|| {
+                        in_sweep(
+                            "axes.param.key",
+                            format!(
+                                "`{key}`: supervisor `{}` has no table `{p}`",
+                                run.supervisor
+                            ),
+                        )
+                    })?;
+            }
+            let val = match cur.get(leaf) {
+                Some(toml::Value::Integer(_)) if value.fract() == 0.0 => {
+                    toml::Value::Integer(*value as i64)
+                }
+                _ => toml::Value::Float(*value),
+            };
+            cur.insert(leaf.into(), val);
+        }
+        v.insert("supervisor".into(), toml::Value::Array(vec![entry]));
+        let text = toml::to_string(&v).map_err(|e| Error::internal(e.to_string()))?;
+        Scenario::from_text(&text, &self.base_path).map_err(|e| {
+            let mut e = e;
+            e.message = format!("run {} ({}): {}", run.id, run.supervisor, e.message);
+            e
+        })
+    }
+}
+
+/// One run's result: the run and its deterministic metrics.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The run.
+    pub run: RunSpec,
+    /// Its metrics.
+    pub metrics: Metrics,
+}
+
+/// Options of a sweep execution.
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// Worker threads (0 = all cores).
+    pub jobs: usize,
+    /// `(i, n)`: run only the runs with `id % n == i`.
+    pub shard: Option<(usize, usize)>,
+    /// Write each run's trace under this directory.
+    pub keep_traces: Option<PathBuf>,
+    /// Show progress on stderr.
+    pub progress: bool,
+}
+
+/// Runs `sweep` (or its shard) and returns the results in run order.
+pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
+    use rayon::prelude::*;
+    let selected: Vec<&RunSpec> = sweep
+        .runs
+        .iter()
+        .filter(|r| opt.shard.is_none_or(|(i, n)| r.id % n == i))
+        .collect();
+    // Runs sharing their inputs (seeds) are grouped, so a worker builds the inputs once.
+    let mut groups: Vec<Vec<&RunSpec>> = Vec::new();
+    let mut key_of: std::collections::BTreeMap<(u64, Option<u64>), usize> = Default::default();
+    for r in &selected {
+        let k = (r.seed, r.demand_seed);
+        let g = *key_of.entry(k).or_insert_with(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[g].push(r);
+    }
+    let progress = Progress::new(selected.len(), opt.progress);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opt.jobs)
+        .build()
+        .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
+    let results: Vec<Result<Vec<RunResult>>> = pool.install(|| {
+        groups
+            .par_iter()
+            .map(|g| {
+                let first = sweep.scenario_for(g[0])?;
+                let inputs = build_inputs(&first)?;
+                let mut out = Vec::with_capacity(g.len());
+                for r in g {
+                    let sc = sweep.scenario_for(r)?;
+                    let entry = sc.supervisor(&r.supervisor)?;
+                    let sink = match &opt.keep_traces {
+                        Some(d) => {
+                            TraceSink::File(d.join(format!("run_{:05}_{}.csv", r.id, r.supervisor)))
+                        }
+                        None => TraceSink::None,
+                    };
+                    let res = workbench::run_entry(&sc, &inputs, entry, &sink)?;
+                    out.push(RunResult {
+                        run: (*r).clone(),
+                        metrics: res.metrics,
+                    });
+                    progress.tick();
+                }
+                Ok(out)
+            })
+            .collect()
+    });
+    progress.finish();
+    let mut all = Vec::with_capacity(selected.len());
+    for r in results {
+        all.extend(r?);
+    }
+    all.sort_by_key(|r| r.run.id);
+    Ok(all)
+}
+
+/// Progress on stderr: a bar with rate and ETA on a terminal, plain lines otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    done: std::sync::atomic::AtomicUsize,
+    started: std::time::Instant,
+    plain: bool,
+}
+
+impl Progress {
+    fn new(total: usize, on: bool) -> Self {
+        use std::io::IsTerminal;
+        let tty = std::io::stderr().is_terminal();
+        let bar = (on && tty).then(|| {
+            let b = indicatif::ProgressBar::new(total as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}",
+            ) {
+                b.set_style(style);
+            }
+            b
+        });
+        Progress {
+            bar,
+            total,
+            done: Default::default(),
+            started: std::time::Instant::now(),
+            plain: on && !tty,
+        }
+    }
+
+    fn tick(&self) {
+        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if let Some(b) = &self.bar {
+            b.inc(1);
+        } else if self.plain {
+            let step = (self.total / 20).max(1);
+            if k % step == 0 || k == self.total {
+                let el = self.started.elapsed().as_secs_f64();
+                let rate = k as f64 / el.max(1e-9);
+                let eta = (self.total - k) as f64 / rate.max(1e-9);
+                eprintln!(
+                    "sweep: {k}/{} runs ({:.0} %), {rate:.1} runs/s, ETA {eta:.0} s",
+                    self.total,
+                    100.0 * k as f64 / self.total.max(1) as f64
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Parses `i/n` (0 <= i < n).
+pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let bad = || Error::invalid("--shard", format!("`{s}` is not `i/n` with 0 <= i < n"));
+    let (a, b) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}

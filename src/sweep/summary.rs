@@ -1,0 +1,432 @@
+//! Sweep outputs: `runs.csv` (one row per run, deterministic metrics only, so the file does not
+//! depend on the machine or the number of jobs), `summary.csv` / `summary.md` (statistics per
+//! supervisor and axis value) and figures. The summary is always computed from the text of
+//! `runs.csv`, so a merged set of shards gives byte-identical outputs.
+//!
+//! Statistics: n, mean, median, p5 and p95, quantiles interpolated linearly between order
+//! statistics (Hyndman & Fan type 7, as numpy's default). Groups: every supervisor over all its
+//! runs (`all`), and per value of the forecast spread and of each parameter axis; seeds are
+//! replications and are not grouped.
+
+use super::{RunResult, Sweep};
+use crate::error::{Error, ErrorKind, Result};
+use crate::metrics::metric_value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Metric columns of `runs.csv`.
+pub const RUN_METRICS: [&str; 18] = [
+    "rmse_kw",
+    "rmse_pct",
+    "mae_kw",
+    "max_abs_error_kw",
+    "within_2pct_share",
+    "shortfall_mwh",
+    "surplus_mwh",
+    "curtailment_mwh",
+    "battery_throughput_mwh",
+    "battery_cycles",
+    "soc_min",
+    "soc_max",
+    "soc_final",
+    "soc_violations",
+    "setpoint_violations",
+    "fallbacks",
+    "mode_switches",
+    "pjm_score",
+];
+
+/// Metrics summarised.
+pub const SUMMARY_METRICS: [&str; 5] = [
+    "rmse_kw",
+    "shortfall_mwh",
+    "curtailment_mwh",
+    "battery_cycles",
+    "pjm_score",
+];
+
+/// Parameter keys of the sweep, in declaration order, deduplicated.
+fn param_keys(sweep: &Sweep) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    for p in &sweep.spec.axes.param {
+        let k = format!("{}:{}", p.supervisor, p.key);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys
+}
+
+/// The header of `runs.csv`.
+pub fn header(sweep: &Sweep) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "id",
+        "supervisor",
+        "seed",
+        "demand_seed",
+        "forecast_seed",
+        "forecast_spread",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    h.extend(param_keys(sweep).into_iter().map(|k| format!("param:{k}")));
+    h.extend(RUN_METRICS.iter().map(|s| s.to_string()));
+    h
+}
+
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or(String::new(), |x| x.to_string())
+}
+
+/// The CSV lines (no header) of `results`.
+pub fn rows_text(sweep: &Sweep, results: &[RunResult]) -> Vec<String> {
+    let keys = param_keys(sweep);
+    results
+        .iter()
+        .map(|r| {
+            let run = &r.run;
+            let mut cells = vec![
+                run.id.to_string(),
+                run.supervisor.clone(),
+                run.seed.to_string(),
+                opt(run.demand_seed),
+                opt(run.forecast_seed),
+                opt(run.forecast_spread),
+            ];
+            for k in &keys {
+                let v = run
+                    .params
+                    .iter()
+                    .find(|(key, _)| format!("{}:{key}", run.supervisor) == *k)
+                    .map(|p| p.1);
+                cells.push(opt(v));
+            }
+            for m in RUN_METRICS {
+                let v = metric_value(&r.metrics, m);
+                cells.push(if v.is_finite() {
+                    v.to_string()
+                } else {
+                    String::new()
+                });
+            }
+            cells.join(",")
+        })
+        .collect()
+}
+
+/// One parsed row of `runs.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Run id.
+    pub id: usize,
+    /// The cells as written.
+    pub cells: Vec<String>,
+}
+
+/// Parses `runs.csv` text; errors name the file and line.
+pub fn parse_rows(text: &str, path: &Path, expected_header: &[String]) -> Result<Vec<Row>> {
+    let mut lines = text.lines();
+    let head = lines.next().unwrap_or_default();
+    if head != expected_header.join(",") {
+        return Err(Error::new(
+            ErrorKind::InvalidValue,
+            "runs.csv header does not match the sweep file",
+        )
+        .in_file(path)
+        .at_line(1));
+    }
+    let mut rows = Vec::new();
+    for (i, l) in lines.enumerate() {
+        let cells: Vec<String> = l.split(',').map(str::to_string).collect();
+        if cells.len() != expected_header.len() {
+            return Err(Error::new(
+                ErrorKind::InvalidValue,
+                format!("{} cells, expected {}", cells.len(), expected_header.len()),
+            )
+            .in_file(path)
+            .at_line(i + 2));
+        }
+        let id = cells[0].parse().map_err(|_| {
+            Error::new(ErrorKind::NonNumeric, format!("run id {:?}", cells[0]))
+                .in_file(path)
+                .at_line(i + 2)
+                .with_field("id")
+        })?;
+        rows.push(Row { id, cells });
+    }
+    Ok(rows)
+}
+
+/// Statistics of one group.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stats {
+    /// Runs.
+    pub n: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// 5th percentile.
+    pub p5: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// 25th percentile (box plots).
+    pub p25: f64,
+    /// 75th percentile (box plots).
+    pub p75: f64,
+}
+
+/// Type-7 quantile of sorted `v`.
+fn quantile(v: &[f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let h = (v.len() - 1) as f64 * p;
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    v[lo] + (v[hi] - v[lo]) * (h - lo as f64)
+}
+
+/// Statistics of the finite values of `v`.
+pub fn stats(v: &[f64]) -> Stats {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    s.sort_by(f64::total_cmp);
+    Stats {
+        n: s.len(),
+        mean: if s.is_empty() {
+            f64::NAN
+        } else {
+            s.iter().sum::<f64>() / s.len() as f64
+        },
+        median: quantile(&s, 0.5),
+        p5: quantile(&s, 0.05),
+        p95: quantile(&s, 0.95),
+        p25: quantile(&s, 0.25),
+        p75: quantile(&s, 0.75),
+    }
+}
+
+/// A group of the summary: supervisor, axis (`all`, `forecast_spread`, `param:...`), value.
+pub type GroupKey = (String, String, String);
+
+/// Values of each summary metric per group, in first-seen order of supervisors.
+pub fn groups(
+    header: &[String],
+    rows: &[Row],
+) -> Vec<(GroupKey, BTreeMap<&'static str, Vec<f64>>)> {
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let axes: Vec<(String, usize)> = header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| *h == "forecast_spread" || h.starts_with("param:"))
+        .map(|(i, h)| (h.clone(), i))
+        .collect();
+    let mut out: Vec<(GroupKey, BTreeMap<&'static str, Vec<f64>>)> = Vec::new();
+    let mut index: BTreeMap<GroupKey, usize> = BTreeMap::new();
+    for r in rows {
+        let sup = r.cells[1].clone();
+        let mut keys = vec![(sup.clone(), "all".to_string(), String::new())];
+        for (name, i) in &axes {
+            if !r.cells[*i].is_empty() {
+                keys.push((sup.clone(), name.clone(), r.cells[*i].clone()));
+            }
+        }
+        for k in keys {
+            let g = *index.entry(k.clone()).or_insert_with(|| {
+                out.push((k, BTreeMap::new()));
+                out.len() - 1
+            });
+            for m in SUMMARY_METRICS {
+                let v = col(m)
+                    .and_then(|c| r.cells[c].parse::<f64>().ok())
+                    .unwrap_or(f64::NAN);
+                out[g].1.entry(m).or_default().push(v);
+            }
+        }
+    }
+    // Axis groups with a single value repeat `all`: drop them.
+    let counts = out.iter().fold(
+        BTreeMap::<(String, String), usize>::new(),
+        |mut acc, ((s, a, _), _)| {
+            *acc.entry((s.clone(), a.clone())).or_default() += 1;
+            acc
+        },
+    );
+    out.retain(|((s, a, _), _)| {
+        a == "all" || counts.get(&(s.clone(), a.clone())).copied().unwrap_or(0) > 1
+    });
+    // Supervisors in first-seen order; within one, `all` first, then each axis by value.
+    let order: Vec<String> = out
+        .iter()
+        .filter(|((_, a, _), _)| a == "all")
+        .map(|((s, _, _), _)| s.clone())
+        .collect();
+    let rank = |s: &str| order.iter().position(|x| x == s).unwrap_or(usize::MAX);
+    out.sort_by(|((s1, a1, v1), _), ((s2, a2, v2), _)| {
+        let axis = |a: &str| (a != "all", a.to_string());
+        let val = |v: &str| v.parse::<f64>().unwrap_or(f64::NAN);
+        rank(s1)
+            .cmp(&rank(s2))
+            .then(axis(a1).cmp(&axis(a2)))
+            .then(val(v1).total_cmp(&val(v2)))
+    });
+    out
+}
+
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.6}")
+    } else {
+        String::new()
+    }
+}
+
+/// `summary.csv` and `summary.md` text.
+pub fn summary_text(sweep: &Sweep, header: &[String], rows: &[Row]) -> (String, String) {
+    let gs = groups(header, rows);
+    let mut csv = String::from("supervisor,axis,value,metric,n,mean,median,p5,p95\n");
+    for ((s, a, v), ms) in &gs {
+        for m in SUMMARY_METRICS {
+            let st = stats(ms.get(m).map_or(&[][..], |x| x.as_slice()));
+            csv.push_str(&format!(
+                "{s},{a},{v},{m},{},{},{},{},{}\n",
+                st.n,
+                num(st.mean),
+                num(st.median),
+                num(st.p5),
+                num(st.p95)
+            ));
+        }
+    }
+    let mut md = format!(
+        "# Sweep `{}`\n\nBase scenario `{}`; {} runs. Statistics over runs: mean, median, 5th and 95th percentiles (type 7).\n\n",
+        sweep.name,
+        sweep.spec.base.display(),
+        rows.len()
+    );
+    md.push_str("| supervisor | axis | value | runs | RMSE kW mean | median | p5 | p95 | shortfall MWh median | p95 | curtailment MWh median | cycles median | PJM median |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for ((s, a, v), ms) in &gs {
+        let st = |m: &str| stats(ms.get(m).map_or(&[][..], |x| x.as_slice()));
+        let (r, sh, cu, cy, pj) = (
+            st("rmse_kw"),
+            st("shortfall_mwh"),
+            st("curtailment_mwh"),
+            st("battery_cycles"),
+            st("pjm_score"),
+        );
+        md.push_str(&format!(
+            "| {s} | {a} | {v} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.3} | {:.3} | {:.2} | {:.4} | {:.3} |\n",
+            r.n, r.mean, r.median, r.p5, r.p95, sh.median, sh.p95, cu.median, cy.median, pj.median
+        ));
+    }
+    (csv, md)
+}
+
+/// Sweep facts written beside `runs.csv` (`sweep.json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepMeta {
+    /// Sweep name.
+    pub name: String,
+    /// Hash of the sweep file and base scenario.
+    pub hash: String,
+    /// Runs in the whole sweep.
+    pub total_runs: usize,
+    /// `[i, n]` for a shard.
+    pub shard: Option<(usize, usize)>,
+}
+
+/// Writes `runs.csv`, `sweep.json` and — unless a shard — the summary and figures into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    sweep: &Sweep,
+    lines: &[String],
+    shard: Option<(usize, usize)>,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
+    let h = header(sweep);
+    let text = format!(
+        "{}\n{}",
+        h.join(","),
+        lines.iter().map(|l| format!("{l}\n")).collect::<String>()
+    );
+    crate::files::write_atomic(&dir.join("runs.csv"), text.as_bytes())?;
+    let meta = SweepMeta {
+        name: sweep.name.clone(),
+        hash: format!("{:016x}", sweep.hash),
+        total_runs: sweep.runs.len(),
+        shard,
+    };
+    let json = serde_json::to_string_pretty(&meta).map_err(|e| Error::internal(e.to_string()))?;
+    crate::files::write_atomic(&dir.join("sweep.json"), (json + "\n").as_bytes())?;
+    let mut written = vec![dir.join("runs.csv"), dir.join("sweep.json")];
+    if shard.is_none() {
+        let rows = parse_rows(&text, &dir.join("runs.csv"), &h)?;
+        let (csv, md) = summary_text(sweep, &h, &rows);
+        let figs = super::figures::draw(dir, sweep, &h, &rows)?;
+        let mut md = md;
+        if !figs.is_empty() {
+            md.push_str("\n## Figures\n");
+            for f in &figs {
+                let rel = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                md.push_str(&format!("\n![{rel}]({rel})\n"));
+            }
+        }
+        crate::files::write_atomic(&dir.join("summary.csv"), csv.as_bytes())?;
+        crate::files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+        written.extend([dir.join("summary.csv"), dir.join("summary.md")]);
+        written.extend(figs);
+    }
+    Ok(written)
+}
+
+/// Merges shard directories of `sweep` into `dir`: every run exactly once, same sweep hash.
+pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let h = header(sweep);
+    let want = format!("{:016x}", sweep.hash);
+    let mut rows: Vec<Row> = Vec::new();
+    for d in shard_dirs {
+        let meta_path = d.join("sweep.json");
+        let meta: SweepMeta = serde_json::from_str(&crate::files::read_to_string(&meta_path)?)
+            .map_err(|e| {
+                Error::new(ErrorKind::InvalidValue, format!("not a sweep.json: {e}"))
+                    .in_file(&meta_path)
+                    .at_line(e.line())
+            })?;
+        if meta.hash != want {
+            return Err(Error::new(
+                ErrorKind::InvalidValue,
+                format!("shard of another sweep (hash {} vs {want})", meta.hash),
+            )
+            .in_file(&meta_path)
+            .with_field("hash"));
+        }
+        let p = d.join("runs.csv");
+        rows.extend(parse_rows(&crate::files::read_to_string(&p)?, &p, &h)?);
+    }
+    rows.sort_by_key(|r| r.id);
+    for (i, r) in rows.iter().enumerate() {
+        if r.id != i {
+            let what = if r.id < i {
+                format!("run {} appears twice", r.id)
+            } else {
+                format!("run {i} is missing")
+            };
+            return Err(Error::new(
+                ErrorKind::InvalidValue,
+                format!("{what} in the shards"),
+            ));
+        }
+    }
+    if rows.len() != sweep.runs.len() {
+        return Err(Error::new(
+            ErrorKind::InvalidValue,
+            format!(
+                "the shards hold {} of {} runs",
+                rows.len(),
+                sweep.runs.len()
+            ),
+        ));
+    }
+    let lines: Vec<String> = rows.into_iter().map(|r| r.cells.join(",")).collect();
+    write_outputs(dir, sweep, &lines, None)
+}
