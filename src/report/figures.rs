@@ -948,12 +948,19 @@ pub struct BoxStats {
 }
 
 /// A box plot of one metric across supervisors (sweeps).
-pub fn boxplot(path: &Path, title: &str, y_desc: &str, boxes: &[BoxStats]) -> Result<PathBuf> {
+/// `legend` names the colours (supervisors); each box's `label` is its axis label.
+pub fn boxplot(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    boxes: &[BoxStats],
+    legend: &[(String, RGBColor)],
+) -> Result<PathBuf> {
     let err = plot_err(path);
     with_png(path, draw::SIZE, |root| {
-        let legend: Vec<_> = boxes
+        let legend: Vec<_> = legend
             .iter()
-            .map(|b| (format!("{} (n = {})", b.label, b.n), b.colour, Mark::Line))
+            .map(|(l, c)| (l.clone(), *c, Mark::Line))
             .collect();
         let plot = frame(root, title, &legend)?;
         let vals: Vec<f64> = boxes

@@ -22,22 +22,56 @@ pub fn draw(dir: &Path, sweep: &Sweep, header: &[String], rows: &[Row]) -> Resul
         ("rmse_kw", "tracking RMSE (kW)", "box_rmse.png"),
         ("shortfall_mwh", "shortfall (MWh)", "box_shortfall.png"),
     ] {
-        let boxes: Vec<BoxStats> = gs
-            .iter()
-            .filter(|((_, a, _), _)| a == "all")
-            .enumerate()
-            .map(|(i, ((s, _, _), ms))| {
+        // One box per supervisor, or per forecast spread for a supervisor swept over spreads.
+        let mut boxes: Vec<BoxStats> = Vec::new();
+        let mut legend = Vec::new();
+        for (i, sup) in sups.iter().enumerate() {
+            let by_spread: Vec<_> = gs
+                .iter()
+                .filter(|((s, a, _), _)| s == sup && a == "forecast_spread")
+                .collect();
+            let chosen: Vec<_> = if by_spread.is_empty() {
+                gs.iter()
+                    .filter(|((s, a, _), _)| s == sup && a == "all")
+                    .collect()
+            } else {
+                by_spread
+            };
+            let runs: usize = chosen
+                .iter()
+                .map(|(_, ms)| ms.get(metric).map_or(0, Vec::len))
+                .sum();
+            let what = if chosen.len() > 1 {
+                ", a box per forecast spread"
+            } else {
+                ""
+            };
+            legend.push((
+                format!("{sup} ({runs} runs{what})"),
+                draw::supervisor_colour(i),
+            ));
+            for ((s, a, v), ms) in chosen {
                 let st = stats(ms.get(metric).map_or(&[][..], |v| v.as_slice()));
-                BoxStats {
-                    label: s.clone(),
+                boxes.push(BoxStats {
+                    label: if a == "all" {
+                        s.clone()
+                    } else {
+                        format!("spread {v}")
+                    },
                     colour: draw::supervisor_colour(i),
                     q: [st.p5, st.p25, st.median, st.p75, st.p95, st.mean],
                     n: st.n,
-                }
-            })
-            .collect();
+                });
+            }
+        }
         let title = format!("sweep {} — {desc} over runs", sweep.name);
-        out.push(figures::boxplot(&fig_dir.join(file), &title, desc, &boxes)?);
+        out.push(figures::boxplot(
+            &fig_dir.join(file),
+            &title,
+            desc,
+            &boxes,
+            &legend,
+        )?);
     }
     // Heat maps for supervisors swept over exactly two parameters.
     let col = |name: &str| header.iter().position(|h| h == name);
