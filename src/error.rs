@@ -191,8 +191,22 @@ pub fn require_in(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
     } else {
         Err(Error::invalid(
             field,
-            format!("must lie in [{lo}, {hi}], got {value}"),
+            format!(
+                "must lie in [{}, {}], got {}",
+                short(lo),
+                short(hi),
+                short(value)
+            ),
         ))
+    }
+}
+
+/// A number for a message: plain when moderate, in exponent form when huge or tiny.
+pub fn short(v: f64) -> String {
+    if v != 0.0 && !(1e-6..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

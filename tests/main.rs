@@ -5,7 +5,9 @@ mod it {
     pub mod cli;
     pub mod common;
     pub mod dispatch;
+    pub mod faults;
     pub mod fo;
+    pub mod invariants;
     pub mod modes;
     pub mod plant_reference;
     pub mod qp_equivalence;

@@ -84,6 +84,8 @@ pub struct Metrics {
     pub compute_max_us: f64,
     /// Changes of the reported battery mode between decisions (mode-aware supervisors).
     pub mode_switches: u64,
+    /// Non-finite measurements replaced at the observation boundary.
+    pub bad_measurements: u64,
     /// PJM regulation performance score (mean over hours; [`pjm`]), absent for runs shorter than
     /// one 5-minute window.
     pub pjm_score: Option<f64>,
@@ -125,6 +127,7 @@ impl Metrics {
             ("fallbacks", self.fallbacks as f64),
             ("degraded", self.degraded as f64),
             ("mode_switches", self.mode_switches as f64),
+            ("bad_measurements", self.bad_measurements as f64),
         ];
         for (k, v) in [
             ("pjm_score", self.pjm_score),
@@ -176,6 +179,7 @@ pub struct MetricsAccumulator {
     end_s: f64,
     last_mode: Option<crate::supervisor::BatteryMode>,
     mode_switches: u64,
+    bad_measurements: u64,
 }
 
 impl MetricsAccumulator {
@@ -259,6 +263,7 @@ impl MetricsAccumulator {
             compute_p99_us: q(0.99),
             compute_max_us: ct.last().map_or(0.0, |v| *v as f64 * 1e6),
             mode_switches: self.mode_switches,
+            bad_measurements: self.bad_measurements,
             pjm_score: pjm.map(|p| p.score),
             pjm_accuracy: pjm.map(|p| p.accuracy),
             pjm_delay: pjm.map(|p| p.delay),
@@ -316,6 +321,7 @@ impl Observer for MetricsAccumulator {
             }
         }
         self.soc_final = p.soc;
+        self.bad_measurements += r.bad_measurements as u64;
         if r.decided {
             self.decisions += 1;
             if let Some(m) = r.decision.diagnostics.mode {

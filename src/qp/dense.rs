@@ -108,6 +108,9 @@ impl Active {
     }
 
     fn remove(&mut self, i: usize, lam: &mut [f64; N + 1]) {
+        if self.k == 0 || i >= self.k {
+            return;
+        }
         for j in i..self.k - 1 {
             self.c[j] = self.c[j + 1];
             self.d[j] = self.d[j + 1];
@@ -231,6 +234,21 @@ impl QpSolver for DenseQp {
     }
 
     fn solve(&mut self, qp: &Qp) -> QpSolution {
+        // Non-finite data (an overflowing gain, a NaN measurement) has no meaningful answer.
+        let finite = qp.target.iter().all(|v| v.is_finite())
+            && qp
+                .ineq()
+                .iter()
+                .chain(qp.eq())
+                .all(|r| r.b.is_finite() && r.a.iter().all(|a| a.is_finite()));
+        if !finite {
+            return QpSolution {
+                theta: [0.0; N],
+                status: QpStatus::NumericalError,
+                iterations: 0,
+                active_ineq: 0,
+            };
+        }
         let mut x = qp.target;
         let mut scale = 1.0f64;
         for v in qp.target.iter() {

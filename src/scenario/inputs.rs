@@ -92,7 +92,7 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
                 "inputs.wind.hycon_csv.anchor_utc",
             )
             .map_err(locate)?;
-            wind_on_grid(&s, t0, t_last, dt, n, max_gap)?
+            wind_on_grid(&s, t0, t_last, dt, n, max_gap, sc.spec.inputs.repeat_daily)?
         }
         Some(WindInput::WhocCsv { path, anchor_utc }) => {
             let a = match anchor_utc {
@@ -100,7 +100,7 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
                 None => t0,
             };
             let s = data::read_wind_whoc(&sc.resolve(path), a)?;
-            wind_on_grid(&s, t0, t_last, dt, n, max_gap)?
+            wind_on_grid(&s, t0, t_last, dt, n, max_gap, sc.spec.inputs.repeat_daily)?
         }
     };
 
@@ -135,7 +135,15 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
                 "inputs.solar.srrl.anchor_utc",
             )
             .map_err(locate)?;
-            Some(weather_on_grid(&s, t0, t_last, dt, n, max_gap)?)
+            Some(weather_on_grid(
+                &s,
+                t0,
+                t_last,
+                dt,
+                n,
+                max_gap,
+                sc.spec.inputs.repeat_daily,
+            )?)
         }
         Some(SolarInput::Psm3 {
             path,
@@ -149,7 +157,15 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
                 "inputs.solar.psm3.anchor_utc",
             )
             .map_err(locate)?;
-            Some(weather_on_grid(&s, t0, t_last, dt, n, max_gap)?)
+            Some(weather_on_grid(
+                &s,
+                t0,
+                t_last,
+                dt,
+                n,
+                max_gap,
+                sc.spec.inputs.repeat_daily,
+            )?)
         }
         Some(SolarInput::WeatherCsv {
             path,
@@ -178,7 +194,15 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
                 "inputs.solar.weather_csv.anchor_utc",
             )
             .map_err(locate)?;
-            Some(weather_on_grid(&s, t0, t_last, dt, n, max_gap)?)
+            Some(weather_on_grid(
+                &s,
+                t0,
+                t_last,
+                dt,
+                n,
+                max_gap,
+                sc.spec.inputs.repeat_daily,
+            )?)
         }
     };
     let [ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, array_wind_mps] = weather.unwrap_or_else(|| {
@@ -230,12 +254,52 @@ fn wind_on_grid(
     dt: f64,
     n: usize,
     max_gap: Option<f64>,
+    repeat_daily: bool,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
+    let tiled;
+    let s = if repeat_daily {
+        tiled = tile_daily(s, t_last);
+        &tiled
+    } else {
+        s
+    };
     s.check_window(t0, t_last, max_gap)?;
     Ok((
         s.resample(data::COL_WIND_SPEED, t0, dt, n)?,
         s.resample_angle_deg(data::COL_WIND_DIR, t0, dt, n)?,
     ))
+}
+
+/// Tiles `s` by whole days until it covers `t_last` (`[inputs] repeat_daily`).
+fn tile_daily(s: &TimeSeries, t_last: f64) -> TimeSeries {
+    const DAY: f64 = 86_400.0;
+    let (Some(&first), Some(&last)) = (s.t_unix_s.first(), s.t_unix_s.last()) else {
+        return s.clone();
+    };
+    let span = last - first;
+    let step = if s.t_unix_s.len() > 1 {
+        span / (s.t_unix_s.len() - 1) as f64
+    } else {
+        DAY
+    };
+    // The period: the whole days the file spans, counting its last sample's interval.
+    let period = ((span + step) / DAY).ceil().max(1.0) * DAY;
+    let mut out = s.clone();
+    let mut k = 1.0;
+    while out.t_unix_s.last().copied().unwrap_or(f64::INFINITY) < t_last {
+        for i in 0..s.t_unix_s.len() {
+            let t = s.t_unix_s[i] + k * period;
+            if t > *out.t_unix_s.last().unwrap_or(&f64::NEG_INFINITY) {
+                out.t_unix_s.push(t);
+                out.lines.push(s.lines[i]);
+                for (c, src) in out.columns.iter_mut().zip(&s.columns) {
+                    c.1.push(src.1[i]);
+                }
+            }
+        }
+        k += 1.0;
+    }
+    out
 }
 
 fn weather_on_grid(
@@ -245,7 +309,15 @@ fn weather_on_grid(
     dt: f64,
     n: usize,
     max_gap: Option<f64>,
+    repeat_daily: bool,
 ) -> Result<[Vec<f64>; 5]> {
+    let tiled;
+    let s = if repeat_daily {
+        tiled = tile_daily(s, t_last);
+        &tiled
+    } else {
+        s
+    };
     s.check_window(t0, t_last, max_gap)?;
     // Without a wind column the array sees 1 m/s (documented default of the cell temperature).
     let wind = if s.has(data::COL_ARRAY_WIND) {
@@ -304,6 +376,7 @@ fn synthetic_wind(
 /// (spread 0.6, clipped), each held U(hold) s; the signal approaches its target with a 20-s
 /// time constant, slewing at most `2 / full_swing_s` per second; a small AR(1) texture
 /// (sigma 0.02, 30 s) is added; the result is clipped to [-1, 1].
+#[cfg(test)]
 pub fn rega_like(
     rng: &mut Rng,
     duration_s: f64,
@@ -311,26 +384,91 @@ pub fn rega_like(
     hold: [f64; 2],
     full_swing_s: f64,
 ) -> Vec<(f64, f64)> {
-    let step = 2.0;
-    let n = (duration_s / step).ceil() as usize + 2;
-    let max_slew = 2.0 / full_swing_s * step;
-    let k_track = 1.0 - (-step / 20.0f64).exp();
-    let phi = (-step / 30.0f64).exp();
-    let tex_sigma = 0.02 * (1.0 - phi * phi).sqrt();
-    let mut out = Vec::with_capacity(n);
-    let mut s = bias;
-    let mut target = bias;
-    let mut next_switch = 0.0;
-    let mut texture = 0.0;
-    for i in 0..n {
-        let t = i as f64 * step;
-        if t >= next_switch {
-            target = (bias + 0.6 * rng.normal()).clamp(-1.0, 1.0);
-            next_switch = t + rng.uniform_in(hold[0], hold[1].max(hold[0] + 1e-9));
+    let n = (duration_s / REGA_STEP_S).ceil() as usize + 2;
+    let mut g = RegaGen::new(rng, bias, hold, full_swing_s);
+    (0..n).map(|_| g.next_sample()).collect()
+}
+
+/// Internal step of the REG-A-like signal, s.
+const REGA_STEP_S: f64 = 2.0;
+
+/// The REG-A-like signal, one 2-s sample at a time (so a year-long demand needs no 2-s array).
+struct RegaGen<'a> {
+    rng: &'a mut Rng,
+    bias: f64,
+    hold: [f64; 2],
+    max_slew: f64,
+    k_track: f64,
+    phi: f64,
+    tex_sigma: f64,
+    i: usize,
+    s: f64,
+    target: f64,
+    next_switch: f64,
+    texture: f64,
+}
+
+impl<'a> RegaGen<'a> {
+    fn new(rng: &'a mut Rng, bias: f64, hold: [f64; 2], full_swing_s: f64) -> Self {
+        let step = REGA_STEP_S;
+        let phi = (-step / 30.0f64).exp();
+        RegaGen {
+            rng,
+            bias,
+            hold,
+            max_slew: 2.0 / full_swing_s * step,
+            k_track: 1.0 - (-step / 20.0f64).exp(),
+            phi,
+            tex_sigma: 0.02 * (1.0 - phi * phi).sqrt(),
+            i: 0,
+            s: bias,
+            target: bias,
+            next_switch: 0.0,
+            texture: 0.0,
         }
-        s += (k_track * (target - s)).clamp(-max_slew, max_slew);
-        texture = phi * texture + tex_sigma * rng.normal();
-        out.push((t, (s + texture).clamp(-1.0, 1.0)));
+    }
+
+    fn next_sample(&mut self) -> (f64, f64) {
+        let t = self.i as f64 * REGA_STEP_S;
+        if t >= self.next_switch {
+            self.target = (self.bias + 0.6 * self.rng.normal()).clamp(-1.0, 1.0);
+            self.next_switch = t + self
+                .rng
+                .uniform_in(self.hold[0], self.hold[1].max(self.hold[0] + 1e-9));
+        }
+        self.s += (self.k_track * (self.target - self.s)).clamp(-self.max_slew, self.max_slew);
+        self.texture = self.phi * self.texture + self.tex_sigma * self.rng.normal();
+        self.i += 1;
+        (t, (self.s + self.texture).clamp(-1.0, 1.0))
+    }
+}
+
+/// The REG-A-like signal of `duration_s` linearly interpolated onto `n` steps of `dt` — the same
+/// values as resampling [`rega_like`], generated as it goes.
+fn rega_on_grid(
+    rng: &mut Rng,
+    duration_s: f64,
+    bias: f64,
+    hold: [f64; 2],
+    full_swing_s: f64,
+    dt: f64,
+    n: usize,
+) -> Vec<f64> {
+    let total = (duration_s / REGA_STEP_S).ceil() as usize + 2;
+    let mut g = RegaGen::new(rng, bias, hold, full_swing_s);
+    let (mut a, mut b) = (g.next_sample(), g.next_sample());
+    let mut j = 0usize; // index of `a`
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let t = k as f64 * dt;
+        // As resample_linear: the last sample pair at or before t, never past the signal's end.
+        while j + 2 < total && b.0 <= t {
+            a = b;
+            b = g.next_sample();
+            j += 1;
+        }
+        let w = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+        out.push(a.1 + (b.1 - a.1) * w);
     }
     out
 }
@@ -377,10 +515,7 @@ fn build_demand(
                 Some(b) => *b,
                 None => rng.uniform_in(-0.25, 0.25),
             };
-            let sig = rega_like(&mut rng, duration, b, *hold_s, *full_swing_s);
-            let ts: Vec<f64> = sig.iter().map(|p| p.0).collect();
-            let vs: Vec<f64> = sig.iter().map(|p| p.1).collect();
-            let s = crate::interp::resample_linear(&ts, &vs, 0.0, dt, n);
+            let s = rega_on_grid(&mut rng, duration, b, *hold_s, *full_swing_s, dt, n);
             let pt: Vec<f64> = base_profile_kw.iter().map(|p| p[0]).collect();
             let pv: Vec<f64> = base_profile_kw.iter().map(|p| p[1]).collect();
             (0..n)

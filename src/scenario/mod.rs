@@ -215,6 +215,15 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
     require_positive("time.dt_s", t.dt_s)?;
     require_positive("time.duration_s", t.duration_s)?;
     let n_steps = require_multiple("time.duration_s", t.duration_s, t.dt_s)?;
+    for (i, f) in s.measurement_fault.iter().enumerate() {
+        let field = format!("measurement_fault[{i}].from_s");
+        if !(f.from_s.is_finite() && f.to_s.is_finite() && f.from_s >= 0.0 && f.to_s > f.from_s) {
+            return Err(Error::invalid(
+                field,
+                format!("need 0 <= from_s < to_s, got {} .. {}", f.from_s, f.to_s),
+            ));
+        }
+    }
     require_multiple("time.supervisory_period_s", t.supervisory_period_s, t.dt_s)?;
     if n_steps > 200_000_000 {
         return Err(Error::invalid(

@@ -35,6 +35,77 @@ pub struct ScenarioSpec {
     /// Output options.
     #[serde(default)]
     pub output: OutputSpec,
+    /// Sensor faults injected into the supervisors' measurements (`[[measurement_fault]]`),
+    /// for robustness studies; the plant itself is not affected.
+    #[serde(default)]
+    pub measurement_fault: Vec<MeasurementFault>,
+}
+
+/// A measured quantity a supervisor sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeasuredField {
+    /// Demand, kW.
+    DemandKw,
+    /// Wind farm output, kW.
+    WindKw,
+    /// Solar farm output, kW.
+    SolarKw,
+    /// Battery power, kW.
+    BatteryKw,
+    /// State of charge.
+    Soc,
+    /// Wind speed, m/s.
+    WindSpeedMps,
+    /// Wind direction, deg.
+    WindDirDeg,
+    /// GHI, W/m2.
+    GhiWM2,
+    /// DNI, W/m2.
+    DniWM2,
+    /// DHI, W/m2.
+    DhiWM2,
+    /// Air temperature, deg C.
+    AirTempC,
+}
+
+/// What a faulty sensor reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum FaultValue {
+    /// Not a number.
+    #[serde(rename = "nan")]
+    Nan,
+    /// +infinity.
+    #[serde(rename = "inf")]
+    Inf,
+    /// -infinity.
+    #[serde(rename = "-inf")]
+    NegInf,
+}
+
+impl FaultValue {
+    /// The value.
+    pub fn value(self) -> f64 {
+        match self {
+            FaultValue::Nan => f64::NAN,
+            FaultValue::Inf => f64::INFINITY,
+            FaultValue::NegInf => f64::NEG_INFINITY,
+        }
+    }
+}
+
+/// One injected sensor fault: `field` reads `value` from `from_s` to `to_s` (s after start).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementFault {
+    /// The measurement.
+    pub field: MeasuredField,
+    /// What it reads.
+    pub value: FaultValue,
+    /// Start, s after the run's start.
+    pub from_s: f64,
+    /// End (exclusive), s.
+    pub to_s: f64,
 }
 
 /// Timing.
@@ -389,6 +460,10 @@ pub struct InputsSpec {
     /// Largest allowed gap between samples inside the run, s; default ten median spacings
     /// (at least 60 s).
     pub max_gap_s: Option<f64>,
+    /// Tile the weather files' days over a longer run (day `d` of the run reads the file's
+    /// day `d mod n`): for long-run and reliability tests, not a climate.
+    #[serde(default)]
+    pub repeat_daily: bool,
 }
 
 /// Where the wind comes from.

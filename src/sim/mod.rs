@@ -54,6 +54,9 @@ pub struct Row {
     pub within_bounds: bool,
     /// Fallback decisions so far.
     pub fallbacks_total: u64,
+    /// Measurements the supervisor was given that were not finite and were replaced by their
+    /// last valid value at this step ([`Sanitizer`]).
+    pub bad_measurements: u32,
 }
 
 impl Row {
@@ -168,11 +171,16 @@ pub fn run(
     let mut within = true;
     let mut n_decisions = 0usize;
     let mut fallbacks = 0u64;
+    let mut sanitizer = Sanitizer::new(&ctx);
+    let faults = &sc.spec.measurement_fault;
     for k in 0..inputs.n {
         let decided = k % period_steps == 0;
         let mut compute_s = f64::NAN;
+        let mut bad_measurements = 0;
         if decided {
-            let obs = observe(k, inputs, plant.last());
+            let mut obs = observe(k, inputs, plant.last());
+            inject_faults(&mut obs, faults);
+            bad_measurements = sanitizer.clean(&mut obs);
             let t = Instant::now();
             decision = sup.step(&obs, forecast)?;
             compute_s = t.elapsed().as_secs_f64();
@@ -210,6 +218,7 @@ pub fn run(
             compute_s,
             within_bounds: within,
             fallbacks_total: fallbacks,
+            bad_measurements,
         };
         for o in observers.iter_mut() {
             o.on_step(&row, &plant)?;
@@ -226,6 +235,84 @@ pub fn run(
         wall_s,
         speedup: inputs.n as f64 * dt / wall_s.max(1e-12),
     })
+}
+
+/// Sets the measurements of the faults active at `obs.t_s`.
+pub fn inject_faults(obs: &mut Observation, faults: &[crate::scenario::MeasurementFault]) {
+    for f in faults {
+        if obs.t_s + 1e-9 >= f.from_s && obs.t_s + 1e-9 < f.to_s {
+            *field_mut(obs, f.field) = f.value.value();
+        }
+    }
+}
+
+fn field_mut(obs: &mut Observation, f: crate::scenario::MeasuredField) -> &mut f64 {
+    use crate::scenario::MeasuredField as M;
+    match f {
+        M::DemandKw => &mut obs.demand_kw,
+        M::WindKw => &mut obs.wind_kw,
+        M::SolarKw => &mut obs.solar_kw,
+        M::BatteryKw => &mut obs.battery_kw,
+        M::Soc => &mut obs.soc,
+        M::WindSpeedMps => &mut obs.wind_speed_mps,
+        M::WindDirDeg => &mut obs.wind_dir_deg,
+        M::GhiWM2 => &mut obs.ghi_w_m2,
+        M::DniWM2 => &mut obs.dni_w_m2,
+        M::DhiWM2 => &mut obs.dhi_w_m2,
+        M::AirTempC => &mut obs.air_temp_c,
+    }
+}
+
+/// The observation boundary's policy for non-finite measurements (a failed sensor, a NaN from
+/// a data feed): each such field is replaced by its last valid value — before any valid value,
+/// by a neutral one (0 for powers and irradiance, the lower SOC limit — so an unknown SOC never
+/// licenses a discharge — 270 deg, 20 deg C) — and
+/// counted in the trace (`bad_measurements`) and the metrics. Supervisors never see NaN or inf.
+#[derive(Debug, Clone)]
+pub struct Sanitizer {
+    last: Observation,
+}
+
+impl Sanitizer {
+    /// A sanitizer for a run of `ctx`.
+    pub fn new(ctx: &RunContext) -> Self {
+        Sanitizer {
+            last: Observation {
+                soc: ctx.plant.battery.as_ref().map_or(0.0, |b| b.soc_min),
+                wind_dir_deg: 270.0,
+                air_temp_c: 20.0,
+                ..Default::default()
+            },
+        }
+    }
+
+    /// Replaces the non-finite fields of `obs`; returns how many there were.
+    pub fn clean(&mut self, obs: &mut Observation) -> u32 {
+        use crate::scenario::MeasuredField as M;
+        let mut bad = 0;
+        for f in [
+            M::DemandKw,
+            M::WindKw,
+            M::SolarKw,
+            M::BatteryKw,
+            M::Soc,
+            M::WindSpeedMps,
+            M::WindDirDeg,
+            M::GhiWM2,
+            M::DniWM2,
+            M::DhiWM2,
+            M::AirTempC,
+        ] {
+            let v = *field_mut(obs, f);
+            if v.is_finite() {
+                *field_mut(&mut self.last, f) = v;
+            } else {
+                *field_mut(obs, f) = *field_mut(&mut self.last, f);
+                bad += 1;
+            }
+        }
+        bad
+    }
 }
 
 /// The measurements available at step `k`: last plant outputs, current weather and demand.

@@ -48,6 +48,7 @@ pub const TRACE_COLUMNS: &[&str] = &[
     "compute_us",
     "within_bounds",
     "fallbacks_total",
+    "bad_measurements",
     "plan_plant_kw",
     "plan_soc",
     "plan_wind_available_kw",
@@ -108,7 +109,13 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
     } else {
         write!(w, ",,")?;
     }
-    write!(w, "{},{}", u8::from(r.within_bounds), r.fallbacks_total)?;
+    write!(
+        w,
+        "{},{},{}",
+        u8::from(r.within_bounds),
+        r.fallbacks_total,
+        r.bad_measurements
+    )?;
     match d.plan {
         Some(p) => write!(
             w,

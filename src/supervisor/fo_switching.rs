@@ -94,6 +94,8 @@ impl FoSwitchingParams {
         self.fo_params(FoMode::Idle).validate()?;
         require_non_negative("qb_charging", self.qb_charging)?;
         require_non_negative("qb_discharging", self.qb_discharging)?;
+        crate::error::require_in("qb_charging", self.qb_charging, 0.0, 1e9)?;
+        crate::error::require_in("qb_discharging", self.qb_discharging, 0.0, 1e9)?;
         if let Some(s) = self.select_every_s {
             require_positive("select_every_s", s)?;
         }
@@ -167,6 +169,18 @@ impl FoSwitching {
             fallbacks: 0,
             p,
         }
+    }
+
+    /// A supervisor driven by `selector` instead of the one its parameters name (custom or
+    /// fault-injecting selectors).
+    pub fn with_selector(
+        name: &str,
+        p: FoSwitchingParams,
+        selector: Box<dyn ModeSelector>,
+    ) -> Self {
+        let mut s = FoSwitching::new(name, p);
+        s.selector = selector;
+        s
     }
 
     /// The FO mode to run now towards the selected mode (idle while the outgoing path decays).

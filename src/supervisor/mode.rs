@@ -408,6 +408,8 @@ pub struct Milp {
     pub failures: u64,
     /// Why the last failed solve failed.
     pub last_error: Option<String>,
+    /// Replaces HiGHS when set.
+    lp_solver: Option<super::dispatch::lp::LpSolverFn>,
 }
 
 impl Milp {
@@ -425,7 +427,19 @@ impl Milp {
             fallback: Hysteresis::new(fallback),
             failures: 0,
             last_error: None,
+            lp_solver: None,
         }
+    }
+
+    /// A selector whose MILPs `solver` solves instead of HiGHS (fault injection).
+    pub fn with_lp_solver(
+        p: MilpParams,
+        fallback: HysteresisParams,
+        solver: super::dispatch::lp::LpSolverFn,
+    ) -> Self {
+        let mut m = Milp::new(p, fallback);
+        m.lp_solver = Some(solver);
+        m
     }
 
     /// The MILP this selector solves at `t_s` with SOC `soc`, in mode `current` since `since_s`.
@@ -535,8 +549,20 @@ impl ModeSelector for Milp {
                 lp.periods.iter().map(|p| (p.wind_kw, p.solar_kw)).collect()
             });
             let result = lp.ok_or_else(|| "no battery".to_string()).and_then(|lp| {
-                lp.solve(LpBackend::Highs, self.p.time_limit_s)
-                    .map_err(|e| e.to_string())
+                match &self.lp_solver {
+                    Some(f) => f(&lp, self.p.time_limit_s),
+                    None => lp.solve(LpBackend::Highs, self.p.time_limit_s),
+                }
+                .and_then(|plan| {
+                    if plan.is_sane(&lp) && plan.periods.iter().all(|p| p.mode.is_some()) {
+                        Ok(plan)
+                    } else {
+                        Err(super::dispatch::lp::LpError::Solver(
+                            "the solver returned a plan with missing or non-finite values".into(),
+                        ))
+                    }
+                })
+                .map_err(|e| e.to_string())
             });
             solve_time_s = t.elapsed().as_secs_f64();
             match result {
@@ -572,7 +598,7 @@ impl ModeSelector for Milp {
                         ),
                         Err(e) => format!("t = {} s: {e}", obs.t_s),
                     });
-                    // Until the next re-plan the rule decides.
+                    // The rule decides this period; the next selection re-plans (plan empty).
                     self.plan.clear();
                     self.points.clear();
                     self.plan_start_s = obs.t_s;

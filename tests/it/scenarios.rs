@@ -117,6 +117,30 @@ fn malformed_scenarios_are_located() {
             Some(17),
             Some("wind.layout_x_m"),
         ),
+        (
+            "fault_unknown_field.toml",
+            K::UnknownKey,
+            Some(54),
+            Some("wind_gust"),
+        ),
+        (
+            "fault_bad_window.toml",
+            K::InvalidValue,
+            Some(56),
+            Some("measurement_fault[0].from_s"),
+        ),
+        (
+            "fo_switching_zero_dwell.toml",
+            K::InvalidValue,
+            Some(60),
+            Some("supervisor[1].fo_switching.milp.dwell_intervals"),
+        ),
+        (
+            "dispatch_replan_not_multiple.toml",
+            K::InvalidValue,
+            Some(57),
+            Some("supervisor[1].dispatch.replan_every_s"),
+        ),
     ];
     for (file, kind, line, field) in cases {
         let p = bad_scenario(file);

@@ -207,6 +207,31 @@ pub struct Plan {
     pub solve_time_s: f64,
 }
 
+/// A replacement for [`DispatchLp::solve`] (fault-injection tests, other solvers): problem
+/// and time limit in, plan or error out.
+pub type LpSolverFn =
+    std::sync::Arc<dyn Fn(&DispatchLp, f64) -> Result<Plan, LpError> + Send + Sync>;
+
+impl Plan {
+    /// Whether the plan has one finite period per period of `problem` (a solver that reports
+    /// success with garbage fails this).
+    pub fn is_sane(&self, problem: &DispatchLp) -> bool {
+        self.periods.len() == problem.periods.len()
+            && self.periods.iter().all(|p| {
+                [
+                    p.wind_to_load_kw,
+                    p.solar_to_load_kw,
+                    p.battery_to_load_kw,
+                    p.wind_to_battery_kw,
+                    p.solar_to_battery_kw,
+                    p.energy_kwh,
+                ]
+                .iter()
+                .all(|v| v.is_finite() && *v >= -1e-6)
+            })
+    }
+}
+
 /// Which LP solver to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LpBackend {

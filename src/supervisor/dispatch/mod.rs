@@ -150,6 +150,8 @@ pub struct Dispatch {
     anchor: Option<(PlanPeriod, (f64, f64))>,
     /// Why the last failed solve failed.
     last_error: Option<String>,
+    /// Replaces HiGHS when set.
+    lp_solver: Option<lp::LpSolverFn>,
 }
 
 impl Dispatch {
@@ -168,7 +170,15 @@ impl Dispatch {
             fallbacks: 0,
             anchor: None,
             last_error: None,
+            lp_solver: None,
         }
+    }
+
+    /// A supervisor whose plans `solver` computes instead of HiGHS (fault injection, other solvers).
+    pub fn with_lp_solver(name: &str, p: DispatchParams, solver: lp::LpSolverFn) -> Self {
+        let mut d = Dispatch::new(name, p);
+        d.lp_solver = Some(solver);
+        d
     }
 
     /// The current plan.
@@ -282,7 +292,19 @@ impl Dispatch {
         let problem = self.problem(obs.t_s, obs.soc, forecast);
         let periods = problem.periods.clone();
         let t = std::time::Instant::now();
-        let result = problem.solve(LpBackend::Highs, self.p.time_limit_s);
+        let result = match &self.lp_solver {
+            Some(f) => f(&problem, self.p.time_limit_s),
+            None => problem.solve(LpBackend::Highs, self.p.time_limit_s),
+        }
+        .and_then(|plan| {
+            if plan.is_sane(&problem) {
+                Ok(plan)
+            } else {
+                Err(lp::LpError::Solver(
+                    "the solver returned a plan with missing or non-finite values".into(),
+                ))
+            }
+        });
         let solve_s = t.elapsed().as_secs_f64();
         let status = match result {
             Ok(plan) => {

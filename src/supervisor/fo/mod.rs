@@ -136,6 +136,16 @@ impl FoParams {
         require_positive("beta", self.beta)?;
         crate::error::require_non_negative("qr", self.qr)?;
         crate::error::require_non_negative("qb", self.qb)?;
+        // Generous ceilings: beyond them the gradients (kW-scale errors times the gains)
+        // overflow or the update is meaningless, so such a value is a typo.
+        for (name, v, hi) in [
+            ("eta", self.eta, 1e3),
+            ("beta", self.beta, 1e6),
+            ("qr", self.qr, 1e6),
+            ("qb", self.qb, 1e9),
+        ] {
+            require_in(name, v, 0.0, hi)?;
+        }
         if let Some(d) = self.dt_s {
             require_positive("dt_s", d)?;
         }
@@ -197,8 +207,13 @@ pub struct Fo {
     plant: Option<Plant>,
     qp: Qp,
     solver: Box<dyn QpSolver + Send>,
+    /// Builds the QP back end at reset instead of `p.backend` (tests inject faulty solvers).
+    factory: Option<SolverFactory>,
     warnings: Vec<String>,
 }
+
+/// A constructor of QP back ends.
+pub type SolverFactory = std::sync::Arc<dyn Fn() -> Box<dyn QpSolver + Send> + Send + Sync>;
 
 impl Fo {
     /// A supervisor called `name`.
@@ -213,9 +228,18 @@ impl Fo {
             plant: None,
             qp: Qp::new([0.0; 5]),
             solver,
+            factory: None,
             warnings: Vec::new(),
             p,
         }
+    }
+
+    /// A supervisor whose QP back end `factory` builds (fault-injection tests, custom solvers).
+    pub fn with_solver(name: &str, p: FoParams, factory: SolverFactory) -> Self {
+        let mut fo = Fo::new(name, p);
+        fo.solver = factory();
+        fo.factory = Some(factory);
+        fo
     }
 
     /// Current set points `u`, kW.
@@ -353,6 +377,32 @@ impl Fo {
         }
     }
 
+    /// Keeps `u` within the plant's ratings. The discrete CBF update can overshoot a bound when
+    /// `dt*eta*beta > 1` (warned at start-up); this clamp, inactive otherwise, makes sure the set
+    /// points never leave the ratings even then. It uses the ratings, not the current
+    /// availability, so a path decaying after a mode change is not cut.
+    fn clamp_to_ratings(&mut self) {
+        let Some(pl) = self.plant.as_ref() else {
+            return;
+        };
+        let (charge_max, discharge_max) = pl
+            .battery
+            .map_or((0.0, 0.0), |b| (b.charge_kw, b.discharge_kw));
+        let u = &mut self.u;
+        let scale = |u: &mut [f64; 5], i: usize, j: usize, cap: f64| {
+            let s = u[i] + u[j];
+            if s > cap {
+                let f = if s > 0.0 { cap.max(0.0) / s } else { 0.0 };
+                u[i] *= f;
+                u[j] *= f;
+            }
+        };
+        scale(u, 0, 3, pl.wind_max_kw);
+        scale(u, 1, 4, pl.solar_max_kw);
+        scale(u, 3, 4, charge_max);
+        u[2] = u[2].min(discharge_max.max(0.0));
+    }
+
     /// The documented fallback: hold `u`, clipped onto the current static bounds.
     fn clip(&self, mut u: [f64; 5], b: &Bounds) -> [f64; 5] {
         match self.p.mode {
@@ -418,7 +468,10 @@ impl Supervisor for Fo {
         });
         self.u = self.p.u0_kw.unwrap_or([0.0; 5]);
         self.started = false;
-        self.solver = qp::solver(self.p.backend);
+        self.solver = match &self.factory {
+            Some(f) => f(),
+            None => qp::solver(self.p.backend),
+        };
         self.warnings.clear();
         let n = self.p.mode.load_inputs();
         let k = self.dt_s * self.p.eta * self.p.qr * n as f64;
@@ -466,7 +519,18 @@ impl Supervisor for Fo {
         let t = Instant::now();
         let sol = self.solver.solve(&self.qp);
         let solve_time_s = t.elapsed().as_secs_f64();
-        let status = if sol.status == QpStatus::Solved && sol.theta.iter().all(|v| v.is_finite()) {
+        // A solution is used only when it is finite and satisfies the constraints it was given:
+        // a back end that reports success with garbage is treated as a failure.
+        let scale = self
+            .qp
+            .ineq()
+            .iter()
+            .chain(self.qp.eq())
+            .map(|r| r.b.abs())
+            .fold(1.0, f64::max);
+        let sane = sol.theta.iter().all(|v| v.is_finite())
+            && self.qp.max_violation(&sol.theta) <= 1e-6 * scale;
+        let status = if sol.status == QpStatus::Solved && sane {
             let k = self.dt_s * self.p.eta;
             for (ui, th) in self.u.iter_mut().zip(&sol.theta) {
                 // The CBF keeps u_i >= 0 exactly in exact arithmetic; clear rounding residue.
@@ -485,6 +549,7 @@ impl Supervisor for Fo {
             if matches!(self.p.mode, FoMode::Charging | FoMode::Idle) && discharge_residue {
                 self.u[2] = 0.0;
             }
+            self.clamp_to_ratings();
             Status::Ok
         } else {
             self.u = self.clip(self.u, &bnd);
