@@ -256,18 +256,22 @@ fn wind_on_grid(
     max_gap: Option<f64>,
     repeat_daily: bool,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
-    let tiled;
-    let s = if repeat_daily {
-        tiled = tile_daily(s, t_last);
-        &tiled
-    } else {
-        s
-    };
+    let s = tiled_if(s, t_last, repeat_daily);
+    let s = s.as_ref();
     s.check_window(t0, t_last, max_gap)?;
     Ok((
         s.resample(data::COL_WIND_SPEED, t0, dt, n)?,
         s.resample_angle_deg(data::COL_WIND_DIR, t0, dt, n)?,
     ))
+}
+
+/// `s`, tiled by whole days up to `t_last` when `repeat_daily`.
+fn tiled_if(s: &TimeSeries, t_last: f64, repeat_daily: bool) -> std::borrow::Cow<'_, TimeSeries> {
+    if repeat_daily {
+        std::borrow::Cow::Owned(tile_daily(s, t_last))
+    } else {
+        std::borrow::Cow::Borrowed(s)
+    }
 }
 
 /// Tiles `s` by whole days until it covers `t_last` (`[inputs] repeat_daily`).
@@ -311,13 +315,8 @@ fn weather_on_grid(
     max_gap: Option<f64>,
     repeat_daily: bool,
 ) -> Result<[Vec<f64>; 5]> {
-    let tiled;
-    let s = if repeat_daily {
-        tiled = tile_daily(s, t_last);
-        &tiled
-    } else {
-        s
-    };
+    let s = tiled_if(s, t_last, repeat_daily);
+    let s = s.as_ref();
     s.check_window(t0, t_last, max_gap)?;
     // Without a wind column the array sees 1 m/s (documented default of the cell temperature).
     let wind = if s.has(data::COL_ARRAY_WIND) {
