@@ -104,6 +104,12 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
         }
     };
 
+    // A weather file: moved to its anchor, then onto the grid.
+    let solar_file =
+        |mut s: TimeSeries, anchor_utc: &Option<String>, field: &str| -> Result<[Vec<f64>; 5]> {
+            anchor(&mut s, anchor_utc.as_deref(), field).map_err(locate)?;
+            weather_on_grid(&s, t0, t_last, dt, n, max_gap, sc.spec.inputs.repeat_daily)
+        };
     let weather = match &sc.spec.inputs.solar {
         None => None,
         Some(SolarInput::Constant {
@@ -124,48 +130,20 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
             utc_offset_override_h,
             anchor_utc,
         }) => {
-            let mut s = data::read_weather_csv(
+            let s = data::read_weather_csv(
                 &sc.resolve(path),
                 &data::WeatherColumns::srrl(),
                 *utc_offset_override_h,
             )?;
-            anchor(
-                &mut s,
-                anchor_utc.as_deref(),
-                "inputs.solar.srrl.anchor_utc",
-            )
-            .map_err(locate)?;
-            Some(weather_on_grid(
-                &s,
-                t0,
-                t_last,
-                dt,
-                n,
-                max_gap,
-                sc.spec.inputs.repeat_daily,
-            )?)
+            Some(solar_file(s, anchor_utc, "inputs.solar.srrl.anchor_utc")?)
         }
         Some(SolarInput::Psm3 {
             path,
             utc_offset_override_h,
             anchor_utc,
         }) => {
-            let (mut s, _) = data::read_psm3(&sc.resolve(path), *utc_offset_override_h)?;
-            anchor(
-                &mut s,
-                anchor_utc.as_deref(),
-                "inputs.solar.psm3.anchor_utc",
-            )
-            .map_err(locate)?;
-            Some(weather_on_grid(
-                &s,
-                t0,
-                t_last,
-                dt,
-                n,
-                max_gap,
-                sc.spec.inputs.repeat_daily,
-            )?)
+            let (s, _) = data::read_psm3(&sc.resolve(path), *utc_offset_override_h)?;
+            Some(solar_file(s, anchor_utc, "inputs.solar.psm3.anchor_utc")?)
         }
         Some(SolarInput::WeatherCsv {
             path,
@@ -187,21 +165,11 @@ pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
                 air_temp: air_temp_column.clone(),
                 wind: wind_speed_column.clone(),
             };
-            let mut s = data::read_weather_csv(&sc.resolve(path), &cols, *utc_offset_override_h)?;
-            anchor(
-                &mut s,
-                anchor_utc.as_deref(),
+            let s = data::read_weather_csv(&sc.resolve(path), &cols, *utc_offset_override_h)?;
+            Some(solar_file(
+                s,
+                anchor_utc,
                 "inputs.solar.weather_csv.anchor_utc",
-            )
-            .map_err(locate)?;
-            Some(weather_on_grid(
-                &s,
-                t0,
-                t_last,
-                dt,
-                n,
-                max_gap,
-                sc.spec.inputs.repeat_daily,
             )?)
         }
     };

@@ -25,20 +25,8 @@ pub enum SelectorKind {
     Hysteresis,
 }
 
-fn default_eta() -> f64 {
-    0.95
-}
-fn default_beta() -> f64 {
-    1.0
-}
 fn default_threshold() -> f64 {
     1.0
-}
-fn default_albedo() -> f64 {
-    0.2
-}
-fn default_derate() -> f64 {
-    (1.0 - 0.1408) * 0.96
 }
 
 /// Parameters of `[supervisor.fo_switching]`.
@@ -49,10 +37,10 @@ pub struct FoSwitchingParams {
     #[serde(default)]
     pub selector: SelectorKind,
     /// FO gain `eta`.
-    #[serde(default = "default_eta")]
+    #[serde(default = "super::fo::default_eta")]
     pub eta: f64,
     /// FO CBF gain `beta`, 1/s.
-    #[serde(default = "default_beta")]
+    #[serde(default = "super::fo::default_beta")]
     pub beta: f64,
     /// Tracking weight `Qr`, 1/kW.
     pub qr: f64,
@@ -70,10 +58,10 @@ pub struct FoSwitchingParams {
     /// `dT` of the battery energy bounds, s.
     pub energy_horizon_s: Option<f64>,
     /// Albedo of FO's solar model.
-    #[serde(default = "default_albedo")]
+    #[serde(default = "super::models::default_albedo")]
     pub albedo: f64,
     /// Derate of FO's solar model.
-    #[serde(default = "default_derate")]
+    #[serde(default = "super::models::default_solar_derate")]
     pub solar_derate: f64,
     /// How often the selector is asked, s; default the MILP interval (60 s).
     pub select_every_s: Option<f64>,

@@ -54,15 +54,6 @@ fn default_dwell_s() -> f64 {
 fn default_filter() -> f64 {
     60.0
 }
-fn default_derate() -> f64 {
-    (1.0 - 0.1408) * 0.96
-}
-fn default_albedo() -> f64 {
-    0.2
-}
-fn default_one() -> f64 {
-    1.0
-}
 
 /// Parameters of the hysteresis selector (`[supervisor.fo_switching.hysteresis]`).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
@@ -82,7 +73,7 @@ pub struct HysteresisParams {
     #[serde(default = "default_filter")]
     pub filter_s: f64,
     /// Farm efficiency applied to the wake-free wind model.
-    #[serde(default = "default_one")]
+    #[serde(default = "super::models::default_one")]
     pub wind_efficiency: f64,
 }
 
@@ -181,8 +172,8 @@ impl ModeSelector for Hysteresis {
         self.p.validate()?;
         self.models = Some(PlannerModels::new(
             ctx,
-            default_derate(),
-            default_albedo(),
+            super::models::default_solar_derate(),
+            super::models::default_albedo(),
             self.p.wind_efficiency,
         ));
         self.soc = ctx
@@ -304,13 +295,13 @@ pub struct MilpParams {
     #[serde(default = "default_time_limit")]
     pub time_limit_s: f64,
     /// Farm efficiency applied to the wake-free wind model.
-    #[serde(default = "default_one")]
+    #[serde(default = "super::models::default_one")]
     pub wind_efficiency: f64,
     /// Derate of the solar model.
-    #[serde(default = "default_derate")]
+    #[serde(default = "super::models::default_solar_derate")]
     pub solar_derate: f64,
     /// Albedo of the solar model.
-    #[serde(default = "default_albedo")]
+    #[serde(default = "super::models::default_albedo")]
     pub albedo: f64,
 }
 
@@ -329,8 +320,8 @@ impl Default for MilpParams {
             time_limit_s: default_time_limit(),
             mip_gap: default_gap(),
             wind_efficiency: 1.0,
-            solar_derate: default_derate(),
-            albedo: default_albedo(),
+            solar_derate: super::models::default_solar_derate(),
+            albedo: super::models::default_albedo(),
         }
     }
 }

@@ -14,6 +14,22 @@ use crate::plant::{SolarInfo, WindInfo};
 use crate::scenario::ArrayType;
 use crate::solar::{self, Mount, Orientation, Site};
 
+/// Default derate of the supervisors' solar model: PVWatts' 14.08 % system losses and 96 %
+/// inverter efficiency lumped into one factor (serde default shared by FO and the planners).
+pub fn default_solar_derate() -> f64 {
+    (1.0 - 0.1408) * 0.96
+}
+
+/// Default ground albedo of the supervisors' irradiance model.
+pub fn default_albedo() -> f64 {
+    0.2
+}
+
+/// Serde default 1.0 (efficiencies that default to "no loss").
+pub fn default_one() -> f64 {
+    1.0
+}
+
 /// Cubic fit of a turbine power curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CubicCurve {

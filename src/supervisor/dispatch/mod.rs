@@ -64,13 +64,13 @@ pub struct DispatchParams {
     pub time_limit_s: f64,
     /// Farm efficiency the planner applies to its wake-free wind model (1 = the paper's model);
     /// an operator would calibrate it on history (wake and availability losses).
-    #[serde(default = "default_one")]
+    #[serde(default = "crate::supervisor::models::default_one")]
     pub wind_efficiency: f64,
     /// Derate of the planner's solar model (losses and inverter).
-    #[serde(default = "default_derate")]
+    #[serde(default = "crate::supervisor::models::default_solar_derate")]
     pub solar_derate: f64,
     /// Albedo of the planner's solar model.
-    #[serde(default = "default_albedo")]
+    #[serde(default = "crate::supervisor::models::default_albedo")]
     pub albedo: f64,
 }
 
@@ -82,15 +82,6 @@ fn default_samples() -> usize {
 }
 fn default_time_limit() -> f64 {
     10.0
-}
-fn default_derate() -> f64 {
-    (1.0 - 0.1408) * 0.96
-}
-fn default_one() -> f64 {
-    1.0
-}
-fn default_albedo() -> f64 {
-    0.2
 }
 
 impl DispatchParams {

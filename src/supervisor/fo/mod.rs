@@ -108,25 +108,20 @@ pub struct FoParams {
     /// `dT` of the battery energy bounds, s; default the Euler step (as the paper).
     pub energy_horizon_s: Option<f64>,
     /// Ground albedo of the irradiance model.
-    #[serde(default = "default_albedo")]
+    #[serde(default = "super::models::default_albedo")]
     pub albedo: f64,
     /// Losses and inverter lumped into one factor of the solar model.
-    #[serde(default = "default_derate")]
+    #[serde(default = "super::models::default_solar_derate")]
     pub solar_derate: f64,
 }
 
-fn default_eta() -> f64 {
+/// FO's default `eta` (the paper's).
+pub(crate) fn default_eta() -> f64 {
     0.95
 }
-fn default_beta() -> f64 {
+/// FO's default `beta`, 1/s (the paper's).
+pub(crate) fn default_beta() -> f64 {
     1.0
-}
-fn default_albedo() -> f64 {
-    0.2
-}
-fn default_derate() -> f64 {
-    // PVWatts' defaults: 14.08 % system losses, 96 % inverter.
-    (1.0 - 0.1408) * 0.96
 }
 
 impl FoParams {
