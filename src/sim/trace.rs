@@ -56,6 +56,20 @@ pub const TRACE_COLUMNS: &[&str] = &[
 ];
 
 /// Writes one row's fixed columns as CSV (no newline).
+/// Free text as one CSV field: quoted (RFC 4180) when it holds a comma, quote or line break, so
+/// a reason such as `deficit, battery empty` stays one column.
+struct CsvText<'a>(&'a str);
+
+impl std::fmt::Display for CsvText<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0.contains([',', '"', '\n', '\r']) {
+            write!(f, "\"{}\"", self.0.replace('"', "\"\""))
+        } else {
+            f.write_str(self.0)
+        }
+    }
+}
+
 fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
     let p = &r.plant;
     let sp = &r.decision.set_points;
@@ -99,7 +113,7 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
         u8::from(r.decided),
         r.decision.status.label(),
         d.mode.map_or("", |m| m.label()),
-        d.mode_reason,
+        CsvText(d.mode_reason),
         d.iterations,
         d.active_constraints,
         d.backend,
@@ -257,5 +271,28 @@ impl Observer for CsvTraceWriter {
             Some(f) => f.commit(),
             None => Ok(()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CsvText;
+
+    #[test]
+    fn free_text_with_commas_stays_one_field() {
+        let line = format!(
+            "a,{},{},{},b\n",
+            CsvText("deficit, battery empty"),
+            CsvText("plain"),
+            CsvText("say \"hi\"")
+        );
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(line.as_bytes());
+        let rec = rdr.records().next().unwrap().unwrap();
+        assert_eq!(rec.len(), 5);
+        assert_eq!(&rec[1], "deficit, battery empty");
+        assert_eq!(&rec[2], "plain");
+        assert_eq!(&rec[3], "say \"hi\"");
     }
 }
