@@ -46,29 +46,20 @@ pub trait Forecast {
     }
 }
 
-/// Linear interpolation of a grid series at time `at_s`.
-fn sample(v: &[f64], dt: f64, at_s: f64) -> f64 {
-    let n = v.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let x = (at_s / dt).clamp(0.0, (n - 1) as f64);
-    let i = x.floor() as usize;
-    let j = (i + 1).min(n - 1);
-    v[i] + (v[j] - v[i]) * (x - i as f64)
-}
-
 fn truth_weather(x: &Inputs, at_s: f64) -> Weather {
-    let dt = x.dt_s;
-    let k = ((at_s / dt).round().max(0.0) as usize).min(x.n.saturating_sub(1));
+    let k = ((at_s / x.dt_s).round().max(0.0) as usize).min(x.n.saturating_sub(1));
     Weather {
-        wind_speed_mps: sample(&x.wind_speed_mps, dt, at_s),
+        wind_speed_mps: x.sample(&x.wind_speed_mps, at_s),
         // Direction is taken at the nearest sample rather than interpolated across 360.
-        wind_dir_deg: x.wind_dir_deg.get(k).copied().unwrap_or(270.0),
-        ghi_w_m2: sample(&x.ghi_w_m2, dt, at_s),
-        dni_w_m2: sample(&x.dni_w_m2, dt, at_s),
-        dhi_w_m2: sample(&x.dhi_w_m2, dt, at_s),
-        air_temp_c: sample(&x.air_temp_c, dt, at_s),
+        wind_dir_deg: x
+            .wind_dir_deg
+            .get(k.saturating_sub(x.k0).min(x.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or(270.0),
+        ghi_w_m2: x.sample(&x.ghi_w_m2, at_s),
+        dni_w_m2: x.sample(&x.dni_w_m2, at_s),
+        dhi_w_m2: x.sample(&x.dhi_w_m2, at_s),
+        air_temp_c: x.sample(&x.air_temp_c, at_s),
     }
 }
 
@@ -104,7 +95,7 @@ impl Forecast for PerfectForecast<'_> {
         truth_weather(self.inputs, at_s)
     }
     fn demand_kw(&self, _issued_s: f64, at_s: f64) -> f64 {
-        sample(&self.inputs.demand_kw, self.inputs.dt_s, at_s)
+        self.inputs.sample(&self.inputs.demand_kw, at_s)
     }
 }
 
@@ -124,8 +115,8 @@ impl<'a> PersistenceForecast<'a> {
 
 fn demand_of(x: &Inputs, mode: DemandForecast, issued_s: f64, at_s: f64) -> f64 {
     match mode {
-        DemandForecast::Perfect => sample(&x.demand_kw, x.dt_s, at_s),
-        DemandForecast::Persistence => sample(&x.demand_kw, x.dt_s, issued_s),
+        DemandForecast::Perfect => x.sample(&x.demand_kw, at_s),
+        DemandForecast::Persistence => x.sample(&x.demand_kw, issued_s),
     }
 }
 
@@ -267,6 +258,12 @@ impl Forecast for NoisyForecast<'_> {
 /// missing columns fall back to the truth.
 pub struct FileForecast<'a> {
     inputs: &'a Inputs,
+    data: std::sync::Arc<FileForecastData>,
+}
+
+/// The values of a forecast file, read once (a streamed run shares them between its windows).
+#[derive(Debug)]
+pub struct FileForecastData {
     t_s: Vec<f64>,
     cols: HashMap<&'static str, Vec<f64>>,
 }
@@ -284,6 +281,19 @@ const FILE_COLUMNS: [&str; 7] = [
 impl<'a> FileForecast<'a> {
     /// Reads `path`; times must cover the run.
     pub fn read(inputs: &'a Inputs, path: &Path) -> Result<Self> {
+        Ok(Self::with_data(
+            inputs,
+            std::sync::Arc::new(Self::read_data(inputs, path)?),
+        ))
+    }
+
+    /// A forecast of `inputs` from values already read.
+    pub fn with_data(inputs: &'a Inputs, data: std::sync::Arc<FileForecastData>) -> Self {
+        FileForecast { inputs, data }
+    }
+
+    /// Reads and checks `path` for a run of `inputs` (start and length).
+    pub fn read_data(inputs: &Inputs, path: &Path) -> Result<FileForecastData> {
         let t = CsvTable::read(path, 0)?;
         let times =
             crate::data::parse_times(&t, t.column("time_utc")?, crate::data::TimeFormat::ISO_UTC)?;
@@ -345,13 +355,13 @@ impl<'a> FileForecast<'a> {
             .in_file(path)
             .at_line(1));
         }
-        Ok(FileForecast { inputs, t_s, cols })
+        Ok(FileForecastData { t_s, cols })
     }
 
     fn get(&self, name: &str, at_s: f64) -> Option<f64> {
-        let v = self.cols.get(name)?;
+        let v = self.data.cols.get(name)?;
         Some(crate::interp::interp_table(
-            &self.t_s,
+            &self.data.t_s,
             v,
             at_s,
             v[0],
@@ -377,7 +387,7 @@ impl Forecast for FileForecast<'_> {
     }
     fn demand_kw(&self, _issued_s: f64, at_s: f64) -> f64 {
         self.get("demand_kw", at_s)
-            .unwrap_or_else(|| sample(&self.inputs.demand_kw, self.inputs.dt_s, at_s))
+            .unwrap_or_else(|| self.inputs.sample(&self.inputs.demand_kw, at_s))
     }
 }
 
@@ -386,15 +396,14 @@ impl Forecast for FileForecast<'_> {
 pub struct OracleForecast<'a> {
     perfect: PerfectForecast<'a>,
     wind_kw: Vec<f64>,
-    dt_s: f64,
 }
 
 impl<'a> OracleForecast<'a> {
-    /// The oracle of `inputs`, with the plant's wind availability per step (`wind_kw`).
+    /// The oracle of `inputs`, with the plant's wind availability per step of its window
+    /// (`wind_kw`).
     pub fn new(inputs: &'a Inputs, wind_kw: Vec<f64>) -> Self {
         OracleForecast {
             perfect: PerfectForecast::new(inputs),
-            dt_s: inputs.dt_s,
             wind_kw,
         }
     }
@@ -416,8 +425,8 @@ impl Forecast for OracleForecast<'_> {
             .inputs
             .pv
             .as_ref()
-            .map_or(0.0, |p| sample(&p.available_kw, self.dt_s, at_s));
-        Some((sample(&self.wind_kw, self.dt_s, at_s), solar))
+            .map_or(0.0, |p| self.perfect.inputs.sample(&p.available_kw, at_s));
+        Some((self.perfect.inputs.sample(&self.wind_kw, at_s), solar))
     }
 }
 
@@ -477,6 +486,7 @@ mod tests {
             n,
             dt_s: 60.0,
             t0_unix_s: 0.0,
+            k0: 0,
             wind_speed_mps: vec![8.0; n],
             wind_dir_deg: vec![270.0; n],
             ghi_w_m2: vec![600.0; n],

@@ -31,23 +31,45 @@ pub fn interp_table(xs: &[f64], ys: &[f64], x: f64, left: f64, right: f64) -> f6
 /// The caller has checked that the grid lies inside `[ts[0], ts[last]]`; a grid time exactly at a
 /// sample returns that sample. Runs in O(len + n).
 pub fn resample_linear(ts: &[f64], ys: &[f64], t0: f64, dt: f64, n: usize) -> Vec<f64> {
-    let mut out = Vec::with_capacity(n);
-    let mut j = 0usize;
-    let last = ts.len().saturating_sub(1);
-    for k in 0..n {
-        let t = t0 + k as f64 * dt;
-        while j + 1 < last && ts[j + 1] <= t {
-            j += 1;
+    let mut c = Cursor::default();
+    (0..n)
+        .map(|k| {
+            let t = t0 + k as f64 * dt;
+            match c.seek(ts.len(), |i| ts[i], t) {
+                None => ys[0],
+                Some((j, w)) => ys[j] + (ys[j + 1] - ys[j]) * w,
+            }
+        })
+        .collect()
+}
+
+/// A forward-only position in sorted sample times, for linear interpolation at increasing
+/// query times (so an input stream resamples a file in O(1) per step without a grid array).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Cursor {
+    j: usize,
+}
+
+impl Cursor {
+    /// Moves to the last sample pair `(j, j + 1)` starting at or before `t` (never past the
+    /// last pair) of `len` samples with times `time(i)`; returns `j` and the weight of `j + 1`
+    /// (clamped to `[0, 1]`), or `None` for a single sample.
+    pub fn seek(
+        &mut self,
+        len: usize,
+        time: impl Fn(usize) -> f64,
+        t: f64,
+    ) -> Option<(usize, f64)> {
+        let last = len.saturating_sub(1);
+        while self.j + 1 < last && time(self.j + 1) <= t {
+            self.j += 1;
         }
-        if ts.len() == 1 {
-            out.push(ys[0]);
-            continue;
+        if len == 1 {
+            return None;
         }
-        let (ta, tb) = (ts[j], ts[j + 1]);
-        let w = ((t - ta) / (tb - ta)).clamp(0.0, 1.0);
-        out.push(ys[j] + (ys[j + 1] - ys[j]) * w);
+        let (ta, tb) = (time(self.j), time(self.j + 1));
+        Some((self.j, ((t - ta) / (tb - ta)).clamp(0.0, 1.0)))
     }
-    out
 }
 
 /// Natural cubic spline through `(xs, ys)` (strictly increasing `xs`, at least 2 points).

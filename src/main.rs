@@ -302,7 +302,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let sc = load_scenario(scenario.as_deref())?;
             let dir = out.join(&sc.name).join("run");
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
-            let (_, results) =
+            let results =
                 workbench::run_many(&sc, &supervisors, trace_dir.as_deref(), false, false)?;
             workbench::write_metrics(&dir, &sc, &results)?;
             out!("{}", metrics::format_table(&rows(&results)));
@@ -329,7 +329,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let sc = load_scenario(arg.as_deref())?;
             let dir = out.join(&sc.name);
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
-            let (_, mut results) =
+            let mut results =
                 workbench::run_many(&sc, &[], trace_dir.as_deref(), false, !no_figures)?;
             workbench::write_metrics(&dir, &sc, &results)?;
             let command = match &scenario {
@@ -491,7 +491,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             baselines,
         } => {
             for sc in selected(&scenarios, &dir)? {
-                let (_, results) = workbench::run_many(&sc, &[], None, false, false)?;
+                let results = workbench::run_many(&sc, &[], None, false, false)?;
                 let b = baseline::make(&sc, &rows(&results))?;
                 let path = baselines.join(format!("{}.json", sc.name));
                 baseline::write(&path, &b)?;
@@ -581,7 +581,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             for sc in selected(&scenarios, &dir)? {
                 let path = baselines.join(format!("{}.json", sc.name));
                 let old = baseline::read(&path)?;
-                let (_, results) = workbench::run_many(&sc, &[], None, false, false)?;
+                let results = workbench::run_many(&sc, &[], None, false, false)?;
                 let new = baseline::make(&sc, &rows(&results))?;
                 let mism = baseline::compare(&old, &new);
                 if old.scenario_hash != new.scenario_hash {

@@ -80,37 +80,213 @@ pub fn run_entry_with_series(
     sink: &TraceSink,
     series: bool,
 ) -> Result<RunResult> {
-    let mut rec = series.then(|| crate::report::SeriesRecorder::new(&entry.name));
-    let mut sup = supervisor::build(entry, sc)?;
-    let forecast = build_forecast(sc, inputs, entry)?;
-    let mut acc = MetricsAccumulator::new();
-    let per_turbine = sc.spec.output.per_turbine;
-    let mut buf = TraceBuffer::new(per_turbine);
-    let mut writer = match sink {
-        TraceSink::File(p) | TraceSink::Both(p) => Some(CsvTraceWriter::new(p, per_turbine)),
-        _ => None,
-    };
-    let keep = matches!(sink, TraceSink::Memory | TraceSink::Both(_));
-    let outcome = {
-        let mut obs: Vec<&mut dyn Observer> = vec![&mut acc];
-        if keep {
-            obs.push(&mut buf);
+    let mut live = LiveRun::new(sc, entry, sink, series)?;
+    let forecast = live.forecast(sc, inputs)?;
+    live.advance(sc, inputs, forecast.as_ref(), inputs.n)?;
+    drop(forecast);
+    live.finish()
+}
+
+/// A supervisor entry's run in progress with its observers (metrics, trace, figure columns).
+struct LiveRun<'e> {
+    entry: &'e SupervisorEntry,
+    sup: Box<dyn supervisor::Supervisor>,
+    file_forecast: Option<std::sync::Arc<crate::forecast::FileForecastData>>,
+    acc: MetricsAccumulator,
+    buf: TraceBuffer,
+    keep: bool,
+    writer: Option<CsvTraceWriter>,
+    rec: Option<crate::report::SeriesRecorder>,
+    stepper: Option<sim::Stepper>,
+}
+
+impl<'e> LiveRun<'e> {
+    fn new(
+        sc: &Scenario,
+        entry: &'e SupervisorEntry,
+        sink: &TraceSink,
+        series: bool,
+    ) -> Result<Self> {
+        let per_turbine = sc.spec.output.per_turbine;
+        Ok(LiveRun {
+            entry,
+            sup: supervisor::build(entry, sc)?,
+            file_forecast: None,
+            acc: MetricsAccumulator::new(),
+            buf: TraceBuffer::new(per_turbine),
+            keep: matches!(sink, TraceSink::Memory | TraceSink::Both(_)),
+            writer: match sink {
+                TraceSink::File(p) | TraceSink::Both(p) => {
+                    Some(CsvTraceWriter::new(p, per_turbine))
+                }
+                _ => None,
+            },
+            rec: series.then(|| crate::report::SeriesRecorder::new(&entry.name)),
+            stepper: None,
+        })
+    }
+
+    /// The entry's forecast on the window `inputs` (a forecast file is read once per run).
+    fn forecast<'a>(
+        &mut self,
+        sc: &Scenario,
+        inputs: &'a Inputs,
+    ) -> Result<Box<dyn Forecast + 'a>> {
+        use crate::forecast::{FileForecast, ForecastSpec};
+        match &self.entry.forecast {
+            Some(ForecastSpec::File { path }) => {
+                let data = match &self.file_forecast {
+                    Some(d) => d.clone(),
+                    None => {
+                        let d = std::sync::Arc::new(FileForecast::read_data(
+                            inputs,
+                            &sc.resolve(path),
+                        )?);
+                        self.file_forecast = Some(d.clone());
+                        d
+                    }
+                };
+                Ok(Box::new(FileForecast::with_data(inputs, data)))
+            }
+            _ => build_forecast(sc, inputs, self.entry),
         }
-        if let Some(w) = writer.as_mut() {
+    }
+
+    /// Simulates up to step `upto` on the window `inputs` (starting the run at its first call).
+    fn advance(
+        &mut self,
+        sc: &Scenario,
+        inputs: &Inputs,
+        forecast: &dyn Forecast,
+        upto: usize,
+    ) -> Result<()> {
+        let mut obs: Vec<&mut dyn Observer> = vec![&mut self.acc];
+        if self.keep {
+            obs.push(&mut self.buf);
+        }
+        if let Some(w) = self.writer.as_mut() {
             obs.push(w);
         }
-        if let Some(r) = rec.as_mut() {
+        if let Some(r) = self.rec.as_mut() {
             obs.push(r);
         }
-        sim::run(sc, inputs, entry, sup.as_mut(), forecast.as_ref(), &mut obs)?
-    };
-    Ok(RunResult {
-        supervisor: entry.name.clone(),
-        metrics: acc.finish(),
-        outcome,
-        trace: keep.then_some(buf),
-        series: rec.map(|r| r.series),
-    })
+        let stepper = match self.stepper.as_mut() {
+            Some(s) => s,
+            None => self.stepper.insert(sim::Stepper::start(
+                sc,
+                inputs,
+                self.entry,
+                self.sup.as_mut(),
+                forecast,
+                &mut obs,
+            )?),
+        };
+        stepper.advance(
+            sc,
+            inputs,
+            self.entry,
+            self.sup.as_mut(),
+            forecast,
+            &mut obs,
+            upto,
+        )
+    }
+
+    fn finish(mut self) -> Result<RunResult> {
+        let stepper = self
+            .stepper
+            .take()
+            .ok_or_else(|| Error::internal("run finished before it started"))?;
+        let outcome = {
+            let mut obs: Vec<&mut dyn Observer> = vec![&mut self.acc];
+            if self.keep {
+                obs.push(&mut self.buf);
+            }
+            if let Some(w) = self.writer.as_mut() {
+                obs.push(w);
+            }
+            if let Some(r) = self.rec.as_mut() {
+                obs.push(r);
+            }
+            stepper.finish(&mut obs)?
+        };
+        Ok(RunResult {
+            supervisor: self.entry.name.clone(),
+            metrics: self.acc.finish(),
+            outcome,
+            trace: self.keep.then_some(self.buf),
+            series: self.rec.map(|r| r.series),
+        })
+    }
+}
+
+/// Simulated time an input window of a streamed run advances by, s.
+pub const STREAM_SEGMENT_S: f64 = 86_400.0;
+
+/// How a run of several supervisors holds its inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputMode {
+    /// Streamed when the run is longer than two segments ([`STREAM_SEGMENT_S`]), else whole.
+    Auto,
+    /// All steps built before the first is simulated.
+    Whole,
+    /// Generated as the run goes, advancing `segment_steps` at a time and keeping what the
+    /// supervisors' forecasts read ahead ([`crate::supervisor::Supervisor::lookahead_s`]).
+    Stream {
+        /// Steps per window advance.
+        segment_steps: usize,
+    },
+}
+
+/// Runs `entries` of `sc` in lockstep on the same inputs, window by window, so a long run's
+/// memory does not grow with its length (traces stream to their files; what stays in memory
+/// is what the sinks ask for).
+pub fn run_entries(
+    sc: &Scenario,
+    entries: &[&SupervisorEntry],
+    sinks: &[TraceSink],
+    series: bool,
+    mode: InputMode,
+) -> Result<Vec<RunResult>> {
+    let n = sc.n_steps;
+    let dt = sc.dt_s();
+    let day_steps = ((STREAM_SEGMENT_S / dt).ceil() as usize).max(1);
+    let segment = match mode {
+        InputMode::Whole => n,
+        InputMode::Auto if n <= 2 * day_steps => n,
+        InputMode::Auto => day_steps,
+        InputMode::Stream { segment_steps } => segment_steps.max(1),
+    }
+    .max(1);
+    let mut runs = entries
+        .iter()
+        .zip(sinks)
+        .map(|(e, sink)| LiveRun::new(sc, e, sink, series))
+        .collect::<Result<Vec<_>>>()?;
+    // What must be held past a segment's end: the longest forecast read, a margin of two
+    // supervisory periods and two steps; the whole run for a planner that reads to its end.
+    let ahead = runs
+        .iter()
+        .map(|r| match r.sup.lookahead_s() {
+            Some(s) => (s / dt).ceil() as usize + 2 * sc.period_steps(r.entry).max(1) + 2,
+            None => n,
+        })
+        .max()
+        .unwrap_or(0);
+    let mut stream = crate::scenario::InputStream::new(sc)?;
+    let mut window = stream.window();
+    let mut k = 0;
+    while k < n || runs.iter().any(|r| r.stepper.is_none()) {
+        let k2 = (k + segment).min(n);
+        stream.fill(&mut window, k2.saturating_add(ahead));
+        for r in runs.iter_mut() {
+            let forecast = r.forecast(sc, &window)?;
+            r.advance(sc, &window, forecast.as_ref(), k2)?;
+        }
+        window.drop_before(k2);
+        k = k2;
+    }
+    runs.into_iter().map(LiveRun::finish).collect()
 }
 
 /// Runs the named supervisors (all when `names` is empty) on the same inputs.
@@ -120,8 +296,7 @@ pub fn run_many(
     trace_dir: Option<&Path>,
     keep_traces: bool,
     series: bool,
-) -> Result<(Inputs, Vec<RunResult>)> {
-    let inputs = build_inputs(sc)?;
+) -> Result<Vec<RunResult>> {
     let entries: Vec<&SupervisorEntry> = if names.is_empty() {
         sc.spec.supervisor.iter().collect()
     } else {
@@ -138,17 +313,16 @@ pub fn run_many(
         .in_file(&sc.path)
         .with_field("supervisor"));
     }
-    let mut out = Vec::new();
-    for e in entries {
-        let sink = match (trace_dir, keep_traces) {
+    let sinks: Vec<TraceSink> = entries
+        .iter()
+        .map(|e| match (trace_dir, keep_traces) {
             (Some(d), true) => TraceSink::Both(d.join(format!("{}.csv", e.name))),
             (Some(d), false) => TraceSink::File(d.join(format!("{}.csv", e.name))),
             (None, true) => TraceSink::Memory,
             (None, false) => TraceSink::None,
-        };
-        out.push(run_entry_with_series(sc, &inputs, e, &sink, series)?);
-    }
-    Ok((inputs, out))
+        })
+        .collect();
+    run_entries(sc, &entries, &sinks, series, InputMode::Auto)
 }
 
 /// Writes `metrics.json` and `metrics.csv` for `results` into `dir`, atomically.

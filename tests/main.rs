@@ -16,5 +16,6 @@ mod it {
     pub mod report;
     pub mod runs;
     pub mod scenarios;
+    pub mod streaming;
     pub mod sweep;
 }

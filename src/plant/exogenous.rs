@@ -35,9 +35,9 @@ pub struct WakeSeries {
 }
 
 impl WakeSeries {
-    /// The factors in force at step `k`.
-    pub fn at(&self, k: usize) -> &[f64] {
-        &self.factors[self.index[k] as usize]
+    /// The factors in force at the `i`-th step held.
+    pub fn at(&self, i: usize) -> &[f64] {
+        &self.factors[self.index[i] as usize]
     }
 
     /// Number of wake evaluations made.
@@ -80,41 +80,84 @@ pub fn pv_system(spec: &SolarSpec) -> PvSystem {
     }
 }
 
-/// The solar farm's availability at every step of `inputs`.
-pub fn pv_series(spec: &SolarSpec, inputs: &Inputs) -> PvSeries {
-    let n = inputs.n;
-    let mut out = PvSeries {
-        available_kw: Vec::with_capacity(n),
-        poa_w_m2: Vec::with_capacity(n),
-        aoi_deg: Vec::with_capacity(n),
-    };
-    match spec.model {
-        SolarModelKind::Pvwatts => {
-            let pv = PvWatts::new(pv_system(spec));
-            for k in 0..n {
+/// The solar farm's availability model, evaluated one step at a time.
+pub enum PvChain {
+    /// The PVWatts chain.
+    Pvwatts(Box<PvWatts>),
+    /// The simple GHI-proportional model.
+    Simple(SolarFarm),
+}
+
+impl PvChain {
+    /// The chain of `spec`.
+    pub fn new(spec: &SolarSpec) -> Self {
+        match spec.model {
+            SolarModelKind::Pvwatts => PvChain::Pvwatts(Box::new(PvWatts::new(pv_system(spec)))),
+            SolarModelKind::Simple => PvChain::Simple(SolarFarm::new(spec)),
+        }
+    }
+
+    /// Appends the availability at Unix time `t_unix_s` under the given weather to `out`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &self,
+        t_unix_s: f64,
+        ghi_w_m2: f64,
+        dni_w_m2: f64,
+        dhi_w_m2: f64,
+        air_temp_c: f64,
+        array_wind_mps: f64,
+        out: &mut PvSeries,
+    ) {
+        match self {
+            PvChain::Pvwatts(pv) => {
                 let r = pv.evaluate(
-                    inputs.t0_unix_s + inputs.t_s(k),
-                    inputs.ghi_w_m2[k],
-                    inputs.dni_w_m2[k],
-                    inputs.dhi_w_m2[k],
-                    inputs.air_temp_c[k],
-                    inputs.array_wind_mps[k],
+                    t_unix_s,
+                    ghi_w_m2,
+                    dni_w_m2,
+                    dhi_w_m2,
+                    air_temp_c,
+                    array_wind_mps,
                 );
                 out.available_kw.push(r.ac_kw);
                 out.poa_w_m2.push(r.poa_w_m2);
                 out.aoi_deg
                     .push(if r.sun_up { r.orientation.aoi_deg } else { 0.0 });
             }
-        }
-        SolarModelKind::Simple => {
-            let farm = SolarFarm::new(spec);
-            for k in 0..n {
+            PvChain::Simple(farm) => {
                 out.available_kw
-                    .push(farm.available_kw(inputs.ghi_w_m2[k], inputs.air_temp_c[k]));
-                out.poa_w_m2.push(inputs.ghi_w_m2[k]);
+                    .push(farm.available_kw(ghi_w_m2, air_temp_c));
+                out.poa_w_m2.push(ghi_w_m2);
                 out.aoi_deg.push(0.0);
             }
         }
+    }
+}
+
+impl PvSeries {
+    /// Drops the first `d` steps.
+    pub fn drop_front(&mut self, d: usize) {
+        self.available_kw.drain(..d);
+        self.poa_w_m2.drain(..d);
+        self.aoi_deg.drain(..d);
+    }
+}
+
+/// The solar farm's availability at every step of `inputs`.
+pub fn pv_series(spec: &SolarSpec, inputs: &Inputs) -> PvSeries {
+    let chain = PvChain::new(spec);
+    let mut out = PvSeries::default();
+    for i in 0..inputs.len() {
+        let k = inputs.k0 + i;
+        chain.push(
+            inputs.t0_unix_s + inputs.t_s(k),
+            inputs.ghi_w_m2[i],
+            inputs.dni_w_m2[i],
+            inputs.dhi_w_m2[i],
+            inputs.air_temp_c[i],
+            inputs.array_wind_mps[i],
+            &mut out,
+        );
     }
     out
 }
@@ -143,76 +186,111 @@ fn angle_diff(a: f64, b: f64) -> f64 {
     d.min(360.0 - d)
 }
 
-/// The wake factors at every step of `inputs`, evaluated at the scenario's cadence.
-pub fn wake_series(spec: &WindSpec, table: PowerTable, inputs: &Inputs) -> WakeSeries {
-    let n = inputs.n;
-    let nt = spec.n_turbines;
-    let w = &spec.wake;
-    if w.model == WakeModelKind::None {
-        // Free stream, with the same rotor averaging under shear as the wake model.
-        let farm = wake_farm(spec, table);
-        let f = rotor_shear_factor(&farm);
-        return WakeSeries {
-            factors: vec![vec![f; nt]],
-            index: vec![0; n],
-        };
+/// The wake factors, one step at a time, evaluated at the scenario's cadence (the state the
+/// cadence needs — last evaluated flow, the averaging window — is carried between steps, so a
+/// stream of windows gives the same factors as one pass over the run).
+pub struct WakeStream {
+    farm: WakeFarm,
+    res: WakeResult,
+    nt: usize,
+    model: WakeModelKind,
+    update: WakeUpdate,
+    window_steps: usize,
+    speed_threshold_mps: f64,
+    direction_threshold_deg: f64,
+    k: usize,
+    history: std::collections::VecDeque<(f64, f64)>,
+    last: (f64, f64),
+}
+
+impl WakeStream {
+    /// The stream of wind farm `spec` on a grid of `dt_s`.
+    pub fn new(spec: &WindSpec, table: PowerTable, dt_s: f64) -> Self {
+        let w = &spec.wake;
+        WakeStream {
+            farm: wake_farm(spec, table),
+            res: WakeResult::default(),
+            nt: spec.n_turbines,
+            model: w.model,
+            update: w.update,
+            window_steps: ((w.window_s / dt_s).round() as usize).max(1),
+            speed_threshold_mps: w.speed_threshold_mps,
+            direction_threshold_deg: w.direction_threshold_deg,
+            k: 0,
+            history: std::collections::VecDeque::new(),
+            last: (f64::NAN, f64::NAN),
+        }
     }
-    let mut farm = wake_farm(spec, table);
-    let mut res = WakeResult::default();
-    let mut out = WakeSeries {
-        factors: Vec::new(),
-        index: Vec::with_capacity(n),
-    };
-    let mut eval = |farm: &mut WakeFarm, ws: f64, wd: f64, out: &mut WakeSeries| {
-        farm.evaluate(ws, wd, &mut res);
+
+    fn eval(&mut self, ws: f64, wd: f64, out: &mut WakeSeries) {
+        self.farm.evaluate(ws, wd, &mut self.res);
         let f: Vec<f64> = if ws > 0.1 {
-            res.rotor_speed_mps.iter().map(|v| v / ws).collect()
+            self.res.rotor_speed_mps.iter().map(|v| v / ws).collect()
         } else {
-            vec![rotor_shear_factor(farm); nt]
+            vec![rotor_shear_factor(&self.farm); self.nt]
         };
         out.factors.push(f);
-    };
-    let ws = &inputs.wind_speed_mps;
-    let wd = &inputs.wind_dir_deg;
-    match w.update {
-        WakeUpdate::EveryStep => {
-            for k in 0..n {
-                eval(&mut farm, ws[k], wd[k], &mut out);
-                out.index.push(k as u32);
+    }
+
+    /// Appends the factors of the next step (free-stream speed `ws`, direction `wd`) to `out`.
+    pub fn push(&mut self, ws: f64, wd: f64, out: &mut WakeSeries) {
+        let k = self.k;
+        self.k += 1;
+        if self.model == WakeModelKind::None {
+            // Free stream, with the same rotor averaging under shear as the wake model.
+            if k == 0 {
+                out.factors
+                    .push(vec![rotor_shear_factor(&self.farm); self.nt]);
+            }
+        } else {
+            match self.update {
+                WakeUpdate::EveryStep => self.eval(ws, wd, out),
+                WakeUpdate::Window => {
+                    let m = self.window_steps;
+                    self.history.push_back((ws, wd));
+                    if self.history.len() > m {
+                        self.history.pop_front();
+                    }
+                    if k % m == 0 {
+                        let len = self.history.len() as f64;
+                        let mean_ws = self.history.iter().map(|h| h.0).sum::<f64>() / len;
+                        let (s, c) = self.history.iter().fold((0.0, 0.0), |(s, c), h| {
+                            (s + h.1.to_radians().sin(), c + h.1.to_radians().cos())
+                        });
+                        let mean_wd = s.atan2(c).to_degrees().rem_euclid(360.0);
+                        self.eval(mean_ws, mean_wd, out);
+                    }
+                }
+                WakeUpdate::Threshold => {
+                    let (last_ws, last_wd) = self.last;
+                    if k == 0
+                        || (ws - last_ws).abs() > self.speed_threshold_mps
+                        || angle_diff(wd, last_wd) > self.direction_threshold_deg
+                    {
+                        self.eval(ws, wd, out);
+                        self.last = (ws, wd);
+                    }
+                }
             }
         }
-        WakeUpdate::Window => {
-            let m = ((w.window_s / inputs.dt_s).round() as usize).max(1);
-            for k in 0..n {
-                if k % m == 0 {
-                    let lo = (k + 1).saturating_sub(m);
-                    let len = (k + 1 - lo) as f64;
-                    let mean_ws = ws[lo..=k].iter().sum::<f64>() / len;
-                    let (s, c) = wd[lo..=k].iter().fold((0.0, 0.0), |(s, c), d| {
-                        (s + d.to_radians().sin(), c + d.to_radians().cos())
-                    });
-                    let mean_wd = s.atan2(c).to_degrees().rem_euclid(360.0);
-                    eval(&mut farm, mean_ws, mean_wd, &mut out);
-                }
-                out.index.push((out.factors.len() - 1) as u32);
-            }
-        }
-        WakeUpdate::Threshold => {
-            let (mut last_ws, mut last_wd) = (f64::NAN, f64::NAN);
-            for k in 0..n {
-                if k == 0
-                    || (ws[k] - last_ws).abs() > w.speed_threshold_mps
-                    || angle_diff(wd[k], last_wd) > w.direction_threshold_deg
-                {
-                    eval(&mut farm, ws[k], wd[k], &mut out);
-                    last_ws = ws[k];
-                    last_wd = wd[k];
-                }
-                out.index.push((out.factors.len() - 1) as u32);
-            }
+        out.index.push((out.factors.len() - 1) as u32);
+    }
+}
+
+impl WakeSeries {
+    /// Drops the first `d` steps and the evaluations no remaining step refers to.
+    pub fn drop_front(&mut self, d: usize) {
+        self.index.drain(..d);
+        let first = self
+            .index
+            .first()
+            .map_or(self.factors.len().saturating_sub(1), |&i| i as usize);
+        if first > 0 {
+            self.factors.drain(..first);
+            let shift = first as u32;
+            self.index.iter_mut().for_each(|i| *i -= shift);
         }
     }
-    out
 }
 
 /// Rotor-average speed over hub speed of an unwaked rotor under the shear profile.
@@ -226,33 +304,21 @@ fn rotor_shear_factor(farm: &WakeFarm) -> f64 {
     (s3 / 9.0).cbrt()
 }
 
-/// Computes the weather-only plant quantities of `sc` into `inputs`.
-pub fn compute(sc: &Scenario, inputs: &mut Inputs) -> Result<()> {
-    if let Some(s) = &sc.spec.solar {
-        inputs.pv = Some(pv_series(s, inputs));
-    }
-    if let Some(w) = &sc.spec.wind {
-        let table = PowerTable::read(&sc.resolve(&w.turbine_table))?;
-        inputs.wake = Some(wake_series(w, table, inputs));
-    }
-    Ok(())
-}
-
-/// The wind farm's available power at every step as the plant computes it (wakes, filter
-/// excluded), kW: what only the oracle forecast may hand a planner.
+/// The wind farm's available power at every step of the window `inputs` as the plant computes
+/// it (wakes, filter excluded), kW: what only the oracle forecast may hand a planner.
 pub fn wind_available_series(sc: &Scenario, inputs: &Inputs) -> Result<Vec<f64>> {
     let (Some(w), Some(wake)) = (&sc.spec.wind, &inputs.wake) else {
-        return Ok(vec![0.0; inputs.n]);
+        return Ok(vec![0.0; inputs.len()]);
     };
     let table = PowerTable::read(&sc.resolve(&w.turbine_table))?;
     let rating = w
         .rating_kw
         .unwrap_or(w.n_turbines as f64 * table.rated_kw());
     let rho = (w.wake.air_density_kg_m3 / 1.225).cbrt();
-    Ok((0..inputs.n)
-        .map(|k| {
-            let u = inputs.wind_speed_mps[k];
-            let total: f64 = wake.at(k).iter().map(|f| table.power_kw(u * f * rho)).sum();
+    Ok((0..inputs.len())
+        .map(|i| {
+            let u = inputs.wind_speed_mps[i];
+            let total: f64 = wake.at(i).iter().map(|f| table.power_kw(u * f * rho)).sum();
             total.min(rating)
         })
         .collect())

@@ -173,7 +173,7 @@ pub struct Plant {
 }
 
 impl Plant {
-    /// Builds the plant of `sc` for the given inputs.
+    /// Builds the plant of `sc` for the given inputs (a window starting at the run's first step).
     pub fn new(sc: &Scenario, inputs: &Inputs) -> Result<Self> {
         let dt = sc.dt_s();
         let s = &sc.spec;
@@ -282,14 +282,15 @@ impl Plant {
         &self.last
     }
 
-    /// Advances step `k` under set points `sp`.
+    /// Advances run step `k` (held by the window `inputs`) under set points `sp`.
     pub fn step(&mut self, k: usize, inputs: &Inputs, sp: &ComponentSetPoints) -> PlantStep {
         let dt = inputs.dt_s;
+        let i = inputs.at(k);
         let (wind_available_kw, wind_kw) = match (self.wind.as_mut(), inputs.wake.as_ref()) {
             (Some(w), Some(wake)) => {
                 let s = w.step(
-                    inputs.wind_speed_mps[k],
-                    wake.at(k),
+                    inputs.wind_speed_mps[i],
+                    wake.at(i),
                     self.density_factor,
                     sp.wind_kw,
                 );
@@ -299,7 +300,7 @@ impl Plant {
         };
         let (solar_available_kw, solar_kw) = match (self.solar.as_mut(), inputs.pv.as_ref()) {
             (Some(s), Some(pv)) => {
-                let r = s.step(pv.available_kw[k], sp.solar_kw);
+                let r = s.step(pv.available_kw[i], sp.solar_kw);
                 (r.available_kw, r.power_kw)
             }
             _ => (0.0, 0.0),

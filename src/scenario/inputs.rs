@@ -9,15 +9,19 @@ use crate::error::{Error, Result};
 use crate::interp::{CubicSpline, interp_table};
 use crate::rng::Rng;
 
-/// Inputs sampled at every plant step `t_k = t0 + k*dt`, `k = 0..n`.
+/// Inputs on a window of the simulation grid `t_k = t0 + k*dt`, `k = 0..n`: the steps
+/// `k0 .. k0 + len()` (all of them unless the run streams its inputs, see [`InputStream`]).
+/// Vectors are indexed by position in the window, `k - k0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inputs {
-    /// Number of plant steps.
+    /// Number of plant steps of the whole run.
     pub n: usize,
     /// Plant step, s.
     pub dt_s: f64,
     /// Start, Unix s.
     pub t0_unix_s: f64,
+    /// Run step of the window's first element.
+    pub k0: usize,
     /// Free-stream hub-height wind speed, m/s.
     pub wind_speed_mps: Vec<f64>,
     /// Wind direction (from), deg.
@@ -41,167 +45,606 @@ pub struct Inputs {
 }
 
 impl Inputs {
-    /// Time of step `k`, s after start.
+    /// An empty window at the start of a run of `n` steps.
+    pub fn empty(n: usize, dt_s: f64, t0_unix_s: f64) -> Self {
+        Inputs {
+            n,
+            dt_s,
+            t0_unix_s,
+            k0: 0,
+            wind_speed_mps: Vec::new(),
+            wind_dir_deg: Vec::new(),
+            ghi_w_m2: Vec::new(),
+            dni_w_m2: Vec::new(),
+            dhi_w_m2: Vec::new(),
+            air_temp_c: Vec::new(),
+            array_wind_mps: Vec::new(),
+            demand_kw: Vec::new(),
+            pv: None,
+            wake: None,
+        }
+    }
+
+    /// Time of run step `k`, s after start.
     pub fn t_s(&self, k: usize) -> f64 {
         k as f64 * self.dt_s
     }
+
+    /// Steps held.
+    pub fn len(&self) -> usize {
+        self.demand_kw.len()
+    }
+
+    /// Whether no step is held.
+    pub fn is_empty(&self) -> bool {
+        self.demand_kw.is_empty()
+    }
+
+    /// One past the last run step held.
+    pub fn end(&self) -> usize {
+        self.k0 + self.len()
+    }
+
+    /// Position of run step `k` in the window.
+    #[inline]
+    pub fn at(&self, k: usize) -> usize {
+        debug_assert!(
+            k >= self.k0 && k < self.end(),
+            "step {k} outside the window"
+        );
+        k - self.k0
+    }
+
+    /// Linear interpolation of the window series `v` at `at_s` s after start, clamped to the
+    /// run (the same value whatever window holds the two steps around `at_s`).
+    pub fn sample(&self, v: &[f64], at_s: f64) -> f64 {
+        if v.is_empty() || self.n == 0 {
+            return 0.0;
+        }
+        let x = (at_s / self.dt_s).clamp(0.0, (self.n - 1) as f64);
+        let i = x.floor() as usize;
+        let j = (i + 1).min(self.n - 1);
+        let last = v.len() - 1;
+        let (li, lj) = (
+            i.saturating_sub(self.k0).min(last),
+            j.saturating_sub(self.k0).min(last),
+        );
+        v[li] + (v[lj] - v[li]) * (x - i as f64)
+    }
+
+    /// Drops the steps before run step `k` (keeps at least the last step held).
+    pub fn drop_before(&mut self, k: usize) {
+        let d = k.saturating_sub(self.k0).min(self.len().saturating_sub(1));
+        if d == 0 {
+            return;
+        }
+        for v in [
+            &mut self.wind_speed_mps,
+            &mut self.wind_dir_deg,
+            &mut self.ghi_w_m2,
+            &mut self.dni_w_m2,
+            &mut self.dhi_w_m2,
+            &mut self.air_temp_c,
+            &mut self.array_wind_mps,
+            &mut self.demand_kw,
+        ] {
+            v.drain(..d);
+        }
+        if let Some(pv) = self.pv.as_mut() {
+            pv.drop_front(d);
+        }
+        if let Some(w) = self.wake.as_mut() {
+            w.drop_front(d);
+        }
+        self.k0 += d;
+    }
 }
 
-/// Builds the inputs of `sc`: reads files, generates seeded signals, resamples onto the grid.
+/// Builds the inputs of `sc` for the whole run: reads files, generates seeded signals,
+/// resamples onto the grid.
 pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
-    let n = sc.n_steps;
-    let dt = sc.dt_s();
-    let t0 = sc.t0_unix_s;
-    let t_last = t0 + (n.saturating_sub(1)) as f64 * dt;
-    let seed = sc.spec.time.seed;
-    let max_gap = sc.spec.inputs.max_gap_s;
-    let locate = |e: Error| super::locate(e, &sc.text, &sc.path);
+    let mut stream = InputStream::new(sc)?;
+    let mut x = stream.window();
+    stream.fill(&mut x, sc.n_steps);
+    Ok(x)
+}
 
-    let (wind_speed_mps, wind_dir_deg) = match &sc.spec.inputs.wind {
-        None => (vec![0.0; n], vec![270.0; n]),
-        Some(WindInput::Constant {
-            speed_mps,
-            direction_deg,
-        }) => (vec![*speed_mps; n], vec![*direction_deg; n]),
-        Some(WindInput::Synthetic {
-            mean_mps,
-            perturbation_mps,
-            perturbation_period_s,
-            jitter_fraction,
-            sample_period_s,
-            direction_deg,
-        }) => {
-            let mut rng = Rng::substream(seed, "wind.synthetic");
-            let ws = synthetic_wind(
-                &mut rng,
-                *mean_mps,
-                *perturbation_mps,
-                *perturbation_period_s,
-                *jitter_fraction,
-                *sample_period_s,
-                dt,
-                n,
-            );
-            (ws, vec![*direction_deg; n])
-        }
-        Some(WindInput::HyconCsv { path, anchor_utc }) => {
-            let mut s = data::read_wind_hycon(&sc.resolve(path))?;
-            anchor(
-                &mut s,
-                anchor_utc.as_deref(),
-                "inputs.wind.hycon_csv.anchor_utc",
-            )
-            .map_err(locate)?;
-            wind_on_grid(&s, t0, t_last, dt, n, max_gap, sc.spec.inputs.repeat_daily)?
-        }
-        Some(WindInput::WhocCsv { path, anchor_utc }) => {
-            let a = match anchor_utc {
-                Some(a) => parse_instant("inputs.wind.whoc_csv.anchor_utc", a).map_err(locate)?,
-                None => t0,
-            };
-            let s = data::read_wind_whoc(&sc.resolve(path), a)?;
-            wind_on_grid(&s, t0, t_last, dt, n, max_gap, sc.spec.inputs.repeat_daily)?
-        }
-    };
+/// The inputs of a scenario generated step by step, so a long run can hold a window of them
+/// (bounded memory) and still see exactly the values of a run that built them all at once:
+/// every generator's state (random streams, file cursors, wake cadence) moves forward only.
+pub struct InputStream {
+    n: usize,
+    dt_s: f64,
+    t0_unix_s: f64,
+    next: usize,
+    wind: WindGen,
+    weather: WeatherGen,
+    demand: DemandGen,
+    pv: Option<crate::plant::exogenous::PvChain>,
+    wake: Option<crate::plant::exogenous::WakeStream>,
+}
 
-    // A weather file: moved to its anchor, then onto the grid.
-    let solar_file =
-        |mut s: TimeSeries, anchor_utc: &Option<String>, field: &str| -> Result<[Vec<f64>; 5]> {
-            anchor(&mut s, anchor_utc.as_deref(), field).map_err(locate)?;
-            weather_on_grid(&s, t0, t_last, dt, n, max_gap, sc.spec.inputs.repeat_daily)
+/// A file's samples, optionally repeated by whole days (`[inputs] repeat_daily`) without
+/// materializing the copies: sample `j` of the repeated series is sample `i` of the file in
+/// copy `c`, at the file's time plus `c` periods.
+struct Samples {
+    s: TimeSeries,
+    /// The period, s, and how many leading samples the later copies skip (those that would
+    /// not come after the previous copy's last sample).
+    periodic: Option<(f64, usize)>,
+}
+
+impl Samples {
+    fn new(s: TimeSeries, repeat_daily: bool) -> Self {
+        const DAY: f64 = 86_400.0;
+        let m = s.t_unix_s.len();
+        let periodic = (repeat_daily && m > 0).then(|| {
+            let (first, last) = (s.t_unix_s[0], s.t_unix_s[m - 1]);
+            let span = last - first;
+            // The whole days the file spans (a file from 00:00 to 24:00 spans one; its last
+            // sample then coincides with the next copy's first, which is skipped).
+            let period = (span / DAY - 1e-9).ceil().max(1.0) * DAY;
+            let skip = s
+                .t_unix_s
+                .iter()
+                .take_while(|&&t| t + period <= last)
+                .count();
+            (period, skip)
+        });
+        Samples { s, periodic }
+    }
+
+    fn len(&self) -> usize {
+        match self.periodic {
+            Some(_) => usize::MAX,
+            None => self.s.t_unix_s.len(),
+        }
+    }
+
+    /// (copy, file sample) of sample `j`.
+    #[inline]
+    fn locate(&self, j: usize) -> (usize, usize) {
+        let m = self.s.t_unix_s.len();
+        match self.periodic {
+            Some((_, skip)) if j >= m => {
+                let per = m - skip;
+                let r = j - m;
+                (1 + r / per, skip + r % per)
+            }
+            _ => (0, j),
+        }
+    }
+
+    #[inline]
+    fn t(&self, j: usize) -> f64 {
+        let (c, i) = self.locate(j);
+        match self.periodic {
+            Some((period, _)) if c > 0 => self.s.t_unix_s[i] + c as f64 * period,
+            _ => self.s.t_unix_s[i],
+        }
+    }
+
+    /// Checks that the run `[t0, t1]` is covered with no gap over the limit (for a repeated
+    /// file: every gap of the file and the one where a copy joins the next).
+    fn check(&self, t0: f64, t1: f64, max_gap: Option<f64>) -> Result<()> {
+        let s = &self.s;
+        let Some((period, skip)) = self.periodic else {
+            return s.check_window(t0, t1, max_gap);
         };
-    let weather = match &sc.spec.inputs.solar {
-        None => None,
-        Some(SolarInput::Constant {
-            ghi_w_m2,
-            dni_w_m2,
-            dhi_w_m2,
-            air_temp_c,
-            wind_speed_mps,
-        }) => Some([
-            vec![*ghi_w_m2; n],
-            vec![*dni_w_m2; n],
-            vec![*dhi_w_m2; n],
-            vec![*air_temp_c; n],
-            vec![*wind_speed_mps; n],
-        ]),
-        Some(SolarInput::Srrl {
-            path,
-            utc_offset_override_h,
-            anchor_utc,
-        }) => {
-            let s = data::read_weather_csv(
-                &sc.resolve(path),
-                &data::WeatherColumns::srrl(),
-                *utc_offset_override_h,
-            )?;
-            Some(solar_file(s, anchor_utc, "inputs.solar.srrl.anchor_utc")?)
+        let m = s.t_unix_s.len();
+        let last = s.t_unix_s[m - 1];
+        if t1 <= last {
+            return s.check_window(t0, t1, max_gap);
         }
-        Some(SolarInput::Psm3 {
-            path,
-            utc_offset_override_h,
-            anchor_utc,
-        }) => {
-            let (s, _) = data::read_psm3(&sc.resolve(path), *utc_offset_override_h)?;
-            Some(solar_file(s, anchor_utc, "inputs.solar.psm3.anchor_utc")?)
+        s.check_window(t0, last, max_gap)?;
+        s.check_window(s.t_unix_s[0], last, max_gap)?;
+        let limit = max_gap.unwrap_or_else(|| (10.0 * s.median_step_s()).max(60.0));
+        let wrap = s.t_unix_s[skip] + period - last;
+        if wrap > limit + 5e-7 {
+            return Err(Error::new(
+                crate::error::ErrorKind::Gap,
+                format!(
+                    "gap of {wrap} s where the repeated day joins the next (after line {}) exceeds the limit of {limit} s",
+                    s.lines[m - 1]
+                ),
+            )
+            .in_file(&s.path)
+            .at_line(s.lines[m - 1])
+            .with_field(s.time_name.clone()));
         }
-        Some(SolarInput::WeatherCsv {
-            path,
-            time_column,
-            ghi_column,
-            dni_column,
-            dhi_column,
-            air_temp_column,
-            wind_speed_column,
-            utc_offset_override_h,
-            anchor_utc,
-        }) => {
-            let cols = data::WeatherColumns {
-                time: time_column.clone(),
-                by_substring: false,
-                ghi: ghi_column.clone(),
-                dni: dni_column.clone(),
-                dhi: dhi_column.clone(),
-                air_temp: air_temp_column.clone(),
-                wind: wind_speed_column.clone(),
+        Ok(())
+    }
+
+    fn column(&self, name: &str) -> Result<usize> {
+        self.s.get(name)?;
+        Ok(self
+            .s
+            .columns
+            .iter()
+            .position(|(n, _)| n == name)
+            .expect("checked by get"))
+    }
+}
+
+/// A resampled file column: linear in time; angles along the shorter arc.
+struct FileColumns {
+    samples: Samples,
+    cursor: crate::interp::Cursor,
+}
+
+impl FileColumns {
+    /// Moves to Unix time `t`; the sample pair and weight for [`Self::value`].
+    #[inline]
+    fn seek(&mut self, t: f64) -> Option<(usize, f64)> {
+        let samples = &self.samples;
+        self.cursor.seek(samples.len(), |j| samples.t(j), t)
+    }
+
+    /// Column `ys` (one value per file sample) at the pair `at` from [`Self::seek`].
+    #[inline]
+    fn value(&self, ys: &[f64], at: Option<(usize, f64)>) -> f64 {
+        match at {
+            None => ys[0],
+            Some((j, w)) => {
+                let (a, b) = (self.samples.locate(j).1, self.samples.locate(j + 1).1);
+                ys[a] + (ys[b] - ys[a]) * w
+            }
+        }
+    }
+
+    /// Direction at `at`: `unwrapped` (the file's directions unwrapped along the file) within a
+    /// copy; the shorter arc between the raw values where one copy joins the next.
+    #[inline]
+    fn angle(&self, raw: &[f64], unwrapped: &[f64], at: Option<(usize, f64)>) -> f64 {
+        match at {
+            None => unwrapped[0].rem_euclid(360.0),
+            Some((j, w)) => {
+                let ((ca, a), (cb, b)) = (self.samples.locate(j), self.samples.locate(j + 1));
+                if ca == cb {
+                    (unwrapped[a] + (unwrapped[b] - unwrapped[a]) * w).rem_euclid(360.0)
+                } else {
+                    let mut d = (raw[b] - raw[a]).rem_euclid(360.0);
+                    if d > 180.0 {
+                        d -= 360.0;
+                    }
+                    (raw[a] + d * w).rem_euclid(360.0)
+                }
+            }
+        }
+    }
+}
+
+enum WindGen {
+    Constant(f64, f64),
+    Synthetic(CubicSpline, f64),
+    File {
+        f: FileColumns,
+        speed: usize,
+        dir: usize,
+        unwrapped: Vec<f64>,
+    },
+}
+
+enum WeatherGen {
+    Constant([f64; 5]),
+    File {
+        f: FileColumns,
+        cols: [usize; 4],
+        array_wind: Option<usize>,
+    },
+}
+
+enum DemandMap {
+    Rega { base_kw: f64, band_kw: f64 },
+    Scale(f64),
+}
+
+enum DemandGen {
+    Constant(f64),
+    Step(f64, f64, f64),
+    Ramp(f64, f64, f64, f64),
+    Rega {
+        g: RegaGen,
+        pair: ((f64, f64), (f64, f64)),
+        j: usize,
+        total: usize,
+        profile: (Vec<f64>, Vec<f64>),
+        base_kw: f64,
+        band_kw: f64,
+    },
+    File {
+        f: FileColumns,
+        col: usize,
+        map: DemandMap,
+    },
+}
+
+/// The file's directions unwrapped along the file (so 359 -> 1 deg interpolates through 0).
+fn unwrap_deg(ys: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(ys.len());
+    let mut prev: f64 = 0.0;
+    for (i, &y) in ys.iter().enumerate() {
+        if i == 0 {
+            prev = y;
+        } else {
+            let mut d = y - prev.rem_euclid(360.0);
+            if d > 180.0 {
+                d -= 360.0;
+            } else if d < -180.0 {
+                d += 360.0;
+            }
+            prev += d;
+        }
+        out.push(prev);
+    }
+    out
+}
+
+impl InputStream {
+    /// Reads the files of `sc`, checks they cover the run, seeds the generators.
+    pub fn new(sc: &Scenario) -> Result<Self> {
+        let n = sc.n_steps;
+        let dt = sc.dt_s();
+        let t0 = sc.t0_unix_s;
+        let t_last = t0 + (n.saturating_sub(1)) as f64 * dt;
+        let seed = sc.spec.time.seed;
+        let max_gap = sc.spec.inputs.max_gap_s;
+        let repeat = sc.spec.inputs.repeat_daily;
+        let locate = |e: Error| super::locate(e, &sc.text, &sc.path);
+        let file = |s: TimeSeries| -> Result<FileColumns> {
+            let samples = Samples::new(s, repeat);
+            samples.check(t0, t_last, max_gap)?;
+            Ok(FileColumns {
+                samples,
+                cursor: Default::default(),
+            })
+        };
+        let wind_file = |s: TimeSeries| -> Result<WindGen> {
+            let f = file(s)?;
+            let speed = f.samples.column(data::COL_WIND_SPEED)?;
+            let dir = f.samples.column(data::COL_WIND_DIR)?;
+            let unwrapped = unwrap_deg(&f.samples.s.columns[dir].1);
+            Ok(WindGen::File {
+                f,
+                speed,
+                dir,
+                unwrapped,
+            })
+        };
+        let wind = match &sc.spec.inputs.wind {
+            None => WindGen::Constant(0.0, 270.0),
+            Some(WindInput::Constant {
+                speed_mps,
+                direction_deg,
+            }) => WindGen::Constant(*speed_mps, *direction_deg),
+            Some(WindInput::Synthetic {
+                mean_mps,
+                perturbation_mps,
+                perturbation_period_s,
+                jitter_fraction,
+                sample_period_s,
+                direction_deg,
+            }) => {
+                let mut rng = Rng::substream(seed, "wind.synthetic");
+                let spline = synthetic_wind(
+                    &mut rng,
+                    *mean_mps,
+                    *perturbation_mps,
+                    *perturbation_period_s,
+                    *jitter_fraction,
+                    *sample_period_s,
+                    n as f64 * dt,
+                );
+                WindGen::Synthetic(spline, *direction_deg)
+            }
+            Some(WindInput::HyconCsv { path, anchor_utc }) => {
+                let mut s = data::read_wind_hycon(&sc.resolve(path))?;
+                anchor(
+                    &mut s,
+                    anchor_utc.as_deref(),
+                    "inputs.wind.hycon_csv.anchor_utc",
+                )
+                .map_err(locate)?;
+                wind_file(s)?
+            }
+            Some(WindInput::WhocCsv { path, anchor_utc }) => {
+                let a = match anchor_utc {
+                    Some(a) => {
+                        parse_instant("inputs.wind.whoc_csv.anchor_utc", a).map_err(locate)?
+                    }
+                    None => t0,
+                };
+                wind_file(data::read_wind_whoc(&sc.resolve(path), a)?)?
+            }
+        };
+
+        // A weather file: moved to its anchor, then resampled as the run goes.
+        let solar_file =
+            |mut s: TimeSeries, anchor_utc: &Option<String>, field: &str| -> Result<WeatherGen> {
+                anchor(&mut s, anchor_utc.as_deref(), field).map_err(locate)?;
+                let f = file(s)?;
+                let cols = [
+                    f.samples.column(COL_GHI)?,
+                    f.samples.column(COL_DNI)?,
+                    f.samples.column(COL_DHI)?,
+                    f.samples.column(COL_AIR_TEMP)?,
+                ];
+                // Without a wind column the array sees 1 m/s (documented default of the cell
+                // temperature).
+                let array_wind = if f.samples.s.has(data::COL_ARRAY_WIND) {
+                    Some(f.samples.column(data::COL_ARRAY_WIND)?)
+                } else {
+                    None
+                };
+                Ok(WeatherGen::File {
+                    f,
+                    cols,
+                    array_wind,
+                })
             };
-            let s = data::read_weather_csv(&sc.resolve(path), &cols, *utc_offset_override_h)?;
-            Some(solar_file(
-                s,
+        let weather = match &sc.spec.inputs.solar {
+            None => WeatherGen::Constant([0.0, 0.0, 0.0, 20.0, 1.0]),
+            Some(SolarInput::Constant {
+                ghi_w_m2,
+                dni_w_m2,
+                dhi_w_m2,
+                air_temp_c,
+                wind_speed_mps,
+            }) => WeatherGen::Constant([
+                *ghi_w_m2,
+                *dni_w_m2,
+                *dhi_w_m2,
+                *air_temp_c,
+                *wind_speed_mps,
+            ]),
+            Some(SolarInput::Srrl {
+                path,
+                utc_offset_override_h,
                 anchor_utc,
-                "inputs.solar.weather_csv.anchor_utc",
-            )?)
+            }) => {
+                let s = data::read_weather_csv(
+                    &sc.resolve(path),
+                    &data::WeatherColumns::srrl(),
+                    *utc_offset_override_h,
+                )?;
+                solar_file(s, anchor_utc, "inputs.solar.srrl.anchor_utc")?
+            }
+            Some(SolarInput::Psm3 {
+                path,
+                utc_offset_override_h,
+                anchor_utc,
+            }) => {
+                let (s, _) = data::read_psm3(&sc.resolve(path), *utc_offset_override_h)?;
+                solar_file(s, anchor_utc, "inputs.solar.psm3.anchor_utc")?
+            }
+            Some(SolarInput::WeatherCsv {
+                path,
+                time_column,
+                ghi_column,
+                dni_column,
+                dhi_column,
+                air_temp_column,
+                wind_speed_column,
+                utc_offset_override_h,
+                anchor_utc,
+            }) => {
+                let cols = data::WeatherColumns {
+                    time: time_column.clone(),
+                    by_substring: false,
+                    ghi: ghi_column.clone(),
+                    dni: dni_column.clone(),
+                    dhi: dhi_column.clone(),
+                    air_temp: air_temp_column.clone(),
+                    wind: wind_speed_column.clone(),
+                };
+                let s = data::read_weather_csv(&sc.resolve(path), &cols, *utc_offset_override_h)?;
+                solar_file(s, anchor_utc, "inputs.solar.weather_csv.anchor_utc")?
+            }
+        };
+
+        let demand = demand_gen(sc, t0, t_last, max_gap)?;
+
+        let pv = sc
+            .spec
+            .solar
+            .as_ref()
+            .map(crate::plant::exogenous::PvChain::new);
+        let wake = match &sc.spec.wind {
+            Some(w) => {
+                let table = crate::plant::turbine::PowerTable::read(&sc.resolve(&w.turbine_table))?;
+                Some(crate::plant::exogenous::WakeStream::new(w, table, dt))
+            }
+            None => None,
+        };
+        Ok(InputStream {
+            n,
+            dt_s: dt,
+            t0_unix_s: t0,
+            next: 0,
+            wind,
+            weather,
+            demand,
+            pv,
+            wake,
+        })
+    }
+
+    /// An empty window for [`Self::fill`], at the stream's next step.
+    pub fn window(&self) -> Inputs {
+        let mut x = Inputs::empty(self.n, self.dt_s, self.t0_unix_s);
+        x.k0 = self.next;
+        x.pv = self.pv.as_ref().map(|_| Default::default());
+        x.wake = self.wake.as_ref().map(|_| Default::default());
+        x
+    }
+
+    /// Steps generated so far.
+    pub fn generated(&self) -> usize {
+        self.next
+    }
+
+    /// Appends the steps up to (not including) run step `upto` (at most the run's end) to `x`,
+    /// which must end where the stream stands.
+    pub fn fill(&mut self, x: &mut Inputs, upto: usize) {
+        debug_assert_eq!(x.end(), self.next, "window and stream out of step");
+        let upto = upto.min(self.n);
+        let (dt, t0) = (self.dt_s, self.t0_unix_s);
+        for k in self.next..upto {
+            let t = k as f64 * dt;
+            let t_unix = t0 + k as f64 * dt;
+            let (ws, wd) = match &mut self.wind {
+                WindGen::Constant(s, d) => (*s, *d),
+                WindGen::Synthetic(sp, d) => (sp.eval(t).max(0.0), *d),
+                WindGen::File {
+                    f,
+                    speed,
+                    dir,
+                    unwrapped,
+                } => {
+                    let at = f.seek(t_unix);
+                    let cols = &f.samples.s.columns;
+                    (
+                        f.value(&cols[*speed].1, at),
+                        f.angle(&cols[*dir].1, unwrapped, at),
+                    )
+                }
+            };
+            let w = match &mut self.weather {
+                WeatherGen::Constant(c) => *c,
+                WeatherGen::File {
+                    f,
+                    cols,
+                    array_wind,
+                } => {
+                    let at = f.seek(t_unix);
+                    let c = &f.samples.s.columns;
+                    [
+                        f.value(&c[cols[0]].1, at),
+                        f.value(&c[cols[1]].1, at),
+                        f.value(&c[cols[2]].1, at),
+                        f.value(&c[cols[3]].1, at),
+                        array_wind.map_or(1.0, |a| f.value(&c[a].1, at)),
+                    ]
+                }
+            };
+            let d = self.demand.next(t, t_unix, dt);
+            x.wind_speed_mps.push(ws);
+            x.wind_dir_deg.push(wd);
+            x.ghi_w_m2.push(w[0]);
+            x.dni_w_m2.push(w[1]);
+            x.dhi_w_m2.push(w[2]);
+            x.air_temp_c.push(w[3]);
+            x.array_wind_mps.push(w[4]);
+            x.demand_kw.push(d);
+            if let (Some(chain), Some(out)) = (self.pv.as_ref(), x.pv.as_mut()) {
+                chain.push(t0 + t, w[0], w[1], w[2], w[3], w[4], out);
+            }
+            if let (Some(wake), Some(out)) = (self.wake.as_mut(), x.wake.as_mut()) {
+                wake.push(ws, wd, out);
+            }
         }
-    };
-    let [ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, array_wind_mps] = weather.unwrap_or_else(|| {
-        [
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![0.0; n],
-            vec![20.0; n],
-            vec![1.0; n],
-        ]
-    });
-
-    let demand_kw = build_demand(sc, n, dt, t0, t_last, max_gap)?;
-
-    let mut inputs = Inputs {
-        n,
-        dt_s: dt,
-        t0_unix_s: t0,
-        wind_speed_mps,
-        wind_dir_deg,
-        ghi_w_m2,
-        dni_w_m2,
-        dhi_w_m2,
-        air_temp_c,
-        array_wind_mps,
-        demand_kw,
-        pv: None,
-        wake: None,
-    };
-    crate::plant::exogenous::compute(sc, &mut inputs)?;
-    Ok(inputs)
+        self.next = self.next.max(upto);
+    }
 }
 
 fn anchor(s: &mut TimeSeries, anchor_utc: Option<&str>, field: &str) -> Result<()> {
@@ -215,96 +658,10 @@ fn anchor(s: &mut TimeSeries, anchor_utc: Option<&str>, field: &str) -> Result<(
     Ok(())
 }
 
-fn wind_on_grid(
-    s: &TimeSeries,
-    t0: f64,
-    t_last: f64,
-    dt: f64,
-    n: usize,
-    max_gap: Option<f64>,
-    repeat_daily: bool,
-) -> Result<(Vec<f64>, Vec<f64>)> {
-    let s = tiled_if(s, t_last, repeat_daily);
-    let s = s.as_ref();
-    s.check_window(t0, t_last, max_gap)?;
-    Ok((
-        s.resample(data::COL_WIND_SPEED, t0, dt, n)?,
-        s.resample_angle_deg(data::COL_WIND_DIR, t0, dt, n)?,
-    ))
-}
-
-/// `s`, tiled by whole days up to `t_last` when `repeat_daily`.
-fn tiled_if(s: &TimeSeries, t_last: f64, repeat_daily: bool) -> std::borrow::Cow<'_, TimeSeries> {
-    if repeat_daily {
-        std::borrow::Cow::Owned(tile_daily(s, t_last))
-    } else {
-        std::borrow::Cow::Borrowed(s)
-    }
-}
-
-/// Tiles `s` by whole days until it covers `t_last` (`[inputs] repeat_daily`).
-fn tile_daily(s: &TimeSeries, t_last: f64) -> TimeSeries {
-    const DAY: f64 = 86_400.0;
-    let (Some(&first), Some(&last)) = (s.t_unix_s.first(), s.t_unix_s.last()) else {
-        return s.clone();
-    };
-    let span = last - first;
-    let step = if s.t_unix_s.len() > 1 {
-        span / (s.t_unix_s.len() - 1) as f64
-    } else {
-        DAY
-    };
-    // The period: the whole days the file spans, counting its last sample's interval.
-    let period = ((span + step) / DAY).ceil().max(1.0) * DAY;
-    let mut out = s.clone();
-    let mut k = 1.0;
-    while out.t_unix_s.last().copied().unwrap_or(f64::INFINITY) < t_last {
-        for i in 0..s.t_unix_s.len() {
-            let t = s.t_unix_s[i] + k * period;
-            if t > *out.t_unix_s.last().unwrap_or(&f64::NEG_INFINITY) {
-                out.t_unix_s.push(t);
-                out.lines.push(s.lines[i]);
-                for (c, src) in out.columns.iter_mut().zip(&s.columns) {
-                    c.1.push(src.1[i]);
-                }
-            }
-        }
-        k += 1.0;
-    }
-    out
-}
-
-fn weather_on_grid(
-    s: &TimeSeries,
-    t0: f64,
-    t_last: f64,
-    dt: f64,
-    n: usize,
-    max_gap: Option<f64>,
-    repeat_daily: bool,
-) -> Result<[Vec<f64>; 5]> {
-    let s = tiled_if(s, t_last, repeat_daily);
-    let s = s.as_ref();
-    s.check_window(t0, t_last, max_gap)?;
-    // Without a wind column the array sees 1 m/s (documented default of the cell temperature).
-    let wind = if s.has(data::COL_ARRAY_WIND) {
-        s.resample(data::COL_ARRAY_WIND, t0, dt, n)?
-    } else {
-        vec![1.0; n]
-    };
-    Ok([
-        s.resample(COL_GHI, t0, dt, n)?,
-        s.resample(COL_DNI, t0, dt, n)?,
-        s.resample(COL_DHI, t0, dt, n)?,
-        s.resample(COL_AIR_TEMP, t0, dt, n)?,
-        wind,
-    ])
-}
-
 /// The paper's synthetic wind: the mean perturbed every `period` by U(-a, a) (knots, linearly
 /// joined), sampled every `sample` s with relative jitter U(-j, j), and a natural cubic spline
-/// through the samples evaluated on the grid. Clamped at 0.
-#[allow(clippy::too_many_arguments)]
+/// through the samples, to be evaluated on the grid and clamped at 0. (The spline is global, so
+/// a streamed run keeps its knots: one per sample period, not per step.)
 fn synthetic_wind(
     rng: &mut Rng,
     mean: f64,
@@ -312,10 +669,8 @@ fn synthetic_wind(
     period: f64,
     j: f64,
     sample: f64,
-    dt: f64,
-    n: usize,
-) -> Vec<f64> {
-    let duration = n as f64 * dt;
+    duration: f64,
+) -> CubicSpline {
     // Knots and samples extend one spacing beyond both ends so the spline has no end effects
     // inside the run.
     let n_knots = (duration / period).ceil() as usize + 3;
@@ -330,10 +685,7 @@ fn synthetic_wind(
             level * (1.0 + rng.uniform_in(-j, j))
         })
         .collect();
-    let spline = CubicSpline::natural(&st, &sv);
-    (0..n)
-        .map(|k| spline.eval(k as f64 * dt).max(0.0))
-        .collect()
+    CubicSpline::natural(&st, &sv)
 }
 
 /// REG-A-like regulation signal in [-1, 1] at 2-s resolution over `[0, duration_s]`.
@@ -352,7 +704,7 @@ pub fn rega_like(
     full_swing_s: f64,
 ) -> Vec<(f64, f64)> {
     let n = (duration_s / REGA_STEP_S).ceil() as usize + 2;
-    let mut g = RegaGen::new(rng, bias, hold, full_swing_s);
+    let mut g = RegaGen::new(rng.clone(), bias, hold, full_swing_s);
     (0..n).map(|_| g.next_sample()).collect()
 }
 
@@ -360,8 +712,8 @@ pub fn rega_like(
 const REGA_STEP_S: f64 = 2.0;
 
 /// The REG-A-like signal, one 2-s sample at a time (so a year-long demand needs no 2-s array).
-struct RegaGen<'a> {
-    rng: &'a mut Rng,
+struct RegaGen {
+    rng: Rng,
     bias: f64,
     hold: [f64; 2],
     max_slew: f64,
@@ -375,8 +727,8 @@ struct RegaGen<'a> {
     texture: f64,
 }
 
-impl<'a> RegaGen<'a> {
-    fn new(rng: &'a mut Rng, bias: f64, hold: [f64; 2], full_swing_s: f64) -> Self {
+impl RegaGen {
+    fn new(rng: Rng, bias: f64, hold: [f64; 2], full_swing_s: f64) -> Self {
         let step = REGA_STEP_S;
         let phi = (-step / 30.0f64).exp();
         RegaGen {
@@ -410,63 +762,86 @@ impl<'a> RegaGen<'a> {
     }
 }
 
-/// The REG-A-like signal of `duration_s` linearly interpolated onto `n` steps of `dt` — the same
-/// values as resampling [`rega_like`], generated as it goes.
-fn rega_on_grid(
-    rng: &mut Rng,
-    duration_s: f64,
-    bias: f64,
-    hold: [f64; 2],
-    full_swing_s: f64,
-    dt: f64,
-    n: usize,
-) -> Vec<f64> {
-    let total = (duration_s / REGA_STEP_S).ceil() as usize + 2;
-    let mut g = RegaGen::new(rng, bias, hold, full_swing_s);
-    let (mut a, mut b) = (g.next_sample(), g.next_sample());
-    let mut j = 0usize; // index of `a`
-    let mut out = Vec::with_capacity(n);
-    for k in 0..n {
-        let t = k as f64 * dt;
-        // As resample_linear: the last sample pair at or before t, never past the signal's end.
-        while j + 2 < total && b.0 <= t {
-            a = b;
-            b = g.next_sample();
-            j += 1;
+impl DemandGen {
+    /// The demand at `t` s after start (Unix `t_unix`), steps taken in order.
+    #[inline]
+    fn next(&mut self, t: f64, t_unix: f64, _dt: f64) -> f64 {
+        match self {
+            DemandGen::Constant(p) => *p,
+            DemandGen::Step(before, after, at) => {
+                if t < *at {
+                    *before
+                } else {
+                    *after
+                }
+            }
+            DemandGen::Ramp(from, to, start, end) => {
+                let w = ((t - *start) / (*end - *start)).clamp(0.0, 1.0);
+                *from + (*to - *from) * w
+            }
+            DemandGen::Rega {
+                g,
+                pair,
+                j,
+                total,
+                profile,
+                base_kw,
+                band_kw,
+            } => {
+                // The 2-s signal linearly interpolated as resample_linear would: the last
+                // sample pair at or before t, never past the signal's end.
+                while *j + 2 < *total && pair.1.0 <= t {
+                    pair.0 = pair.1;
+                    pair.1 = g.next_sample();
+                    *j += 1;
+                }
+                let (a, b) = *pair;
+                let w = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+                let sig = a.1 + (b.1 - a.1) * w;
+                let (pt, pv) = profile;
+                let base = if pt.is_empty() {
+                    *base_kw
+                } else {
+                    interp_table(pt, pv, t, pv[0], pv[pv.len() - 1])
+                };
+                (base + *band_kw * sig).max(0.0)
+            }
+            DemandGen::File { f, col, map } => {
+                let at = f.seek(t_unix);
+                let x = f.value(&f.samples.s.columns[*col].1, at);
+                match map {
+                    DemandMap::Rega { base_kw, band_kw } => (*base_kw + *band_kw * x).max(0.0),
+                    DemandMap::Scale(s) => x * *s,
+                }
+            }
         }
-        let w = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
-        out.push(a.1 + (b.1 - a.1) * w);
     }
-    out
 }
 
-fn build_demand(
-    sc: &Scenario,
-    n: usize,
-    dt: f64,
-    t0: f64,
-    t_last: f64,
-    max_gap: Option<f64>,
-) -> Result<Vec<f64>> {
+fn demand_gen(sc: &Scenario, t0: f64, t_last: f64, max_gap: Option<f64>) -> Result<DemandGen> {
+    // Demand files are not repeated with the weather.
+    let file = |s: TimeSeries| -> Result<FileColumns> {
+        s.check_window(t0, t_last, max_gap)?;
+        Ok(FileColumns {
+            samples: Samples::new(s, false),
+            cursor: Default::default(),
+        })
+    };
     let duration = sc.spec.time.duration_s;
     let locate = |e: Error| super::locate(e, &sc.text, &sc.path);
-    let grid = |f: &dyn Fn(f64) -> f64| (0..n).map(|k| f(k as f64 * dt)).collect::<Vec<f64>>();
     Ok(match &sc.spec.demand {
-        DemandSpec::Constant { power_kw } => vec![*power_kw; n],
+        DemandSpec::Constant { power_kw } => DemandGen::Constant(*power_kw),
         DemandSpec::Step {
             before_kw,
             after_kw,
             at_s,
-        } => grid(&|t| if t < *at_s { *before_kw } else { *after_kw }),
+        } => DemandGen::Step(*before_kw, *after_kw, *at_s),
         DemandSpec::Ramp {
             from_kw,
             to_kw,
             start_s,
             end_s,
-        } => grid(&|t| {
-            let w = ((t - start_s) / (end_s - start_s)).clamp(0.0, 1.0);
-            from_kw + (to_kw - from_kw) * w
-        }),
+        } => DemandGen::Ramp(*from_kw, *to_kw, *start_s, *end_s),
         DemandSpec::Rega {
             base_kw,
             band_kw,
@@ -482,20 +857,21 @@ fn build_demand(
                 Some(b) => *b,
                 None => rng.uniform_in(-0.25, 0.25),
             };
-            let s = rega_on_grid(&mut rng, duration, b, *hold_s, *full_swing_s, dt, n);
-            let pt: Vec<f64> = base_profile_kw.iter().map(|p| p[0]).collect();
-            let pv: Vec<f64> = base_profile_kw.iter().map(|p| p[1]).collect();
-            (0..n)
-                .map(|k| {
-                    let t = k as f64 * dt;
-                    let base = if pt.is_empty() {
-                        *base_kw
-                    } else {
-                        interp_table(&pt, &pv, t, pv[0], pv[pv.len() - 1])
-                    };
-                    (base + band_kw * s[k]).max(0.0)
-                })
-                .collect()
+            let total = (duration / REGA_STEP_S).ceil() as usize + 2;
+            let mut g = RegaGen::new(rng, b, *hold_s, *full_swing_s);
+            let pair = (g.next_sample(), g.next_sample());
+            DemandGen::Rega {
+                g,
+                pair,
+                j: 0,
+                total,
+                profile: (
+                    base_profile_kw.iter().map(|p| p[0]).collect(),
+                    base_profile_kw.iter().map(|p| p[1]).collect(),
+                ),
+                base_kw: *base_kw,
+                band_kw: *band_kw,
+            }
         }
         DemandSpec::RegaFile {
             path,
@@ -513,12 +889,15 @@ fn build_demand(
                 Some(c) => data::RegaColumn::Name(c.clone()),
                 None => data::RegaColumn::Index(day_index.unwrap_or(0)),
             };
-            let s = data::read_rega(&sc.resolve(path), &col, day0)?;
-            s.check_window(t0, t_last, max_gap)?;
-            s.resample(COL_SIGNAL, t0, dt, n)?
-                .into_iter()
-                .map(|x| (base_kw + band_kw * x).max(0.0))
-                .collect()
+            let f = file(data::read_rega(&sc.resolve(path), &col, day0)?)?;
+            DemandGen::File {
+                col: f.samples.column(COL_SIGNAL)?,
+                f,
+                map: DemandMap::Rega {
+                    base_kw: *base_kw,
+                    band_kw: *band_kw,
+                },
+            }
         }
         DemandSpec::File {
             path,
@@ -545,11 +924,12 @@ fn build_demand(
                 let shift = a - s.t_unix_s[0];
                 s.t_unix_s.iter_mut().for_each(|t| *t += shift);
             }
-            s.check_window(t0, t_last, max_gap)?;
-            s.resample(COL_POWER, t0, dt, n)?
-                .into_iter()
-                .map(|x| x * scale)
-                .collect()
+            let f = file(s)?;
+            DemandGen::File {
+                col: f.samples.column(COL_POWER)?,
+                f,
+                map: DemandMap::Scale(*scale),
+            }
         }
     })
 }
@@ -581,7 +961,8 @@ mod tests {
     #[test]
     fn synthetic_wind_stays_near_its_mean() {
         let mut rng = Rng::new(9);
-        let ws = synthetic_wind(&mut rng, 8.0, 2.0, 600.0, 0.05, 30.0, 1.0, 3600);
+        let sp = synthetic_wind(&mut rng, 8.0, 2.0, 600.0, 0.05, 30.0, 3600.0);
+        let ws: Vec<f64> = (0..3600).map(|k| sp.eval(k as f64).max(0.0)).collect();
         let mean = ws.iter().sum::<f64>() / ws.len() as f64;
         assert!((mean - 8.0).abs() < 2.0);
         assert!(ws.iter().all(|v| *v > 4.0 && *v < 12.0));

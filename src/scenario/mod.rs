@@ -4,7 +4,7 @@
 mod inputs;
 pub mod spec;
 
-pub use inputs::{Inputs, build_inputs};
+pub use inputs::{InputStream, Inputs, build_inputs};
 pub use spec::*;
 
 use crate::error::{Error, ErrorKind, Result, require_finite, require_in, require_positive};

@@ -137,7 +137,7 @@ pub fn context(
     }
 }
 
-/// Runs one supervisor over the scenario's inputs.
+/// Runs one supervisor over the scenario's inputs (all of them in `inputs`).
 pub fn run(
     sc: &Scenario,
     inputs: &Inputs,
@@ -146,95 +146,170 @@ pub fn run(
     forecast: &dyn Forecast,
     observers: &mut [&mut dyn Observer],
 ) -> Result<RunOutcome> {
-    let started = Instant::now();
-    let mut plant = Plant::new(sc, inputs)?;
-    let period_steps = sc.period_steps(entry).max(1);
-    let dt = inputs.dt_s;
-    let ctx = context(sc, inputs, entry, plant.info());
-    let info = RunInfo {
-        scenario: sc.name.clone(),
-        supervisor: entry.name.clone(),
-        n_steps: inputs.n,
-        dt_s: dt,
-        period_s: ctx.period_s,
-        plant: ctx.plant.clone(),
-        n_turbines: ctx.plant.wind.as_ref().map_or(0, |w| w.n_turbines),
-    };
-    sup.reset(&ctx, forecast)
-        .map_err(|e| e.with_field(format!("supervisor `{}`", entry.name)))?;
-    let warnings = sup.warnings();
-    for o in observers.iter_mut() {
-        o.on_start(&info)?;
-    }
-    let mut decision = Decision::default();
-    let mut components = decision.set_points.components();
-    let mut within = true;
-    let mut n_decisions = 0usize;
-    let mut fallbacks = 0u64;
-    let mut sanitizer = Sanitizer::new(&ctx);
-    let faults = &sc.spec.measurement_fault;
-    for k in 0..inputs.n {
-        let decided = k % period_steps == 0;
-        let mut compute_s = f64::NAN;
-        let mut bad_measurements = 0;
-        if decided {
-            let mut obs = observe(k, inputs, plant.last());
-            inject_faults(&mut obs, faults);
-            bad_measurements = sanitizer.clean(&mut obs);
-            let t = Instant::now();
-            decision = sup.step(&obs, forecast)?;
-            compute_s = t.elapsed().as_secs_f64();
-            n_decisions += 1;
-            if decision.status == Status::Fallback {
-                fallbacks += 1;
-            }
-            if !decision.set_points.is_finite() {
-                return Err(Error::internal(format!(
-                    "supervisor `{}` returned non-finite set points at t = {} s: {:?}",
-                    entry.name,
-                    inputs.t_s(k),
-                    decision.set_points
-                )));
-            }
-            components = decision.set_points.components();
-            within = ctx.plant.within_bounds(&components);
-        }
-        let out = plant.step(k, inputs, &components);
-        let row = Row {
-            k,
-            t_s: inputs.t_s(k),
-            demand_kw: inputs.demand_kw[k],
-            wind_speed_mps: inputs.wind_speed_mps[k],
-            wind_dir_deg: inputs.wind_dir_deg[k],
-            ghi_w_m2: inputs.ghi_w_m2[k],
-            dni_w_m2: inputs.dni_w_m2[k],
-            dhi_w_m2: inputs.dhi_w_m2[k],
-            air_temp_c: inputs.air_temp_c[k],
-            poa_w_m2: inputs.pv.as_ref().map_or(0.0, |p| p.poa_w_m2[k]),
-            aoi_deg: inputs.pv.as_ref().map_or(0.0, |p| p.aoi_deg[k]),
-            plant: out,
-            decided,
-            decision,
-            compute_s,
-            within_bounds: within,
-            fallbacks_total: fallbacks,
-            bad_measurements,
+    let mut s = Stepper::start(sc, inputs, entry, sup, forecast, observers)?;
+    s.advance(sc, inputs, entry, sup, forecast, observers, inputs.n)?;
+    s.finish(observers)
+}
+
+/// One supervisor's run in progress, advanced window by window (a run whose inputs stream holds
+/// only a window of them; see [`crate::scenario::InputStream`]). Each call passes the same
+/// scenario, entry, supervisor and observers; the forecast may be rebuilt on each window.
+pub struct Stepper {
+    plant: Plant,
+    ctx: RunContext,
+    period_steps: usize,
+    warnings: Vec<String>,
+    decision: Decision,
+    components: crate::plant::ComponentSetPoints,
+    within: bool,
+    n_decisions: usize,
+    fallbacks: u64,
+    sanitizer: Sanitizer,
+    k: usize,
+    n: usize,
+    wall_s: f64,
+}
+
+impl Stepper {
+    /// Builds the plant, resets the supervisor and starts the observers; `inputs` must hold the
+    /// run's first step.
+    pub fn start(
+        sc: &Scenario,
+        inputs: &Inputs,
+        entry: &SupervisorEntry,
+        sup: &mut dyn Supervisor,
+        forecast: &dyn Forecast,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<Self> {
+        let started = Instant::now();
+        let plant = Plant::new(sc, inputs)?;
+        let period_steps = sc.period_steps(entry).max(1);
+        let ctx = context(sc, inputs, entry, plant.info());
+        let info = RunInfo {
+            scenario: sc.name.clone(),
+            supervisor: entry.name.clone(),
+            n_steps: inputs.n,
+            dt_s: inputs.dt_s,
+            period_s: ctx.period_s,
+            plant: ctx.plant.clone(),
+            n_turbines: ctx.plant.wind.as_ref().map_or(0, |w| w.n_turbines),
         };
+        sup.reset(&ctx, forecast)
+            .map_err(|e| e.with_field(format!("supervisor `{}`", entry.name)))?;
+        let warnings = sup.warnings();
         for o in observers.iter_mut() {
-            o.on_step(&row, &plant)?;
+            o.on_start(&info)?;
         }
+        let decision = Decision::default();
+        Ok(Stepper {
+            plant,
+            sanitizer: Sanitizer::new(&ctx),
+            ctx,
+            period_steps,
+            warnings,
+            components: decision.set_points.components(),
+            decision,
+            within: true,
+            n_decisions: 0,
+            fallbacks: 0,
+            k: 0,
+            n: inputs.n,
+            wall_s: started.elapsed().as_secs_f64(),
+        })
     }
-    for o in observers.iter_mut() {
-        o.on_finish()?;
+
+    /// The next step to simulate.
+    pub fn next_step(&self) -> usize {
+        self.k
     }
-    let wall_s = started.elapsed().as_secs_f64();
-    Ok(RunOutcome {
-        warnings,
-        n_steps: inputs.n,
-        n_decisions,
-        wall_s,
-        speedup: inputs.n as f64 * dt / wall_s.max(1e-12),
-    })
+
+    /// Simulates the steps up to (not including) `upto`, all held by `inputs`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance(
+        &mut self,
+        sc: &Scenario,
+        inputs: &Inputs,
+        entry: &SupervisorEntry,
+        sup: &mut dyn Supervisor,
+        forecast: &dyn Forecast,
+        observers: &mut [&mut dyn Observer],
+        upto: usize,
+    ) -> Result<()> {
+        let started = Instant::now();
+        let faults = &sc.spec.measurement_fault;
+        let upto = upto.min(self.n);
+        for k in self.k..upto {
+            let i = inputs.at(k);
+            let decided = k % self.period_steps == 0;
+            let mut compute_s = f64::NAN;
+            let mut bad_measurements = 0;
+            if decided {
+                let mut obs = observe(k, inputs, self.plant.last());
+                inject_faults(&mut obs, faults);
+                bad_measurements = self.sanitizer.clean(&mut obs);
+                let t = Instant::now();
+                self.decision = sup.step(&obs, forecast)?;
+                compute_s = t.elapsed().as_secs_f64();
+                self.n_decisions += 1;
+                if self.decision.status == Status::Fallback {
+                    self.fallbacks += 1;
+                }
+                if !self.decision.set_points.is_finite() {
+                    return Err(Error::internal(format!(
+                        "supervisor `{}` returned non-finite set points at t = {} s: {:?}",
+                        entry.name,
+                        inputs.t_s(k),
+                        self.decision.set_points
+                    )));
+                }
+                self.components = self.decision.set_points.components();
+                self.within = self.ctx.plant.within_bounds(&self.components);
+            }
+            let out = self.plant.step(k, inputs, &self.components);
+            let row = Row {
+                k,
+                t_s: inputs.t_s(k),
+                demand_kw: inputs.demand_kw[i],
+                wind_speed_mps: inputs.wind_speed_mps[i],
+                wind_dir_deg: inputs.wind_dir_deg[i],
+                ghi_w_m2: inputs.ghi_w_m2[i],
+                dni_w_m2: inputs.dni_w_m2[i],
+                dhi_w_m2: inputs.dhi_w_m2[i],
+                air_temp_c: inputs.air_temp_c[i],
+                poa_w_m2: inputs.pv.as_ref().map_or(0.0, |p| p.poa_w_m2[i]),
+                aoi_deg: inputs.pv.as_ref().map_or(0.0, |p| p.aoi_deg[i]),
+                plant: out,
+                decided,
+                decision: self.decision,
+                compute_s,
+                within_bounds: self.within,
+                fallbacks_total: self.fallbacks,
+                bad_measurements,
+            };
+            for o in observers.iter_mut() {
+                o.on_step(&row, &self.plant)?;
+            }
+        }
+        self.k = self.k.max(upto);
+        self.wall_s += started.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Finishes the observers; the loop's timing.
+    pub fn finish(self, observers: &mut [&mut dyn Observer]) -> Result<RunOutcome> {
+        let started = Instant::now();
+        for o in observers.iter_mut() {
+            o.on_finish()?;
+        }
+        let wall_s = self.wall_s + started.elapsed().as_secs_f64();
+        Ok(RunOutcome {
+            warnings: self.warnings,
+            n_steps: self.n,
+            n_decisions: self.n_decisions,
+            wall_s,
+            speedup: self.n as f64 * self.ctx.dt_s / wall_s.max(1e-12),
+        })
+    }
 }
 
 /// Sets the measurements of the faults active at `obs.t_s`.
@@ -317,18 +392,19 @@ impl Sanitizer {
 
 /// The measurements available at step `k`: last plant outputs, current weather and demand.
 pub fn observe(k: usize, inputs: &Inputs, last: &PlantStep) -> Observation {
+    let i = inputs.at(k);
     Observation {
         t_s: inputs.t_s(k),
-        demand_kw: inputs.demand_kw[k],
+        demand_kw: inputs.demand_kw[i],
         wind_kw: last.wind_kw,
         solar_kw: last.solar_kw,
         battery_kw: last.battery_kw,
         soc: last.soc,
-        wind_speed_mps: inputs.wind_speed_mps[k],
-        wind_dir_deg: inputs.wind_dir_deg[k],
-        ghi_w_m2: inputs.ghi_w_m2[k],
-        dni_w_m2: inputs.dni_w_m2[k],
-        dhi_w_m2: inputs.dhi_w_m2[k],
-        air_temp_c: inputs.air_temp_c[k],
+        wind_speed_mps: inputs.wind_speed_mps[i],
+        wind_dir_deg: inputs.wind_dir_deg[i],
+        ghi_w_m2: inputs.ghi_w_m2[i],
+        dni_w_m2: inputs.dni_w_m2[i],
+        dhi_w_m2: inputs.dhi_w_m2[i],
+        air_temp_c: inputs.air_temp_c[i],
     }
 }

@@ -199,6 +199,11 @@ impl Supervisor for FoSwitching {
         &self.name
     }
 
+    fn lookahead_s(&self) -> Option<f64> {
+        // FO reads measurements only; the selector may plan ahead.
+        self.selector.lookahead_s()
+    }
+
     fn reset(&mut self, ctx: &RunContext, forecast: &dyn Forecast) -> Result<()> {
         self.p
             .validate()

@@ -254,6 +254,11 @@ pub trait Supervisor {
     fn warnings(&self) -> Vec<String> {
         Vec::new()
     }
+    /// How far past the current time the supervisor reads its forecast, s (`None`: up to the
+    /// run's end). A run that streams its inputs keeps at least this much of them ahead.
+    fn lookahead_s(&self) -> Option<f64> {
+        None
+    }
     /// The supervisor's internal state as JSON (for `hwb decide` and debugging); default none.
     fn state_json(&self) -> Option<serde_json::Value> {
         None

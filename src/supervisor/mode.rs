@@ -40,6 +40,10 @@ pub trait ModeSelector: Send {
     fn plan_point(&self, _t_s: f64) -> Option<PlanPoint> {
         None
     }
+    /// How far ahead it reads the forecast, s (`None`: to the run's end).
+    fn lookahead_s(&self) -> Option<f64> {
+        None
+    }
 }
 
 fn default_band() -> f64 {
@@ -166,6 +170,11 @@ impl Hysteresis {
 impl ModeSelector for Hysteresis {
     fn name(&self) -> &'static str {
         "hysteresis"
+    }
+
+    fn lookahead_s(&self) -> Option<f64> {
+        // Measurements only.
+        Some(0.0)
     }
 
     fn reset(&mut self, ctx: &RunContext) -> Result<()> {
@@ -484,6 +493,10 @@ impl Milp {
 impl ModeSelector for Milp {
     fn name(&self) -> &'static str {
         "milp"
+    }
+
+    fn lookahead_s(&self) -> Option<f64> {
+        Some(self.p.horizon_s + self.p.interval_s)
     }
 
     fn plan_point(&self, t_s: f64) -> Option<PlanPoint> {

@@ -151,6 +151,11 @@ impl Supervisor for RuleBased {
         &self.name
     }
 
+    fn lookahead_s(&self) -> Option<f64> {
+        // Rules on measurements only.
+        Some(0.0)
+    }
+
     fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
         let p = &ctx.plant;
         self.has_wind = p.wind.is_some();

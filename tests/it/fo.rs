@@ -175,7 +175,7 @@ fn discharging_uses_wind_and_sun_before_the_battery() {
 fn fo_beats_the_rules_and_stays_in_bounds() {
     for name in ["paper_charging", "paper_discharging"] {
         let sc = Scenario::load(&scenario(name)).unwrap();
-        let (_, results) = workbench::run_many(&sc, &[], None, false, false).unwrap();
+        let results = workbench::run_many(&sc, &[], None, false, false).unwrap();
         let get = |n: &str| results.iter().find(|r| r.supervisor == n).unwrap();
         let rule = get("rule").metrics.rmse_kw;
         for fo in ["fo", "fo_tuned"] {

@@ -26,7 +26,7 @@ fn shipped_scenarios_match_their_baselines() {
                 continue;
             }
         };
-        let (_, results) = workbench::run_many(&sc, &[], None, false, false).unwrap();
+        let results = workbench::run_many(&sc, &[], None, false, false).unwrap();
         let rows: Vec<_> = results
             .iter()
             .map(|r| (r.supervisor.clone(), r.metrics.clone()))

@@ -67,7 +67,7 @@ fn assert_figure(path: &Path, size: (u32, u32)) {
 fn tiny_report(tag: &str) -> (std::path::PathBuf, Vec<report::Figure>) {
     let sc = Scenario::load(&scenario("paper_discharging")).unwrap();
     let dir = tmp_dir(tag);
-    let (_, mut results) =
+    let mut results =
         workbench::run_many(&sc, &[], Some(&dir.join("traces")), false, true).unwrap();
     let series: Vec<Series> = results
         .iter_mut()

@@ -379,6 +379,12 @@ impl Supervisor for Dispatch {
         &self.name
     }
 
+    fn lookahead_s(&self) -> Option<f64> {
+        // A rolling plan reads one horizon (plus its last period's samples); a day-ahead plan
+        // reads to the run's end.
+        self.p.horizon_s.map(|h| h + self.p.period_s)
+    }
+
     fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
         self.p.validate().map_err(|e| e.with_field("dispatch"))?;
         self.models = Some(PlannerModels::new(

@@ -439,6 +439,11 @@ impl Supervisor for Fo {
         &self.name
     }
 
+    fn lookahead_s(&self) -> Option<f64> {
+        // Feedback only: no forecast.
+        Some(0.0)
+    }
+
     fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
         self.p.validate().map_err(|e| e.with_field("fo"))?;
         self.dt_s = self.p.dt_s.unwrap_or(ctx.period_s);

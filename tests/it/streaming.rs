@@ -1,0 +1,203 @@
+//! Streamed inputs: a run that holds only a window of its inputs (generated as it goes) gives
+//! bit for bit the run that built them all first — every input kind, every supervisor kind.
+
+use super::common::{root, scenario};
+use hwb::Scenario;
+use hwb::workbench::{self, InputMode, RunResult, TraceSink};
+
+/// Rows and metrics with the wall-clock fields zeroed (they are the only ones allowed to differ).
+fn comparable(r: &RunResult) -> (Vec<hwb::sim::Row>, serde_json::Value) {
+    let rows = r
+        .trace
+        .as_ref()
+        .expect("trace kept")
+        .rows
+        .iter()
+        .map(|row| {
+            let mut row = *row;
+            row.compute_s = 0.0;
+            row.decision.diagnostics.solve_time_s = 0.0;
+            row
+        })
+        .collect();
+    let mut m = serde_json::to_value(&r.metrics).unwrap();
+    for k in ["compute_median_us", "compute_p99_us", "compute_max_us"] {
+        m[k] = serde_json::Value::Null;
+    }
+    (rows, m)
+}
+
+fn assert_stream_matches(sc: &Scenario, segment_steps: usize) {
+    let entries: Vec<_> = sc.spec.supervisor.iter().collect();
+    let sinks = vec![TraceSink::Memory; entries.len()];
+    let whole = workbench::run_entries(sc, &entries, &sinks, false, InputMode::Whole).unwrap();
+    let streamed = workbench::run_entries(
+        sc,
+        &entries,
+        &sinks,
+        false,
+        InputMode::Stream { segment_steps },
+    )
+    .unwrap();
+    assert_eq!(whole.len(), streamed.len());
+    for (w, s) in whole.iter().zip(&streamed) {
+        let (wr, wm) = comparable(w);
+        let (sr, sm) = comparable(s);
+        assert_eq!(wr.len(), sc.n_steps, "{}", w.supervisor);
+        if let Some(k) = (0..wr.len()).find(|&k| wr[k] != sr[k]) {
+            panic!(
+                "{} / {}: step {k} differs when streamed\nwhole:    {:?}\nstreamed: {:?}",
+                sc.name, w.supervisor, wr[k], sr[k]
+            );
+        }
+        assert_eq!(wm, sm, "{} / {} metrics", sc.name, w.supervisor);
+    }
+}
+
+/// Two days at 60 s on files repeated daily (wind direction across the day boundary), each
+/// wake cadence, REG-A-like demand, and planners with noisy, oracle and file forecasts.
+fn two_day_text(wake_update: &str) -> String {
+    let data = root().join("scenarios/data");
+    let d = data.display();
+    format!(
+        r#"
+name = "stream_{wake_update}"
+[time]
+start_utc = "2017-06-21T07:00:00Z"
+duration_s = 172800.0
+dt_s = 60.0
+supervisory_period_s = 60.0
+seed = 5
+[wind]
+n_turbines = 4
+turbine_table = "{d}/turbines/nrel_5MW.csv"
+rotor_diameter_m = 125.88
+hub_height_m = 90.0
+layout_x_m = [0.0, 629.4, 1258.8, 0.0]
+layout_y_m = [0.0, 0.0, 0.0, 629.4]
+[wind.wake]
+update = "{wake_update}"
+window_s = 600.0
+[solar]
+capacity_dc_kw = 20000.0
+latitude_deg = 40.53
+longitude_deg = -108.54
+elevation_m = 2168.0
+array_type = "single_axis_backtracking"
+[battery]
+charge_rate_kw = 5000.0
+discharge_rate_kw = 5000.0
+energy_kwh = 20000.0
+soc_initial = 0.5
+soc_min = 0.1
+soc_max = 0.9
+roundtrip_efficiency = 0.9
+[inputs]
+repeat_daily = true
+[inputs.wind.whoc_csv]
+path = "{d}/wind/whoc_amr_standin_data.csv"
+[inputs.solar.psm3]
+path = "{d}/solar/test_read_psm3.csv"
+[demand.rega]
+base_kw = 12000.0
+band_kw = 3000.0
+[[supervisor]]
+name = "rule"
+[supervisor.rule_based]
+soc_threshold = 0.89
+[[supervisor]]
+name = "fo"
+[supervisor.fo]
+mode = "discharging"
+eta = 0.95
+beta = 0.01
+qr = 0.01
+qb = 0.5
+[[supervisor]]
+name = "rolling_noisy"
+[supervisor.dispatch]
+period_s = 300.0
+replan_every_s = 1800.0
+horizon_s = 7200.0
+[supervisor.forecast.noisy]
+spread_1h = 0.2
+[[supervisor]]
+name = "rolling_oracle"
+[supervisor.dispatch]
+period_s = 300.0
+replan_every_s = 3600.0
+horizon_s = 10800.0
+interpolate = true
+[supervisor.forecast.oracle]
+[[supervisor]]
+name = "switching_milp"
+[supervisor.fo_switching]
+selector = "milp"
+eta = 0.95
+beta = 0.01
+qr = 0.01
+qb_charging = 0.5
+qb_discharging = 0.5
+[supervisor.fo_switching.milp]
+interval_s = 300.0
+replan_every_s = 900.0
+horizon_s = 3600.0
+[[supervisor]]
+name = "switching_hysteresis"
+[supervisor.fo_switching]
+selector = "hysteresis"
+eta = 0.95
+beta = 0.01
+qr = 0.01
+qb_charging = 0.5
+qb_discharging = 0.5
+"#
+    )
+}
+
+#[test]
+fn streamed_two_days_match_whole_for_every_wake_cadence() {
+    for update in ["threshold", "window", "every_step"] {
+        let text = two_day_text(update);
+        let sc = Scenario::from_text(&text, &root().join("tests/stream.toml")).unwrap();
+        // Odd segment lengths: window edges fall between supervisory and planning periods.
+        for seg in [97, 1000] {
+            assert_stream_matches(&sc, seg);
+        }
+    }
+}
+
+#[test]
+fn streamed_shipped_scenarios_match_whole() {
+    for name in ["paper_charging", "paper_discharging", "day_realistic"] {
+        let sc = Scenario::load(&scenario(name)).unwrap();
+        assert_stream_matches(&sc, 7777);
+    }
+}
+
+#[test]
+fn a_streamed_window_stays_bounded() {
+    // Ten days at 60 s, advanced a day at a time: the window never holds more than a segment
+    // plus the longest look-ahead (the rolling planner's 3 h horizon and margins).
+    let text = two_day_text("threshold").replace("duration_s = 172800.0", "duration_s = 864000.0");
+    let sc = Scenario::from_text(&text, &root().join("tests/stream.toml")).unwrap();
+    let mut stream = hwb::scenario::InputStream::new(&sc).unwrap();
+    let mut w = stream.window();
+    let (seg, ahead) = (1440, 200);
+    let mut k = 0;
+    let mut most = 0;
+    while k < sc.n_steps {
+        let k2 = (k + seg).min(sc.n_steps);
+        stream.fill(&mut w, k2 + ahead);
+        most = most.max(w.len());
+        assert_eq!(w.k0, k.max(w.k0));
+        let wake = w.wake.as_ref().unwrap();
+        assert_eq!(wake.index.len(), w.len());
+        // Only the evaluations the window's steps use are kept.
+        assert!(wake.factors.len() <= w.len() + 1);
+        w.drop_before(k2);
+        k = k2;
+    }
+    assert!(most <= seg + ahead, "window grew to {most} steps");
+    assert_eq!(stream.generated(), sc.n_steps);
+}
