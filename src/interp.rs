@@ -85,30 +85,10 @@ impl CubicSpline {
     pub fn natural(xs: &[f64], ys: &[f64]) -> Self {
         let n = xs.len();
         assert!(n >= 2 && ys.len() == n, "spline needs >= 2 matching points");
-        let mut m = vec![0.0; n];
-        if n > 2 {
-            // Thomas algorithm on the tridiagonal system for the interior second derivatives.
-            let mut c_prime = vec![0.0; n];
-            let mut d_prime = vec![0.0; n];
-            for i in 1..n - 1 {
-                let h0 = xs[i] - xs[i - 1];
-                let h1 = xs[i + 1] - xs[i];
-                let a = h0 / 6.0;
-                let b = (h0 + h1) / 3.0;
-                let c = h1 / 6.0;
-                let d = (ys[i + 1] - ys[i]) / h1 - (ys[i] - ys[i - 1]) / h0;
-                let denom = b - a * c_prime[i - 1];
-                c_prime[i] = c / denom;
-                d_prime[i] = (d - a * d_prime[i - 1]) / denom;
-            }
-            for i in (1..n - 1).rev() {
-                m[i] = d_prime[i] - c_prime[i] * m[i + 1];
-            }
-        }
         CubicSpline {
+            m: natural_second_derivatives(xs, ys),
             xs: xs.to_vec(),
             ys: ys.to_vec(),
-            m,
         }
     }
 
@@ -122,14 +102,48 @@ impl CubicSpline {
             return self.ys[n - 1];
         }
         let i = self.xs.partition_point(|&v| v <= x).clamp(1, n - 1);
-        let (x0, x1) = (self.xs[i - 1], self.xs[i]);
-        let h = x1 - x0;
-        let a = (x1 - x) / h;
-        let b = (x - x0) / h;
-        a * self.ys[i - 1]
-            + b * self.ys[i]
-            + ((a * a * a - a) * self.m[i - 1] + (b * b * b - b) * self.m[i]) * h * h / 6.0
+        spline_piece(
+            (self.xs[i - 1], self.xs[i]),
+            (self.ys[i - 1], self.ys[i]),
+            (self.m[i - 1], self.m[i]),
+            x,
+        )
     }
+}
+
+/// The second derivatives of the natural cubic spline through `(xs, ys)` (zero at both ends;
+/// Thomas algorithm on the tridiagonal system of the interior ones).
+pub fn natural_second_derivatives(xs: &[f64], ys: &[f64]) -> Vec<f64> {
+    let n = xs.len();
+    let mut m = vec![0.0; n];
+    if n > 2 {
+        let mut c_prime = vec![0.0; n];
+        let mut d_prime = vec![0.0; n];
+        for i in 1..n - 1 {
+            let h0 = xs[i] - xs[i - 1];
+            let h1 = xs[i + 1] - xs[i];
+            let a = h0 / 6.0;
+            let b = (h0 + h1) / 3.0;
+            let c = h1 / 6.0;
+            let d = (ys[i + 1] - ys[i]) / h1 - (ys[i] - ys[i - 1]) / h0;
+            let denom = b - a * c_prime[i - 1];
+            c_prime[i] = c / denom;
+            d_prime[i] = (d - a * d_prime[i - 1]) / denom;
+        }
+        for i in (1..n - 1).rev() {
+            m[i] = d_prime[i] - c_prime[i] * m[i + 1];
+        }
+    }
+    m
+}
+
+/// The cubic piece between knots `x = (x0, x1)` with values `y` and second derivatives `m`, at `t`.
+#[inline]
+pub fn spline_piece(x: (f64, f64), y: (f64, f64), m: (f64, f64), t: f64) -> f64 {
+    let h = x.1 - x.0;
+    let a = (x.1 - t) / h;
+    let b = (t - x.0) / h;
+    a * y.0 + b * y.1 + ((a * a * a - a) * m.0 + (b * b * b - b) * m.1) * h * h / 6.0
 }
 
 #[cfg(test)]

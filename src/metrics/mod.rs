@@ -174,12 +174,65 @@ pub struct MetricsAccumulator {
     sp_violations: u64,
     fallbacks: u64,
     degraded: u64,
-    compute_s: Vec<f32>,
+    compute: TimeHistogram,
     pjm: pjm::PjmBins,
     end_s: f64,
     last_mode: Option<crate::supervisor::BatteryMode>,
     mode_switches: u64,
     bad_measurements: u64,
+}
+
+/// Decision compute times in log-spaced buckets 1 % wide from 1 ns to about 30 min, so the
+/// accumulator's memory does not grow with the run; quantiles are bucket centres (within 0.5 %),
+/// the maximum is exact.
+#[derive(Debug, Clone, Default)]
+struct TimeHistogram {
+    counts: Vec<u64>,
+    n: u64,
+    max_s: f64,
+}
+
+impl TimeHistogram {
+    /// Buckets per factor e (1 % wide).
+    const PER_E: f64 = 100.498_337_491_680_5; // 1 / ln(1.01)
+    const BUCKETS: usize = 3000;
+
+    fn add(&mut self, s: f64) {
+        let ns = s * 1e9;
+        let b = if ns > 1.0 {
+            ((ns.ln() * Self::PER_E) as usize + 1).min(Self::BUCKETS - 1)
+        } else {
+            0
+        };
+        if self.counts.len() <= b {
+            self.counts.resize(b + 1, 0);
+        }
+        self.counts[b] += 1;
+        self.n += 1;
+        if s > self.max_s {
+            self.max_s = s;
+        }
+    }
+
+    /// The `p`-quantile, s (the sample of rank `round((n - 1) p)`); 0 without samples.
+    fn quantile_s(&self, p: f64) -> f64 {
+        if self.n == 0 {
+            return 0.0;
+        }
+        let rank = ((self.n - 1) as f64 * p).round() as u64;
+        let mut seen = 0;
+        for (b, &c) in self.counts.iter().enumerate() {
+            seen += c;
+            if seen > rank {
+                return if b == 0 {
+                    0.0
+                } else {
+                    ((b as f64 - 0.5) / Self::PER_E).exp() * 1e-9
+                };
+            }
+        }
+        self.max_s
+    }
 }
 
 impl MetricsAccumulator {
@@ -207,17 +260,7 @@ impl MetricsAccumulator {
         let mae = self.sum_abs / n;
         let to_mwh = 1.0 / 3.6e6; // kW s -> MWh
         let throughput = (self.charge_kws + self.discharge_kws) * to_mwh;
-        let mut ct: Vec<f32> = self.compute_s.clone();
-        ct.sort_by(f32::total_cmp);
-        let q = |p: f64| -> f64 {
-            if ct.is_empty() {
-                return 0.0;
-            }
-            let i = ((ct.len() - 1) as f64 * p).round() as usize;
-            ct[i] as f64 * 1e6
-        };
-        let (sig, resp) = self.pjm.samples(self.end_s);
-        let pjm = pjm::score(&sig, &resp);
+        let pjm = self.pjm.score(self.end_s);
         let (soc_min, soc_max) = if self.has_battery && self.n > 0 {
             (self.soc_min, self.soc_max)
         } else {
@@ -259,9 +302,9 @@ impl MetricsAccumulator {
             setpoint_violations: self.sp_violations,
             fallbacks: self.fallbacks,
             degraded: self.degraded,
-            compute_median_us: q(0.5),
-            compute_p99_us: q(0.99),
-            compute_max_us: ct.last().map_or(0.0, |v| *v as f64 * 1e6),
+            compute_median_us: self.compute.quantile_s(0.5) * 1e6,
+            compute_p99_us: self.compute.quantile_s(0.99) * 1e6,
+            compute_max_us: self.compute.max_s * 1e6,
             mode_switches: self.mode_switches,
             bad_measurements: self.bad_measurements,
             pjm_score: pjm.map(|p| p.score),
@@ -283,10 +326,6 @@ impl Observer for MetricsAccumulator {
             self.soc_lo = b.soc_min;
             self.soc_hi = b.soc_max;
         }
-        self.compute_s.reserve(
-            info.n_steps
-                .div_ceil(((info.period_s / info.dt_s).round() as usize).max(1)),
-        );
         Ok(())
     }
 
@@ -330,7 +369,7 @@ impl Observer for MetricsAccumulator {
                 }
                 self.last_mode = Some(m);
             }
-            self.compute_s.push(r.compute_s as f32);
+            self.compute.add(r.compute_s);
             if !r.within_bounds {
                 self.sp_violations += 1;
             }
@@ -428,4 +467,28 @@ pub fn to_csv(rows: &[(String, Metrics)]) -> String {
         out.push_str(&format!("{name},{}\n", cells.join(",")));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TimeHistogram;
+
+    #[test]
+    fn compute_time_quantiles_are_within_one_percent() {
+        let mut rng = crate::rng::Rng::new(5);
+        let mut h = TimeHistogram::default();
+        let mut v: Vec<f64> = (0..20_000)
+            .map(|_| 10f64.powf(rng.uniform_in(-6.0, 0.0)))
+            .collect();
+        v.iter().for_each(|&s| h.add(s));
+        v.sort_by(f64::total_cmp);
+        for p in [0.0, 0.1, 0.5, 0.9, 0.99, 1.0] {
+            let exact = v[((v.len() - 1) as f64 * p).round() as usize];
+            let got = h.quantile_s(p);
+            assert!((got / exact - 1.0).abs() < 0.01, "p {p}: {got} vs {exact}");
+        }
+        assert_eq!(h.max_s, v[v.len() - 1]);
+        assert!(h.counts.len() <= TimeHistogram::BUCKETS);
+        assert_eq!(TimeHistogram::default().quantile_s(0.5), 0.0);
+    }
 }

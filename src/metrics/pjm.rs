@@ -53,7 +53,9 @@ pub struct PjmScore {
     pub pass_share: f64,
 }
 
-/// Accumulates 10-s bin averages of signal and response from a stream of steps.
+/// Accumulates 10-s bin averages of signal and response from a stream of steps, scoring each
+/// hour as soon as its 5-min shift range is in (so memory holds about an hour of bins, whatever
+/// the run's length).
 #[derive(Debug, Clone, Default)]
 pub struct PjmBins {
     signal: Vec<f64>,
@@ -64,6 +66,61 @@ pub struct PjmBins {
     bin: usize,
     /// Steps per bin, when the bin was complete (the first complete count fixes it).
     full: usize,
+    /// Hours scored so far.
+    hours: HourSums,
+}
+
+/// Running sums over scored hours (in hour order, as the batch score sums them).
+#[derive(Debug, Clone, Copy)]
+struct HourSums {
+    acc: f64,
+    del: f64,
+    pre: f64,
+    score: f64,
+    hours: usize,
+    windows: usize,
+    passed: usize,
+}
+
+impl Default for HourSums {
+    fn default() -> Self {
+        // -0.0 is the identity of f64 addition, as `Iterator::sum` starts from it.
+        HourSums {
+            acc: -0.0,
+            del: -0.0,
+            pre: -0.0,
+            score: -0.0,
+            hours: 0,
+            windows: 0,
+            passed: 0,
+        }
+    }
+}
+
+impl HourSums {
+    fn add(&mut self, h: (f64, f64, f64), windows: usize) {
+        self.acc += h.0;
+        self.del += h.1;
+        self.pre += h.2;
+        let s = (h.0 + h.1 + h.2) / 3.0;
+        self.score += s;
+        self.hours += 1;
+        self.windows += windows;
+        self.passed += usize::from(s >= PASS_SCORE);
+    }
+
+    fn score(&self) -> PjmScore {
+        let nh = self.hours as f64;
+        PjmScore {
+            accuracy: self.acc / nh,
+            delay: self.del / nh,
+            precision: self.pre / nh,
+            score: self.score / nh,
+            hours: self.hours,
+            windows: self.windows,
+            pass_share: self.passed as f64 / nh,
+        }
+    }
 }
 
 impl PjmBins {
@@ -87,10 +144,30 @@ impl PjmBins {
         self.sum_s = 0.0;
         self.sum_r = 0.0;
         self.count = 0;
+        // A complete hour and its shift range: score it and let its bins go.
+        if self.signal.len() >= HOUR_SAMPLES + WINDOW_SAMPLES {
+            let n = self.signal.len();
+            let (h, k) = hour(&self.signal, &self.response, 0, n);
+            self.hours.add(h, k);
+            self.signal.drain(..HOUR_SAMPLES);
+            self.response.drain(..HOUR_SAMPLES);
+        }
     }
 
-    /// The completed samples (signal, response), including the last bin when `end_s` completes it.
-    pub fn samples(&self, end_s: f64) -> (Vec<f64>, Vec<f64>) {
+    /// The run's score, counting the last bin when `end_s` completes it (`None` below 10 min
+    /// of data).
+    pub fn score(&self, end_s: f64) -> Option<PjmScore> {
+        let (s, r) = self.samples(end_s);
+        let mut sums = self.hours;
+        if sums.hours == 0 && s.len().min(r.len()) < 2 * WINDOW_SAMPLES {
+            return None;
+        }
+        rest(&s, &r, &mut sums);
+        Some(sums.score())
+    }
+
+    /// The samples not yet scored, with the last bin when `end_s` completes it.
+    fn samples(&self, end_s: f64) -> (Vec<f64>, Vec<f64>) {
         let (mut s, mut r) = (self.signal.clone(), self.response.clone());
         let last_complete = ((self.bin + 1) as f64 * SAMPLE_S) <= end_s + 1e-9;
         if self.count > 0 && last_complete {
@@ -132,61 +209,62 @@ pub fn score(signal: &[f64], response: &[f64]) -> Option<PjmScore> {
     if n < 2 * WINDOW_SAMPLES {
         return None;
     }
-    let mut hours = Vec::new();
-    let mut windows = 0;
+    let mut sums = HourSums::default();
+    rest(signal, response, &mut sums);
+    Some(sums.score())
+}
+
+/// Scores the hours of `signal`/`response` from the start into `sums` (an incomplete last hour
+/// on the windows it has).
+fn rest(signal: &[f64], response: &[f64], sums: &mut HourSums) {
+    let n = signal.len().min(response.len());
     let mut h0 = 0;
     while h0 + 2 * WINDOW_SAMPLES <= n {
-        let h1 = (h0 + HOUR_SAMPLES).min(n);
-        let base = mean(&signal[h0..h1]);
-        let dev: Vec<f64> = signal[h0..h1].iter().map(|s| s - base).collect();
-        let norm = mean(&dev.iter().map(|d| d.abs()).collect::<Vec<_>>());
-        let (mut acc, mut del, mut pre, mut k) = (0.0, 0.0, 0.0, 0);
-        let mut w0 = h0;
-        while w0 + WINDOW_SAMPLES <= h1 && w0 + 2 * WINDOW_SAMPLES <= n {
-            let sig = &signal[w0..w0 + WINDOW_SAMPLES];
-            let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
-            for d in 0..=WINDOW_SAMPLES {
-                let a = correlation(sig, &response[w0 + d..w0 + d + WINDOW_SAMPLES]).max(0.0);
-                let dl = ((d as f64 - WINDOW_SAMPLES as f64) / WINDOW_SAMPLES as f64).abs();
-                if a + dl > best.0 + 1e-12 {
-                    best = (a + dl, a, dl);
-                }
-            }
-            let err = mean(
-                &(w0..w0 + WINDOW_SAMPLES)
-                    .map(|i| (response[i] - signal[i]).abs())
-                    .collect::<Vec<_>>(),
-            );
-            let p = if norm > 1e-12 * base.abs().max(1.0) {
-                (1.0 - err / norm).clamp(0.0, 1.0)
-            } else if err <= 1e-9 * base.abs().max(1.0) {
-                1.0
-            } else {
-                0.0
-            };
-            acc += best.1;
-            del += best.2;
-            pre += p;
-            k += 1;
-            w0 += WINDOW_SAMPLES;
-        }
-        let k_f = k as f64;
-        hours.push((acc / k_f, del / k_f, pre / k_f));
-        windows += k;
+        let (h, k) = hour(signal, response, h0, n);
+        sums.add(h, k);
         h0 += HOUR_SAMPLES;
     }
-    let nh = hours.len() as f64;
-    let comp = |f: fn(&(f64, f64, f64)) -> f64| hours.iter().map(f).sum::<f64>() / nh;
-    let hour_score = |h: &(f64, f64, f64)| (h.0 + h.1 + h.2) / 3.0;
-    Some(PjmScore {
-        accuracy: comp(|h| h.0),
-        delay: comp(|h| h.1),
-        precision: comp(|h| h.2),
-        score: comp(|h| (h.0 + h.1 + h.2) / 3.0),
-        hours: hours.len(),
-        windows,
-        pass_share: hours.iter().filter(|h| hour_score(h) >= PASS_SCORE).count() as f64 / nh,
-    })
+}
+
+/// Mean accuracy, delay and precision of the hour starting at sample `h0` of `n`, and its
+/// windows scored.
+fn hour(signal: &[f64], response: &[f64], h0: usize, n: usize) -> ((f64, f64, f64), usize) {
+    let h1 = (h0 + HOUR_SAMPLES).min(n);
+    let base = mean(&signal[h0..h1]);
+    let dev: Vec<f64> = signal[h0..h1].iter().map(|s| s - base).collect();
+    let norm = mean(&dev.iter().map(|d| d.abs()).collect::<Vec<_>>());
+    let (mut acc, mut del, mut pre, mut k) = (0.0, 0.0, 0.0, 0);
+    let mut w0 = h0;
+    while w0 + WINDOW_SAMPLES <= h1 && w0 + 2 * WINDOW_SAMPLES <= n {
+        let sig = &signal[w0..w0 + WINDOW_SAMPLES];
+        let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+        for d in 0..=WINDOW_SAMPLES {
+            let a = correlation(sig, &response[w0 + d..w0 + d + WINDOW_SAMPLES]).max(0.0);
+            let dl = ((d as f64 - WINDOW_SAMPLES as f64) / WINDOW_SAMPLES as f64).abs();
+            if a + dl > best.0 + 1e-12 {
+                best = (a + dl, a, dl);
+            }
+        }
+        let err = mean(
+            &(w0..w0 + WINDOW_SAMPLES)
+                .map(|i| (response[i] - signal[i]).abs())
+                .collect::<Vec<_>>(),
+        );
+        let p = if norm > 1e-12 * base.abs().max(1.0) {
+            (1.0 - err / norm).clamp(0.0, 1.0)
+        } else if err <= 1e-9 * base.abs().max(1.0) {
+            1.0
+        } else {
+            0.0
+        };
+        acc += best.1;
+        del += best.2;
+        pre += p;
+        k += 1;
+        w0 += WINDOW_SAMPLES;
+    }
+    let k_f = k as f64;
+    ((acc / k_f, del / k_f, pre / k_f), k)
 }
 
 #[cfg(test)]
@@ -260,5 +338,26 @@ mod tests {
             assert!((y - 2.0 * x).abs() < 1e-9);
         }
         assert!(score(&s, &r).is_none(), "shorter than 10 min");
+    }
+
+    #[test]
+    fn streamed_hours_score_as_the_batch() {
+        // 5.5 h of 10-s samples: five hours scored on the way, the rest at the end.
+        let n = 5 * HOUR_SAMPLES + HOUR_SAMPLES / 2;
+        let s = signal(n, 4);
+        let resp: Vec<f64> = (0..n)
+            .map(|i| 0.9 * s[i.saturating_sub(7)] + 3000.0)
+            .collect();
+        let mut b = PjmBins::default();
+        for i in 0..n {
+            b.push(i as f64 * SAMPLE_S, s[i], resp[i]);
+        }
+        assert!(
+            b.signal.len() < HOUR_SAMPLES + WINDOW_SAMPLES,
+            "bins are let go"
+        );
+        let streamed = b.score(n as f64 * SAMPLE_S).unwrap();
+        assert_eq!(streamed, score(&s, &resp).unwrap());
+        assert_eq!(streamed.hours, 6);
     }
 }
