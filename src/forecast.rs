@@ -48,6 +48,8 @@ pub trait Forecast {
 
 fn truth_weather(x: &Inputs, at_s: f64) -> Weather {
     let k = ((at_s / x.dt_s).round().max(0.0) as usize).min(x.n.saturating_sub(1));
+    // (A direction read outside the window is counted by the interpolations below: the same
+    // `at_s`, and `k` is one of the two steps around it.)
     Weather {
         wind_speed_mps: x.sample(&x.wind_speed_mps, at_s),
         // Direction is taken at the nearest sample rather than interpolated across 360.
@@ -497,6 +499,7 @@ mod tests {
             demand_kw: (0..n).map(|k| 1000.0 + k as f64).collect(),
             pv: None,
             wake: None,
+            misses: Default::default(),
         }
     }
 

@@ -282,6 +282,17 @@ pub fn run_entries(
         for r in runs.iter_mut() {
             let forecast = r.forecast(sc, &window)?;
             r.advance(sc, &window, forecast.as_ref(), k2)?;
+            let misses = window.misses.take();
+            if misses > 0 {
+                return Err(Error::internal(format!(
+                    "supervisor `{}` read its forecast {misses} times outside the inputs held \
+                     (steps {} to {}) before t = {} s: its lookahead_s is too short",
+                    r.entry.name,
+                    window.k0,
+                    window.end(),
+                    window.t_s(k2)
+                )));
+            }
         }
         window.drop_before(k2);
         k = k2;

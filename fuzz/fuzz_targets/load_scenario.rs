@@ -19,4 +19,14 @@ fuzz_target!(|data: &[u8]| {
     for e in &sc.spec.supervisor {
         let _ = hwb::workbench::run_entry(&sc, &inputs, e, &hwb::workbench::TraceSink::None);
     }
+    // The streamed path too: supervisors in lockstep on a window of the inputs.
+    let entries: Vec<_> = sc.spec.supervisor.iter().collect();
+    let sinks = vec![hwb::workbench::TraceSink::None; entries.len()];
+    let _ = hwb::workbench::run_entries(
+        &sc,
+        &entries,
+        &sinks,
+        false,
+        hwb::workbench::InputMode::Stream { segment_steps: 97 },
+    );
 });

@@ -44,6 +44,38 @@ pub struct Inputs {
     pub pv: Option<crate::plant::exogenous::PvSeries>,
     /// The wind farm's wake factors (weather-only; computed once).
     pub wake: Option<crate::plant::exogenous::WakeSeries>,
+    /// Forecast reads that fell outside the window (a look-ahead shorter than the reads).
+    pub misses: Misses,
+}
+
+/// A count of reads outside an input window; shared reads (`&Inputs`) may count, so it is
+/// atomic. Not part of the inputs' equality.
+#[derive(Debug, Default)]
+pub struct Misses(std::sync::atomic::AtomicU64);
+
+impl Misses {
+    fn add(&self) {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// The count so far, reset to zero.
+    pub fn take(&self) -> u64 {
+        self.0.swap(0, std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl Clone for Misses {
+    fn clone(&self) -> Self {
+        Misses(std::sync::atomic::AtomicU64::new(
+            self.0.load(std::sync::atomic::Ordering::Relaxed),
+        ))
+    }
+}
+
+impl PartialEq for Misses {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Inputs {
@@ -64,6 +96,7 @@ impl Inputs {
             demand_kw: Vec::new(),
             pv: None,
             wake: None,
+            misses: Misses::default(),
         }
     }
 
@@ -98,7 +131,8 @@ impl Inputs {
     }
 
     /// Linear interpolation of the window series `v` at `at_s` s after start, clamped to the
-    /// run (the same value whatever window holds the two steps around `at_s`).
+    /// run (the same value whatever window holds the two steps around `at_s`; a read outside
+    /// the window is clamped to it and counted in `misses`).
     pub fn sample(&self, v: &[f64], at_s: f64) -> f64 {
         if v.is_empty() || self.n == 0 {
             return 0.0;
@@ -106,6 +140,9 @@ impl Inputs {
         let x = (at_s / self.dt_s).clamp(0.0, (self.n - 1) as f64);
         let i = x.floor() as usize;
         let j = (i + 1).min(self.n - 1);
+        if i < self.k0 || j >= self.k0 + v.len() {
+            self.misses.add();
+        }
         let last = v.len() - 1;
         let (li, lj) = (
             i.saturating_sub(self.k0).min(last),

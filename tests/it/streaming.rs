@@ -195,6 +195,17 @@ fn a_streamed_window_stays_bounded() {
         assert_eq!(wake.index.len(), w.len());
         // Only the evaluations the window's steps use are kept.
         assert!(wake.factors.len() <= w.len() + 1);
+        // Reads inside the window are not counted; past its end they are (a look-ahead too
+        // short becomes an error of the run, not a silently clamped forecast).
+        use hwb::Forecast;
+        let f = hwb::PerfectForecast::new(&w);
+        let inside = w.t_s(w.end() - 2);
+        f.weather(inside, inside);
+        assert_eq!(w.misses.take(), 0);
+        if w.end() < sc.n_steps {
+            f.weather(inside, w.t_s(w.end() + 10));
+            assert!(w.misses.take() > 0);
+        }
         w.drop_before(k2);
         k = k2;
     }
