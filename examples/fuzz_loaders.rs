@@ -160,35 +160,6 @@ fn mutate(text: &str, r: &mut Rng) -> String {
     String::from_utf8_lossy(&b).into_owned()
 }
 
-/// Loads, builds and (when short) runs a scenario text; errors are fine.
-pub fn exercise(text: &str, path: &Path) {
-    let Ok(sc) = Scenario::from_text(text, path) else {
-        return;
-    };
-    if sc.n_steps > 20_000 {
-        return;
-    }
-    let Ok(inputs) = hwb::build_inputs(&sc) else {
-        return;
-    };
-    if hwb::Plant::new(&sc, &inputs).is_err() {
-        return;
-    }
-    for e in &sc.spec.supervisor {
-        let _ = hwb::workbench::run_entry(&sc, &inputs, e, &hwb::workbench::TraceSink::None);
-    }
-    // The streamed path too: supervisors in lockstep on a window of the inputs.
-    let entries: Vec<_> = sc.spec.supervisor.iter().collect();
-    let sinks = vec![hwb::workbench::TraceSink::None; entries.len()];
-    let _ = hwb::workbench::run_entries(
-        &sc,
-        &entries,
-        &sinks,
-        false,
-        hwb::workbench::InputMode::Stream { segment_steps: 97 },
-    );
-}
-
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let arg = |name: &str, default: &str| -> String {
@@ -294,7 +265,7 @@ fn main() {
         if let Some(c) = &csv {
             std::fs::write(work.join("input.csv"), c).expect("write input");
         }
-        let outcome = std::panic::catch_unwind(|| exercise(&scenario_text, &path));
+        let outcome = std::panic::catch_unwind(|| hwb::workbench::exercise(&scenario_text, &path));
         if outcome.is_err() {
             found += 1;
             let stem = format!("{label}_{n}");

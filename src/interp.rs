@@ -72,6 +72,28 @@ impl Cursor {
     }
 }
 
+/// Directions (deg) unwrapped along the series, each step the shorter arc (so 359 -> 1 deg
+/// interpolates through 0).
+pub fn unwrap_deg(ys: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(ys.len());
+    let mut prev: f64 = 0.0;
+    for (i, &y) in ys.iter().enumerate() {
+        if i == 0 {
+            prev = y;
+        } else {
+            let mut d = y - prev.rem_euclid(360.0);
+            if d > 180.0 {
+                d -= 360.0;
+            } else if d < -180.0 {
+                d += 360.0;
+            }
+            prev += d;
+        }
+        out.push(prev);
+    }
+    out
+}
+
 /// Natural cubic spline through `(xs, ys)` (strictly increasing `xs`, at least 2 points).
 #[derive(Debug, Clone)]
 pub struct CubicSpline {

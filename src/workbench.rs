@@ -92,12 +92,33 @@ struct LiveRun<'e> {
     entry: &'e SupervisorEntry,
     sup: Box<dyn supervisor::Supervisor>,
     file_forecast: Option<std::sync::Arc<crate::forecast::FileForecastData>>,
+    sinks: Sinks,
+    stepper: Option<sim::Stepper>,
+}
+
+/// What a run's rows go to.
+struct Sinks {
     acc: MetricsAccumulator,
     buf: TraceBuffer,
     keep: bool,
     writer: Option<CsvTraceWriter>,
     rec: Option<crate::report::SeriesRecorder>,
-    stepper: Option<sim::Stepper>,
+}
+
+impl Sinks {
+    fn observers(&mut self) -> Vec<&mut dyn Observer> {
+        let mut obs: Vec<&mut dyn Observer> = vec![&mut self.acc];
+        if self.keep {
+            obs.push(&mut self.buf);
+        }
+        if let Some(w) = self.writer.as_mut() {
+            obs.push(w);
+        }
+        if let Some(r) = self.rec.as_mut() {
+            obs.push(r);
+        }
+        obs
+    }
 }
 
 impl<'e> LiveRun<'e> {
@@ -112,16 +133,18 @@ impl<'e> LiveRun<'e> {
             entry,
             sup: supervisor::build(entry, sc)?,
             file_forecast: None,
-            acc: MetricsAccumulator::new(),
-            buf: TraceBuffer::new(per_turbine),
-            keep: matches!(sink, TraceSink::Memory | TraceSink::Both(_)),
-            writer: match sink {
-                TraceSink::File(p) | TraceSink::Both(p) => {
-                    Some(CsvTraceWriter::new(p, per_turbine))
-                }
-                _ => None,
+            sinks: Sinks {
+                acc: MetricsAccumulator::new(),
+                buf: TraceBuffer::new(per_turbine),
+                keep: matches!(sink, TraceSink::Memory | TraceSink::Both(_)),
+                writer: match sink {
+                    TraceSink::File(p) | TraceSink::Both(p) => {
+                        Some(CsvTraceWriter::new(p, per_turbine))
+                    }
+                    _ => None,
+                },
+                rec: series.then(|| crate::report::SeriesRecorder::new(&entry.name)),
             },
-            rec: series.then(|| crate::report::SeriesRecorder::new(&entry.name)),
             stepper: None,
         })
     }
@@ -160,16 +183,7 @@ impl<'e> LiveRun<'e> {
         forecast: &dyn Forecast,
         upto: usize,
     ) -> Result<()> {
-        let mut obs: Vec<&mut dyn Observer> = vec![&mut self.acc];
-        if self.keep {
-            obs.push(&mut self.buf);
-        }
-        if let Some(w) = self.writer.as_mut() {
-            obs.push(w);
-        }
-        if let Some(r) = self.rec.as_mut() {
-            obs.push(r);
-        }
+        let mut obs = self.sinks.observers();
         let stepper = match self.stepper.as_mut() {
             Some(s) => s,
             None => self.stepper.insert(sim::Stepper::start(
@@ -197,25 +211,14 @@ impl<'e> LiveRun<'e> {
             .stepper
             .take()
             .ok_or_else(|| Error::internal("run finished before it started"))?;
-        let outcome = {
-            let mut obs: Vec<&mut dyn Observer> = vec![&mut self.acc];
-            if self.keep {
-                obs.push(&mut self.buf);
-            }
-            if let Some(w) = self.writer.as_mut() {
-                obs.push(w);
-            }
-            if let Some(r) = self.rec.as_mut() {
-                obs.push(r);
-            }
-            stepper.finish(&mut obs)?
-        };
+        let outcome = stepper.finish(&mut self.sinks.observers())?;
+        let s = self.sinks;
         Ok(RunResult {
             supervisor: self.entry.name.clone(),
-            metrics: self.acc.finish(),
+            metrics: s.acc.finish(),
             outcome,
-            trace: self.keep.then_some(self.buf),
-            series: self.rec.map(|r| r.series),
+            trace: s.keep.then_some(s.buf),
+            series: s.rec.map(|r| r.series),
         })
     }
 }
@@ -334,6 +337,37 @@ pub fn run_many(
         })
         .collect();
     run_entries(sc, &entries, &sinks, series, InputMode::Auto)
+}
+
+/// What the fuzzers push a scenario text through (`path` anchors its relative data paths):
+/// parsing, validation, input building, the plant, and — when it is short (at most 20 000
+/// steps) — every supervisor whole, then all in lockstep on streamed inputs. Errors are
+/// expected and ignored; only a panic is a finding.
+pub fn exercise(text: &str, path: &Path) {
+    let Ok(sc) = Scenario::from_text(text, path) else {
+        return;
+    };
+    if sc.n_steps > 20_000 {
+        return;
+    }
+    let Ok(inputs) = build_inputs(&sc) else {
+        return;
+    };
+    if crate::plant::Plant::new(&sc, &inputs).is_err() {
+        return;
+    }
+    for e in &sc.spec.supervisor {
+        let _ = run_entry(&sc, &inputs, e, &TraceSink::None);
+    }
+    let entries: Vec<&SupervisorEntry> = sc.spec.supervisor.iter().collect();
+    let sinks = vec![TraceSink::None; entries.len()];
+    let _ = run_entries(
+        &sc,
+        &entries,
+        &sinks,
+        false,
+        InputMode::Stream { segment_steps: 97 },
+    );
 }
 
 /// Writes `metrics.json` and `metrics.csv` for `results` into `dir`, atomically.

@@ -376,23 +376,7 @@ impl TimeSeries {
 
     /// Wind direction resampled along the shorter arc (so 359 -> 1 deg passes through 0).
     pub fn resample_angle_deg(&self, name: &str, t0: f64, dt: f64, n: usize) -> Result<Vec<f64>> {
-        let ys = self.get(name)?;
-        let mut unwrapped = Vec::with_capacity(ys.len());
-        let mut prev: f64 = 0.0;
-        for (i, &y) in ys.iter().enumerate() {
-            if i == 0 {
-                prev = y;
-            } else {
-                let mut d = y - prev.rem_euclid(360.0);
-                if d > 180.0 {
-                    d -= 360.0;
-                } else if d < -180.0 {
-                    d += 360.0;
-                }
-                prev += d;
-            }
-            unwrapped.push(prev);
-        }
+        let unwrapped = crate::interp::unwrap_deg(self.get(name)?);
         let r = crate::interp::resample_linear(&self.t_unix_s, &unwrapped, t0, dt, n);
         Ok(r.into_iter().map(|a| a.rem_euclid(360.0)).collect())
     }

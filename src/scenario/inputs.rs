@@ -398,27 +398,6 @@ enum DemandGen {
     },
 }
 
-/// The file's directions unwrapped along the file (so 359 -> 1 deg interpolates through 0).
-fn unwrap_deg(ys: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(ys.len());
-    let mut prev: f64 = 0.0;
-    for (i, &y) in ys.iter().enumerate() {
-        if i == 0 {
-            prev = y;
-        } else {
-            let mut d = y - prev.rem_euclid(360.0);
-            if d > 180.0 {
-                d -= 360.0;
-            } else if d < -180.0 {
-                d += 360.0;
-            }
-            prev += d;
-        }
-        out.push(prev);
-    }
-    out
-}
-
 impl InputStream {
     /// Reads the files of `sc`, checks they cover the run, seeds the generators.
     pub fn new(sc: &Scenario) -> Result<Self> {
@@ -442,7 +421,7 @@ impl InputStream {
             let f = file(s)?;
             let speed = f.samples.column(data::COL_WIND_SPEED)?;
             let dir = f.samples.column(data::COL_WIND_DIR)?;
-            let unwrapped = unwrap_deg(&f.samples.s.columns[dir].1);
+            let unwrapped = crate::interp::unwrap_deg(&f.samples.s.columns[dir].1);
             Ok(WindGen::File {
                 f,
                 speed,

@@ -340,6 +340,9 @@ fn fuzz_reproducers_are_errors_not_panics() {
             Ok::<(), hwb::Error>(())
         });
         let result = outcome.unwrap_or_else(|_| panic!("{} panics", p.display()));
+        // And the whole path the fuzzers exercise (streamed runs included).
+        std::panic::catch_unwind(|| hwb::workbench::exercise(&text, &at))
+            .unwrap_or_else(|_| panic!("{} panics in exercise", p.display()));
         let e = result.expect_err("the reproducer is invalid input");
         assert!(e.to_string().contains("qr"), "{}: {e}", p.display());
     }
