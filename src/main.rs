@@ -307,6 +307,12 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             workbench::write_metrics(&dir, &sc, &results)?;
             out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
+            if workbench::streams_inputs(&sc) {
+                outln!(
+                    "inputs streamed {} s of simulated time at a time, supervisors in lockstep (memory independent of the run's length)",
+                    workbench::STREAM_SEGMENT_S
+                );
+            }
             let sim_s = sc.spec.time.duration_s * results.len() as f64;
             let wall = t.elapsed().as_secs_f64();
             outln!(

@@ -241,6 +241,16 @@ pub enum InputMode {
     },
 }
 
+/// Steps per window advance of a streamed run of `sc` ([`STREAM_SEGMENT_S`] of simulated time).
+fn segment_steps(sc: &Scenario) -> usize {
+    ((STREAM_SEGMENT_S / sc.dt_s()).ceil() as usize).max(1)
+}
+
+/// Whether [`InputMode::Auto`] streams the inputs of `sc` (runs longer than two segments).
+pub fn streams_inputs(sc: &Scenario) -> bool {
+    sc.n_steps > 2 * segment_steps(sc)
+}
+
 /// Runs `entries` of `sc` in lockstep on the same inputs, window by window, so a long run's
 /// memory does not grow with its length (traces stream to their files; what stays in memory
 /// is what the sinks ask for).
@@ -253,11 +263,10 @@ pub fn run_entries(
 ) -> Result<Vec<RunResult>> {
     let n = sc.n_steps;
     let dt = sc.dt_s();
-    let day_steps = ((STREAM_SEGMENT_S / dt).ceil() as usize).max(1);
     let segment = match mode {
         InputMode::Whole => n,
-        InputMode::Auto if n <= 2 * day_steps => n,
-        InputMode::Auto => day_steps,
+        InputMode::Auto if !streams_inputs(sc) => n,
+        InputMode::Auto => segment_steps(sc),
         InputMode::Stream { segment_steps } => segment_steps.max(1),
     }
     .max(1);

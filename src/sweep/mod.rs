@@ -439,7 +439,13 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
             .par_iter()
             .map(|g| {
                 let first = sweep.scenario_for(g[0])?;
-                let inputs = build_inputs(&first)?;
+                // Long runs stream their inputs run by run (flat memory per worker); short ones
+                // share the group's inputs, built once.
+                let inputs = if workbench::streams_inputs(&first) {
+                    None
+                } else {
+                    Some(build_inputs(&first)?)
+                };
                 let mut out = Vec::with_capacity(g.len());
                 for r in g {
                     let sc = sweep.scenario_for(r)?;
@@ -450,7 +456,17 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
                         }
                         None => TraceSink::None,
                     };
-                    let res = workbench::run_entry(&sc, &inputs, entry, &sink)?;
+                    let res = match &inputs {
+                        Some(x) => workbench::run_entry(&sc, x, entry, &sink)?,
+                        None => workbench::run_entries(
+                            &sc,
+                            &[entry],
+                            std::slice::from_ref(&sink),
+                            false,
+                            workbench::InputMode::Auto,
+                        )?
+                        .remove(0),
+                    };
                     out.push(RunResult {
                         run: (*r).clone(),
                         metrics: res.metrics,

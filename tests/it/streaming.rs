@@ -212,3 +212,45 @@ fn a_streamed_window_stays_bounded() {
     assert!(most <= seg + ahead, "window grew to {most} steps");
     assert_eq!(stream.generated(), sc.n_steps);
 }
+
+#[test]
+fn a_sweep_of_long_runs_streams_each_run_and_matches_whole_runs() {
+    // Three days at 60 s: long enough that every sweep run streams its own inputs.
+    let dir = super::common::tmp_dir("stream_sweep");
+    let text = two_day_text("threshold").replace("duration_s = 172800.0", "duration_s = 259200.0");
+    let base = dir.join("three_days.toml");
+    std::fs::write(&base, &text).unwrap();
+    let sweep_path = dir.join("sweep.toml");
+    std::fs::write(
+        &sweep_path,
+        format!(
+            "base = {:?}\nsupervisors = [\"rule\", \"fo\", \"rolling_noisy\"]\n[axes]\nseed = [1, 2]\n",
+            base.display().to_string()
+        ),
+    )
+    .unwrap();
+    let sweep = hwb::sweep::Sweep::load(&sweep_path).unwrap();
+    let first = sweep.scenario_for(&sweep.runs[0]).unwrap();
+    assert!(workbench::streams_inputs(&first));
+    let opt = hwb::sweep::SweepOptions {
+        jobs: 2,
+        ..Default::default()
+    };
+    let results = hwb::sweep::execute(&sweep, &opt).unwrap();
+    assert_eq!(results.len(), 6);
+    for r in &results {
+        let sc = sweep.scenario_for(&r.run).unwrap();
+        let entry = sc.supervisor(&r.run.supervisor).unwrap();
+        let whole =
+            workbench::run_entries(&sc, &[entry], &[TraceSink::None], false, InputMode::Whole)
+                .unwrap();
+        assert_eq!(
+            r.metrics.deterministic(),
+            whole[0].metrics.deterministic(),
+            "run {} ({}, seed {})",
+            r.run.id,
+            r.run.supervisor,
+            r.run.seed
+        );
+    }
+}
