@@ -79,12 +79,14 @@ pub struct TimeAxis {
 }
 
 impl TimeAxis {
-    /// Minutes up to 3 h, hours beyond; `start_utc` names the origin.
+    /// Minutes up to 3 h, hours up to 3 days, days beyond; `start_utc` names the origin.
     pub fn new(duration_s: f64, start_utc: &str) -> Self {
         let (unit_s, unit) = if duration_s <= 3.0 * 3600.0 {
             (60.0, "min")
-        } else {
+        } else if duration_s <= 3.0 * 86_400.0 {
             (3600.0, "h")
+        } else {
+            (86_400.0, "d")
         };
         // 2024-06-24T20:55:00Z -> 2024-06-24 20:55 UTC
         let mut origin = start_utc.replacen('T', " ", 1);
