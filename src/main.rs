@@ -521,21 +521,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let rows = workbench::forecast_study(&sc, &spreads, seeds)?;
             let md = workbench::study_markdown(&rows);
             out!("{md}");
-            let mut csv = String::from(
-                "supervisor,forecast,seeds,rmse_kw,rmse_max_kw,shortfall_mwh,curtailment_mwh\n",
-            );
-            for r in &rows {
-                csv.push_str(&format!(
-                    "{},{},{},{},{},{},{}\n",
-                    r.supervisor,
-                    r.forecast,
-                    r.seeds,
-                    r.rmse_kw,
-                    r.rmse_max_kw,
-                    r.shortfall_mwh,
-                    r.curtailment_mwh
-                ));
-            }
+            let csv = workbench::study_csv(&rows);
             let dir = out.join(&sc.name);
             files::write_atomic(&dir.join("forecast_study.csv"), csv.as_bytes())?;
             files::write_atomic(&dir.join("forecast_study.md"), md.as_bytes())?;

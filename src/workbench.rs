@@ -593,6 +593,26 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
     Ok(rows)
 }
 
+/// The study as CSV (`forecast_study.csv`).
+pub fn study_csv(rows: &[StudyRow]) -> String {
+    let mut csv = String::from(
+        "supervisor,forecast,seeds,rmse_kw,rmse_max_kw,shortfall_mwh,curtailment_mwh\n",
+    );
+    for r in rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            r.supervisor,
+            r.forecast,
+            r.seeds,
+            r.rmse_kw,
+            r.rmse_max_kw,
+            r.shortfall_mwh,
+            r.curtailment_mwh
+        ));
+    }
+    csv
+}
+
 /// The study as a Markdown table.
 pub fn study_markdown(rows: &[StudyRow]) -> String {
     let mut s = String::from(

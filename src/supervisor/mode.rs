@@ -458,21 +458,12 @@ impl Milp {
             self.models
                 .as_mut()?
                 .periods(t_s, n, dt, self.p.samples_per_interval, forecast);
-        let c = b.energy_kwh;
         let elapsed = ((t_s - since_s) / dt + 1e-9).floor().max(0.0) as usize;
         Some(DispatchLp {
             periods,
             dt_h: dt / 3600.0,
-            battery: Some(BatteryLp {
-                e0_kwh: soc.clamp(b.soc_min, b.soc_max) * c,
-                e_min_kwh: b.soc_min * c,
-                e_max_kwh: b.soc_max * c,
-                charge_kw: b.charge_rate_kw,
-                discharge_kw: b.discharge_rate_kw,
-                eta_c: b.roundtrip_efficiency,
-                eta_d: 1.0,
-                e_target_kwh: b.soc_max * c,
-            }),
+            // Target full: each kWh short of it at the horizon's end costs `stored_value_per_kwh`.
+            battery: Some(BatteryLp::from_info(b, soc, b.soc_max)),
             weights: Weights {
                 terminal_per_kwh: self.p.stored_value_per_kwh,
                 ..self.p.weights

@@ -72,6 +72,24 @@ pub struct BatteryLp {
     pub e_target_kwh: f64,
 }
 
+impl BatteryLp {
+    /// The planner's model of battery `b` at `soc` with terminal target `target_soc` (both
+    /// clamped to its limits): the round-trip efficiency on the way in, none on the way out.
+    pub fn from_info(b: &crate::plant::BatteryInfo, soc: f64, target_soc: f64) -> Self {
+        let c = b.energy_kwh;
+        BatteryLp {
+            e0_kwh: soc.clamp(b.soc_min, b.soc_max) * c,
+            e_min_kwh: b.soc_min * c,
+            e_max_kwh: b.soc_max * c,
+            charge_kw: b.charge_rate_kw,
+            discharge_kw: b.discharge_rate_kw,
+            eta_c: b.roundtrip_efficiency,
+            eta_d: 1.0,
+            e_target_kwh: target_soc.clamp(b.soc_min, b.soc_max) * c,
+        }
+    }
+}
+
 /// Objective weights (per kWh).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]

@@ -190,18 +190,7 @@ impl Dispatch {
 
     fn battery_lp(&self, soc: f64) -> Option<BatteryLp> {
         let b = self.ctx.as_ref()?.plant.battery.as_ref()?;
-        let c = b.energy_kwh;
-        let target = self.target_soc.unwrap_or(soc);
-        Some(BatteryLp {
-            e0_kwh: (soc.clamp(b.soc_min, b.soc_max)) * c,
-            e_min_kwh: b.soc_min * c,
-            e_max_kwh: b.soc_max * c,
-            charge_kw: b.charge_rate_kw,
-            discharge_kw: b.discharge_rate_kw,
-            eta_c: b.roundtrip_efficiency,
-            eta_d: 1.0,
-            e_target_kwh: target.clamp(b.soc_min, b.soc_max) * c,
-        })
+        Some(BatteryLp::from_info(b, soc, self.target_soc.unwrap_or(soc)))
     }
 
     /// The greedy fallback plan: forecast availability to the load, the battery on the deficit.
