@@ -63,6 +63,9 @@ pub struct FoSwitchingParams {
     /// Derate of FO's solar model.
     #[serde(default = "super::models::default_solar_derate")]
     pub solar_derate: f64,
+    /// Farm efficiency of FO's wake-free wind model (1 = the paper's).
+    #[serde(default = "super::models::default_one")]
+    pub wind_efficiency: f64,
     /// How often the selector is asked, s; default the MILP interval (60 s).
     pub select_every_s: Option<f64>,
     /// A switch completes when the outgoing battery path is below this, kW.
@@ -115,6 +118,7 @@ impl FoSwitchingParams {
             energy_horizon_s: self.energy_horizon_s,
             albedo: self.albedo,
             solar_derate: self.solar_derate,
+            wind_efficiency: self.wind_efficiency,
         }
     }
 }

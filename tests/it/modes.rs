@@ -284,8 +284,8 @@ fn a_failing_milp_falls_back_to_hysteresis_and_is_counted() {
 fn fo_switching_keys_are_checked_with_their_line() {
     let text = std::fs::read_to_string(scenario("day_switching")).unwrap();
     let bad = text.replacen(
-        "qb_discharging = 30.0",
-        "qb_discharging = 30.0\n[supervisor.fo_switching.milp]\ndwell_intervalz = 3",
+        "[supervisor.fo_switching.milp]\n",
+        "[supervisor.fo_switching.milp]\ndwell_intervalz = 3\n",
         1,
     );
     let path = scenario("day_switching");
@@ -296,8 +296,8 @@ fn fo_switching_keys_are_checked_with_their_line() {
         "{e}"
     );
     let bad = text.replacen(
-        "qb_discharging = 30.0",
-        "qb_discharging = 30.0\n[supervisor.fo_switching.milp]\nreplan_every_s = 90.0",
+        "[supervisor.fo_switching.milp]\n",
+        "[supervisor.fo_switching.milp]\nreplan_every_s = 90.0\n",
         1,
     );
     let e = Scenario::from_text(&bad, &path).expect_err("non-multiple re-plan accepted");

@@ -113,6 +113,10 @@ pub struct FoParams {
     /// Losses and inverter lumped into one factor of the solar model.
     #[serde(default = "super::models::default_solar_derate")]
     pub solar_derate: f64,
+    /// Farm efficiency applied to the wake-free wind model of the available-power bound (1 =
+    /// the paper's model); an operator would calibrate it on history (wake losses).
+    #[serde(default = "super::models::default_one")]
+    pub wind_efficiency: f64,
 }
 
 /// FO's default `eta` (the paper's).
@@ -159,6 +163,7 @@ impl FoParams {
         }
         require_in("albedo", self.albedo, 0.0, 1.0)?;
         require_in("solar_derate", self.solar_derate, 0.01, 1.0)?;
+        require_in("wind_efficiency", self.wind_efficiency, 0.01, 1.0)?;
         Ok(())
     }
 }
@@ -268,7 +273,9 @@ impl Fo {
     fn bounds(&mut self, obs: &Observation) -> Bounds {
         let pl = self.plant.as_mut().expect("reset before step");
         let wind_kw = match &pl.wind {
-            Some(w) => w.available_kw(obs.wind_speed_mps).min(pl.wind_max_kw),
+            Some(w) => {
+                (self.p.wind_efficiency * w.available_kw(obs.wind_speed_mps)).min(pl.wind_max_kw)
+            }
             None => 0.0,
         };
         let solar_kw = match pl.solar.as_mut() {
