@@ -166,6 +166,21 @@ fn fo_switching_beats_fixed_modes_on_day_switching() {
             "{fixed}"
         );
     }
+    // With the selectors' wind model calibrated (as shipped), MILP-switched FO beats the
+    // hysteresis selector and the hycon rule-based supervisor on this day.
+    let rule = run("rule");
+    for other in [&hyst, &rule] {
+        assert!(
+            milp.metrics.rmse_kw < other.metrics.rmse_kw
+                && milp.metrics.shortfall_mwh < other.metrics.shortfall_mwh,
+            "{}: {} kW / {} MWh vs {} kW / {} MWh",
+            other.supervisor,
+            milp.metrics.rmse_kw,
+            milp.metrics.shortfall_mwh,
+            other.metrics.rmse_kw,
+            other.metrics.shortfall_mwh
+        );
+    }
     let b = sc.spec.battery.as_ref().unwrap();
     for r in [&milp, &hyst] {
         let m = &r.metrics;
