@@ -487,16 +487,44 @@ pub fn decide(
     state: Option<&serde_json::Value>,
 ) -> Result<DecideOutput> {
     let entry = sc.supervisor(name)?;
-    let inputs = build_inputs(sc)?;
-    let plant = crate::plant::Plant::new(sc, &inputs)?;
-    let ctx = sim::context(sc, &inputs, entry, plant.info());
-    let forecast = build_forecast(sc, &inputs, entry)?;
     let mut sup = supervisor::build(entry, sc)?;
+    // Only the inputs the step can read are generated, and a window of them held: the first
+    // step (the plant's initial state), then — for a supervisor that reads forecasts — the run
+    // up to the observation's time plus its look-ahead, streamed (so one decision late in a
+    // year-long scenario needs neither a year of inputs in memory nor, for feedback, its time).
+    let mut stream = crate::scenario::InputStream::new(sc)?;
+    let mut window = stream.window();
+    stream.fill(&mut window, 1);
+    let plant = crate::plant::Plant::new(sc, &window)?;
+    let ctx = sim::context(sc, &window, entry, plant.info());
+    let n = sc.n_steps;
+    let k_obs = ((obs.t_s / sc.dt_s()).floor().max(0.0) as usize).min(n.saturating_sub(1));
+    let ahead = match sup.lookahead_s() {
+        Some(l) if l <= 0.0 => None,
+        Some(l) => Some((l / sc.dt_s()).ceil() as usize + 2 * sc.period_steps(entry).max(1) + 2),
+        None => Some(n),
+    };
+    if let Some(ahead) = ahead {
+        let target = k_obs.saturating_add(ahead).min(n);
+        let seg = segment_steps(sc);
+        while window.end() < target {
+            let next = (window.end() + seg).min(target);
+            stream.fill(&mut window, next);
+            window.drop_before(next.min(k_obs));
+        }
+    }
+    let forecast = build_forecast(sc, &window, entry)?;
     sup.reset(&ctx, forecast.as_ref())?;
     if let Some(s) = state {
         sup.load_state_json(s)?;
     }
     let d = sup.step(obs, forecast.as_ref())?;
+    let misses = window.misses.take();
+    if misses > 0 {
+        return Err(Error::internal(format!(
+            "supervisor `{name}` read its forecast {misses} times outside the inputs held: its lookahead_s is too short"
+        )));
+    }
     Ok(DecideOutput {
         decision: d,
         components: d.set_points.components(),

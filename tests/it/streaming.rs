@@ -254,3 +254,44 @@ fn a_sweep_of_long_runs_streams_each_run_and_matches_whole_runs() {
         );
     }
 }
+
+#[test]
+fn decide_on_a_window_matches_decide_on_whole_inputs() {
+    // Late in a two-day run, so `decide` streams and drops what is behind the observation.
+    let text = two_day_text("threshold");
+    let sc = Scenario::from_text(&text, &root().join("tests/stream.toml")).unwrap();
+    let obs = hwb::Observation {
+        t_s: 150_000.0,
+        demand_kw: 12_000.0,
+        wind_kw: 6_000.0,
+        solar_kw: 4_000.0,
+        battery_kw: 0.0,
+        soc: 0.6,
+        wind_speed_mps: 9.0,
+        wind_dir_deg: 270.0,
+        ghi_w_m2: 500.0,
+        dni_w_m2: 600.0,
+        dhi_w_m2: 100.0,
+        air_temp_c: 20.0,
+    };
+    let inputs = hwb::build_inputs(&sc).unwrap();
+    for name in [
+        "fo",
+        "rule",
+        "rolling_noisy",
+        "rolling_oracle",
+        "switching_milp",
+    ] {
+        let entry = sc.supervisor(name).unwrap();
+        let plant = hwb::Plant::new(&sc, &inputs).unwrap();
+        let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
+        let f = workbench::build_forecast(&sc, &inputs, entry).unwrap();
+        let mut sup = hwb::supervisor::build(entry, &sc).unwrap();
+        sup.reset(&ctx, f.as_ref()).unwrap();
+        let mut whole = sup.step(&obs, f.as_ref()).unwrap();
+        let mut windowed = workbench::decide(&sc, name, &obs, None).unwrap().decision;
+        whole.diagnostics.solve_time_s = 0.0;
+        windowed.diagnostics.solve_time_s = 0.0;
+        assert_eq!(whole, windowed, "{name}");
+    }
+}
