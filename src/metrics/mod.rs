@@ -182,8 +182,9 @@ pub struct MetricsAccumulator {
     bad_measurements: u64,
 }
 
-/// Decision compute times in log-spaced buckets 1 % wide from 1 ns to about 30 min, so the
-/// accumulator's memory does not grow with the run; quantiles are bucket centres (within 0.5 %),
+/// Decision compute times in log-spaced buckets from 1 ns to about 20 min — 64 per octave, read
+/// off the float's exponent and top mantissa bits (no logarithm on the hot path) — so the
+/// accumulator's memory does not grow with the run; quantiles are bucket centres (within 0.8 %),
 /// the maximum is exact.
 #[derive(Debug, Clone, Default)]
 struct TimeHistogram {
@@ -193,14 +194,19 @@ struct TimeHistogram {
 }
 
 impl TimeHistogram {
-    /// Buckets per factor e (1 % wide).
-    const PER_E: f64 = 100.498_337_491_680_5; // 1 / ln(1.01)
-    const BUCKETS: usize = 3000;
+    /// Mantissa bits kept: 2^6 = 64 buckets per octave.
+    const SHIFT: u32 = 52 - 6;
+    const BUCKETS: usize = 64 * 41 + 1;
+
+    fn key_of_one() -> u64 {
+        1.0f64.to_bits() >> Self::SHIFT
+    }
 
     fn add(&mut self, s: f64) {
         let ns = s * 1e9;
-        let b = if ns > 1.0 {
-            ((ns.ln() * Self::PER_E) as usize + 1).min(Self::BUCKETS - 1)
+        let b = if ns >= 1.0 {
+            ((ns.to_bits() >> Self::SHIFT) - Self::key_of_one() + 1).min(Self::BUCKETS as u64 - 1)
+                as usize
         } else {
             0
         };
@@ -224,11 +230,13 @@ impl TimeHistogram {
         for (b, &c) in self.counts.iter().enumerate() {
             seen += c;
             if seen > rank {
-                return if b == 0 {
-                    0.0
-                } else {
-                    ((b as f64 - 0.5) / Self::PER_E).exp() * 1e-9
-                };
+                if b == 0 {
+                    return 0.0;
+                }
+                let key = Self::key_of_one() + b as u64 - 1;
+                let lo = f64::from_bits(key << Self::SHIFT);
+                let hi = f64::from_bits((key + 1) << Self::SHIFT);
+                return 0.5 * (lo + hi) * 1e-9;
             }
         }
         self.max_s
@@ -485,7 +493,7 @@ mod tests {
         for p in [0.0, 0.1, 0.5, 0.9, 0.99, 1.0] {
             let exact = v[((v.len() - 1) as f64 * p).round() as usize];
             let got = h.quantile_s(p);
-            assert!((got / exact - 1.0).abs() < 0.01, "p {p}: {got} vs {exact}");
+            assert!((got / exact - 1.0).abs() < 0.008, "p {p}: {got} vs {exact}");
         }
         assert_eq!(h.max_s, v[v.len() - 1]);
         assert!(h.counts.len() <= TimeHistogram::BUCKETS);

@@ -238,34 +238,43 @@ impl Stepper {
         let started = Instant::now();
         let faults = &sc.spec.measurement_fault;
         let upto = upto.min(self.n);
+        // The loop works on locals (written back below): the observers' calls through `dyn`
+        // would otherwise make the compiler reload every field of `self` each step.
+        let period_steps = self.period_steps;
+        let (mut decision, mut components, mut within) =
+            (self.decision, self.components, self.within);
+        let (mut n_decisions, mut fallbacks) = (self.n_decisions, self.fallbacks);
+        let plant = &mut self.plant;
+        let sanitizer = &mut self.sanitizer;
+        let bounds = &self.ctx.plant;
         for k in self.k..upto {
             let i = inputs.at(k);
-            let decided = k % self.period_steps == 0;
+            let decided = k % period_steps == 0;
             let mut compute_s = f64::NAN;
             let mut bad_measurements = 0;
             if decided {
-                let mut obs = observe(k, inputs, self.plant.last());
+                let mut obs = observe(k, inputs, plant.last());
                 inject_faults(&mut obs, faults);
-                bad_measurements = self.sanitizer.clean(&mut obs);
+                bad_measurements = sanitizer.clean(&mut obs);
                 let t = Instant::now();
-                self.decision = sup.step(&obs, forecast)?;
+                decision = sup.step(&obs, forecast)?;
                 compute_s = t.elapsed().as_secs_f64();
-                self.n_decisions += 1;
-                if self.decision.status == Status::Fallback {
-                    self.fallbacks += 1;
+                n_decisions += 1;
+                if decision.status == Status::Fallback {
+                    fallbacks += 1;
                 }
-                if !self.decision.set_points.is_finite() {
+                if !decision.set_points.is_finite() {
                     return Err(Error::internal(format!(
                         "supervisor `{}` returned non-finite set points at t = {} s: {:?}",
                         entry.name,
                         inputs.t_s(k),
-                        self.decision.set_points
+                        decision.set_points
                     )));
                 }
-                self.components = self.decision.set_points.components();
-                self.within = self.ctx.plant.within_bounds(&self.components);
+                components = decision.set_points.components();
+                within = bounds.within_bounds(&components);
             }
-            let out = self.plant.step(k, inputs, &self.components);
+            let out = plant.step(k, inputs, &components);
             let row = Row {
                 k,
                 t_s: inputs.t_s(k),
@@ -280,16 +289,18 @@ impl Stepper {
                 aoi_deg: inputs.pv.as_ref().map_or(0.0, |p| p.aoi_deg[i]),
                 plant: out,
                 decided,
-                decision: self.decision,
+                decision,
                 compute_s,
-                within_bounds: self.within,
-                fallbacks_total: self.fallbacks,
+                within_bounds: within,
+                fallbacks_total: fallbacks,
                 bad_measurements,
             };
             for o in observers.iter_mut() {
-                o.on_step(&row, &self.plant)?;
+                o.on_step(&row, plant)?;
             }
         }
+        (self.decision, self.components, self.within) = (decision, components, within);
+        (self.n_decisions, self.fallbacks) = (n_decisions, fallbacks);
         self.k = self.k.max(upto);
         self.wall_s += started.elapsed().as_secs_f64();
         Ok(())
