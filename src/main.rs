@@ -309,7 +309,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             print_timing(&results);
             if workbench::streams_inputs(&sc) {
                 outln!(
-                    "inputs streamed {} s of simulated time at a time, supervisors in lockstep (memory independent of the run's length)",
+                    "inputs streamed {} s of simulated time at a time, supervisors in lockstep",
                     workbench::STREAM_SEGMENT_S
                 );
             }

@@ -285,6 +285,12 @@ pub fn run_entries(
         })
         .max()
         .unwrap_or(0);
+    let streamed = segment < n;
+    let whole_because: Vec<String> = runs
+        .iter()
+        .filter(|r| r.sup.lookahead_s().is_none())
+        .map(|r| r.entry.name.clone())
+        .collect();
     let mut stream = crate::scenario::InputStream::new(sc)?;
     let mut window = stream.window();
     let mut k = 0;
@@ -309,7 +315,24 @@ pub fn run_entries(
         window.drop_before(k2);
         k = k2;
     }
-    runs.into_iter().map(LiveRun::finish).collect()
+    let mut results = runs
+        .into_iter()
+        .map(LiveRun::finish)
+        .collect::<Result<Vec<_>>>()?;
+    if streamed && !whole_because.is_empty() {
+        // Said once per run of the group, so `hwb run` shows it with the supervisors' warnings.
+        for r in results.iter_mut() {
+            if whole_because.contains(&r.supervisor) {
+                r.outcome.warnings.push(format!(
+                    "supervisor `{}` reads its forecast to the run's end (no horizon_s): the \
+                     inputs of the whole run stay in memory; a rolling horizon keeps a long \
+                     run's memory flat",
+                    r.supervisor
+                ));
+            }
+        }
+    }
+    Ok(results)
 }
 
 /// Runs the named supervisors (all when `names` is empty) on the same inputs.
