@@ -19,8 +19,9 @@ pub struct CsvTable {
     pub header: Vec<String>,
     /// 1-based line of the header row.
     pub header_line: usize,
-    /// Data rows: (1-based line in the file, cells).
-    pub rows: Vec<(usize, Vec<String>)>,
+    /// Data rows: (1-based line in the file, cells). A record keeps a row's cells in one buffer
+    /// (a year of 30-min NSRDB rows takes a few MB, not the ~20 MB of a `String` per cell).
+    pub rows: Vec<(usize, csv::StringRecord)>,
 }
 
 impl CsvTable {
@@ -72,17 +73,16 @@ impl CsvTable {
             if seen <= skip_lines {
                 continue;
             }
-            let cells: Vec<String> = rec.iter().map(str::to_string).collect();
             if header.is_none() {
-                header = Some(cells);
+                header = Some(rec.iter().map(str::to_string).collect());
                 header_line = line;
                 continue;
             }
             // Blank lines are skipped by the csv crate; a row of only empty cells is skipped too.
-            if cells.iter().all(|c| c.is_empty()) {
+            if rec.iter().all(|c| c.is_empty()) {
                 continue;
             }
-            rows.push((line, cells));
+            rows.push((line, rec));
         }
         let header = header.ok_or_else(|| {
             Error::new(ErrorKind::Empty, "file is empty (no header row)").in_file(path)
@@ -95,9 +95,9 @@ impl CsvTable {
         let ncol = header.len();
         for (line, cells) in &rows {
             // Trailing empty cells beyond the header are tolerated (NSRDB files have them).
-            let used = cells
-                .iter()
-                .rposition(|c| !c.is_empty())
+            let used = (0..cells.len())
+                .rev()
+                .find(|&i| !cells[i].is_empty())
                 .map_or(0, |i| i + 1);
             if cells.len() < ncol || used > ncol {
                 return Err(Error::new(
@@ -153,7 +153,7 @@ impl CsvTable {
 
     /// The cell of column `col` on every row.
     pub fn strings(&self, col: usize) -> Vec<&str> {
-        self.rows.iter().map(|(_, c)| c[col].as_str()).collect()
+        self.rows.iter().map(|(_, c)| &c[col]).collect()
     }
 
     /// The file line of every data row.
