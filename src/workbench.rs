@@ -43,6 +43,24 @@ pub fn build_forecast<'a>(
     inputs: &'a Inputs,
     entry: &SupervisorEntry,
 ) -> Result<Box<dyn Forecast + 'a>> {
+    build_forecast_cached(sc, inputs, entry, &mut ForecastCache::default())
+}
+
+/// What building an entry's forecast reads from files, kept so a streamed run rebuilding the
+/// forecast on each window reads each file once.
+#[derive(Default)]
+pub struct ForecastCache {
+    file: Option<std::sync::Arc<crate::forecast::FileForecastData>>,
+    power_table: Option<Option<crate::plant::turbine::PowerTable>>,
+}
+
+/// [`build_forecast`] reading its files through `cache`.
+pub fn build_forecast_cached<'a>(
+    sc: &Scenario,
+    inputs: &'a Inputs,
+    entry: &SupervisorEntry,
+    cache: &mut ForecastCache,
+) -> Result<Box<dyn Forecast + 'a>> {
     use crate::forecast::{
         FileForecast, ForecastSpec, NoisyForecast, OracleForecast, PersistenceForecast,
     };
@@ -53,12 +71,33 @@ pub fn build_forecast<'a>(
         }
         Some(ForecastSpec::Noisy(p)) => Box::new(NoisyForecast::new(inputs, *p, sc.spec.time.seed)),
         Some(ForecastSpec::File { path }) => {
-            Box::new(FileForecast::read(inputs, &sc.resolve(path))?)
+            let data = match &cache.file {
+                Some(d) => d.clone(),
+                None => cache
+                    .file
+                    .insert(std::sync::Arc::new(FileForecast::read_data(
+                        inputs,
+                        &sc.resolve(path),
+                    )?))
+                    .clone(),
+            };
+            Box::new(FileForecast::with_data(inputs, data))
         }
-        Some(ForecastSpec::Oracle {}) => Box::new(OracleForecast::new(
-            inputs,
-            crate::plant::exogenous::wind_available_series(sc, inputs)?,
-        )),
+        Some(ForecastSpec::Oracle {}) => {
+            let table = match &cache.power_table {
+                Some(t) => t,
+                None => cache.power_table.insert(match &sc.spec.wind {
+                    Some(w) => Some(crate::plant::turbine::PowerTable::read(
+                        &sc.resolve(&w.turbine_table),
+                    )?),
+                    None => None,
+                }),
+            };
+            Box::new(OracleForecast::new(
+                inputs,
+                crate::plant::exogenous::wind_available_with(sc, table.as_ref(), inputs),
+            ))
+        }
     })
 }
 
@@ -91,7 +130,7 @@ pub fn run_entry_with_series(
 struct LiveRun<'e> {
     entry: &'e SupervisorEntry,
     sup: Box<dyn supervisor::Supervisor>,
-    file_forecast: Option<std::sync::Arc<crate::forecast::FileForecastData>>,
+    forecast_cache: ForecastCache,
     sinks: Sinks,
     stepper: Option<sim::Stepper>,
 }
@@ -132,7 +171,7 @@ impl<'e> LiveRun<'e> {
         Ok(LiveRun {
             entry,
             sup: supervisor::build(entry, sc)?,
-            file_forecast: None,
+            forecast_cache: ForecastCache::default(),
             sinks: Sinks {
                 acc: MetricsAccumulator::new(),
                 buf: TraceBuffer::new(per_turbine),
@@ -149,30 +188,13 @@ impl<'e> LiveRun<'e> {
         })
     }
 
-    /// The entry's forecast on the window `inputs` (a forecast file is read once per run).
+    /// The entry's forecast on the window `inputs` (its files read once per run).
     fn forecast<'a>(
         &mut self,
         sc: &Scenario,
         inputs: &'a Inputs,
     ) -> Result<Box<dyn Forecast + 'a>> {
-        use crate::forecast::{FileForecast, ForecastSpec};
-        match &self.entry.forecast {
-            Some(ForecastSpec::File { path }) => {
-                let data = match &self.file_forecast {
-                    Some(d) => d.clone(),
-                    None => {
-                        let d = std::sync::Arc::new(FileForecast::read_data(
-                            inputs,
-                            &sc.resolve(path),
-                        )?);
-                        self.file_forecast = Some(d.clone());
-                        d
-                    }
-                };
-                Ok(Box::new(FileForecast::with_data(inputs, data)))
-            }
-            _ => build_forecast(sc, inputs, self.entry),
-        }
+        build_forecast_cached(sc, inputs, self.entry, &mut self.forecast_cache)
     }
 
     /// Simulates up to step `upto` on the window `inputs` (starting the run at its first call).
@@ -251,6 +273,33 @@ pub fn streams_inputs(sc: &Scenario) -> bool {
     sc.n_steps > 2 * segment_steps(sc)
 }
 
+/// Steps of inputs a window must hold past the current one for a supervisor reading `look`
+/// seconds ahead ([`Supervisor::lookahead_s`]): the read, a margin of two supervisory periods
+/// and two steps; the whole run when it reads to the end.
+///
+/// [`Supervisor::lookahead_s`]: crate::supervisor::Supervisor::lookahead_s
+fn ahead_steps(sc: &Scenario, entry: &SupervisorEntry, look: Option<f64>) -> usize {
+    match look {
+        Some(s) => (s / sc.dt_s()).ceil() as usize + 2 * sc.period_steps(entry).max(1) + 2,
+        None => sc.n_steps,
+    }
+}
+
+/// An error when supervisor `name` read the forecast outside the window `x` (its look-ahead
+/// is too short): planning on clamped values would be silently wrong.
+fn check_misses(x: &Inputs, name: &str) -> Result<()> {
+    let misses = x.misses.take();
+    if misses == 0 {
+        return Ok(());
+    }
+    Err(Error::internal(format!(
+        "supervisor `{name}` read its forecast {misses} times outside the inputs held (steps {} \
+         to {}): its lookahead_s is too short",
+        x.k0,
+        x.end()
+    )))
+}
+
 /// Runs `entries` of `sc` in lockstep on the same inputs, window by window, so a long run's
 /// memory does not grow with its length (traces stream to their files; what stays in memory
 /// is what the sinks ask for).
@@ -262,7 +311,6 @@ pub fn run_entries(
     mode: InputMode,
 ) -> Result<Vec<RunResult>> {
     let n = sc.n_steps;
-    let dt = sc.dt_s();
     let segment = match mode {
         InputMode::Whole => n,
         InputMode::Auto if !streams_inputs(sc) => n,
@@ -275,21 +323,20 @@ pub fn run_entries(
         .zip(sinks)
         .map(|(e, sink)| LiveRun::new(sc, e, sink, series))
         .collect::<Result<Vec<_>>>()?;
-    // What must be held past a segment's end: the longest forecast read, a margin of two
-    // supervisory periods and two steps; the whole run for a planner that reads to its end.
+    // What must be held past a segment's end: the longest look-ahead of the group.
+    let looks: Vec<Option<f64>> = runs.iter().map(|r| r.sup.lookahead_s()).collect();
     let ahead = runs
         .iter()
-        .map(|r| match r.sup.lookahead_s() {
-            Some(s) => (s / dt).ceil() as usize + 2 * sc.period_steps(r.entry).max(1) + 2,
-            None => n,
-        })
+        .zip(&looks)
+        .map(|(r, &l)| ahead_steps(sc, r.entry, l))
         .max()
         .unwrap_or(0);
     let streamed = segment < n;
     let whole_because: Vec<String> = runs
         .iter()
-        .filter(|r| r.sup.lookahead_s().is_none())
-        .map(|r| r.entry.name.clone())
+        .zip(&looks)
+        .filter(|(_, l)| l.is_none())
+        .map(|(r, _)| r.entry.name.clone())
         .collect();
     let mut stream = crate::scenario::InputStream::new(sc)?;
     let mut window = stream.window();
@@ -300,17 +347,7 @@ pub fn run_entries(
         for r in runs.iter_mut() {
             let forecast = r.forecast(sc, &window)?;
             r.advance(sc, &window, forecast.as_ref(), k2)?;
-            let misses = window.misses.take();
-            if misses > 0 {
-                return Err(Error::internal(format!(
-                    "supervisor `{}` read its forecast {misses} times outside the inputs held \
-                     (steps {} to {}) before t = {} s: its lookahead_s is too short",
-                    r.entry.name,
-                    window.k0,
-                    window.end(),
-                    window.t_s(k2)
-                )));
-            }
+            check_misses(&window, &r.entry.name)?;
         }
         window.drop_before(k2);
         k = k2;
@@ -522,13 +559,10 @@ pub fn decide(
     let ctx = sim::context(sc, &window, entry, plant.info());
     let n = sc.n_steps;
     let k_obs = ((obs.t_s / sc.dt_s()).floor().max(0.0) as usize).min(n.saturating_sub(1));
-    let ahead = match sup.lookahead_s() {
-        Some(l) if l <= 0.0 => None,
-        Some(l) => Some((l / sc.dt_s()).ceil() as usize + 2 * sc.period_steps(entry).max(1) + 2),
-        None => Some(n),
-    };
-    if let Some(ahead) = ahead {
-        let target = k_obs.saturating_add(ahead).min(n);
+    let look = sup.lookahead_s();
+    // A feedback supervisor reads no forecast: the first step is all it needs.
+    if look.is_none_or(|l| l > 0.0) {
+        let target = k_obs.saturating_add(ahead_steps(sc, entry, look)).min(n);
         let seg = segment_steps(sc);
         while window.end() < target {
             let next = (window.end() + seg).min(target);
@@ -542,12 +576,7 @@ pub fn decide(
         sup.load_state_json(s)?;
     }
     let d = sup.step(obs, forecast.as_ref())?;
-    let misses = window.misses.take();
-    if misses > 0 {
-        return Err(Error::internal(format!(
-            "supervisor `{name}` read its forecast {misses} times outside the inputs held: its lookahead_s is too short"
-        )));
-    }
+    check_misses(&window, name)?;
     Ok(DecideOutput {
         decision: d,
         components: d.set_points.components(),

@@ -307,19 +307,27 @@ fn rotor_shear_factor(farm: &WakeFarm) -> f64 {
 /// The wind farm's available power at every step of the window `inputs` as the plant computes
 /// it (wakes, filter excluded), kW: what only the oracle forecast may hand a planner.
 pub fn wind_available_series(sc: &Scenario, inputs: &Inputs) -> Result<Vec<f64>> {
-    let (Some(w), Some(wake)) = (&sc.spec.wind, &inputs.wake) else {
-        return Ok(vec![0.0; inputs.len()]);
+    let table = match &sc.spec.wind {
+        Some(w) => Some(PowerTable::read(&sc.resolve(&w.turbine_table))?),
+        None => None,
     };
-    let table = PowerTable::read(&sc.resolve(&w.turbine_table))?;
+    Ok(wind_available_with(sc, table.as_ref(), inputs))
+}
+
+/// [`wind_available_series`] with the farm's power table already read (`None` without wind).
+pub fn wind_available_with(sc: &Scenario, table: Option<&PowerTable>, inputs: &Inputs) -> Vec<f64> {
+    let (Some(w), Some(wake), Some(table)) = (&sc.spec.wind, &inputs.wake, table) else {
+        return vec![0.0; inputs.len()];
+    };
     let rating = w
         .rating_kw
         .unwrap_or(w.n_turbines as f64 * table.rated_kw());
     let rho = (w.wake.air_density_kg_m3 / 1.225).cbrt();
-    Ok((0..inputs.len())
+    (0..inputs.len())
         .map(|i| {
             let u = inputs.wind_speed_mps[i];
             let total: f64 = wake.at(i).iter().map(|f| table.power_kw(u * f * rho)).sum();
             total.min(rating)
         })
-        .collect())
+        .collect()
 }

@@ -645,7 +645,7 @@ impl InputStream {
                     ]
                 }
             };
-            let d = self.demand.next(t, t_unix, dt);
+            let d = self.demand.next(t, t_unix);
             x.wind_speed_mps.push(ws);
             x.wind_dir_deg.push(wd);
             x.ghi_w_m2.push(w[0]);
@@ -655,7 +655,7 @@ impl InputStream {
             x.array_wind_mps.push(w[4]);
             x.demand_kw.push(d);
             if let (Some(chain), Some(out)) = (self.pv.as_ref(), x.pv.as_mut()) {
-                chain.push(t0 + t, w[0], w[1], w[2], w[3], w[4], out);
+                chain.push(t_unix, w[0], w[1], w[2], w[3], w[4], out);
             }
             if let (Some(wake), Some(out)) = (self.wake.as_mut(), x.wake.as_mut()) {
                 wake.push(ws, wd, out);
@@ -979,7 +979,7 @@ impl RegaGen {
 impl DemandGen {
     /// The demand at `t` s after start (Unix `t_unix`), steps taken in order.
     #[inline]
-    fn next(&mut self, t: f64, t_unix: f64, _dt: f64) -> f64 {
+    fn next(&mut self, t: f64, t_unix: f64) -> f64 {
         match self {
             DemandGen::Constant(p) => *p,
             DemandGen::Step(before, after, at) => {
