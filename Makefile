@@ -9,22 +9,11 @@ export PATH := $(HOME)/.cargo/bin:$(PATH)
 
 all: build
 
-# Debian packages HiGHS' build needs (cmake, a C++ compiler, libclang for bindgen), installed
-# with apt only when missing; and a Rust toolchain via rustup when cargo is absent.
+# System packages HiGHS' build needs (cmake, a C++ compiler, make, the libclang bindgen loads), installed
+# with apt only when missing. The check mirrors bindgen's own search: see scripts/deps.sh. There is no
+# rustup fallback: the image ships cargo, and rustup's servers are not reachable from these machines.
 deps:
-	@missing=""; \
-	command -v cmake >/dev/null 2>&1 || missing="$$missing cmake"; \
-	command -v g++ >/dev/null 2>&1 || missing="$$missing g++"; \
-	command -v make >/dev/null 2>&1 || missing="$$missing make"; \
-	ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || ls /usr/lib/*/libclang*.so* >/dev/null 2>&1 || missing="$$missing libclang-dev clang"; \
-	command -v $(CARGO) >/dev/null 2>&1 || missing="$$missing curl ca-certificates"; \
-	if [ -n "$$missing" ]; then \
-	  echo "installing:$$missing"; \
-	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
-	fi; \
-	if ! command -v $(CARGO) >/dev/null 2>&1; then \
-	  curl -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal; \
-	fi
+	@scripts/deps.sh install
 
 build: deps
 	$(CARGO) build --release
@@ -42,6 +31,11 @@ lint: deps
 
 fmt:
 	$(CARGO) fmt --all
+
+# Regenerates the committed sample report (reports/sample/, machine-dependent compute times included);
+# `make demo` writes reports/paper_charging/, which is git-ignored, so a checkout stays clean.
+sample: build
+	./target/release/hwb compare --out reports/sample
 
 bench: deps
 	$(CARGO) bench
