@@ -78,7 +78,7 @@ pub fn make(sc: &Scenario, results: &[(String, Metrics)]) -> Result<Baseline> {
 
 /// Reads a baseline file.
 pub fn read(path: &Path) -> Result<Baseline> {
-    let text = crate::files::read_to_string(path)?;
+    let text = crate::files::read_document(path)?;
     serde_json::from_str(&text).map_err(|e| {
         Error::new(ErrorKind::InvalidValue, format!("not a baseline file: {e}"))
             .in_file(path)

@@ -3,14 +3,47 @@
 //!
 //! The built-in default scenario must run from any working directory, so its TOML and the data
 //! files it names are compiled into the binary. Their paths start with [`BUILTIN_ROOT`]; every
-//! reader goes through [`read_to_string`], which serves those paths from memory.
+//! reader goes through [`read_to_string`] or [`read_document`], which serve those paths from
+//! memory and read everything else with a size cap (so `/dev/zero` or a runaway file is an
+//! error, not an exhausted machine).
+//!
+//! Writers go through [`AtomicFile`]: a uniquely named temporary beside the destination
+//! (`.<name>.<pid>.<random>.tmp`), renamed over it when complete. Temporaries are removed when a
+//! write fails, when the process is interrupted (SIGINT, SIGTERM: [`install_signal_cleanup`]),
+//! and — for a process that was killed outright — by the next writer into the same directory,
+//! which removes temporaries whose process no longer exists. Concurrent writers of one output
+//! folder never share a temporary, and each file appears whole (the last rename wins). A
+//! destination that exists but is not a regular file (a symlink, FIFO or device) is never
+//! replaced.
 
 use crate::error::{Error, ErrorKind, Result};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::collections::HashSet;
+use std::io::{Read, Write};
+use std::path::{Component, Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Path prefix of files embedded in the binary.
 pub const BUILTIN_ROOT: &str = "<builtin>";
+
+/// Largest document (scenario, sweep, system, observation, state, report metadata), bytes.
+pub const DOCUMENT_MAX_BYTES: u64 = 4 << 20;
+/// Default largest data file (CSV inputs, traces read back), bytes; `--allow-large` raises it.
+pub const DATA_MAX_BYTES_DEFAULT: u64 = 256 << 20;
+/// Largest data file with `--allow-large`, bytes.
+pub const DATA_MAX_BYTES_LARGE: u64 = 16 << 30;
+
+static DATA_MAX_BYTES: AtomicU64 = AtomicU64::new(DATA_MAX_BYTES_DEFAULT);
+
+/// Sets the data-file cap of this process (the CLI's `--allow-large`).
+pub fn set_data_cap(bytes: u64) {
+    DATA_MAX_BYTES.store(bytes, Ordering::Relaxed);
+}
+
+/// The data-file cap of this process, bytes.
+pub fn data_cap() -> u64 {
+    DATA_MAX_BYTES.load(Ordering::Relaxed)
+}
 
 /// Scenario files and the data they need, embedded for the built-in scenarios.
 const EMBEDDED: &[(&str, &str)] = &[
@@ -39,8 +72,8 @@ fn embedded(path: &Path) -> Option<&'static str> {
     let mut parts: Vec<&str> = Vec::new();
     for c in rel.components() {
         match c {
-            std::path::Component::Normal(s) => parts.push(s.to_str()?),
-            std::path::Component::ParentDir => {
+            Component::Normal(s) => parts.push(s.to_str()?),
+            Component::ParentDir => {
                 parts.pop()?;
             }
             _ => {}
@@ -50,14 +83,263 @@ fn embedded(path: &Path) -> Option<&'static str> {
     EMBEDDED.iter().find(|(k, _)| *k == key).map(|(_, v)| *v)
 }
 
-/// Reads a whole text file (or its embedded copy), with an error naming the path.
-pub fn read_to_string(path: &Path) -> Result<String> {
+/// Refuses a text of `len` bytes as a document (scenario text given directly, not from a file).
+pub fn require_text_size(path: &Path, len: usize) -> Result<()> {
+    if u64::try_from(len).map_or(true, |l| l > DOCUMENT_MAX_BYTES) {
+        return Err(Error::new(
+            ErrorKind::InvalidValue,
+            format!("is {len} bytes; a document may have at most {DOCUMENT_MAX_BYTES}"),
+        )
+        .in_file(path));
+    }
+    Ok(())
+}
+
+/// Reads at most `cap` bytes of text from `path`; an error naming the file when it is longer,
+/// a directory, or not UTF-8.
+fn read_capped(path: &Path, cap: u64, raise: &str) -> Result<String> {
     if path.starts_with(BUILTIN_ROOT) {
         return embedded(path)
             .map(str::to_string)
             .ok_or_else(|| Error::new(ErrorKind::Io, "no such embedded file").in_file(path));
     }
-    std::fs::read_to_string(path).map_err(|e| Error::io(path, &e))
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
+    let meta = f.metadata().map_err(|e| Error::io(path, &e))?;
+    if meta.is_dir() {
+        return Err(Error::new(ErrorKind::Io, "is a directory, not a file").in_file(path));
+    }
+    let too_long = || {
+        Error::new(
+            ErrorKind::InvalidValue,
+            format!("is longer than the cap of {cap} bytes{raise}"),
+        )
+        .in_file(path)
+    };
+    // A regular file says its length; a FIFO or device does not, so the read itself is capped.
+    if meta.is_file() && meta.len() > cap {
+        return Err(too_long());
+    }
+    let mut bytes = Vec::new();
+    f.take(cap.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, &e))?;
+    if u64::try_from(bytes.len()).map_or(true, |l| l > cap) {
+        return Err(too_long());
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        Error::new(
+            ErrorKind::InvalidValue,
+            format!(
+                "is not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+        .in_file(path)
+    })
+}
+
+/// Reads a whole data file (CSV inputs, traces), capped at [`data_cap`] bytes.
+pub fn read_to_string(path: &Path) -> Result<String> {
+    read_capped(
+        path,
+        data_cap(),
+        " (`--allow-large` raises it for data files)",
+    )
+}
+
+/// Reads a document (TOML or JSON), capped at [`DOCUMENT_MAX_BYTES`].
+pub fn read_document(path: &Path) -> Result<String> {
+    read_capped(path, DOCUMENT_MAX_BYTES, " for a document")
+}
+
+/// `root` joined with `parts`, each a single plain path component (no separator, not `.` or
+/// `..`, not empty), and checked not to pass through a symbolic link below `root`: the path
+/// every output under `--out` is built with, so nothing is written outside it.
+pub fn under(root: &Path, parts: &[&str]) -> Result<PathBuf> {
+    let mut p = root.to_path_buf();
+    for part in parts {
+        let mut comps = Path::new(part).components();
+        let plain = matches!(comps.next(), Some(Component::Normal(_))) && comps.next().is_none();
+        if !plain || part.contains(['/', '\\', '\0']) {
+            return Err(Error::invalid(
+                "name",
+                format!("{part:?} cannot be a file name under {}", root.display()),
+            ));
+        }
+        p.push(part);
+        if let Ok(m) = std::fs::symlink_metadata(&p)
+            && m.file_type().is_symlink()
+        {
+            return Err(Error::new(
+                ErrorKind::Io,
+                "is a symbolic link; outputs are not written through links",
+            )
+            .in_file(&p));
+        }
+    }
+    Ok(p)
+}
+
+/// Refuses to replace `dest` when it exists and is not a regular file.
+fn require_replaceable(dest: &Path) -> Result<()> {
+    match std::fs::symlink_metadata(dest) {
+        Ok(m) if !m.file_type().is_file() => {
+            let what = if m.file_type().is_symlink() {
+                "a symbolic link"
+            } else if m.is_dir() {
+                "a directory"
+            } else {
+                "not a regular file (a FIFO, socket or device)"
+            };
+            Err(Error::new(
+                ErrorKind::Io,
+                format!("exists and is {what}; refusing to replace it"),
+            )
+            .in_file(dest))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Temporaries of this process not yet renamed or removed (for the signal handler).
+static LIVE_TEMPS: Mutex<Option<HashSet<PathBuf>>> = Mutex::new(None);
+/// Directories already swept of dead processes' temporaries.
+static SWEPT: Mutex<Option<HashSet<PathBuf>>> = Mutex::new(None);
+
+fn live(f: impl FnOnce(&mut HashSet<PathBuf>)) {
+    let mut g = LIVE_TEMPS.lock().unwrap_or_else(|p| p.into_inner());
+    f(g.get_or_insert_with(HashSet::new));
+}
+
+/// Removes every temporary this process has open and exits with 130 on SIGINT or SIGTERM, so
+/// an interrupted run leaves no `.tmp` file behind. Called once by the CLI.
+pub fn install_signal_cleanup() {
+    let _ = ctrlc::set_handler(|| {
+        remove_live_temporaries();
+        eprintln!("interrupted: temporaries removed, nothing half-written left behind");
+        std::process::exit(130);
+    });
+}
+
+/// Removes the temporaries of this process (what the signal handler does).
+pub fn remove_live_temporaries() {
+    live(|s| {
+        for p in s.drain() {
+            let _ = std::fs::remove_file(p);
+        }
+    });
+}
+
+/// The process id in a temporary's name `.<name>.<pid>.<random>.tmp[.png]`.
+fn temp_pid(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?;
+    let stem = rest
+        .strip_suffix(".tmp")
+        .or_else(|| rest.strip_suffix(".tmp.png"))?;
+    let mut parts = stem.rsplitn(3, '.');
+    let _random = parts.next()?;
+    parts.next()?.parse().ok()
+}
+
+/// Removes, once per directory and process, temporaries left by processes that no longer
+/// exist (a run killed with SIGKILL cannot clean up after itself). Only where `/proc` tells.
+fn sweep_dead_temporaries(dir: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    {
+        let mut g = SWEPT.lock().unwrap_or_else(|p| p.into_inner());
+        if !g.get_or_insert_with(HashSet::new).insert(dir.to_path_buf()) {
+            return;
+        }
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(temp_pid) else {
+            continue;
+        };
+        let regular = e.file_type().is_ok_and(|t| t.is_file());
+        if regular && pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// A uniquely named temporary beside `dest` (its directory created), registered for cleanup.
+pub struct TempBeside {
+    path: Option<tempfile::TempPath>,
+    file: Option<std::fs::File>,
+}
+
+impl TempBeside {
+    /// Creates the temporary for `dest`; `suffix` ends its name (`.tmp`, or `.tmp.png` where
+    /// an encoder picks the format from the extension).
+    pub fn new(dest: &Path, suffix: &str) -> Result<Self> {
+        require_replaceable(dest)?;
+        let dir = match dest.parent().filter(|d| !d.as_os_str().is_empty()) {
+            Some(d) => d.to_path_buf(),
+            None => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, &e))?;
+        sweep_dead_temporaries(&dir);
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let f = tempfile::Builder::new()
+            .prefix(&format!(".{name}.{}.", std::process::id()))
+            .suffix(suffix)
+            .rand_bytes(8)
+            .tempfile_in(&dir)
+            .map_err(|e| Error::io(&dir, &e))?;
+        let (file, path) = f.into_parts();
+        live(|s| {
+            s.insert(path.to_path_buf());
+        });
+        Ok(TempBeside {
+            path: Some(path),
+            file: Some(file),
+        })
+    }
+
+    /// The temporary's path.
+    pub fn path(&self) -> &Path {
+        self.path.as_deref().unwrap_or(Path::new(""))
+    }
+
+    /// The open file (once).
+    fn take_file(&mut self) -> Option<std::fs::File> {
+        self.file.take()
+    }
+
+    /// Renames the temporary to `dest` (refusing a destination that is not a regular file).
+    pub fn persist(mut self, dest: &Path) -> Result<()> {
+        require_replaceable(dest)?;
+        let Some(p) = self.path.take() else {
+            return Err(Error::internal("temporary persisted twice"));
+        };
+        let key = p.to_path_buf();
+        let r = p.persist(dest).map_err(|e| Error::io(dest, &e.error));
+        live(|s| {
+            s.remove(&key);
+        });
+        r
+    }
+}
+
+impl Drop for TempBeside {
+    fn drop(&mut self) {
+        if let Some(p) = self.path.take() {
+            let key = p.to_path_buf();
+            drop(p); // removes the file
+            live(|s| {
+                s.remove(&key);
+            });
+        }
+    }
 }
 
 /// Writes `bytes` to `path` atomically: into a temporary file beside it, then renamed over it,
@@ -71,7 +353,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// A file being written under a temporary name; [`AtomicFile::commit`] renames it into place,
 /// dropping it without commit removes the temporary.
 pub struct AtomicFile {
-    tmp: PathBuf,
+    tmp: TempBeside,
     dest: PathBuf,
     file: Option<std::io::BufWriter<std::fs::File>>,
 }
@@ -79,15 +361,10 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Creates the temporary file (and the destination's directory).
     pub fn create(dest: &Path) -> Result<Self> {
-        if let Some(dir) = dest.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
-        }
-        let name = dest
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "out".into());
-        let tmp = dest.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, &e))?;
+        let mut tmp = TempBeside::new(dest, ".tmp")?;
+        let f = tmp
+            .take_file()
+            .ok_or_else(|| Error::internal("temporary without a file"))?;
         Ok(AtomicFile {
             tmp,
             dest: dest.to_path_buf(),
@@ -106,7 +383,8 @@ impl AtomicFile {
             .map_err(|e| Error::io(&self.dest, e.error()))?;
         f.sync_all().map_err(|e| Error::io(&self.dest, &e))?;
         drop(f);
-        std::fs::rename(&self.tmp, &self.dest).map_err(|e| Error::io(&self.dest, &e))
+        let AtomicFile { tmp, dest, .. } = self;
+        tmp.persist(&dest)
     }
 }
 
@@ -125,14 +403,6 @@ impl Write for AtomicFile {
     }
 }
 
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.file.take().is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,8 +417,8 @@ mod tests {
 
     #[test]
     fn atomic_write_leaves_no_temporary() {
-        let dir = std::env::temp_dir().join(format!("hwb_atomic_{}", std::process::id()));
-        let p = dir.join("x.txt");
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.txt");
         write_atomic(&p, b"hello").unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "hello");
         {
@@ -157,7 +427,65 @@ mod tests {
             // dropped without commit: the old file stays, the temporary goes
         }
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "hello");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn temporaries_are_unique_and_name_their_process() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.csv");
+        let a = TempBeside::new(&p, ".tmp").unwrap();
+        let b = TempBeside::new(&p, ".tmp").unwrap();
+        assert_ne!(a.path(), b.path());
+        let name = a.path().file_name().unwrap().to_str().unwrap().to_string();
+        assert_eq!(temp_pid(&name), Some(std::process::id()));
+        drop((a, b));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn a_dead_process_temporary_is_swept() {
+        let dir = tempfile::tempdir().unwrap();
+        // No process has this id (beyond the kernel's pid_max).
+        let stale = dir.path().join(".a.csv.4194399999.AbCdEfGh.tmp");
+        std::fs::write(&stale, "half").unwrap();
+        write_atomic(&dir.path().join("b.csv"), b"x").unwrap();
+        assert!(!stale.exists() || !Path::new("/proc/self").exists());
+    }
+
+    #[test]
+    fn non_regular_destinations_are_not_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("target.txt");
+        std::fs::write(&target, "keep").unwrap();
+        let link = dir.path().join("link.txt");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let e = write_atomic(&link, b"x").unwrap_err();
+        assert!(e.message.contains("symbolic link"), "{e}");
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
+        let sub = dir.path().join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        assert!(write_atomic(&sub, b"x").is_err());
+        assert!(sub.is_dir());
+    }
+
+    #[test]
+    fn reads_are_capped() {
+        let e = read_document(Path::new("/dev/zero")).unwrap_err();
+        assert!(e.message.contains("cap"), "{e}");
+        let dir = tempfile::tempdir().unwrap();
+        let e = read_to_string(dir.path()).unwrap_err();
+        assert!(e.message.contains("directory"), "{e}");
+    }
+
+    #[test]
+    fn outputs_stay_under_the_root() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(under(dir.path(), &["a", "b.csv"]).is_ok());
+        for bad in ["..", ".", "/tmp/x", "../x", "a/b", ""] {
+            assert!(under(dir.path(), &[bad]).is_err(), "{bad}");
+        }
+        std::os::unix::fs::symlink("/tmp", dir.path().join("l")).unwrap();
+        assert!(under(dir.path(), &["l", "x"]).is_err());
     }
 }

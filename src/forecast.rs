@@ -326,23 +326,25 @@ impl<'a> FileForecast<'a> {
         for name in FILE_COLUMNS {
             if let Ok(c) = t.column(name) {
                 let v = t.numbers(c)?;
-                // The same physical ranges the weather readers enforce.
-                let (lo, hi) = match name {
-                    "wind_speed_mps" => (0.0, 70.0),
-                    "wind_dir_deg" => (0.0, 360.0),
-                    "ghi_w_m2" | "dni_w_m2" | "dhi_w_m2" => (0.0, 1500.0),
-                    "air_temp_c" => (-60.0, 60.0),
-                    _ => (0.0, f64::INFINITY),
+                // The same declared ranges the weather readers enforce.
+                let limit = match name {
+                    "wind_speed_mps" => &crate::limits::WIND_SPEED,
+                    "wind_dir_deg" => &crate::limits::WIND_DIR,
+                    "ghi_w_m2" | "dni_w_m2" | "dhi_w_m2" => &crate::limits::IRRADIANCE,
+                    "air_temp_c" => &crate::limits::AIR_TEMP,
+                    _ => &crate::limits::DEMAND,
                 };
-                if let Some(i) = v.iter().position(|x| !(lo..=hi).contains(x)) {
-                    return Err(Error::new(
-                        ErrorKind::OutOfRange,
-                        format!("{} is outside [{lo}, {hi}]", v[i]),
-                    )
-                    .in_file(path)
-                    .at_line(lines[i])
-                    .with_field(name));
+                for (x, line) in v.iter().zip(&lines) {
+                    limit
+                        .check(name, *x)
+                        .map_err(|e| e.in_file(path).at_line(*line))?;
                 }
+                // A forecast never sees the night offsets the readers clamp away.
+                let v: Vec<f64> = if std::ptr::eq(limit, &crate::limits::IRRADIANCE) {
+                    v.into_iter().map(|x| x.max(0.0)).collect()
+                } else {
+                    v
+                };
                 cols.insert(name, v);
             }
         }
@@ -458,13 +460,11 @@ pub enum ForecastSpec {
 impl ForecastSpec {
     /// Checks ranges (field names relative to the table).
     pub fn validate(&self) -> Result<()> {
-        if let ForecastSpec::Noisy(p) = self {
-            crate::error::require_in("noisy.spread_1h", p.spread_1h, 0.0, 3.0)?;
-            crate::error::require_positive("noisy.correlation_time_s", p.correlation_time_s)?;
-            crate::error::require_in("noisy.bias", p.bias, -2.0, 2.0)?;
-            crate::error::require_positive("noisy.resolution_s", p.resolution_s)?;
-        }
-        Ok(())
+        crate::limits::check_serialized(
+            crate::limits::Doc::Scenario,
+            self,
+            "supervisor[].forecast",
+        )
     }
 
     /// A short label (`noisy 15 %`).

@@ -1,72 +1,22 @@
-//! Time stamps: ISO-8601 parsing to Unix seconds and civil-calendar helpers.
+//! Time stamps: ISO-8601 parsing to Unix seconds and the calendar facts the models need, on
+//! top of `jiff` (no hand-written byte slicing or calendar arithmetic: a multi-byte character in
+//! a stamp is a parse error like any other, never a panic).
 //!
 //! All absolute times in the crate are `f64` Unix seconds (UTC). At present-day magnitudes an
 //! `f64` resolves 0.24 µs, far below the finest input resolution (0.5 s), so no separate
 //! integer/fraction representation is needed.
 
-/// Days from 1970-01-01 to the civil date `y-m-d` (proleptic Gregorian).
-pub fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
-    // Howard Hinnant's algorithm: shift the year to start in March so leap days fall last.
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = if y >= 0 { y } else { y - 399 } / 400;
-    let yoe = y - era * 400;
-    let m = m as i64;
-    let doy = (153 * (if m > 2 { m - 3 } else { m + 9 }) + 2) / 5 + d as i64 - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
-}
+use jiff::civil::{Date, DateTime, Time};
+use jiff::fmt::temporal::{Pieces, PiecesOffset};
+use jiff::tz::Offset;
+use jiff::{SignedDuration, Timestamp};
 
-/// Civil date `(y, m, d)` of a day count from 1970-01-01.
-pub fn civil_from_days(z: i64) -> (i64, u32, u32) {
-    let z = z + 719_468;
-    let era = if z >= 0 { z } else { z - 146_096 } / 146_097;
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let y = yoe + era * 400;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    (if m <= 2 { y + 1 } else { y }, m, d)
-}
-
-fn days_in_month(y: i64, m: u32) -> u32 {
-    match m {
-        1 | 3 | 5 | 7 | 8 | 10 | 12 => 31,
-        4 | 6 | 9 | 11 => 30,
-        _ => {
-            if (y % 4 == 0 && y % 100 != 0) || y % 400 == 0 {
-                29
-            } else {
-                28
-            }
-        }
-    }
-}
-
-/// Unix seconds of a civil date and clock time given in a zone `utc_offset_s` east of UTC.
-pub fn unix_from_civil(
-    y: i64,
-    mo: u32,
-    d: u32,
-    h: u32,
-    mi: u32,
-    s: f64,
-    utc_offset_s: f64,
-) -> Result<f64, String> {
-    if !(1..=12).contains(&mo) {
-        return Err(format!("month {mo} out of range"));
-    }
-    if d == 0 || d > days_in_month(y, mo) {
-        return Err(format!("day {d} out of range for {y}-{mo:02}"));
-    }
-    // Hour 24 is tolerated only as 24:00:00 (end of day), as some data loggers write it.
-    if h > 24 || (h == 24 && (mi != 0 || s != 0.0)) || mi > 59 || !(0.0..61.0).contains(&s) {
-        return Err(format!("clock time {h:02}:{mi:02}:{s} out of range"));
-    }
-    let days = days_from_civil(y, mo, d);
-    Ok(days as f64 * 86_400.0 + h as f64 * 3600.0 + mi as f64 * 60.0 + s - utc_offset_s)
-}
+/// Earliest year a time stamp may carry (well before any instrument record).
+pub const MIN_YEAR: i16 = 1800;
+/// Latest year a time stamp may carry.
+pub const MAX_YEAR: i16 = 2200;
+/// Largest UTC offset accepted, h (the real zones span -12 to +14).
+pub const MAX_OFFSET_H: f64 = 14.0;
 
 /// A parsed time stamp: Unix seconds, and whether the text carried its own UTC offset.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,129 +27,151 @@ pub struct Parsed {
     pub had_offset: bool,
 }
 
-/// Parses `YYYY-MM-DD[T ]HH:MM[:SS[.fff]][Z|±HH[:MM]]`.
+/// A fixed offset of `s` seconds east of UTC, if it is a whole second within ±14 h.
+fn offset_from_s(s: f64) -> Result<Offset, String> {
+    if !(s.is_finite() && s.abs() <= MAX_OFFSET_H * 3600.0 && s.fract() == 0.0) {
+        return Err(format!(
+            "UTC offset of {s} s is not a whole second within ±{MAX_OFFSET_H} h"
+        ));
+    }
+    // In range by the check above, so the conversion is exact.
+    let whole = i32::try_from(s as i64).map_err(|e| e.to_string())?;
+    Offset::from_seconds(whole).map_err(|e| e.to_string())
+}
+
+/// Unix seconds of a timestamp, with its fraction.
+fn unix_of(ts: Timestamp) -> f64 {
+    ts.as_second() as f64 + f64::from(ts.subsec_nanosecond()) * 1e-9
+}
+
+/// Unix seconds of the civil time `dt` read in the zone `utc_offset_s` east of UTC.
+fn unix_of_civil(dt: DateTime, utc_offset_s: f64) -> Result<f64, String> {
+    if !(MIN_YEAR..=MAX_YEAR).contains(&dt.year()) {
+        return Err(format!(
+            "year {} outside {MIN_YEAR}..={MAX_YEAR}",
+            dt.year()
+        ));
+    }
+    let off = offset_from_s(utc_offset_s)?;
+    off.to_timestamp(dt).map(unix_of).map_err(|e| e.to_string())
+}
+
+/// Unix seconds of a civil date and clock time given in a zone `utc_offset_s` east of UTC,
+/// each part range-checked (month 1–12, the month's days, hour 0–23, minute 0–59, second in
+/// [0, 60)). Parts arrive as parsed integers; none is narrowed without a check.
+pub fn unix_from_civil(
+    y: i64,
+    mo: i64,
+    d: i64,
+    h: i64,
+    mi: i64,
+    s: f64,
+    utc_offset_s: f64,
+) -> Result<f64, String> {
+    let narrow = |what: &str, v: i64| -> Result<i8, String> {
+        i8::try_from(v).map_err(|_| format!("{what} {v} out of range"))
+    };
+    let year = i16::try_from(y).map_err(|_| format!("year {y} out of range"))?;
+    let date = Date::new(year, narrow("month", mo)?, narrow("day", d)?)
+        .map_err(|e| format!("no such date {y}-{mo:02}-{d:02}: {e}"))?;
+    if !(0.0..60.0).contains(&s) {
+        return Err(format!("second {s} out of range"));
+    }
+    let whole = s.floor();
+    // In [0, 60) by the check above.
+    let (sec, nanos) = (whole as i8, ((s - whole) * 1e9).round().min(999_999_999.0) as i32);
+    let time = Time::new(narrow("hour", h)?, narrow("minute", mi)?, sec, nanos)
+        .map_err(|e| format!("no such clock time {h:02}:{mi:02}:{s}: {e}"))?;
+    unix_of_civil(date.to_datetime(time), utc_offset_s)
+}
+
+/// Parses an ISO-8601 / RFC 3339 date and time with an optional offset:
+/// `YYYY-MM-DD[T ]HH:MM[:SS[.fff]][Z|±HH[:MM]]` (and ISO's basic forms).
 ///
 /// A stamp without an offset is read in `default_offset_s`. When `override_offset_s` is given,
 /// the clock is read in that zone whatever offset the text states: this is how a file whose
 /// stamps are mislabelled (the SRRL file says -06:00 but is MST, -07:00) is read correctly.
+/// Named zones (`[America/Denver]`) are refused: the workbench carries no zone database, and a
+/// fixed offset says exactly what the stamp means.
 pub fn parse_iso8601(
     text: &str,
     default_offset_s: f64,
     override_offset_s: Option<f64>,
 ) -> Result<Parsed, String> {
     let t = text.trim();
-    let b = t.as_bytes();
-    let bad = || format!("cannot parse time stamp {t:?} (expected YYYY-MM-DD HH:MM:SS[±HH:MM|Z])");
-    if b.len() < 16 {
-        return Err(bad());
-    }
-    let num = |r: std::ops::Range<usize>| -> Result<u32, String> {
-        let s = t.get(r).ok_or_else(bad)?;
-        if s.bytes().all(|c| c.is_ascii_digit()) {
-            s.parse::<u32>().map_err(|_| bad())
-        } else {
-            Err(bad())
-        }
+    let bad = |why: &str| {
+        format!("cannot parse time stamp {t:?} (expected YYYY-MM-DD HH:MM:SS[±HH:MM|Z]): {why}")
     };
-    let y = num(0..4)? as i64;
-    if b[4] != b'-' || b[7] != b'-' || !(b[10] == b'T' || b[10] == b' ') || b[13] != b':' {
-        return Err(bad());
+    if t.len() > 64 {
+        return Err(bad("longer than 64 bytes"));
     }
-    let mo = num(5..7)?;
-    let d = num(8..10)?;
-    let h = num(11..13)?;
-    let mi = num(14..16)?;
-    let mut i = 16;
-    let mut sec = 0.0;
-    if i < b.len() && b[i] == b':' {
-        let start = i + 1;
-        let mut j = start;
-        while j < b.len() && (b[j].is_ascii_digit() || b[j] == b'.') {
-            j += 1;
-        }
-        if j == start {
-            return Err(bad());
-        }
-        sec = t[start..j].parse::<f64>().map_err(|_| bad())?;
-        i = j;
+    let pieces = Pieces::parse(t).map_err(|e| bad(&e.to_string()))?;
+    if pieces.time_zone_annotation().is_some() {
+        return Err(bad("named time zones are not supported; give a numeric offset"));
     }
-    let rest = &t[i..];
-    let (offset, had_offset) = if rest.is_empty() {
-        (default_offset_s, false)
-    } else if rest == "Z" || rest == "z" {
-        (0.0, true)
-    } else {
-        let sign = match rest.as_bytes()[0] {
-            b'+' => 1.0,
-            b'-' => -1.0,
-            _ => return Err(bad()),
-        };
-        let r = &rest[1..];
-        let (hh, mm) = match r.len() {
-            2 => (r, "00"),
-            4 => (&r[0..2], &r[2..4]),
-            5 if &r[2..3] == ":" => (&r[0..2], &r[3..5]),
-            _ => return Err(bad()),
-        };
-        let hh: u32 = hh.parse().map_err(|_| bad())?;
-        let mm: u32 = mm.parse().map_err(|_| bad())?;
-        if hh > 14 || mm > 59 {
-            return Err(bad());
-        }
-        (sign * (hh as f64 * 3600.0 + mm as f64 * 60.0), true)
+    let time = pieces.time().ok_or_else(|| bad("no clock time"))?;
+    let (offset_s, had_offset) = match pieces.offset() {
+        None => (default_offset_s, false),
+        Some(PiecesOffset::Zulu) => (0.0, true),
+        Some(o) => (f64::from(o.to_numeric_offset().seconds()), true),
     };
-    let offset = override_offset_s.unwrap_or(offset);
-    let unix_s =
-        unix_from_civil(y, mo, d, h, mi, sec, offset).map_err(|e| format!("{e} in {t:?}"))?;
+    if offset_s.abs() > MAX_OFFSET_H * 3600.0 {
+        return Err(bad("offset beyond ±14 h"));
+    }
+    let offset_s = override_offset_s.unwrap_or(offset_s);
+    let unix_s = unix_of_civil(pieces.date().to_datetime(time), offset_s).map_err(|e| bad(&e))?;
     Ok(Parsed { unix_s, had_offset })
 }
 
 /// Parses a clock time `HH:MM:SS[.fff]` into seconds after midnight.
 pub fn parse_clock(text: &str) -> Result<f64, String> {
     let t = text.trim();
-    let parts: Vec<&str> = t.split(':').collect();
-    let bad = || format!("cannot parse clock time {t:?} (expected HH:MM:SS)");
-    if parts.len() != 3 {
-        return Err(bad());
+    let bad = |why: String| format!("cannot parse clock time {t:?} (expected HH:MM:SS): {why}");
+    if t.len() > 32 {
+        return Err(bad("longer than 32 bytes".into()));
     }
-    let h: u32 = parts[0].parse().map_err(|_| bad())?;
-    let m: u32 = parts[1].parse().map_err(|_| bad())?;
-    let s: f64 = parts[2].parse().map_err(|_| bad())?;
-    if h > 24 || m > 59 || !(0.0..60.0).contains(&s) {
-        return Err(bad());
-    }
-    Ok(h as f64 * 3600.0 + m as f64 * 60.0 + s)
+    // strptime, not `Time::from_str`: the latter takes a whole datetime and drops an offset.
+    let time = jiff::fmt::strtime::parse("%H:%M:%S%.f", t)
+        .and_then(|b| b.to_time())
+        .map_err(|e| bad(e.to_string()))?;
+    let since = time.duration_since(Time::midnight());
+    Ok(since.as_secs_f64())
 }
 
-/// Formats Unix seconds as `YYYY-MM-DDTHH:MM:SS[.fff]Z`.
+/// The timestamp of Unix seconds `unix_s`, when it is finite and within jiff's range.
+fn timestamp(unix_s: f64) -> Option<Timestamp> {
+    let d = SignedDuration::try_from_secs_f64(unix_s).ok()?;
+    Timestamp::from_duration(d).ok()
+}
+
+/// Formats Unix seconds as `YYYY-MM-DDTHH:MM:SS[.fff]Z` (to the millisecond).
 pub fn format_utc(unix_s: f64) -> String {
-    let whole = unix_s.floor();
-    let frac = unix_s - whole;
-    let secs = whole as i64;
-    let days = secs.div_euclid(86_400);
-    let sod = secs.rem_euclid(86_400);
-    let (y, m, d) = civil_from_days(days);
-    let (h, mi, s) = (sod / 3600, (sod % 3600) / 60, sod % 60);
-    if frac.abs() < 5e-4 {
-        format!("{y:04}-{m:02}-{d:02}T{h:02}:{mi:02}:{s:02}Z")
+    let Some(ts) = timestamp(unix_s) else {
+        return format!("<{unix_s} s: not a representable instant>");
+    };
+    let ts = ts
+        .round(jiff::Unit::Millisecond)
+        .unwrap_or(ts)
+        .to_zoned(jiff::tz::TimeZone::UTC);
+    if ts.subsec_nanosecond() == 0 {
+        ts.strftime("%Y-%m-%dT%H:%M:%SZ").to_string()
     } else {
-        let ms = ((frac * 1000.0).round() as i64).min(999);
-        format!("{y:04}-{m:02}-{d:02}T{h:02}:{mi:02}:{s:02}.{ms:03}Z")
+        ts.strftime("%Y-%m-%dT%H:%M:%S%.3fZ").to_string()
+    }
+}
+
+/// Day of the year (1 = 1 January, UTC) of Unix seconds `unix_s`; 1 for an instant outside
+/// the calendar's range (the callers' inputs are range-checked long before).
+pub fn day_of_year(unix_s: f64) -> f64 {
+    match timestamp(unix_s) {
+        Some(ts) => f64::from(ts.to_zoned(jiff::tz::TimeZone::UTC).day_of_year()),
+        None => 1.0,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn civil_round_trip() {
-        for z in [-800_000i64, -1, 0, 1, 59, 365, 10_957, 19_723, 2_000_000] {
-            let (y, m, d) = civil_from_days(z);
-            assert_eq!(days_from_civil(y, m, d), z);
-        }
-        assert_eq!(days_from_civil(2000, 3, 1), 11_017);
-    }
 
     #[test]
     fn parses_the_shipped_formats() {
@@ -217,10 +189,13 @@ mod tests {
         assert_eq!(e.unix_s, 1_704_067_200.0 + 3600.0);
         assert!(!e.had_offset);
         assert_eq!(format_utc(a.unix_s), "2018-05-10T12:31:00.500Z");
+        assert_eq!(format_utc(d.unix_s), "2024-01-01T00:00:00Z");
+        let f = parse_iso8601("2024-06-24T18:00:00+0130", 0.0, None).unwrap();
+        assert_eq!(f.unix_s, 1_719_252_000.0 - 5400.0);
     }
 
     #[test]
-    fn rejects_garbage() {
+    fn rejects_garbage_without_panicking() {
         for s in [
             "",
             "2024-13-01 00:00:00",
@@ -230,11 +205,47 @@ mod tests {
             "2024-01-01 00:00:00+1",
             "2024-01-01 00:00:00 UTC",
             "yesterday",
+            // Multi-byte characters where the old parser sliced bytes.
+            "2024-01-01 00:00:00+1é0",
+            "2024-01-01 00:00:00+é",
+            "2024-01-é1 00:00:00",
+            "2024-01-01T00:00:0é",
+            "é024-01-01 00:00:00",
+            "2024-01-01 00:00:00\u{0}",
+            "2024-01-01",
+            "2024-01-01T00:00:00Z[America/Denver]",
+            "2024-01-01T00:00:00+23:00",
+            "9999-01-01T00:00:00Z",
+            "-002024-01-01T00:00:00Z",
         ] {
             assert!(parse_iso8601(s, 0.0, None).is_err(), "{s}");
         }
         assert_eq!(parse_clock("00:00:02").unwrap(), 2.0);
         assert_eq!(parse_clock("23:59:58").unwrap(), 86_398.0);
-        assert!(parse_clock("1:2").is_err());
+        for s in ["1:2", "24:30:00", "0é:00:00", "12:00:00+01:00", ""] {
+            assert!(parse_clock(s).is_err(), "{s}");
+        }
+    }
+
+    #[test]
+    fn civil_parts_are_checked_before_narrowing() {
+        assert_eq!(
+            unix_from_civil(2024, 1, 1, 0, 0, 0.0, 0.0).unwrap(),
+            1_704_067_200.0
+        );
+        // A month of 4294967302 once wrapped to June through an `as u32` cast.
+        assert!(unix_from_civil(2017, 4_294_967_302, 1, 0, 0, 0.0, 0.0).is_err());
+        assert!(unix_from_civil(i64::MAX, 1, 1, 0, 0, 0.0, 0.0).is_err());
+        assert!(unix_from_civil(2017, 6, 31, 0, 0, 0.0, 0.0).is_err());
+        assert!(unix_from_civil(2017, 6, 1, 24, 0, 0.0, 0.0).is_err());
+        assert!(unix_from_civil(2017, 6, 1, 0, 0, 0.0, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn day_of_year_and_formatting_of_odd_values() {
+        assert_eq!(day_of_year(1_704_067_200.0), 1.0);
+        assert_eq!(day_of_year(1_704_067_200.0 + 59.5 * 86_400.0), 60.0);
+        assert!(format_utc(f64::NAN).contains("not a representable"));
+        assert!(format_utc(1e300).contains("not a representable"));
     }
 }

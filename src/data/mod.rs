@@ -218,18 +218,28 @@ impl Range {
     }
 }
 
+impl Range {
+    /// The hard range of a declared data-file quantity ([`crate::limits`]).
+    pub const fn of(l: &crate::limits::Limit) -> Self {
+        Range::hard(l.lo, l.hi)
+    }
+}
+
 /// Physical range of wind speed, m/s.
-pub const WIND_SPEED_RANGE: Range = Range::hard(0.0, 70.0);
+pub const WIND_SPEED_RANGE: Range = Range::of(&crate::limits::WIND_SPEED);
 /// Range of wind direction, degrees.
-pub const WIND_DIR_RANGE: Range = Range::hard(0.0, 360.0);
-/// Physical range of irradiance, W/m2: the solar constant bounds it; small negatives are clamped.
+pub const WIND_DIR_RANGE: Range = Range::of(&crate::limits::WIND_DIR);
+/// Physical range of irradiance, W/m2: the solar constant bounds it; the small negatives of
+/// [`crate::limits::IRRADIANCE`] are clamped to 0.
 pub const IRRADIANCE_RANGE: Range = Range {
     min: 0.0,
-    max: 1500.0,
-    clamp_below: Some(-30.0),
+    max: crate::limits::IRRADIANCE.hi,
+    clamp_below: Some(crate::limits::IRRADIANCE.lo),
 };
 /// Physical range of air temperature, deg C.
-pub const AIR_TEMP_RANGE: Range = Range::hard(-60.0, 60.0);
+pub const AIR_TEMP_RANGE: Range = Range::of(&crate::limits::AIR_TEMP);
+/// Range of station pressure, mbar.
+pub const PRESSURE_RANGE: Range = Range::of(&crate::limits::PRESSURE);
 
 impl TimeSeries {
     /// Builds a series, checking times and each column's range.

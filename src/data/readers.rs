@@ -26,6 +26,8 @@ pub const COL_DHI: &str = "dhi_w_m2";
 pub const COL_AIR_TEMP: &str = "air_temp_c";
 /// Column name of the wind speed at the PV array (for its cell temperature), m/s.
 pub const COL_ARRAY_WIND: &str = "array_wind_mps";
+/// Column name of station pressure, mbar.
+pub const COL_PRESSURE: &str = "pressure_mbar";
 /// Column name of a normalised regulation signal in [-1, 1].
 pub const COL_SIGNAL: &str = "signal";
 /// Column name of a power, kW.
@@ -145,6 +147,8 @@ pub struct WeatherColumns {
     pub air_temp: String,
     /// Wind speed column near the array, if the file has one (optional: absent is not an error).
     pub wind: Option<String>,
+    /// Station pressure column, mbar, if the file has one (optional).
+    pub pressure: Option<String>,
 }
 
 impl WeatherColumns {
@@ -159,6 +163,8 @@ impl WeatherColumns {
             air_temp: "Dry Bulb Temperature".into(),
             // Hercules 2.2 passes this column to PVWatts as `wspd`.
             wind: Some("Wind Speed at 19'".into()),
+            // BMS exports that include it call it `Station Pressure (mBar)`.
+            pressure: Some("Station Pressure".into()),
         }
     }
 
@@ -172,6 +178,7 @@ impl WeatherColumns {
             dhi: "DHI".into(),
             air_temp: "Temperature".into(),
             wind: Some("Wind Speed".into()),
+            pressure: Some("Pressure".into()),
         }
     }
 }
@@ -200,6 +207,11 @@ fn weather_series(
         && let Ok(i) = find(w)
     {
         cols.push((COL_ARRAY_WIND, i, WIND_SPEED_RANGE));
+    }
+    if let Some(p) = &c.pressure
+        && let Ok(i) = find(p)
+    {
+        cols.push((COL_PRESSURE, i, super::PRESSURE_RANGE));
     }
     let mut data: Vec<(String, Vec<f64>, Range)> = Vec::new();
     for (_, idx, r) in &cols {
@@ -292,17 +304,11 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
                 .at_line(*line)
                 .with_field(t.header[c].clone()));
             }
-            v[k] = x as i64;
+            // Whole and non-negative by the check above; beyond i64 it saturates, and the
+            // calendar then refuses it (no part is narrowed unchecked).
+            v[k] = crate::num::saturating_i64(x);
         }
-        let ts = crate::time::unix_from_civil(
-            v[0],
-            v[1] as u32,
-            v[2] as u32,
-            v[3] as u32,
-            v[4] as u32,
-            0.0,
-            offset_s,
-        )
+        let ts = crate::time::unix_from_civil(v[0], v[1], v[2], v[3], v[4], 0.0, offset_s)
         .map_err(|m| {
             Error::new(ErrorKind::BadTimestamp, m)
                 .in_file(path)
@@ -362,7 +368,7 @@ pub fn read_rega(path: &Path, column: &RegaColumn, day_start_unix_s: f64) -> Res
         times.push(day_start_unix_s + s);
     }
     // A tiny tolerance: published files round to 6 decimals.
-    let r = Range::hard(-1.0 - 1e-9, 1.0 + 1e-9);
+    let r = Range::of(&crate::limits::REGULATION_SIGNAL);
     let mut s = TimeSeries::new(
         path,
         &t.header[0],

@@ -97,27 +97,21 @@ impl PvChain {
         }
     }
 
-    /// Appends the availability at Unix time `t_unix_s` under the given weather to `out`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn push(
-        &self,
-        t_unix_s: f64,
-        ghi_w_m2: f64,
-        dni_w_m2: f64,
-        dhi_w_m2: f64,
-        air_temp_c: f64,
-        array_wind_mps: f64,
-        out: &mut PvSeries,
-    ) {
+    /// Appends the availability at Unix time `t_unix_s` under the weather `w` (GHI, DNI, DHI,
+    /// air temperature, wind at the array) and, when the weather has one, its pressure (mbar)
+    /// to `out`.
+    pub fn push(&self, t_unix_s: f64, w: [f64; 5], pressure_mbar: Option<f64>, out: &mut PvSeries) {
+        let [ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, array_wind_mps] = w;
         match self {
             PvChain::Pvwatts(pv) => {
-                let r = pv.evaluate(
+                let r = pv.evaluate_at_pressure(
                     t_unix_s,
                     ghi_w_m2,
                     dni_w_m2,
                     dhi_w_m2,
                     air_temp_c,
                     array_wind_mps,
+                    pressure_mbar,
                 );
                 out.available_kw.push(r.ac_kw);
                 out.poa_w_m2.push(r.poa_w_m2);
@@ -143,21 +137,22 @@ impl PvSeries {
     }
 }
 
-/// The solar farm's availability at every step of `inputs`.
+/// The solar farm's availability at every step of `inputs`, at the farm's own pressure (the
+/// benchmark of the chain; runs evaluate it as their inputs stream, with a weather file's
+/// per-row pressure where it has one).
 pub fn pv_series(spec: &SolarSpec, inputs: &Inputs) -> PvSeries {
     let chain = PvChain::new(spec);
     let mut out = PvSeries::default();
     for i in 0..inputs.len() {
         let k = inputs.k0 + i;
-        chain.push(
-            inputs.t0_unix_s + inputs.t_s(k),
+        let w = [
             inputs.ghi_w_m2[i],
             inputs.dni_w_m2[i],
             inputs.dhi_w_m2[i],
             inputs.air_temp_c[i],
             inputs.array_wind_mps[i],
-            &mut out,
-        );
+        ];
+        chain.push(inputs.t0_unix_s + inputs.t_s(k), w, None, &mut out);
     }
     out
 }

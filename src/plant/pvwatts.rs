@@ -178,6 +178,8 @@ pub struct PvRecord {
 #[derive(Debug, Clone)]
 pub struct PvWatts {
     sys: PvSystem,
+    /// The site as SSC's irradiance processor takes it: a negative elevation is replaced by 0.
+    site: Site,
     module: CecModule,
     nrows: f64,
     /// Fixed racks: rows two modules high; trackers one.
@@ -332,8 +334,13 @@ impl PvWatts {
         let sky_table = (0..=900)
             .map(|i| sky_view_derate(i as f64 / 10.0, sys.gcr))
             .collect();
+        let site = Site {
+            elevation_m: sys.site.elevation_m.max(0.0),
+            ..sys.site
+        };
         PvWatts {
             sys,
+            site,
             module,
             nrows,
             row_height_modules,
@@ -393,9 +400,27 @@ impl PvWatts {
         tdry_c: f64,
         wspd_mps: f64,
     ) -> PvRecord {
+        self.evaluate_at_pressure(unix_s, ghi, dni, dhi, tdry_c, wspd_mps, None)
+    }
+
+    /// [`Self::evaluate`] with the weather record's own pressure, mbar, when it has one (else
+    /// the system's `pressure_mbar`); either is used as SSC's irradiance processor uses a
+    /// record's pressure ([`effective_pressure_mbar`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_at_pressure(
+        &self,
+        unix_s: f64,
+        ghi: f64,
+        dni: f64,
+        dhi: f64,
+        tdry_c: f64,
+        wspd_mps: f64,
+        pressure_mbar: Option<f64>,
+    ) -> PvRecord {
         let _ = ghi; // PVWatts runs in DNI + DHI mode: GHI is not used.
         let sys = &self.sys;
-        let sun = sun_position_p(unix_s, &sys.site, sys.pressure_mbar, tdry_c);
+        let pressure = effective_pressure_mbar(pressure_mbar.unwrap_or(sys.pressure_mbar));
+        let sun = sun_position_p(unix_s, &self.site, pressure, tdry_c);
         let mut rec = PvRecord {
             sun,
             tcell_c: tdry_c,
@@ -521,10 +546,16 @@ impl PvWatts {
     }
 }
 
+/// The pressure SSC's irradiance processor (PVWatts v8, `irrad::set_optional`) uses for the
+/// refraction correction: a weather record's pressure only when it is above 800 mbar, else the
+/// standard 1013.25 mbar. At high sites (the shipped PSM3 one, 2168 m, ~778 mbar) PVWatts thus
+/// ignores the file's value; the chain here does the same so that it matches PVWatts.
+pub fn effective_pressure_mbar(p: f64) -> f64 {
+    if p > 800.0 { p } else { 1013.25 }
+}
+
 fn day_of_year(unix_s: f64) -> f64 {
-    let days = (unix_s / 86_400.0).floor() as i64;
-    let (y, _, _) = crate::time::civil_from_days(days);
-    (days - crate::time::days_from_civil(y, 1, 1) + 1) as f64
+    crate::time::day_of_year(unix_s)
 }
 
 /// Maximum power of a CEC module at effective irradiance `geff` (W/m2) and cell temperature

@@ -18,23 +18,57 @@ use super::battery::{Battery, BatteryParams, BatteryStep};
 use super::pvwatts::{ModuleType, PvRecord, PvSystem, PvWatts};
 use super::turbine::PowerTable;
 use super::wake::{WakeFarm, WakeResult};
-use crate::data::{CsvTable, parse_number};
-use crate::error::{Error, ErrorKind, Result, require_in, require_positive};
-use crate::scenario::{BatterySpec, WakeSpec};
+use crate::data::CsvTable;
+use crate::error::{Error, ErrorKind, Result};
+use crate::limits::Doc;
+use crate::scenario::{BatterySpec, WakeModelKind, WakeSpec};
 use crate::solar::{Mount, Site};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-fn load_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = crate::files::read_to_string(path)?;
-    toml::from_str(&text).map_err(|e| {
-        let mut err =
-            Error::new(ErrorKind::InvalidValue, e.message().trim().to_string()).in_file(path);
+/// Reads a system file: its declared ranges checked on the parsed document first
+/// ([`crate::limits`]), then the typed structure; errors name the file, line and key.
+fn load_toml<T: serde::de::DeserializeOwned>(path: &Path, doc: Doc) -> Result<T> {
+    let text = crate::files::read_document(path)?;
+    let at_span = |e: toml::de::Error, kind: ErrorKind| {
+        let mut err = Error::new(kind, e.message().trim().to_string()).in_file(path);
         if let Some(span) = e.span() {
             err = err.at_line(text[..span.start.min(text.len())].matches('\n').count() + 1);
         }
         err
-    })
+    };
+    let table: toml::Table =
+        toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::TomlSyntax))?;
+    crate::limits::check_toml(doc, &table).map_err(|e| {
+        let line = e
+            .field
+            .as_deref()
+            .and_then(|f| crate::scenario::line_of_key(&text, f));
+        let e = e.in_file(path);
+        match line {
+            Some(l) => e.at_line(l),
+            None => e,
+        }
+    })?;
+    toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::InvalidValue))
+}
+
+/// The numbers of column `name` of `t`, each within the declared range of `quantity`.
+fn column_in(t: &CsvTable, name: &str, quantity: &str) -> Result<Vec<f64>> {
+    let c = t.column(name)?;
+    checked(t, c, quantity)
+}
+
+/// The numbers of column index `c` of `t`, each within the declared range of `quantity`.
+fn checked(t: &CsvTable, c: usize, quantity: &str) -> Result<Vec<f64>> {
+    let limit = crate::limits::column(quantity);
+    let v = t.numbers(c)?;
+    for (x, (line, _)) in v.iter().zip(&t.rows) {
+        limit
+            .check(&t.header[c], *x)
+            .map_err(|e| e.in_file(&t.path).at_line(*line))?;
+    }
+    Ok(v)
 }
 
 fn resolve(base: &Path, rel: &Path) -> PathBuf {
@@ -82,19 +116,47 @@ pub struct WindCase {
 
 /// Evaluates the wind farm of `system` over the `cases` table.
 pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
-    let sys: WindSystem = load_toml(system)?;
-    require_positive("rotor_diameter_m", sys.rotor_diameter_m).map_err(|e| e.in_file(system))?;
-    require_positive("hub_height_m", sys.hub_height_m).map_err(|e| e.in_file(system))?;
+    let sys: WindSystem = load_toml(system, Doc::WindSystem)?;
+    crate::plant::wind::require_rotor_clears_ground(
+        "hub_height_m",
+        sys.rotor_diameter_m,
+        sys.hub_height_m,
+    )
+    .map_err(|e| {
+        let line = crate::files::read_document(system)
+            .ok()
+            .and_then(|t| crate::scenario::line_of_key(&t, "hub_height_m"));
+        let e = e.in_file(system);
+        match line {
+            Some(l) => e.at_line(l),
+            None => e,
+        }
+    })?;
     let table = PowerTable::read(&resolve(system, &sys.turbine_table))?;
     let lay = CsvTable::read(&resolve(system, &sys.layout), 0)?;
-    let x = lay.numbers(lay.column("x_m")?)?;
-    let y = lay.numbers(lay.column("y_m")?)?;
+    // The same bound on the farm's size as a scenario's `wind.n_turbines`.
+    let max_turbines = crate::limits::Doc::Scenario
+        .find("wind.n_turbines")
+        .map_or(1000.0, |l| l.hi);
+    if lay.rows.len() as f64 > max_turbines {
+        return Err(Error::new(
+            ErrorKind::OutOfRange,
+            format!(
+                "{} turbines; a farm may have at most {max_turbines}",
+                lay.rows.len()
+            ),
+        )
+        .in_file(&lay.path)
+        .at_line(lay.rows[0].0));
+    }
+    let x = column_in(&lay, "x_m", "layout_m")?;
+    let y = column_in(&lay, "y_m", "layout_m")?;
     let t = CsvTable::read(cases, 0)?;
-    let ws = t.numbers(t.column("wind_speed_mps")?)?;
-    let wd = t.numbers(t.column("wind_direction_deg")?)?;
+    let ws = column_in(&t, "wind_speed_mps", "wind_speed_mps")?;
+    let wd = column_in(&t, "wind_direction_deg", "wind_dir_deg")?;
     let opt = |name: &str| -> Result<Option<Vec<f64>>> {
         match t.column(name) {
-            Ok(c) => t.numbers(c).map(Some),
+            Ok(c) => checked(&t, c, name).map(Some),
             Err(_) => Ok(None),
         }
     };
@@ -103,7 +165,7 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
         opt("wind_shear")?,
         opt("air_density_kg_m3")?,
     );
-    let lines = t.lines();
+    let free_stream = sys.wake.model == WakeModelKind::None;
     let mut farm = WakeFarm::new(
         x,
         y,
@@ -116,22 +178,22 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
     let mut res = WakeResult::default();
     let mut out = Vec::with_capacity(ws.len());
     for i in 0..ws.len() {
-        let at = |e: Error| e.in_file(cases).at_line(lines[i]);
-        require_in("wind_speed_mps", ws[i], 0.0, 70.0).map_err(at)?;
-        require_in("wind_direction_deg", wd[i], 0.0, 360.0).map_err(at)?;
         farm.params = base;
         if let Some(v) = &ti {
-            farm.params.turbulence_intensity =
-                require_in("turbulence_intensity", v[i], 0.001, 1.0).map_err(at)?;
+            farm.params.turbulence_intensity = v[i];
         }
         if let Some(v) = &shear {
-            farm.params.shear_exponent = require_in("wind_shear", v[i], 0.0, 1.0).map_err(at)?;
+            farm.params.shear_exponent = v[i];
         }
         if let Some(v) = &rho {
-            farm.params.air_density_kg_m3 =
-                require_in("air_density_kg_m3", v[i], 0.5, 1.5).map_err(at)?;
+            farm.params.air_density_kg_m3 = v[i];
         }
-        farm.evaluate(ws[i], wd[i], &mut res);
+        // `[wake] model = "none"`: every turbine in the free stream (as a scenario's plant).
+        if free_stream {
+            farm.evaluate_free_stream(ws[i], &mut res);
+        } else {
+            farm.evaluate(ws[i], wd[i], &mut res);
+        }
         out.push(WindCase {
             wind_direction_deg: wd[i],
             wind_speed_mps: ws[i],
@@ -170,7 +232,7 @@ pub fn wind_csv(cases: &[WindCase]) -> String {
 }
 
 /// A PVWatts-style system description (PVWatts' own input names).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolarSystem {
     /// DC capacity, kW.
@@ -244,13 +306,7 @@ fn pressure() -> f64 {
 impl SolarSystem {
     /// The chain's system, validated (errors name the field).
     pub fn to_pv(&self) -> Result<PvSystem> {
-        require_positive("system_capacity_kw", self.system_capacity_kw)?;
-        require_positive("dc_ac_ratio", self.dc_ac_ratio)?;
-        require_in("inv_eff", self.inv_eff, 1.0, 100.0)?;
-        require_in("losses", self.losses, -5.0, 99.0)?;
-        require_in("gcr", self.gcr, 0.01, 0.99)?;
-        require_in("lat", self.lat, -90.0, 90.0)?;
-        require_in("lon", self.lon, -180.0, 180.0)?;
+        crate::limits::check_serialized(Doc::PvWatts, self, "")?;
         let module_type = match self.module_type {
             0 => ModuleType::Standard,
             1 => ModuleType::Premium,
@@ -301,32 +357,33 @@ impl SolarSystem {
     }
 }
 
-/// Evaluates the PV chain of `system` over the `weather` rows: (Unix time, record).
+/// Evaluates the PV chain of `system` over the `weather` rows: (Unix time, record). A
+/// `pressure_mbar` column, when the file has one, gives each row's pressure (used as PVWatts
+/// does: only above 800 mbar; see [`crate::plant::pvwatts::effective_pressure_mbar`]).
 pub fn solar(system: &Path, weather: &Path) -> Result<Vec<(f64, PvRecord)>> {
-    let sys: SolarSystem = load_toml(system)?;
+    let sys: SolarSystem = load_toml(system, Doc::PvWatts)?;
     let pv = PvWatts::new(sys.to_pv().map_err(|e| e.in_file(system))?);
     let t = CsvTable::read(weather, 0)?;
     let times =
         crate::data::parse_times(&t, t.column("time_utc")?, crate::data::TimeFormat::ISO_UTC)?;
-    let cols: Vec<usize> = ["ghi_w_m2", "dni_w_m2", "dhi_w_m2", "tdry_c", "wspd_mps"]
-        .iter()
-        .map(|c| t.column(c))
-        .collect::<Result<_>>()?;
-    let mut out = Vec::with_capacity(t.rows.len());
-    for (k, (line, cells)) in t.rows.iter().enumerate() {
-        let v: Vec<f64> = cols
-            .iter()
-            .map(|&c| parse_number(&cells[c], weather, *line, &t.header[c]))
-            .collect::<Result<_>>()?;
-        for (j, name) in [(0, "ghi_w_m2"), (1, "dni_w_m2"), (2, "dhi_w_m2")] {
-            require_in(name, v[j], -30.0, 1500.0).map_err(|e| e.in_file(weather).at_line(*line))?;
-        }
-        out.push((
-            times[k],
-            pv.evaluate(times[k], v[0], v[1], v[2], v[3], v[4]),
-        ));
-    }
-    Ok(out)
+    let ghi = column_in(&t, "ghi_w_m2", "irradiance_w_m2")?;
+    let dni = column_in(&t, "dni_w_m2", "irradiance_w_m2")?;
+    let dhi = column_in(&t, "dhi_w_m2", "irradiance_w_m2")?;
+    let tdry = column_in(&t, "tdry_c", "air_temp_c")?;
+    let wspd = column_in(&t, "wspd_mps", "wind_speed_mps")?;
+    let pres = match t.column("pressure_mbar") {
+        Ok(c) => Some(checked(&t, c, "pressure_mbar")?),
+        Err(_) => None,
+    };
+    Ok((0..t.rows.len())
+        .map(|k| {
+            let p = pres.as_ref().map(|p| p[k]);
+            (
+                times[k],
+                pv.evaluate_at_pressure(times[k], ghi[k], dni[k], dhi[k], tdry[k], wspd[k], p),
+            )
+        })
+        .collect())
 }
 
 /// CSV text of solar results.
@@ -357,33 +414,38 @@ pub fn solar_csv(rows: &[(f64, PvRecord)]) -> String {
     s
 }
 
-/// Applies the `requests` sequence to the battery of `system` (sign: + discharge).
+/// Applies the `requests` sequence to the battery of `system` (sign: + discharge). The system
+/// gets exactly the checks of a scenario's `[battery]` table, and each request's step the
+/// stability rule of the self-discharge.
 pub fn battery(system: &Path, requests: &Path) -> Result<Vec<BatteryStep>> {
-    let spec: BatterySpec = load_toml(system)?;
-    // The same checks as a scenario's [battery] table.
-    let check = || -> Result<()> {
-        require_positive("charge_rate_kw", spec.charge_rate_kw)?;
-        require_positive("discharge_rate_kw", spec.discharge_rate_kw)?;
-        require_positive("energy_kwh", spec.energy_kwh)?;
-        require_in("soc_min", spec.soc_min, 0.0, 1.0)?;
-        require_in("soc_max", spec.soc_max, spec.soc_min, 1.0)?;
-        require_in("soc_initial", spec.soc_initial, spec.soc_min, spec.soc_max)?;
-        require_in("roundtrip_efficiency", spec.roundtrip_efficiency, 1e-6, 1.0)?;
-        Ok(())
-    };
-    check().map_err(|e| e.in_file(system))?;
-    let mut b = Battery::new(BatteryParams::from(&spec));
+    let spec: BatterySpec = load_toml(system, Doc::Battery)?;
+    spec.validate(None).map_err(|e| {
+        let line = e.field.as_deref().and_then(|f| {
+            crate::files::read_document(system)
+                .ok()
+                .and_then(|t| crate::scenario::line_of_key(&t, f))
+        });
+        let e = e.in_file(system);
+        match line {
+            Some(l) => e.at_line(l),
+            None => e,
+        }
+    })?;
     let t = CsvTable::read(requests, 0)?;
-    let dt = t.numbers(t.column("dt_s")?)?;
-    let p = t.numbers(t.column("power_setpoint_kw")?)?;
-    let g = t.numbers(t.column("local_generation_kw")?)?;
+    let dt = column_in(&t, "dt_s", "battery_request_dt_s")?;
+    let p = column_in(&t, "power_setpoint_kw", "battery_request_kw")?;
+    let g = column_in(&t, "local_generation_kw", "battery_request_kw")?;
     let lines = t.lines();
-    let mut out = Vec::with_capacity(dt.len());
-    for i in 0..dt.len() {
-        require_positive("dt_s", dt[i]).map_err(|e| e.in_file(requests).at_line(lines[i]))?;
-        out.push(b.step(p[i], g[i].max(0.0), dt[i]));
+    if let Some(tau) = spec.self_discharge_tau_s {
+        for (i, d) in dt.iter().enumerate() {
+            crate::scenario::require_stable_self_discharge("dt_s", tau, *d)
+                .map_err(|e| e.in_file(requests).at_line(lines[i]))?;
+        }
     }
-    Ok(out)
+    let mut b = Battery::new(BatteryParams::from(&spec));
+    Ok((0..dt.len())
+        .map(|i| b.step(p[i], g[i].max(0.0), dt[i]))
+        .collect())
 }
 
 /// CSV text of battery results.

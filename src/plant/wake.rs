@@ -335,8 +335,9 @@ impl WakeFarm {
         }
     }
 
-    /// Power of an isolated turbine in the same inflow (FLORIS `run_no_wake`), kW.
-    pub fn no_wake_power_kw(&self, ws: f64) -> f64 {
+    /// Rotor-average speed of an isolated turbine in free-stream hub speed `ws` (the rotor
+    /// grid under shear, as in the wake model), m/s.
+    pub fn no_wake_rotor_speed_mps(&self, ws: f64) -> f64 {
         let d = self.rotor_diameter_m;
         let hh = self.hub_height_m;
         let offs = [-d / 4.0, 0.0, d / 4.0];
@@ -347,6 +348,27 @@ impl WakeFarm {
                 s3 += u * u * u;
             }
         }
-        self.power_at((s3 / (G * G) as f64).cbrt())
+        (s3 / (G * G) as f64).cbrt()
+    }
+
+    /// Power of an isolated turbine in the same inflow (FLORIS `run_no_wake`), kW.
+    pub fn no_wake_power_kw(&self, ws: f64) -> f64 {
+        self.power_at(self.no_wake_rotor_speed_mps(ws))
+    }
+
+    /// Every turbine in the free stream (`[wake] model = "none"`): the same rotor averaging
+    /// under shear as [`Self::evaluate`], no deficits.
+    pub fn evaluate_free_stream(&self, ws: f64, out: &mut WakeResult) {
+        let n = self.n();
+        let (v, p) = if ws.is_nan() || ws <= 1e-6 {
+            (0.0, 0.0)
+        } else {
+            let v = self.no_wake_rotor_speed_mps(ws);
+            (v, self.power_at(v))
+        };
+        out.rotor_speed_mps.clear();
+        out.rotor_speed_mps.resize(n, v);
+        out.power_kw.clear();
+        out.power_kw.resize(n, p);
     }
 }

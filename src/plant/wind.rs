@@ -158,6 +158,27 @@ impl WindFarm {
     }
 }
 
+/// The rotor must clear the ground: a hub height at or below the rotor's radius puts blade
+/// tips below z = 0, where the shear profile `(z / z_hub)^alpha` of the rotor grid is undefined
+/// (NaN available power). Field `field` names the hub height.
+pub fn require_rotor_clears_ground(
+    field: &str,
+    rotor_diameter_m: f64,
+    hub_height_m: f64,
+) -> crate::Result<()> {
+    if hub_height_m <= 0.5 * rotor_diameter_m {
+        return Err(crate::error::Error::invalid(
+            field,
+            format!(
+                "hub height {hub_height_m} m must exceed the rotor radius {} m (blade tips \
+                 below ground)",
+                0.5 * rotor_diameter_m
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,3 +217,4 @@ mod tests {
         assert!((s.power_kw - 3000.0).abs() < 1e-9);
     }
 }
+

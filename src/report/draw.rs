@@ -194,45 +194,35 @@ pub fn plot_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> Error + '_ {
     move |e| Error::internal(format!("drawing {}: {e:?}", path.display()))
 }
 
-/// A PNG drawn to a temporary name and renamed when complete, so a failed drawing never leaves a
-/// truncated figure.
+/// A PNG drawn to a uniquely named temporary and renamed when complete, so a failed drawing
+/// never leaves a truncated figure and two reports drawn into one folder at once never share a
+/// temporary ([`crate::files::TempBeside`]).
 pub struct PngFile {
     /// The final path.
     pub path: PathBuf,
-    /// Where it is drawn.
-    pub tmp: PathBuf,
+    /// Where it is drawn (removed on drop unless committed).
+    tmp: crate::files::TempBeside,
 }
 
 impl PngFile {
     /// A figure that will end at `path`.
     pub fn new(path: &Path) -> Result<Self> {
-        if let Some(d) = path.parent() {
-            std::fs::create_dir_all(d).map_err(|e| Error::io(d, &e))?;
-        }
-        let name = path
-            .file_name()
-            .map_or("figure".into(), |n| n.to_string_lossy().into_owned());
         // The image encoder picks the format from the extension, so the temporary keeps `.png`.
-        let tmp = path.with_file_name(format!(".{name}.tmp.png"));
+        let tmp = crate::files::TempBeside::new(path, ".tmp.png")?;
         Ok(PngFile {
             path: path.to_path_buf(),
             tmp,
         })
     }
 
-    /// Moves the finished drawing into place.
-    pub fn commit(mut self) -> Result<PathBuf> {
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, &e))?;
-        // Nothing left to clean up on drop.
-        self.tmp = PathBuf::new();
-        Ok(std::mem::take(&mut self.path))
+    /// Where the figure is drawn.
+    pub fn tmp(&self) -> &Path {
+        self.tmp.path()
     }
-}
 
-impl Drop for PngFile {
-    fn drop(&mut self) {
-        if !self.tmp.as_os_str().is_empty() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
+    /// Moves the finished drawing into place.
+    pub fn commit(self) -> Result<PathBuf> {
+        self.tmp.persist(&self.path)?;
+        Ok(self.path)
     }
 }

@@ -179,7 +179,7 @@ fn with_png(
     draw::register_fonts();
     let png = PngFile::new(path)?;
     {
-        let root = BitMapBackend::new(&png.tmp, size).into_drawing_area();
+        let root = BitMapBackend::new(png.tmp(), size).into_drawing_area();
         body(&root)?;
         root.present().map_err(plot_err(path))?;
     }

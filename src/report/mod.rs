@@ -274,14 +274,14 @@ pub fn write_meta(dir: &Path, meta: &ReportMeta) -> Result<()> {
 /// of the drawing, s.
 pub fn replot(dir: &Path) -> Result<(Vec<Figure>, f64)> {
     let meta_path = dir.join("report.json");
-    let text = crate::files::read_to_string(&meta_path)?;
+    let text = crate::files::read_document(&meta_path)?;
     let meta: ReportMeta = serde_json::from_str(&text).map_err(|e| {
         Error::new(ErrorKind::InvalidValue, format!("not a report.json: {e}"))
             .in_file(&meta_path)
             .at_line(e.line())
     })?;
     let metrics_path = dir.join("metrics.json");
-    let text = crate::files::read_to_string(&metrics_path)?;
+    let text = crate::files::read_document(&metrics_path)?;
     let bad = |msg: String, line: usize| {
         Error::new(ErrorKind::InvalidValue, msg)
             .in_file(&metrics_path)

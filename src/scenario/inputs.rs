@@ -370,6 +370,7 @@ enum WeatherGen {
         f: FileColumns,
         cols: [usize; 4],
         array_wind: Option<usize>,
+        pressure: Option<usize>,
     },
 }
 
@@ -494,10 +495,17 @@ impl InputStream {
                 } else {
                     None
                 };
+                // A per-row pressure, where the file has one, feeds the PV chain's sun position.
+                let pressure = if f.samples.s.has(data::COL_PRESSURE) {
+                    Some(f.samples.column(data::COL_PRESSURE)?)
+                } else {
+                    None
+                };
                 Ok(WeatherGen::File {
                     f,
                     cols,
                     array_wind,
+                    pressure,
                 })
             };
         let weather = match &sc.spec.inputs.solar {
@@ -543,6 +551,7 @@ impl InputStream {
                 dhi_column,
                 air_temp_column,
                 wind_speed_column,
+                pressure_column,
                 utc_offset_override_h,
                 anchor_utc,
             }) => {
@@ -554,6 +563,7 @@ impl InputStream {
                     dhi: dhi_column.clone(),
                     air_temp: air_temp_column.clone(),
                     wind: wind_speed_column.clone(),
+                    pressure: pressure_column.clone(),
                 };
                 let s = data::read_weather_csv(&sc.resolve(path), &cols, *utc_offset_override_h)?;
                 solar_file(s, anchor_utc, "inputs.solar.weather_csv.anchor_utc")?
@@ -627,22 +637,26 @@ impl InputStream {
                     )
                 }
             };
-            let w = match &mut self.weather {
-                WeatherGen::Constant(c) => *c,
+            let (w, pressure) = match &mut self.weather {
+                WeatherGen::Constant(c) => (*c, None),
                 WeatherGen::File {
                     f,
                     cols,
                     array_wind,
+                    pressure,
                 } => {
                     let at = f.seek(t_unix);
                     let c = &f.samples.s.columns;
-                    [
-                        f.value(&c[cols[0]].1, at),
-                        f.value(&c[cols[1]].1, at),
-                        f.value(&c[cols[2]].1, at),
-                        f.value(&c[cols[3]].1, at),
-                        array_wind.map_or(1.0, |a| f.value(&c[a].1, at)),
-                    ]
+                    (
+                        [
+                            f.value(&c[cols[0]].1, at),
+                            f.value(&c[cols[1]].1, at),
+                            f.value(&c[cols[2]].1, at),
+                            f.value(&c[cols[3]].1, at),
+                            array_wind.map_or(1.0, |a| f.value(&c[a].1, at)),
+                        ],
+                        pressure.map(|p| f.value(&c[p].1, at)),
+                    )
                 }
             };
             let d = self.demand.next(t, t_unix);
@@ -655,7 +669,7 @@ impl InputStream {
             x.array_wind_mps.push(w[4]);
             x.demand_kw.push(d);
             if let (Some(chain), Some(out)) = (self.pv.as_ref(), x.pv.as_mut()) {
-                chain.push(t_unix, w[0], w[1], w[2], w[3], w[4], out);
+                chain.push(t_unix, w, pressure, out);
             }
             if let (Some(wake), Some(out)) = (self.wake.as_mut(), x.wake.as_mut()) {
                 wake.push(ws, wd, out);
@@ -1131,9 +1145,22 @@ fn demand_gen(sc: &Scenario, t0: f64, t_last: f64, max_gap: Option<f64>) -> Resu
                     t0_unix_s: anchor_t.unwrap_or(t0),
                 },
             };
-            let range = data::Range::hard(0.0, 1e9);
+            let range = data::Range::of(&crate::limits::DEMAND);
             let mut s =
                 data::read_power_csv(&sc.resolve(path), time_column, power_column, fmt, range)?;
+            // The scaled demand must stay a power the plant models can carry.
+            let peak = s.columns[0].1.iter().fold(0.0_f64, |m, v| m.max(*v));
+            if peak * scale > crate::limits::POWER_MAX_KW {
+                return Err(locate(Error::invalid(
+                    "demand.file.scale",
+                    format!(
+                        "scales the file's peak of {} to {} kW, above the ceiling of {} kW",
+                        crate::error::short(peak),
+                        crate::error::short(peak * scale),
+                        crate::error::short(crate::limits::POWER_MAX_KW)
+                    ),
+                )));
+            }
             if let (FileTimeFormat::Iso, Some(a)) = (time_format, anchor_t) {
                 let shift = a - s.t_unix_s[0];
                 s.t_unix_s.iter_mut().for_each(|t| *t += shift);

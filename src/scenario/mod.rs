@@ -7,7 +7,7 @@ pub mod spec;
 pub use inputs::{InputStream, Inputs, build_inputs};
 pub use spec::*;
 
-use crate::error::{Error, ErrorKind, Result, require_finite, require_in, require_positive};
+use crate::error::{Error, ErrorKind, Result, require_positive};
 use crate::files;
 use std::path::{Path, PathBuf};
 
@@ -36,7 +36,7 @@ pub struct Scenario {
 impl Scenario {
     /// Loads a scenario file (or the embedded copy, for `<builtin>/...` paths).
     pub fn load(path: &Path) -> Result<Scenario> {
-        let text = files::read_to_string(path)?;
+        let text = files::read_document(path)?;
         Self::from_text(&text, path)
     }
 
@@ -49,14 +49,35 @@ impl Scenario {
 
     /// Parses and validates scenario text as if read from `path`.
     pub fn from_text(text: &str, path: &Path) -> Result<Scenario> {
+        files::require_text_size(path, text.len())?;
+        let located = |e: Error| locate(e, text, path);
+        // Ranges first, on the parsed document: a value out of range is refused before the
+        // typed scenario (and anything sized from it) exists.
+        let doc: toml::Table = toml::from_str(text).map_err(|e| toml_error(&e, text, path))?;
+        crate::limits::check_toml(crate::limits::Doc::Scenario, &doc).map_err(located)?;
         let spec: ScenarioSpec = toml::from_str(text).map_err(|e| toml_error(&e, text, path))?;
         let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let name = spec.name.clone().unwrap_or_else(|| {
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scenario".into())
-        });
-        let located = |e: Error| locate(e, text, path);
+        let name = match &spec.name {
+            Some(n) => {
+                require_identifier("name", n).map_err(located)?;
+                n.clone()
+            }
+            None => {
+                let stem = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                require_identifier("name", &stem).map_err(|e| {
+                    let mut e = e.in_file(path);
+                    e.message = format!(
+                        "the file name's stem is the scenario's name, and {}; give `name = ...`",
+                        e.message
+                    );
+                    e
+                })?;
+                stem
+            }
+        };
         let (t0_unix_s, n_steps) = validate(&spec).map_err(located)?;
         Ok(Scenario {
             name,
@@ -88,7 +109,8 @@ impl Scenario {
         let p = entry
             .period_s
             .unwrap_or(self.spec.time.supervisory_period_s);
-        (p / self.spec.time.dt_s).round() as usize
+        // A whole multiple of dt_s, checked at validation.
+        crate::num::round_usize("period_s", p / self.spec.time.dt_s, MAX_STEPS).unwrap_or(1)
     }
 
     /// The supervisor entry called `name`.
@@ -196,52 +218,65 @@ pub fn parse_instant(field: &str, text: &str) -> Result<f64> {
         .map_err(|m| Error::new(ErrorKind::BadTimestamp, m).with_field(field))
 }
 
-/// Checks that `value` is a positive integer multiple of `dt` (to 1e-9 relative).
-fn require_multiple(field: &str, value: f64, dt: f64) -> Result<usize> {
+/// Most plant steps a run may have whatever its budget (2^40: indices stay exact in `f64`).
+pub const MAX_STEPS: usize = 1 << 40;
+
+/// Checks that `value` is a positive integer multiple of `dt` (to 1e-9 relative); the multiple.
+pub fn require_multiple(field: &str, value: f64, dt: f64) -> Result<usize> {
     require_positive(field, value)?;
-    let k = (value / dt).round();
-    if k < 1.0 || (k * dt - value).abs() > 1e-9 * value.max(dt) {
+    let k = crate::num::round_usize(field, value / dt, MAX_STEPS)?;
+    if k < 1 || (k as f64 * dt - value).abs() > 1e-9 * value.max(dt) {
         return Err(Error::invalid(
             field,
             format!("{value} s is not a whole multiple of dt_s = {dt} s"),
         ));
     }
-    Ok(k as usize)
+    Ok(k)
+}
+
+/// Longest name of a scenario, sweep or supervisor, bytes.
+pub const NAME_MAX_BYTES: usize = 64;
+
+/// Checks that `name` is an identifier: an ASCII letter, then letters, digits, `_` or `-`, at
+/// most [`NAME_MAX_BYTES`] bytes. Names become file and directory names under `--out` and
+/// cells of CSV and Markdown tables, so nothing else is allowed in them.
+pub fn require_identifier(field: &str, name: &str) -> Result<()> {
+    let ok_first = name.chars().next().is_some_and(|c| c.is_ascii_alphabetic());
+    let ok_rest = name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if ok_first && ok_rest && name.len() <= NAME_MAX_BYTES {
+        return Ok(());
+    }
+    let shown: String = name.chars().take(40).collect();
+    let more = if name.chars().count() > 40 { "…" } else { "" };
+    Err(Error::invalid(
+        field,
+        format!(
+            "{shown:?}{more} is not a name: use an ASCII letter, then letters, digits, `_` or \
+             `-`, at most {NAME_MAX_BYTES} bytes ({} given)",
+            name.len()
+        ),
+    ))
 }
 
 fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
+    // Single-field ranges were checked against `crate::limits` before deserialization; what
+    // follows are the rules that relate fields to each other.
     let t = &s.time;
     let t0 = parse_instant("time.start_utc", &t.start_utc)?;
-    require_positive("time.dt_s", t.dt_s)?;
-    require_positive("time.duration_s", t.duration_s)?;
     let n_steps = require_multiple("time.duration_s", t.duration_s, t.dt_s)?;
     for (i, f) in s.measurement_fault.iter().enumerate() {
-        let field = format!("measurement_fault[{i}].from_s");
-        if !(f.from_s.is_finite() && f.to_s.is_finite() && f.from_s >= 0.0 && f.to_s > f.from_s) {
+        if f.to_s <= f.from_s {
             return Err(Error::invalid(
-                field,
-                format!("need 0 <= from_s < to_s, got {} .. {}", f.from_s, f.to_s),
+                format!("measurement_fault[{i}].to_s"),
+                format!("need from_s < to_s, got {} .. {}", f.from_s, f.to_s),
             ));
         }
     }
     require_multiple("time.supervisory_period_s", t.supervisory_period_s, t.dt_s)?;
-    if n_steps > 200_000_000 {
-        return Err(Error::invalid(
-            "time.duration_s",
-            format!("{n_steps} steps is more than 2e8"),
-        ));
-    }
 
     if let Some(w) = &s.wind {
-        if w.n_turbines == 0 {
-            return Err(Error::invalid("wind.n_turbines", "must be at least 1"));
-        }
-        require_positive("wind.rotor_diameter_m", w.rotor_diameter_m)?;
-        require_positive("wind.hub_height_m", w.hub_height_m)?;
-        require_positive("wind.filter_tau_s", w.filter_tau_s)?;
-        if let Some(r) = w.rating_kw {
-            require_positive("wind.rating_kw", r)?;
-        }
         for (name, v) in [
             ("wind.layout_x_m", &w.layout_x_m),
             ("wind.layout_y_m", &w.layout_y_m),
@@ -252,9 +287,6 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
                     format!("has {} entries for {} turbines", v.len(), w.n_turbines),
                 ));
             }
-            for x in v.iter() {
-                require_finite(name, *x)?;
-            }
         }
         if w.layout_x_m.len() != w.layout_y_m.len() {
             return Err(Error::invalid(
@@ -262,6 +294,11 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
                 "layout_x_m and layout_y_m must both be given",
             ));
         }
+        crate::plant::wind::require_rotor_clears_ground(
+            "wind.hub_height_m",
+            w.rotor_diameter_m,
+            w.hub_height_m,
+        )?;
         if s.inputs.wind.is_none() {
             return Err(Error::new(
                 ErrorKind::MissingKey,
@@ -270,82 +307,15 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
             .with_field("inputs.wind"));
         }
     }
-    if let Some(p) = &s.solar {
-        require_positive("solar.capacity_dc_kw", p.capacity_dc_kw)?;
-        require_positive("solar.dc_ac_ratio", p.dc_ac_ratio)?;
-        require_in("solar.latitude_deg", p.latitude_deg, -90.0, 90.0)?;
-        require_in("solar.longitude_deg", p.longitude_deg, -180.0, 180.0)?;
-        require_in("solar.elevation_m", p.elevation_m, -500.0, 9000.0)?;
-        require_in("solar.tilt_deg", p.tilt_deg, 0.0, 90.0)?;
-        require_in("solar.azimuth_deg", p.azimuth_deg, 0.0, 360.0)?;
-        require_in("solar.gcr", p.gcr, 0.01, 0.99)?;
-        require_in("solar.losses_pct", p.losses_pct, 0.0, 99.0)?;
-        require_in(
-            "solar.inverter_efficiency_pct",
-            p.inverter_efficiency_pct,
-            1.0,
-            100.0,
-        )?;
-        require_in(
-            "solar.temp_coefficient_per_c",
-            p.temp_coefficient_per_c,
-            -0.05,
-            0.0,
-        )?;
-        if s.inputs.solar.is_none() {
-            return Err(Error::new(
-                ErrorKind::MissingKey,
-                "the plant has solar but no [inputs.solar.*] table",
-            )
-            .with_field("inputs.solar"));
-        }
+    if s.solar.is_some() && s.inputs.solar.is_none() {
+        return Err(Error::new(
+            ErrorKind::MissingKey,
+            "the plant has solar but no [inputs.solar.*] table",
+        )
+        .with_field("inputs.solar"));
     }
     if let Some(b) = &s.battery {
-        require_positive("battery.charge_rate_kw", b.charge_rate_kw)?;
-        require_positive("battery.discharge_rate_kw", b.discharge_rate_kw)?;
-        require_positive("battery.energy_kwh", b.energy_kwh)?;
-        require_in("battery.soc_min", b.soc_min, 0.0, 1.0)?;
-        require_in("battery.soc_max", b.soc_max, 0.0, 1.0)?;
-        if b.soc_min >= b.soc_max {
-            return Err(Error::invalid(
-                "battery.soc_min",
-                format!(
-                    "soc_min = {} must be below soc_max = {}",
-                    b.soc_min, b.soc_max
-                ),
-            ));
-        }
-        require_finite("battery.soc_initial", b.soc_initial)?;
-        if b.soc_initial < b.soc_min || b.soc_initial > b.soc_max {
-            return Err(Error::invalid(
-                "battery.soc_initial",
-                format!(
-                    "{} lies outside [soc_min, soc_max] = [{}, {}]",
-                    b.soc_initial, b.soc_min, b.soc_max
-                ),
-            ));
-        }
-        if b.roundtrip_efficiency <= 0.0
-            || b.roundtrip_efficiency > 1.0
-            || !b.roundtrip_efficiency.is_finite()
-        {
-            return Err(Error::invalid(
-                "battery.roundtrip_efficiency",
-                format!("must lie in (0, 1], got {}", b.roundtrip_efficiency),
-            ));
-        }
-        for (n, v) in [
-            ("battery.ramp_up_kw_per_s", b.ramp_up_kw_per_s),
-            ("battery.ramp_down_kw_per_s", b.ramp_down_kw_per_s),
-            ("battery.self_discharge_tau_s", b.self_discharge_tau_s),
-        ] {
-            if let Some(v) = v {
-                require_positive(n, v)?;
-            }
-        }
-    }
-    if let Some(g) = s.inputs.max_gap_s {
-        require_positive("inputs.max_gap_s", g)?;
+        b.validate(Some(t.dt_s)).map_err(|e| prefix_field(e, "battery"))?;
     }
     validate_wind_input(s)?;
     validate_solar_input(s)?;
@@ -354,12 +324,7 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
     let mut names = std::collections::HashSet::new();
     for (i, e) in s.supervisor.iter().enumerate() {
         let f = |k: &str| format!("supervisor[{i}].{k}");
-        if e.name.trim().is_empty() || e.name.contains(['/', '\\', ',', '"']) {
-            return Err(Error::invalid(
-                f("name"),
-                format!("{:?} is not a usable name", e.name),
-            ));
-        }
+        require_identifier(&f("name"), &e.name)?;
         if !names.insert(e.name.clone()) {
             return Err(Error::invalid(
                 f("name"),
@@ -396,10 +361,19 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(p) = &e.dispatch {
             p.validate()
                 .map_err(|err| prefix_field(err, &f("dispatch")))?;
+            p.validate_against(t.dt_s)
+                .map_err(|err| prefix_field(err, &f("dispatch")))?;
         }
         if let Some(p) = &e.fo_switching {
             p.validate()
                 .map_err(|err| prefix_field(err, &f("fo_switching")))?;
+            p.milp
+                .validate_against(t.dt_s)
+                .map_err(|err| prefix_field(err, &f("fo_switching")))?;
+        }
+        if let Some(fc) = &e.forecast {
+            fc.validate()
+                .map_err(|err| prefix_field(err, &f("forecast")))?;
         }
     }
     Ok((t0, n_steps))
@@ -424,146 +398,54 @@ fn validate_wind_input(s: &ScenarioSpec) -> Result<()> {
         Some(WindInput::Synthetic {
             mean_mps,
             perturbation_mps,
-            perturbation_period_s,
-            jitter_fraction,
-            sample_period_s,
-            direction_deg,
+            ..
         }) => {
-            let p = "inputs.wind.synthetic";
-            require_in(&format!("{p}.mean_mps"), *mean_mps, 0.0, 40.0)?;
-            require_in(
-                &format!("{p}.perturbation_mps"),
-                *perturbation_mps,
-                0.0,
-                *mean_mps,
-            )?;
-            require_positive(
-                &format!("{p}.perturbation_period_s"),
-                *perturbation_period_s,
-            )?;
-            require_in(&format!("{p}.jitter_fraction"), *jitter_fraction, 0.0, 0.5)?;
-            require_positive(&format!("{p}.sample_period_s"), *sample_period_s)?;
-            require_in(&format!("{p}.direction_deg"), *direction_deg, 0.0, 360.0)?;
+            if perturbation_mps > mean_mps {
+                return Err(Error::invalid(
+                    "inputs.wind.synthetic.perturbation_mps",
+                    format!("{perturbation_mps} m/s exceeds the mean of {mean_mps} m/s"),
+                ));
+            }
         }
-        Some(WindInput::Constant {
-            speed_mps,
-            direction_deg,
-        }) => {
-            require_in("inputs.wind.constant.speed_mps", *speed_mps, 0.0, 70.0)?;
-            require_in(
-                "inputs.wind.constant.direction_deg",
-                *direction_deg,
-                0.0,
-                360.0,
-            )?;
-        }
-        None => {}
+        Some(WindInput::Constant { .. }) | None => {}
     }
     Ok(())
 }
 
 fn validate_solar_input(s: &ScenarioSpec) -> Result<()> {
     match &s.inputs.solar {
-        Some(SolarInput::Srrl {
-            utc_offset_override_h,
-            anchor_utc,
-            ..
-        })
-        | Some(SolarInput::Psm3 {
-            utc_offset_override_h,
-            anchor_utc,
-            ..
-        })
-        | Some(SolarInput::WeatherCsv {
-            utc_offset_override_h,
-            anchor_utc,
-            ..
-        }) => {
-            if let Some(h) = utc_offset_override_h {
-                require_in("inputs.solar.utc_offset_override_h", *h, -14.0, 14.0)?;
-            }
+        Some(SolarInput::Srrl { anchor_utc, .. })
+        | Some(SolarInput::Psm3 { anchor_utc, .. })
+        | Some(SolarInput::WeatherCsv { anchor_utc, .. }) => {
             if let Some(a) = anchor_utc {
                 parse_instant("inputs.solar.anchor_utc", a)?;
             }
         }
-        Some(SolarInput::Constant {
-            ghi_w_m2,
-            dni_w_m2,
-            dhi_w_m2,
-            air_temp_c,
-            wind_speed_mps,
-        }) => {
-            require_in(
-                "inputs.solar.constant.wind_speed_mps",
-                *wind_speed_mps,
-                0.0,
-                70.0,
-            )?;
-            let p = "inputs.solar.constant";
-            require_in(&format!("{p}.ghi_w_m2"), *ghi_w_m2, 0.0, 1500.0)?;
-            require_in(&format!("{p}.dni_w_m2"), *dni_w_m2, 0.0, 1500.0)?;
-            require_in(&format!("{p}.dhi_w_m2"), *dhi_w_m2, 0.0, 1500.0)?;
-            require_in(&format!("{p}.air_temp_c"), *air_temp_c, -60.0, 60.0)?;
-        }
-        None => {}
+        Some(SolarInput::Constant { .. }) | None => {}
     }
     Ok(())
 }
 
 fn validate_demand(d: &DemandSpec, duration_s: f64) -> Result<()> {
-    let nn = crate::error::require_non_negative;
     match d {
-        DemandSpec::Constant { power_kw } => {
-            nn("demand.constant.power_kw", *power_kw)?;
-        }
-        DemandSpec::Step {
-            before_kw,
-            after_kw,
-            at_s,
-        } => {
-            nn("demand.step.before_kw", *before_kw)?;
-            nn("demand.step.after_kw", *after_kw)?;
-            require_finite("demand.step.at_s", *at_s)?;
-        }
-        DemandSpec::Ramp {
-            from_kw,
-            to_kw,
-            start_s,
-            end_s,
-        } => {
-            nn("demand.ramp.from_kw", *from_kw)?;
-            nn("demand.ramp.to_kw", *to_kw)?;
-            require_finite("demand.ramp.start_s", *start_s)?;
-            require_finite("demand.ramp.end_s", *end_s)?;
+        DemandSpec::Constant { .. } | DemandSpec::Step { .. } => {}
+        DemandSpec::Ramp { start_s, end_s, .. } => {
             if end_s <= start_s {
                 return Err(Error::invalid("demand.ramp.end_s", "must be after start_s"));
             }
         }
         DemandSpec::Rega {
-            base_kw,
-            band_kw,
             base_profile_kw,
-            bias,
             hold_s,
-            full_swing_s,
             ..
         } => {
-            nn("demand.rega.base_kw", *base_kw)?;
-            nn("demand.rega.band_kw", *band_kw)?;
-            if let Some(b) = bias {
-                require_in("demand.rega.bias", *b, -1.0, 1.0)?;
-            }
-            require_positive("demand.rega.hold_s", hold_s[0])?;
-            if hold_s[1] < hold_s[0] || !hold_s[1].is_finite() {
+            if hold_s[1] < hold_s[0] {
                 return Err(Error::invalid(
                     "demand.rega.hold_s",
                     "needs [shortest, longest] with shortest <= longest",
                 ));
             }
-            require_positive("demand.rega.full_swing_s", *full_swing_s)?;
             for (i, p) in base_profile_kw.iter().enumerate() {
-                require_finite("demand.rega.base_profile_kw", p[0])?;
-                nn("demand.rega.base_profile_kw", p[1])?;
                 if i > 0 && p[0] <= base_profile_kw[i - 1][0] {
                     return Err(Error::invalid(
                         "demand.rega.base_profile_kw",
@@ -583,22 +465,12 @@ fn validate_demand(d: &DemandSpec, duration_s: f64) -> Result<()> {
                 ));
             }
         }
-        DemandSpec::RegaFile {
-            base_kw,
-            band_kw,
-            day_start_utc,
-            ..
-        } => {
-            nn("demand.rega_file.base_kw", *base_kw)?;
-            nn("demand.rega_file.band_kw", *band_kw)?;
+        DemandSpec::RegaFile { day_start_utc, .. } => {
             if let Some(d) = day_start_utc {
                 parse_instant("demand.rega_file.day_start_utc", d)?;
             }
         }
-        DemandSpec::File {
-            anchor_utc, scale, ..
-        } => {
-            require_positive("demand.file.scale", *scale)?;
+        DemandSpec::File { anchor_utc, .. } => {
             if let Some(a) = anchor_utc {
                 parse_instant("demand.file.anchor_utc", a)?;
             }

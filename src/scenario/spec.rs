@@ -449,6 +449,54 @@ pub struct BatterySpec {
     pub allow_grid_charging: bool,
 }
 
+impl BatterySpec {
+    /// Checks the battery: the declared ranges ([`crate::limits`], for values built in code)
+    /// and the rules between fields; `dt_s` is the step the battery will be advanced by, when
+    /// known. Field names are relative to the `[battery]` table.
+    pub fn validate(&self, dt_s: Option<f64>) -> crate::Result<()> {
+        use crate::error::Error;
+        crate::limits::check_serialized(crate::limits::Doc::Battery, self, "")?;
+        if self.soc_min >= self.soc_max {
+            return Err(Error::invalid(
+                "soc_min",
+                format!(
+                    "soc_min = {} must be below soc_max = {}",
+                    self.soc_min, self.soc_max
+                ),
+            ));
+        }
+        if self.soc_initial < self.soc_min || self.soc_initial > self.soc_max {
+            return Err(Error::invalid(
+                "soc_initial",
+                format!(
+                    "{} lies outside [soc_min, soc_max] = [{}, {}]",
+                    self.soc_initial, self.soc_min, self.soc_max
+                ),
+            ));
+        }
+        if let (Some(tau), Some(dt)) = (self.self_discharge_tau_s, dt_s) {
+            require_stable_self_discharge("self_discharge_tau_s", tau, dt)?;
+        }
+        Ok(())
+    }
+}
+
+/// Self-discharge is integrated by explicit Euler (as Hercules' `BatterySimple`): the stored
+/// energy is multiplied by `1 - dt/tau` each step, which is stable only for `tau >= dt` (below,
+/// the factor turns negative and the state of charge oscillates and diverges).
+pub fn require_stable_self_discharge(field: &str, tau_s: f64, dt_s: f64) -> crate::Result<()> {
+    if tau_s < dt_s {
+        return Err(crate::error::Error::invalid(
+            field,
+            format!(
+                "{tau_s} s is shorter than the step of {dt_s} s: explicit Euler needs tau >= dt \
+                 (the energy would change sign every step)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Weather inputs.
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -571,6 +619,9 @@ pub enum SolarInput {
         air_temp_column: String,
         /// Wind speed column (for the cell temperature); absent means 1 m/s.
         wind_speed_column: Option<String>,
+        /// Station pressure column, mbar (for the sun position's refraction); absent means
+        /// the solar farm's `pressure_mbar`.
+        pressure_column: Option<String>,
         /// Read the clock in this zone (h east of UTC) whatever the stamps say.
         utc_offset_override_h: Option<f64>,
         /// Shift the file so its first sample falls at this instant (ISO-8601).

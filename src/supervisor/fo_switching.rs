@@ -9,7 +9,7 @@
 use super::fo::{Fo, FoMode, FoParams};
 use super::mode::{Hysteresis, HysteresisParams, Milp, MilpParams, ModeSelector};
 use super::{BatteryMode, Decision, Observation, RunContext, Status, Supervisor};
-use crate::error::{Error, Result, require_non_negative, require_positive};
+use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use crate::qp::Backend;
 use serde::{Deserialize, Serialize};
@@ -82,15 +82,11 @@ pub struct FoSwitchingParams {
 impl FoSwitchingParams {
     /// Checks ranges; field names relative to the table.
     pub fn validate(&self) -> Result<()> {
-        self.fo_params(FoMode::Idle).validate()?;
-        require_non_negative("qb_charging", self.qb_charging)?;
-        require_non_negative("qb_discharging", self.qb_discharging)?;
-        crate::error::require_in("qb_charging", self.qb_charging, 0.0, 1e9)?;
-        crate::error::require_in("qb_discharging", self.qb_discharging, 0.0, 1e9)?;
-        if let Some(s) = self.select_every_s {
-            require_positive("select_every_s", s)?;
-        }
-        require_non_negative("switch_threshold_kw", self.switch_threshold_kw)?;
+        crate::limits::check_serialized(
+            crate::limits::Doc::Scenario,
+            self,
+            "supervisor[].fo_switching",
+        )?;
         self.milp.validate()?;
         self.hysteresis.validate()
     }

@@ -5,7 +5,7 @@
 use super::dispatch::lp::{BatteryLp, DispatchLp, LpBackend, ModeSpec, Weights};
 use super::models::PlannerModels;
 use super::{BatteryMode, Observation, PlanPoint, RunContext, Status};
-use crate::error::{Error, Result, require_in, require_non_negative, require_positive};
+use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use serde::{Deserialize, Serialize};
 
@@ -96,17 +96,12 @@ impl Default for HysteresisParams {
 impl HysteresisParams {
     /// Checks ranges.
     pub fn validate(&self) -> Result<()> {
-        require_non_negative("hysteresis.band_kw", self.band_kw)?;
-        require_in("hysteresis.soc_margin", self.soc_margin, 0.0, 0.5)?;
-        require_non_negative("hysteresis.min_dwell_s", self.min_dwell_s)?;
-        require_non_negative("hysteresis.filter_s", self.filter_s)?;
-        require_in(
-            "hysteresis.wind_efficiency",
-            self.wind_efficiency,
-            0.01,
-            1.0,
-        )?;
-        Ok(())
+        crate::limits::check_serialized(
+            crate::limits::Doc::Scenario,
+            self,
+            "supervisor[].fo_switching.hysteresis",
+        )
+        .map_err(|e| prefix(e, "hysteresis"))
     }
 }
 
@@ -338,9 +333,12 @@ impl Default for MilpParams {
 impl MilpParams {
     /// Checks ranges.
     pub fn validate(&self) -> Result<()> {
-        require_positive("milp.interval_s", self.interval_s)?;
-        require_positive("milp.horizon_s", self.horizon_s)?;
-        require_positive("milp.replan_every_s", self.replan_every_s)?;
+        crate::limits::check_serialized(
+            crate::limits::Doc::Scenario,
+            self,
+            "supervisor[].fo_switching.milp",
+        )
+        .map_err(|e| prefix(e, "milp"))?;
         let k = (self.replan_every_s / self.interval_s).round();
         if k < 1.0 || (k * self.interval_s - self.replan_every_s).abs() > 1e-9 * self.replan_every_s
         {
@@ -358,35 +356,52 @@ impl MilpParams {
                 "shorter than replan_every_s",
             ));
         }
-        if self.dwell_intervals == 0 {
-            return Err(Error::invalid("milp.dwell_intervals", "must be at least 1"));
-        }
-        if self.samples_per_interval == 0 {
-            return Err(Error::invalid(
-                "milp.samples_per_interval",
-                "must be at least 1",
-            ));
-        }
-        for (n, v) in [
-            ("milp.switch_penalty", self.switch_penalty),
-            ("milp.mode_cost", self.mode_cost),
-            ("milp.stored_value_per_kwh", self.stored_value_per_kwh),
-            ("milp.weights.track_per_kwh", self.weights.track_per_kwh),
-            (
-                "milp.weights.throughput_per_kwh",
-                self.weights.throughput_per_kwh,
-            ),
-            ("milp.weights.curtail_per_kwh", self.weights.curtail_per_kwh),
-        ] {
-            require_non_negative(n, v)?;
-        }
-        require_positive("milp.time_limit_s", self.time_limit_s)?;
-        require_in("milp.mip_gap", self.mip_gap, 0.0, 1.0)?;
-        require_in("milp.wind_efficiency", self.wind_efficiency, 0.01, 1.0)?;
-        require_in("milp.solar_derate", self.solar_derate, 0.01, 1.0)?;
-        require_in("milp.albedo", self.albedo, 0.0, 1.0)?;
         Ok(())
     }
+
+    /// The rules against the plant step `dt_s`: intervals no shorter than a step, and a
+    /// horizon of at most [`MAX_MILP_INTERVALS`] intervals (two binaries each).
+    pub fn validate_against(&self, dt_s: f64) -> Result<()> {
+        if self.interval_s < dt_s {
+            return Err(Error::invalid(
+                "milp.interval_s",
+                format!(
+                    "{} s is shorter than the plant step dt_s = {dt_s} s",
+                    self.interval_s
+                ),
+            ));
+        }
+        let n = self.horizon_s / self.interval_s;
+        if n > MAX_MILP_INTERVALS as f64 {
+            return Err(Error::invalid(
+                "milp.horizon_s",
+                format!(
+                    "{} s of {} s intervals is {} intervals; the mode MILP allows at most \
+                     {MAX_MILP_INTERVALS} (lengthen interval_s or shorten horizon_s)",
+                    self.horizon_s,
+                    self.interval_s,
+                    crate::error::short(n.ceil())
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Most intervals of one mode-MILP horizon: each carries two binaries, and branch and bound
+/// beyond a few thousand is no longer a receding-horizon controller.
+pub const MAX_MILP_INTERVALS: usize = 2000;
+
+/// Names a field of a sub-table (`milp.x`) the way the supervisor's table sees it.
+fn prefix(mut e: Error, table: &str) -> Error {
+    if let Some(f) = e.field.take() {
+        e.field = Some(if f.starts_with(&format!("{table}.")) {
+            f
+        } else {
+            format!("{table}.{f}")
+        });
+    }
+    e
 }
 
 /// The MILP selector: a receding-horizon mode plan (see [`super::dispatch::lp`] with

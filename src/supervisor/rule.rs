@@ -23,7 +23,7 @@
 //! 4 = solar saturated, 8 = SOC above threshold.
 
 use super::{Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor};
-use crate::error::{Error, Result, require_in};
+use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use crate::plant::ComponentSetPoints;
 use serde::{Deserialize, Serialize};
@@ -81,15 +81,11 @@ impl Default for RuleParams {
 impl RuleParams {
     /// Checks ranges; field names are relative to the parameter table.
     pub fn validate(&self) -> Result<()> {
-        require_in("soc_threshold", self.soc_threshold, 0.0, 1.0)?;
-        if !(self.filter_alpha > 0.0 && self.filter_alpha <= 1.0) {
-            return Err(Error::invalid(
-                "filter_alpha",
-                format!("must lie in (0, 1], got {}", self.filter_alpha),
-            ));
-        }
-        require_in("saturation_fraction", self.saturation_fraction, 0.0, 1.0)?;
-        Ok(())
+        crate::limits::check_serialized(
+            crate::limits::Doc::Scenario,
+            self,
+            "supervisor[].rule_based",
+        )
     }
 }
 

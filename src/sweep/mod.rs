@@ -151,7 +151,7 @@ fn fnv(bytes: &[u8], mut h: u64) -> u64 {
 impl Sweep {
     /// Reads and expands a sweep file; errors name the file, line and field.
     pub fn load(path: &Path) -> Result<Sweep> {
-        let text = crate::files::read_to_string(path)?;
+        let text = crate::files::read_document(path)?;
         let spec: SweepSpec = toml::from_str(&text).map_err(|e| {
             let line = e.span().map(|s| text[..s.start].lines().count().max(1));
             let mut err = Error::new(ErrorKind::TomlSyntax, e.message().to_string()).in_file(path);
@@ -165,7 +165,7 @@ impl Sweep {
         })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let base_path = dir.join(&spec.base);
-        let base_text = crate::files::read_to_string(&base_path)?;
+        let base_text = crate::files::read_document(&base_path)?;
         let base = Scenario::from_text(&base_text, &base_path)?;
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem()

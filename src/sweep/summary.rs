@@ -386,7 +386,7 @@ pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<Pa
     let mut rows: Vec<Row> = Vec::new();
     for d in shard_dirs {
         let meta_path = d.join("sweep.json");
-        let meta: SweepMeta = serde_json::from_str(&crate::files::read_to_string(&meta_path)?)
+        let meta: SweepMeta = serde_json::from_str(&crate::files::read_document(&meta_path)?)
             .map_err(|e| {
                 Error::new(ErrorKind::InvalidValue, format!("not a sweep.json: {e}"))
                     .in_file(&meta_path)

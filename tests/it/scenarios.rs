@@ -32,13 +32,13 @@ fn malformed_scenarios_are_located() {
         ("wrong_type.toml", K::WrongType, Some(7), Some("duration_s")),
         (
             "negative_capacity.toml",
-            K::InvalidValue,
+            K::OutOfRange,
             Some(27),
             Some("battery.energy_kwh"),
         ),
         (
             "zero_capacity.toml",
-            K::InvalidValue,
+            K::OutOfRange,
             Some(19),
             Some("solar.capacity_dc_kw"),
         ),
@@ -54,10 +54,10 @@ fn malformed_scenarios_are_located() {
             Some(28),
             Some("battery.soc_initial"),
         ),
-        ("dt_zero.toml", K::InvalidValue, Some(8), Some("time.dt_s")),
+        ("dt_zero.toml", K::OutOfRange, Some(8), Some("time.dt_s")),
         (
             "dt_negative.toml",
-            K::InvalidValue,
+            K::OutOfRange,
             Some(8),
             Some("time.dt_s"),
         ),
@@ -107,7 +107,7 @@ fn malformed_scenarios_are_located() {
         ("empty.toml", K::MissingKey, Some(1), Some("time")),
         (
             "rule_bad_alpha.toml",
-            K::InvalidValue,
+            K::OutOfRange,
             Some(52),
             Some("supervisor[0].rule_based.filter_alpha"),
         ),
@@ -126,12 +126,12 @@ fn malformed_scenarios_are_located() {
         (
             "fault_bad_window.toml",
             K::InvalidValue,
-            Some(56),
-            Some("measurement_fault[0].from_s"),
+            Some(57),
+            Some("measurement_fault[0].to_s"),
         ),
         (
             "fo_switching_zero_dwell.toml",
-            K::InvalidValue,
+            K::OutOfRange,
             Some(60),
             Some("supervisor[1].fo_switching.milp.dwell_intervals"),
         ),

@@ -25,7 +25,7 @@ use super::{
     BatteryMode, Decision, Diagnostics, Observation, PlanPoint, RunContext, SetPoints, Status,
     Supervisor,
 };
-use crate::error::{Error, Result, require_in, require_positive};
+use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use lp::{BatteryLp, DispatchLp, LpBackend, LpStatus, Period, Plan, PlanPeriod, Weights};
 use serde::{Deserialize, Serialize};
@@ -87,9 +87,12 @@ fn default_time_limit() -> f64 {
 impl DispatchParams {
     /// Checks ranges; field names relative to the table.
     pub fn validate(&self) -> Result<()> {
-        require_positive("period_s", self.period_s)?;
+        crate::limits::check_serialized(
+            crate::limits::Doc::Scenario,
+            self,
+            "supervisor[].dispatch",
+        )?;
         if let Some(r) = self.replan_every_s {
-            require_positive("replan_every_s", r)?;
             let k = (r / self.period_s).round();
             if k < 1.0 || (k * self.period_s - r).abs() > 1e-9 * r {
                 return Err(Error::invalid(
@@ -98,27 +101,20 @@ impl DispatchParams {
                 ));
             }
         }
-        if let Some(h) = self.horizon_s {
-            require_positive("horizon_s", h)?;
-        }
-        if let Some(s) = self.terminal_soc {
-            require_in("terminal_soc", s, 0.0, 1.0)?;
-        }
-        if self.samples_per_period == 0 {
-            return Err(Error::invalid("samples_per_period", "must be at least 1"));
-        }
-        require_positive("time_limit_s", self.time_limit_s)?;
-        require_in("solar_derate", self.solar_derate, 0.01, 1.0)?;
-        require_in("wind_efficiency", self.wind_efficiency, 0.01, 1.0)?;
-        require_in("albedo", self.albedo, 0.0, 1.0)?;
-        let w = &self.weights;
-        for (n, v) in [
-            ("weights.track_per_kwh", w.track_per_kwh),
-            ("weights.throughput_per_kwh", w.throughput_per_kwh),
-            ("weights.curtail_per_kwh", w.curtail_per_kwh),
-            ("weights.terminal_per_kwh", w.terminal_per_kwh),
-        ] {
-            crate::error::require_non_negative(n, v)?;
+        Ok(())
+    }
+
+    /// The rules against the plant step `dt_s`: a dispatch period shorter than a step would
+    /// plan what the plant cannot resolve (and size the LP from a typo).
+    pub fn validate_against(&self, dt_s: f64) -> Result<()> {
+        if self.period_s < dt_s {
+            return Err(Error::invalid(
+                "period_s",
+                format!(
+                    "{} s is shorter than the plant step dt_s = {dt_s} s",
+                    self.period_s
+                ),
+            ));
         }
         Ok(())
     }

@@ -33,7 +33,7 @@ use super::models::{SolarModel, WindModel};
 use super::{
     BatteryMode, Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor,
 };
-use crate::error::{Error, Result, require_in, require_positive};
+use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use crate::qp::{self, Backend, Qp, QpSolver, QpStatus};
 use serde::{Deserialize, Serialize};
@@ -131,40 +131,9 @@ pub(crate) fn default_beta() -> f64 {
 impl FoParams {
     /// Checks ranges; field names are relative to the parameter table.
     pub fn validate(&self) -> Result<()> {
-        require_positive("eta", self.eta)?;
-        require_positive("beta", self.beta)?;
-        crate::error::require_non_negative("qr", self.qr)?;
-        crate::error::require_non_negative("qb", self.qb)?;
-        // Generous ceilings: beyond them the gradients (kW-scale errors times the gains)
-        // overflow or the update is meaningless, so such a value is a typo.
-        for (name, v, hi) in [
-            ("eta", self.eta, 1e3),
-            ("beta", self.beta, 1e6),
-            ("qr", self.qr, 1e6),
-            ("qb", self.qb, 1e9),
-        ] {
-            require_in(name, v, 0.0, hi)?;
-        }
-        if let Some(d) = self.dt_s {
-            require_positive("dt_s", d)?;
-        }
-        if let Some(h) = self.energy_horizon_s {
-            require_positive("energy_horizon_s", h)?;
-        }
-        if let Some(r) = self.rate_limits_kw_per_s {
-            for v in r {
-                crate::error::require_non_negative("rate_limits_kw_per_s", v)?;
-            }
-        }
-        if let Some(u) = self.u0_kw {
-            for v in u {
-                crate::error::require_non_negative("u0_kw", v)?;
-            }
-        }
-        require_in("albedo", self.albedo, 0.0, 1.0)?;
-        require_in("solar_derate", self.solar_derate, 0.01, 1.0)?;
-        require_in("wind_efficiency", self.wind_efficiency, 0.01, 1.0)?;
-        Ok(())
+        // Ceilings (in `crate::limits`): beyond them the gradients (kW-scale errors times the
+        // gains) overflow or the update is meaningless, so such a value is a typo.
+        crate::limits::check_serialized(crate::limits::Doc::Scenario, self, "supervisor[].fo")
     }
 }
 
