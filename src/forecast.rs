@@ -5,6 +5,8 @@
 //! simplified models. The one exception is [`OracleForecast`], clearly labelled: it hands the
 //! planner the plant's own available power under perfect weather, to bound what open-loop
 //! planning can achieve. It is never a default.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
 
 use crate::data::CsvTable;
 use crate::error::{Error, ErrorKind, Result};
@@ -47,7 +49,7 @@ pub trait Forecast {
 }
 
 fn truth_weather(x: &Inputs, at_s: f64) -> Weather {
-    let k = ((at_s / x.dt_s).round().max(0.0) as usize).min(x.n.saturating_sub(1));
+    let k = crate::num::floor_index((at_s / x.dt_s).round(), x.n.saturating_sub(1));
     // (A direction read outside the window is counted by the interpolations below: the same
     // `at_s`, and `k` is one of the two steps around it.)
     Weather {
@@ -205,8 +207,8 @@ impl<'a> NoisyForecast<'a> {
     pub fn factors(&self, issued_s: f64, at_s: f64) -> (f64, f64) {
         let lead = (at_s - issued_s).max(0.0);
         let x = lead / self.p.resolution_s;
-        let i = x.floor() as usize;
-        let key = (issued_s * 1000.0).round() as i64;
+        let i = crate::num::floor_index(x, crate::scenario::MAX_STEPS);
+        let key = crate::num::saturating_i64((issued_s * 1000.0).round());
         let mut slot = self.cache.borrow_mut();
         if slot.as_ref().is_none_or(|c| c.key != key) {
             // Each issue time has its own substreams, so values do not depend on the order in

@@ -18,6 +18,7 @@
 //! - [`baseline`]: blessed metrics that regression tests hold runs to.
 
 pub mod baseline;
+pub mod budget;
 pub mod data;
 pub mod error;
 pub mod files;

@@ -16,6 +16,8 @@
 //!
 //! Keys: `a.b` for tables, `a[]` for every element of an array (of tables or numbers), and
 //! `a[][0]` for the first number of each pair in an array of pairs.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
 
 use crate::error::{Error, ErrorKind, Result, short};
 
@@ -655,10 +657,10 @@ pub fn check_json(doc: Doc, value: &serde_json::Value, norm_prefix: &str) -> Res
 pub fn undeclared(doc: Doc, value: &serde_json::Value) -> Vec<String> {
     fn go(doc: Doc, v: &serde_json::Value, path: &KeyPath, out: &mut Vec<String>) {
         match v {
-            serde_json::Value::Number(_) => {
-                if doc.find(&path.norm).is_none() && doc.find(&path.last_index).is_none() {
-                    out.push(path.norm.clone());
-                }
+            serde_json::Value::Number(_)
+                if doc.find(&path.norm).is_none() && doc.find(&path.last_index).is_none() =>
+            {
+                out.push(path.norm.clone());
             }
             serde_json::Value::Array(a) => {
                 for (i, x) in a.iter().enumerate() {

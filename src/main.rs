@@ -41,6 +41,10 @@ struct Cli {
     /// Show solver (HiGHS) output.
     #[arg(long, global = true)]
     verbose: bool,
+    /// Lift the resource budget (work, memory, trace size, runs) and raise the data-file cap
+    /// from 256 MiB to 16 GiB.
+    #[arg(long, global = true)]
+    allow_large: bool,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -165,6 +169,8 @@ enum Cmd {
         #[command(subcommand)]
         component: PlantCmd,
     },
+    /// Print the declared range of every numeric input (Markdown), as the README lists them.
+    Ranges,
     /// Re-run scenarios and compare against their baselines; non-zero exit on any change.
     Check {
         /// Scenario files or names (default: every scenario in scenarios/).
@@ -223,6 +229,7 @@ fn emit(text: &str, out: Option<&Path>) -> Result<()> {
 }
 
 fn main() -> ExitCode {
+    files::install_signal_cleanup();
     let cli = Cli::parse();
     match dispatch(cli) {
         Ok(code) => code,
@@ -289,8 +296,20 @@ fn rows(results: &[RunResult]) -> Vec<(String, Metrics)> {
         .collect()
 }
 
+/// Checks a command-line number against its declared range ([`hwb::limits::CLI`]).
+fn cli_range(option: &str, v: f64) -> Result<()> {
+    hwb::limits::cli(option).check(option, v)?;
+    Ok(())
+}
+
+/// `out/<name>/<more...>`, each part a plain component and no symbolic link on the way.
+fn out_dir(out: &Path, parts: &[&str]) -> Result<PathBuf> {
+    Ok(files::under(out, parts)?)
+}
+
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     hwb::supervisor::dispatch::lp::set_verbose(cli.verbose);
+    hwb::budget::set_allow_large(cli.allow_large);
     match cli.cmd {
         Cmd::Run {
             scenario,
@@ -300,7 +319,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         } => {
             let t = Instant::now();
             let sc = load_scenario(scenario.as_deref())?;
-            let dir = out.join(&sc.name).join("run");
+            let dir = out_dir(&out, &[&sc.name, "run"])?;
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
             let results =
                 workbench::run_many(&sc, &supervisors, trace_dir.as_deref(), false, false)?;
@@ -333,7 +352,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let t = Instant::now();
             let arg = scenario.clone();
             let sc = load_scenario(arg.as_deref())?;
-            let dir = out.join(&sc.name);
+            let dir = out_dir(&out, &[&sc.name])?;
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
             let mut results =
                 workbench::run_many(&sc, &[], trace_dir.as_deref(), false, !no_figures)?;
@@ -384,12 +403,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             quiet,
         } => {
             let t = Instant::now();
-            let sweep = hwb::sweep::Sweep::load(&file)?;
+            cli_range("--jobs", jobs as f64)?;
+            let jobs = hwb::budget::check_jobs(jobs)?;
             let shard = shard.as_deref().map(hwb::sweep::parse_shard).transpose()?;
-            let mut dir = out.join(&sweep.name);
-            if let Some((i, n)) = shard {
-                dir = dir.join(format!("shard_{i}_of_{n}"));
-            }
+            let sweep = hwb::sweep::Sweep::load_shard(&file, shard)?;
+            let dir = match shard {
+                Some((i, n)) => out_dir(&out, &[&sweep.name, &format!("shard_{i}_of_{n}")])?,
+                None => out_dir(&out, &[&sweep.name])?,
+            };
             let traces = keep_traces.then(|| dir.join("traces"));
             if let Some(d) = &traces {
                 std::fs::create_dir_all(d).map_err(|e| hwb::Error::io(d, &e))?;
@@ -407,16 +428,12 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             if shard.is_none() {
                 out!("{}", files::read_to_string(&dir.join("summary.md"))?);
             }
-            let threads = if jobs == 0 {
-                rayon::current_num_threads()
-            } else {
-                jobs
-            };
+            let threads = jobs;
             outln!(
                 "sweep {}: {} of {} runs on {threads} threads in {run_s:.2} s ({:.1} runs/s); total {:.2} s; wrote {}",
                 sweep.name,
                 results.len(),
-                sweep.runs.len(),
+                sweep.total_runs,
                 results.len() as f64 / run_s.max(1e-9),
                 t.elapsed().as_secs_f64(),
                 dir.display()
@@ -425,13 +442,13 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Cmd::SweepMerge { file, shards, out } => {
             let sweep = hwb::sweep::Sweep::load(&file)?;
-            let dir = out.join(&sweep.name);
+            let dir = out_dir(&out, &[&sweep.name])?;
             hwb::sweep::summary::merge(&dir, &sweep, &shards)?;
             out!("{}", files::read_to_string(&dir.join("summary.md"))?);
             outln!(
                 "merged {} shards ({} runs) into {}",
                 shards.len(),
-                sweep.runs.len(),
+                sweep.total_runs,
                 dir.display()
             );
             Ok(ExitCode::SUCCESS)
@@ -470,24 +487,27 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             state,
         } => {
             let sc = load_scenario(Some(&scenario))?;
-            let obs_text = files::read_to_string(&observation)?;
-            let obs: hwb::Observation = serde_json::from_str(&obs_text).map_err(|e| {
-                Error::new(ErrorKind::InvalidValue, format!("not an observation: {e}"))
-                    .in_file(&observation)
-                    .at_line(e.line())
-            })?;
+            sc.supervisor(&supervisor)?;
+            let obs_text = files::read_document(&observation)?;
+            let obs = workbench::parse_observation(&sc, &obs_text)
+                .map_err(|e| e.in_file(&observation))?;
             let state = match state {
                 Some(p) => {
-                    let t = files::read_to_string(&p)?;
-                    Some(serde_json::from_str::<serde_json::Value>(&t).map_err(|e| {
-                        Error::new(ErrorKind::InvalidValue, format!("not JSON: {e}"))
-                            .in_file(&p)
-                            .at_line(e.line())
-                    })?)
+                    let t = files::read_document(&p)?;
+                    let v = workbench::parse_state(&sc, &supervisor, &t)
+                        .map_err(|e| e.in_file(&p))?;
+                    Some((p, v))
                 }
                 None => None,
             };
-            let out = hwb::workbench::decide(&sc, &supervisor, &obs, state.as_ref())?;
+            let out = hwb::workbench::decide(&sc, &supervisor, &obs, state.as_ref().map(|s| &s.1))
+                .map_err(|e| match &state {
+                    // A state the supervisor refuses is the state file's fault.
+                    Some((p, _)) if e.field.as_deref().is_some_and(|f| f.starts_with("state")) => {
+                        e.in_file(p)
+                    }
+                    _ => e,
+                })?;
             outln!("{}", serde_json::to_string_pretty(&out)?);
             Ok(ExitCode::SUCCESS)
         }
@@ -499,7 +519,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             for sc in selected(&scenarios, &dir)? {
                 let results = workbench::run_many(&sc, &[], None, false, false)?;
                 let b = baseline::make(&sc, &rows(&results))?;
-                let path = baselines.join(format!("{}.json", sc.name));
+                let path = out_dir(&baselines, &[&format!("{}.json", sc.name)])?;
                 baseline::write(&path, &b)?;
                 outln!(
                     "blessed {} ({} supervisors) -> {}",
@@ -517,12 +537,16 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             out,
         } => {
             let t = Instant::now();
+            cli_range("--seeds", seeds as f64)?;
+            for s in &spreads {
+                cli_range("--spreads", *s)?;
+            }
             let sc = load_scenario(Some(&scenario))?;
             let rows = workbench::forecast_study(&sc, &spreads, seeds)?;
             let md = workbench::study_markdown(&rows);
             out!("{md}");
             let csv = workbench::study_csv(&rows);
-            let dir = out.join(&sc.name);
+            let dir = out_dir(&out, &[&sc.name])?;
             files::write_atomic(&dir.join("forecast_study.csv"), csv.as_bytes())?;
             files::write_atomic(&dir.join("forecast_study.md"), md.as_bytes())?;
             outln!(
@@ -564,6 +588,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Cmd::Ranges => {
+            out!("{}", hwb::limits::markdown());
+            Ok(ExitCode::SUCCESS)
+        }
         Cmd::Check {
             scenarios,
             dir,
@@ -571,7 +599,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         } => {
             let mut failed = false;
             for sc in selected(&scenarios, &dir)? {
-                let path = baselines.join(format!("{}.json", sc.name));
+                let path = out_dir(&baselines, &[&format!("{}.json", sc.name)])?;
                 let old = baseline::read(&path)?;
                 let results = workbench::run_many(&sc, &[], None, false, false)?;
                 let new = baseline::make(&sc, &rows(&results))?;

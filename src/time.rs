@@ -5,6 +5,8 @@
 //! All absolute times in the crate are `f64` Unix seconds (UTC). At present-day magnitudes an
 //! `f64` resolves 0.24 µs, far below the finest input resolution (0.5 s), so no separate
 //! integer/fraction representation is needed.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
 
 use jiff::civil::{Date, DateTime, Time};
 use jiff::fmt::temporal::{Pieces, PiecesOffset};
@@ -35,7 +37,7 @@ fn offset_from_s(s: f64) -> Result<Offset, String> {
         ));
     }
     // In range by the check above, so the conversion is exact.
-    let whole = i32::try_from(s as i64).map_err(|e| e.to_string())?;
+    let whole = i32::try_from(crate::num::saturating_i64(s)).map_err(|e| e.to_string())?;
     Offset::from_seconds(whole).map_err(|e| e.to_string())
 }
 
@@ -78,8 +80,12 @@ pub fn unix_from_civil(
         return Err(format!("second {s} out of range"));
     }
     let whole = s.floor();
-    // In [0, 60) by the check above.
-    let (sec, nanos) = (whole as i8, ((s - whole) * 1e9).round().min(999_999_999.0) as i32);
+    // In [0, 60) by the check above, the fraction in [0, 1e9).
+    let sec = i8::try_from(crate::num::saturating_i64(whole)).map_err(|e| e.to_string())?;
+    let nanos = i32::try_from(crate::num::saturating_i64(
+        ((s - whole) * 1e9).round().min(999_999_999.0),
+    ))
+    .map_err(|e| e.to_string())?;
     let time = Time::new(narrow("hour", h)?, narrow("minute", mi)?, sec, nanos)
         .map_err(|e| format!("no such clock time {h:02}:{mi:02}:{s}: {e}"))?;
     unix_of_civil(date.to_datetime(time), utc_offset_s)

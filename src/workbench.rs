@@ -1,4 +1,6 @@
 //! Running supervisors on a scenario and writing what comes out: traces, metrics, summaries.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::files;
@@ -251,7 +253,8 @@ pub const STREAM_SEGMENT_S: f64 = 86_400.0;
 /// How a run of several supervisors holds its inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputMode {
-    /// Streamed when the run is longer than two segments ([`STREAM_SEGMENT_S`]), else whole.
+    /// Streamed a segment ([`STREAM_SEGMENT_S`]) at a time, whatever the run's length, so its
+    /// memory is flat by construction (a run of one segment or less is one window).
     Auto,
     /// All steps built before the first is simulated.
     Whole,
@@ -265,10 +268,11 @@ pub enum InputMode {
 
 /// Steps per window advance of a streamed run of `sc` ([`STREAM_SEGMENT_S`] of simulated time).
 fn segment_steps(sc: &Scenario) -> usize {
-    ((STREAM_SEGMENT_S / sc.dt_s()).ceil() as usize).max(1)
+    crate::num::floor_index((STREAM_SEGMENT_S / sc.dt_s()).ceil(), sc.n_steps.max(1)).max(1)
 }
 
-/// Whether [`InputMode::Auto`] streams the inputs of `sc` (runs longer than two segments).
+/// Whether a run of `sc` spans more than two input windows (what `hwb run` reports, and when a
+/// planner that reads to the run's end is worth a warning).
 pub fn streams_inputs(sc: &Scenario) -> bool {
     sc.n_steps > 2 * segment_steps(sc)
 }
@@ -280,7 +284,8 @@ pub fn streams_inputs(sc: &Scenario) -> bool {
 /// [`Supervisor::lookahead_s`]: crate::supervisor::Supervisor::lookahead_s
 fn ahead_steps(sc: &Scenario, entry: &SupervisorEntry, look: Option<f64>) -> usize {
     match look {
-        Some(s) => (s / sc.dt_s()).ceil() as usize + 2 * sc.period_steps(entry).max(1) + 2,
+        Some(s) => crate::num::floor_index((s / sc.dt_s()).ceil(), sc.n_steps)
+            .saturating_add(2 * sc.period_steps(entry).max(1) + 2),
         None => sc.n_steps,
     }
 }
@@ -313,7 +318,6 @@ pub fn run_entries(
     let n = sc.n_steps;
     let segment = match mode {
         InputMode::Whole => n,
-        InputMode::Auto if !streams_inputs(sc) => n,
         InputMode::Auto => segment_steps(sc),
         InputMode::Stream { segment_steps } => segment_steps.max(1),
     }
@@ -331,7 +335,7 @@ pub fn run_entries(
         .map(|(r, &l)| ahead_steps(sc, r.entry, l))
         .max()
         .unwrap_or(0);
-    let streamed = segment < n;
+    let streamed = segment < n && streams_inputs(sc);
     let whole_because: Vec<String> = runs
         .iter()
         .zip(&looks)
@@ -396,6 +400,15 @@ pub fn run_many(
         .in_file(&sc.path)
         .with_field("supervisor"));
     }
+    crate::budget::check_run(
+        sc,
+        &entries,
+        crate::budget::Outputs {
+            traces: trace_dir.is_some(),
+            figures: series,
+            in_memory: keep_traces,
+        },
+    )?;
     let sinks: Vec<TraceSink> = entries
         .iter()
         .map(|e| match (trace_dir, keep_traces) {
@@ -535,8 +548,91 @@ pub struct DecideOutput {
     pub decision: crate::supervisor::Decision,
     /// The per-component set points that follow from it.
     pub components: crate::plant::ComponentSetPoints,
-    /// The supervisor's state after the step (feed back with `--state`).
+    /// The supervisor's state after the step, tagged with its kind and supervisor
+    /// (`{"kind": "fo", "supervisor": "fo", "state": {...}}`; feed back with `--state`).
     pub state: Option<serde_json::Value>,
+}
+
+/// The 1-based line of the first occurrence of `"key"` in a JSON text (for messages).
+fn json_line_of_key(text: &str, key: &str) -> Option<usize> {
+    let needle = format!("\"{key}\"");
+    let pos = text.find(&needle)?;
+    Some(text[..pos].matches('\n').count() + 1)
+}
+
+/// Locates an error of a JSON document `text` at the line of its field's last key.
+fn locate_json(e: Error, text: &str) -> Error {
+    let key = e
+        .field
+        .as_deref()
+        .map(|f| f.rsplit('.').next().unwrap_or(f))
+        .map(|k| k.split('[').next().unwrap_or(k).to_string());
+    match key.and_then(|k| json_line_of_key(text, &k)) {
+        Some(l) => e.at_line(l),
+        None => e,
+    }
+}
+
+/// Parses `hwb decide`'s observation: JSON, every field within its declared range
+/// ([`crate::limits`]) and `t_s` within the run of `sc`. Errors name the line and field (the
+/// caller adds the file).
+pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor::Observation> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        Error::new(ErrorKind::InvalidValue, format!("not JSON: {e}")).at_line(e.line())
+    })?;
+    crate::limits::check_json(crate::limits::Doc::Observation, &v, "")
+        .map_err(|e| locate_json(e, text))?;
+    let obs: crate::supervisor::Observation = serde_json::from_value(v).map_err(|e| {
+        Error::new(ErrorKind::InvalidValue, format!("not an observation: {e}"))
+    })?;
+    if obs.t_s > sc.spec.time.duration_s {
+        return Err(locate_json(
+            Error::invalid(
+                "t_s",
+                format!(
+                    "{} s is past the run's end ({} s)",
+                    obs.t_s, sc.spec.time.duration_s
+                ),
+            ),
+            text,
+        ));
+    }
+    Ok(obs)
+}
+
+/// Parses a `--state` file for supervisor `name` of `sc`: the tagged form `hwb decide`
+/// prints, of the same kind as the supervisor, its fields within their declared ranges. Returns
+/// the inner state. Errors name the line and field (the caller adds the file).
+pub fn parse_state(sc: &Scenario, name: &str, text: &str) -> Result<serde_json::Value> {
+    let entry = sc.supervisor(name)?;
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        Error::new(ErrorKind::InvalidValue, format!("not JSON: {e}")).at_line(e.line())
+    })?;
+    let kind = v.get("kind").and_then(|k| k.as_str()).ok_or_else(|| {
+        Error::new(
+            ErrorKind::MissingKey,
+            "not a state printed by `hwb decide` (no `kind`)",
+        )
+        .with_field("kind")
+    })?;
+    if kind != entry.kind_name() {
+        return Err(locate_json(
+            Error::invalid(
+                "kind",
+                format!(
+                    "a state of a `{kind}` supervisor, but `{name}` is `{}`",
+                    entry.kind_name()
+                ),
+            ),
+            text,
+        ));
+    }
+    let inner = v.get("state").cloned().ok_or_else(|| {
+        Error::new(ErrorKind::MissingKey, "no `state`").with_field("state")
+    })?;
+    crate::limits::check_json(crate::limits::Doc::State, &inner, kind)
+        .map_err(|e| locate_json(e, text))?;
+    Ok(inner)
 }
 
 /// One supervisory step of supervisor `name` of `sc` from an observation and optional state.
@@ -558,8 +654,15 @@ pub fn decide(
     let plant = crate::plant::Plant::new(sc, &window)?;
     let ctx = sim::context(sc, &window, entry, plant.info());
     let n = sc.n_steps;
-    let k_obs = ((obs.t_s / sc.dt_s()).floor().max(0.0) as usize).min(n.saturating_sub(1));
+    let k_obs = crate::num::floor_index(obs.t_s / sc.dt_s(), n.saturating_sub(1));
     let look = sup.lookahead_s();
+    if look.is_none_or(|l| l > 0.0) {
+        // A planner's decision late in a run generates the run up to it: budget that.
+        let mut e = crate::budget::estimate_run(sc, &[entry], crate::budget::Outputs::default());
+        let share = (k_obs as f64 + 1.0) / n.max(1) as f64;
+        e = e.times(share, "the share of the run up to t_s");
+        crate::budget::check(&e, crate::budget::Caps::of(sc), &sc.path)?;
+    }
     // A feedback supervisor reads no forecast: the first step is all it needs.
     if look.is_none_or(|l| l > 0.0) {
         let target = k_obs.saturating_add(ahead_steps(sc, entry, look)).min(n);
@@ -580,7 +683,9 @@ pub fn decide(
     Ok(DecideOutput {
         decision: d,
         components: d.set_points.components(),
-        state: sup.state_json(),
+        state: sup.state_json().map(|s| {
+            serde_json::json!({ "kind": entry.kind_name(), "supervisor": name, "state": s })
+        }),
     })
 }
 
@@ -621,6 +726,20 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// hour (seeds `1..=seeds`, the forecast's seed offset); supervisors without forecasts once.
 pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Vec<StudyRow>> {
     use crate::forecast::{DemandForecast, ForecastSpec, NoiseParams};
+    // The study holds the whole run's inputs and runs each planner down every rung: budget it
+    // before anything is built.
+    let mut est = crate::budget::Estimate::default();
+    for e in &sc.spec.supervisor {
+        let rungs = if e.dispatch.is_some() {
+            2.0 + spreads.len() as f64 * seeds.max(1) as f64
+        } else {
+            1.0
+        };
+        let one = crate::budget::estimate_run(sc, &[e], crate::budget::Outputs::default());
+        est = est.then(one.times(rungs, &format!("forecast rungs of `{}`", e.name)));
+    }
+    est = est.then(crate::budget::whole_inputs(sc));
+    crate::budget::check(&est, crate::budget::Caps::of(sc), &sc.path)?;
     let inputs = build_inputs(sc)?;
     let mut rows = Vec::new();
     let summarize = |name: &str, label: String, ms: &[Metrics]| StudyRow {

@@ -2,6 +2,8 @@
 //! onto the simulation grid.
 //!
 //! Every problem is an [`Error`] naming the file, the 1-based line of the file and the column.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
 
 mod readers;
 
@@ -38,29 +40,17 @@ impl CsvTable {
             .flexible(true)
             .trim(csv::Trim::All)
             .from_reader(text.as_bytes());
-        // Line numbers come from byte offsets: the csv crate's own line count skips blank lines.
-        let newlines: Vec<usize> = text
-            .bytes()
-            .enumerate()
-            .filter(|(_, b)| *b == b'\n')
-            .map(|(i, _)| i)
-            .collect();
-        // A record's reported offset can sit on the blank lines before it: skip those first.
+        // Line numbers come from byte offsets (the csv crate's own line count skips blank
+        // lines), counted forward as records arrive: no index of every newline is kept.
         let bytes = text.as_bytes();
-        let line_of = |byte: u64| {
-            let mut b = byte as usize;
-            while b < bytes.len() && (bytes[b] == b'\n' || bytes[b] == b'\r') {
-                b += 1;
-            }
-            newlines.partition_point(|&nl| nl < b) + 1
-        };
+        let mut lines = LineCounter::default();
         let mut header: Option<Vec<String>> = None;
         let mut header_line = 1;
         let mut rows = Vec::new();
         let mut seen = 0usize;
         for rec in rdr.records() {
             let rec = rec.map_err(|e| {
-                let line = e.position().map(|p| line_of(p.byte()));
+                let line = e.position().map(|p| lines.line_of(bytes, p.byte()));
                 let mut err = Error::new(ErrorKind::MalformedRow, format!("unreadable CSV: {e}"))
                     .in_file(path);
                 if let Some(l) = line {
@@ -68,7 +58,10 @@ impl CsvTable {
                 }
                 err
             })?;
-            let line = rec.position().map(|p| line_of(p.byte())).unwrap_or(0);
+            let line = rec
+                .position()
+                .map(|p| lines.line_of(bytes, p.byte()))
+                .unwrap_or(0);
             seen += 1;
             if seen <= skip_lines {
                 continue;
@@ -159,6 +152,32 @@ impl CsvTable {
     /// The file line of every data row.
     pub fn lines(&self) -> Vec<usize> {
         self.rows.iter().map(|(l, _)| *l).collect()
+    }
+}
+
+/// The 1-based line of byte offsets met in increasing order (newlines counted incrementally).
+#[derive(Debug, Default)]
+struct LineCounter {
+    /// Offset up to which newlines have been counted.
+    pos: usize,
+    /// Newlines before `pos`.
+    newlines: usize,
+}
+
+impl LineCounter {
+    /// The line of the record starting at `byte` (a record's reported offset can sit on the
+    /// blank lines before it: those are skipped first).
+    fn line_of(&mut self, bytes: &[u8], byte: u64) -> usize {
+        let mut b = usize::try_from(byte).unwrap_or(usize::MAX).min(bytes.len());
+        while b < bytes.len() && (bytes[b] == b'\n' || bytes[b] == b'\r') {
+            b += 1;
+        }
+        if b < self.pos {
+            *self = LineCounter::default();
+        }
+        self.newlines += bytes[self.pos..b].iter().filter(|&&c| c == b'\n').count();
+        self.pos = b;
+        self.newlines + 1
     }
 }
 

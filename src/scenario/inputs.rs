@@ -138,7 +138,7 @@ impl Inputs {
             return 0.0;
         }
         let x = (at_s / self.dt_s).clamp(0.0, (self.n - 1) as f64);
-        let i = x.floor() as usize;
+        let i = crate::num::floor_index(x, self.n - 1);
         let j = (i + 1).min(self.n - 1);
         if i < self.k0 || j >= self.k0 + v.len() {
             self.misses.add();
@@ -706,10 +706,10 @@ fn synthetic_wind(
 ) -> CubicSpline {
     // Knots and samples extend one spacing beyond both ends so the spline has no end effects
     // inside the run.
-    let n_knots = (duration / period).ceil() as usize + 3;
+    let n_knots = count(duration / period) + 3;
     let knot_t: Vec<f64> = (0..n_knots).map(|i| (i as f64 - 1.0) * period).collect();
     let knot_v: Vec<f64> = (0..n_knots).map(|_| mean + rng.uniform_in(-a, a)).collect();
-    let n_samp = (duration / sample).ceil() as usize + 3;
+    let n_samp = count(duration / sample) + 3;
     let st: Vec<f64> = (0..n_samp).map(|i| (i as f64 - 1.0) * sample).collect();
     let sv: Vec<f64> = st
         .iter()
@@ -771,8 +771,8 @@ impl SyntheticWind {
         sample: f64,
         duration: f64,
     ) -> Self {
-        let n_knots = (duration / period).ceil() as usize + 3;
-        let n_samp = (duration / sample).ceil() as usize + 3;
+        let n_knots = count(duration / period) + 3;
+        let n_samp = count(duration / sample) + 3;
         // The knots take the stream's first n_knots draws, the jitters the ones after.
         let mut jit_rng = rng.clone();
         for _ in 0..n_knots {
@@ -931,9 +931,14 @@ pub fn rega_like(
     hold: [f64; 2],
     full_swing_s: f64,
 ) -> Vec<(f64, f64)> {
-    let n = (duration_s / REGA_STEP_S).ceil() as usize + 2;
+    let n = count(duration_s / REGA_STEP_S) + 2;
     let mut g = RegaGen::new(rng.clone(), bias, hold, full_swing_s);
     (0..n).map(|_| g.next_sample()).collect()
+}
+
+/// A sample count `ceil(x)` from declared (bounded) durations and periods.
+fn count(x: f64) -> usize {
+    crate::num::floor_index(x.ceil(), crate::scenario::MAX_STEPS)
 }
 
 /// Internal step of the REG-A-like signal, s.
@@ -1085,7 +1090,7 @@ fn demand_gen(sc: &Scenario, t0: f64, t_last: f64, max_gap: Option<f64>) -> Resu
                 Some(b) => *b,
                 None => rng.uniform_in(-0.25, 0.25),
             };
-            let total = (duration / REGA_STEP_S).ceil() as usize + 2;
+            let total = count(duration / REGA_STEP_S) + 2;
             let mut g = RegaGen::new(rng, b, *hold_s, *full_swing_s);
             let pair = (g.next_sample(), g.next_sample());
             DemandGen::Rega {

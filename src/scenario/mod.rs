@@ -1,5 +1,7 @@
 //! Scenarios: TOML files parsed into a validated [`Scenario`], whose errors name file, line and
 //! field; and the [`Inputs`] (weather and demand on the simulation grid) built from them.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
 
 mod inputs;
 pub mod spec;
@@ -480,7 +482,7 @@ fn validate_demand(d: &DemandSpec, duration_s: f64) -> Result<()> {
 }
 
 /// Converts a TOML parse/deserialize error into an [`Error`] with line and field.
-fn toml_error(e: &toml::de::Error, text: &str, path: &Path) -> Error {
+pub(crate) fn toml_error(e: &toml::de::Error, text: &str, path: &Path) -> Error {
     let msg = e.message().trim().to_string();
     let syntax = toml::de::DeTable::parse(text).is_err();
     let kind = if syntax {

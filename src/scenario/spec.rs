@@ -39,6 +39,20 @@ pub struct ScenarioSpec {
     /// for robustness studies; the plant itself is not affected.
     #[serde(default)]
     pub measurement_fault: Vec<MeasurementFault>,
+    /// Overrides of the resource budget's caps ([`crate::budget`]).
+    #[serde(default)]
+    pub budget: BudgetSpec,
+}
+
+/// The scenario's own caps of the resource budget (`[budget]`); absent keys keep the defaults
+/// of [`crate::budget`].
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetSpec {
+    /// Largest work, component-steps (default [`crate::budget::MAX_WORK`]).
+    pub max_work: Option<f64>,
+    /// Largest trace output, bytes (default [`crate::budget::MAX_TRACE_BYTES`]).
+    pub max_trace_bytes: Option<f64>,
 }
 
 /// A measured quantity a supervisor sees.
@@ -785,6 +799,23 @@ pub struct SupervisorEntry {
     pub fo_switching: Option<crate::supervisor::fo_switching::FoSwitchingParams>,
     /// The forecast the supervisor is given (planners); default perfect.
     pub forecast: Option<crate::forecast::ForecastSpec>,
+}
+
+impl SupervisorEntry {
+    /// The name of the entry's kind table (`rule_based`, `fo`, `dispatch`, `fo_switching`).
+    pub fn kind_name(&self) -> &'static str {
+        if self.rule_based.is_some() {
+            "rule_based"
+        } else if self.fo.is_some() {
+            "fo"
+        } else if self.dispatch.is_some() {
+            "dispatch"
+        } else if self.fo_switching.is_some() {
+            "fo_switching"
+        } else {
+            "none"
+        }
+    }
 }
 
 /// Output options.

@@ -15,6 +15,8 @@
 //!   forecast value.
 //! - `[[axes.param]]`: a value grid for one key of one supervisor's table (dotted path relative
 //!   to its `[[supervisor]]` entry, e.g. `fo.qr`); only that supervisor's runs expand over it.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
 
 pub mod figures;
 pub mod summary;
@@ -42,6 +44,17 @@ pub enum SeedList {
 }
 
 impl SeedList {
+    /// How many seeds, without listing them (a range up to 2^53 is refused by its count, not
+    /// by an allocation).
+    fn count(&self) -> f64 {
+        match self {
+            SeedList::List(v) => v.len() as f64,
+            SeedList::Range { from, to } if to >= from => (*to - *from) as f64 + 1.0,
+            SeedList::Range { .. } => 0.0,
+        }
+    }
+
+    /// The seeds; call only after [`Self::count`] was checked.
     fn values(&self) -> Vec<u64> {
         match self {
             SeedList::List(v) => v.clone(),
@@ -129,8 +142,10 @@ pub struct Sweep {
     pub base_path: PathBuf,
     /// The base scenario as loaded.
     pub base: Scenario,
-    /// The runs, in order.
+    /// The runs, in order (a shard's only, when loaded for a shard).
     pub runs: Vec<RunSpec>,
+    /// Runs of the whole sweep, every shard together.
+    pub total_runs: usize,
     /// Hash of the sweep file and base scenario (shards must agree).
     pub hash: u64,
 }
@@ -151,27 +166,42 @@ fn fnv(bytes: &[u8], mut h: u64) -> u64 {
 impl Sweep {
     /// Reads and expands a sweep file; errors name the file, line and field.
     pub fn load(path: &Path) -> Result<Sweep> {
+        Self::load_shard(path, None)
+    }
+
+    /// [`Self::load`] keeping only the runs of `shard` (`(i, n)`: ids with `id % n == i`), so
+    /// a shard of a large sweep never lists the others. The run count, the budget and every
+    /// axis value are checked before any run is listed.
+    pub fn load_shard(path: &Path, shard: Option<(usize, usize)>) -> Result<Sweep> {
         let text = crate::files::read_document(path)?;
-        let spec: SweepSpec = toml::from_str(&text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start].lines().count().max(1));
-            let mut err = Error::new(ErrorKind::TomlSyntax, e.message().to_string()).in_file(path);
-            if let Some(l) = line {
-                err = err.at_line(l);
+        let located = |e: Error| {
+            let line = e
+                .field
+                .as_deref()
+                .and_then(|f| crate::scenario::line_of_key(&text, f));
+            let e = e.in_file(path);
+            match line {
+                Some(l) => e.at_line(l),
+                None => e,
             }
-            if e.message().contains("unknown field") {
-                err.kind = ErrorKind::UnknownKey;
-            }
-            err
-        })?;
+        };
+        let doc: toml::Table = toml::from_str(&text)
+            .map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
+        crate::limits::check_toml(crate::limits::Doc::Sweep, &doc).map_err(located)?;
+        let spec: SweepSpec = toml::from_str(&text)
+            .map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
+        let name = match &spec.name {
+            Some(n) => n.clone(),
+            None => path
+                .file_stem()
+                .map_or(String::new(), |s| s.to_string_lossy().into_owned()),
+        };
+        crate::scenario::require_identifier("name", &name).map_err(located)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let base_path = dir.join(&spec.base);
         let base_text = crate::files::read_document(&base_path)?;
         let base = Scenario::from_text(&base_text, &base_path)?;
-        let name = spec.name.clone().unwrap_or_else(|| {
-            path.file_stem()
-                .map_or("sweep".into(), |s| s.to_string_lossy().into_owned())
-        });
-        let bad = |field: &str, msg: String| Error::invalid(field, msg).in_file(path);
+        let bad = |field: &str, msg: String| located(Error::invalid(field, msg));
         let sups: Vec<String> = if spec.supervisors.is_empty() {
             base.spec
                 .supervisor
@@ -181,15 +211,116 @@ impl Sweep {
         } else {
             spec.supervisors.clone()
         };
-        for s in &sups {
+        for (i, s) in sups.iter().enumerate() {
             base.supervisor(s).map_err(|_| {
                 bad(
-                    "supervisors",
+                    &format!("supervisors[{i}]"),
                     format!("the base scenario has no supervisor `{s}`"),
                 )
             })?;
         }
         let a = &spec.axes;
+        // Counts first: nothing is listed until the expansion is known to fit the budget.
+        let n_seeds = a.seed.as_ref().map_or(1.0, SeedList::count);
+        let n_dseeds = a.demand_seed.as_ref().map_or(1.0, SeedList::count);
+        let n_fseeds = a.forecast_seed.as_ref().map_or(1.0, SeedList::count);
+        let n_spreads = a.forecast_spread.as_ref().map_or(1.0, |v| v.len() as f64);
+        for (field, n) in [
+            ("axes.seed", n_seeds),
+            ("axes.demand_seed", n_dseeds),
+            ("axes.forecast_seed", n_fseeds),
+            ("axes.forecast_spread", n_spreads),
+        ] {
+            if n == 0.0 {
+                return Err(bad(field, "no values".into()));
+            }
+        }
+        if a.demand_seed.is_some()
+            && !matches!(base.spec.demand, crate::scenario::DemandSpec::Rega { .. })
+        {
+            return Err(bad(
+                "axes.demand_seed",
+                "the base scenario's demand is not `rega`".into(),
+            ));
+        }
+        for (j, p) in a.param.iter().enumerate() {
+            if !sups.contains(&p.supervisor) {
+                return Err(bad(
+                    &format!("axes.param[{j}].supervisor"),
+                    format!(
+                        "no supervisor `{}` among the sweep's supervisors",
+                        p.supervisor
+                    ),
+                ));
+            }
+            if p.values.is_empty() {
+                return Err(bad(
+                    &format!("axes.param[{j}].values"),
+                    format!("`{}`: no values", p.key),
+                ));
+            }
+        }
+        let shards = shard.map_or(1.0, |(_, n)| n as f64);
+        let mut estimate = crate::budget::Estimate::default();
+        let mut total = 0.0;
+        for s in &sups {
+            let entry = base.supervisor(s)?;
+            let planner = is_planner(entry);
+            let grid: f64 = a
+                .param
+                .iter()
+                .filter(|p| &p.supervisor == s)
+                .map(|p| p.values.len() as f64)
+                .product();
+            let forecast = if planner { n_fseeds * n_spreads } else { 1.0 };
+            let runs = n_seeds * n_dseeds * forecast * grid;
+            total += runs;
+            let one = crate::budget::estimate_run(
+                &base,
+                &[entry],
+                crate::budget::Outputs {
+                    traces: false,
+                    figures: false,
+                    in_memory: false,
+                },
+            );
+            estimate = estimate.then(one.times((runs / shards).ceil(), &format!("runs of `{s}`")));
+        }
+        crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)?;
+        // Every distinct value of a parameter axis must make a valid scenario, named here in
+        // the sweep file rather than in the base scenario when its run starts.
+        for (j, p) in a.param.iter().enumerate() {
+            let mut seen: Vec<f64> = Vec::new();
+            for v in &p.values {
+                if seen.contains(v) {
+                    continue;
+                }
+                seen.push(*v);
+                let probe = RunSpec {
+                    id: 0,
+                    supervisor: p.supervisor.clone(),
+                    seed: base.spec.time.seed,
+                    demand_seed: None,
+                    forecast_seed: None,
+                    forecast_spread: None,
+                    params: vec![(p.key.clone(), *v)],
+                };
+                apply(&base_text, &base_path, path, &probe).map_err(|e| {
+                    located(Error::new(
+                        e.kind,
+                        format!(
+                            "value {} of `{}` for supervisor `{}`: {}{}",
+                            crate::error::short(*v),
+                            p.key,
+                            p.supervisor,
+                            e.field.map(|f| format!("field `{f}`: ")).unwrap_or_default(),
+                            e.message
+                        ),
+                    )
+                    .with_field(format!("axes.param[{j}].values")))
+                })?;
+            }
+        }
         let seeds = a
             .seed
             .as_ref()
@@ -206,47 +337,9 @@ impl Sweep {
             .forecast_spread
             .as_ref()
             .map_or(vec![None], |v| v.iter().copied().map(Some).collect());
-        for (field, empty) in [
-            ("axes.seed", seeds.is_empty()),
-            ("axes.demand_seed", dseeds.is_empty()),
-            ("axes.forecast_seed", fseeds.is_empty()),
-            ("axes.forecast_spread", spreads.is_empty()),
-        ] {
-            if empty {
-                return Err(bad(field, "no values".into()));
-            }
-        }
-        for s in spreads.iter().flatten() {
-            if !(s.is_finite() && (0.0..=3.0).contains(s)) {
-                return Err(bad(
-                    "axes.forecast_spread",
-                    format!("{s} is outside [0, 3]"),
-                ));
-            }
-        }
-        if dseeds.iter().any(Option::is_some)
-            && !matches!(base.spec.demand, crate::scenario::DemandSpec::Rega { .. })
-        {
-            return Err(bad(
-                "axes.demand_seed",
-                "the base scenario's demand is not `rega`".into(),
-            ));
-        }
-        for p in &a.param {
-            base.supervisor(&p.supervisor).map_err(|_| {
-                bad(
-                    "axes.param.supervisor",
-                    format!("no supervisor `{}`", p.supervisor),
-                )
-            })?;
-            if p.values.is_empty() || p.values.iter().any(|v| !v.is_finite()) {
-                return Err(bad(
-                    "axes.param.values",
-                    format!("`{}`: values must be finite and not empty", p.key),
-                ));
-            }
-        }
+        let keep = |id: usize| shard.is_none_or(|(i, n)| id % n == i);
         let mut runs = Vec::new();
+        let mut id = 0usize;
         for s in &sups {
             let planner = is_planner(base.supervisor(s)?);
             let grid: Vec<&ParamAxis> = a.param.iter().filter(|p| &p.supervisor == s).collect();
@@ -273,15 +366,18 @@ impl Sweep {
                     for &f in &fs {
                         for &x in &sp {
                             for pt in &points {
-                                runs.push(RunSpec {
-                                    id: runs.len(),
-                                    supervisor: s.clone(),
-                                    seed,
-                                    demand_seed: d,
-                                    forecast_seed: f,
-                                    forecast_spread: x,
-                                    params: pt.clone(),
-                                });
+                                if keep(id) {
+                                    runs.push(RunSpec {
+                                        id,
+                                        supervisor: s.clone(),
+                                        seed,
+                                        demand_seed: d,
+                                        forecast_seed: f,
+                                        forecast_spread: x,
+                                        params: pt.clone(),
+                                    });
+                                }
+                                id += 1;
                             }
                         }
                     }
@@ -300,6 +396,7 @@ impl Sweep {
             base_path,
             base,
             runs,
+            total_runs: crate::num::round_usize("runs", total, usize::MAX)?,
             hash,
         })
     }
@@ -307,85 +404,96 @@ impl Sweep {
     /// The scenario of one run: the base with its seeds, forecast and parameters applied and only
     /// its supervisor kept.
     pub fn scenario_for(&self, run: &RunSpec) -> Result<Scenario> {
-        let mut v: toml::Table = toml::from_str(&self.base_text).map_err(|e| {
-            Error::new(ErrorKind::TomlSyntax, e.to_string()).in_file(&self.base_path)
-        })?;
-        let in_sweep = |field: &str, msg: String| Error::invalid(field, msg).in_file(&self.path);
-        let time = v
-            .get_mut("time")
-            .and_then(|t| t.as_table_mut())
-            .ok_or_else(|| in_sweep("base", "no [time] table".into()))?;
-        time.insert("seed".into(), toml::Value::Integer(run.seed as i64));
-        if let Some(d) = run.demand_seed {
-            let rega = v
-                .get_mut("demand")
-                .and_then(|t| t.get_mut("rega"))
-                .and_then(|t| t.as_table_mut())
-                .ok_or_else(|| in_sweep("axes.demand_seed", "no [demand.rega]".into()))?;
-            rega.insert("seed_offset".into(), toml::Value::Integer(d as i64));
-        }
-        let entries = v
-            .get_mut("supervisor")
-            .and_then(|s| s.as_array_mut())
-            .ok_or_else(|| in_sweep("base", "no [[supervisor]]".into()))?;
-        let mut entry = entries
-            .iter()
-            .find(|e| e.get("name").and_then(|n| n.as_str()) == Some(run.supervisor.as_str()))
-            .cloned()
-            .ok_or_else(|| {
-                in_sweep("supervisors", format!("no supervisor `{}`", run.supervisor))
-            })?;
-        let t = entry
-            .as_table_mut()
-            .ok_or_else(|| in_sweep("supervisors", "not a table".into()))?;
-        if run.forecast_spread.is_some() || run.forecast_seed.is_some() {
-            let mut noisy = toml::Table::new();
-            noisy.insert(
-                "spread_1h".into(),
-                toml::Value::Float(run.forecast_spread.unwrap_or(0.15)),
-            );
-            noisy.insert(
-                "seed_offset".into(),
-                toml::Value::Integer(run.forecast_seed.unwrap_or(0) as i64),
-            );
-            let mut f = toml::Table::new();
-            f.insert("noisy".into(), toml::Value::Table(noisy));
-            t.insert("forecast".into(), toml::Value::Table(f));
-        }
-        for (key, value) in &run.params {
-            let mut parts: Vec<&str> = key.split('.').collect();
-            let leaf = parts.pop().unwrap_or_default();
-            let mut cur: &mut toml::Table = t;
-            for p in parts {
-                cur = cur
-                    .get_mut(p)
-                    .and_then(|x| x.as_table_mut())
-                    .ok_or_else(|| {
-                        in_sweep(
-                            "axes.param.key",
-                            format!(
-                                "`{key}`: supervisor `{}` has no table `{p}`",
-                                run.supervisor
-                            ),
-                        )
-                    })?;
-            }
-            let val = match cur.get(leaf) {
-                Some(toml::Value::Integer(_)) if value.fract() == 0.0 => {
-                    toml::Value::Integer(*value as i64)
-                }
-                _ => toml::Value::Float(*value),
-            };
-            cur.insert(leaf.into(), val);
-        }
-        v.insert("supervisor".into(), toml::Value::Array(vec![entry]));
-        let text = toml::to_string(&v).map_err(|e| Error::internal(e.to_string()))?;
-        Scenario::from_text(&text, &self.base_path).map_err(|e| {
+        apply(&self.base_text, &self.base_path, &self.path, run).map_err(|e| {
             let mut e = e;
             e.message = format!("run {} ({}): {}", run.id, run.supervisor, e.message);
             e
         })
     }
+}
+
+/// The base scenario (`base_text`, read from `base_path`) with one run's seeds, forecast and
+/// parameters applied and only its supervisor kept; structural problems name `sweep_path`.
+fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) -> Result<Scenario> {
+    let mut v: toml::Table = toml::from_str(base_text)
+        .map_err(|e| Error::new(ErrorKind::TomlSyntax, e.to_string()).in_file(base_path))?;
+    let in_sweep = |field: &str, msg: String| Error::invalid(field, msg).in_file(sweep_path);
+    let int = |field: &str, x: u64| {
+        i64::try_from(x)
+            .map(toml::Value::Integer)
+            .map_err(|_| in_sweep(field, format!("{x} does not fit a TOML integer")))
+    };
+    let time = v
+        .get_mut("time")
+        .and_then(|t| t.as_table_mut())
+        .ok_or_else(|| in_sweep("base", "no [time] table".into()))?;
+    time.insert("seed".into(), int("axes.seed", run.seed)?);
+    if let Some(d) = run.demand_seed {
+        let rega = v
+            .get_mut("demand")
+            .and_then(|t| t.get_mut("rega"))
+            .and_then(|t| t.as_table_mut())
+            .ok_or_else(|| in_sweep("axes.demand_seed", "no [demand.rega]".into()))?;
+        rega.insert("seed_offset".into(), int("axes.demand_seed", d)?);
+    }
+    let entries = v
+        .get_mut("supervisor")
+        .and_then(|s| s.as_array_mut())
+        .ok_or_else(|| in_sweep("base", "no [[supervisor]]".into()))?;
+    let mut entry = entries
+        .iter()
+        .find(|e| e.get("name").and_then(|n| n.as_str()) == Some(run.supervisor.as_str()))
+        .cloned()
+        .ok_or_else(|| in_sweep("supervisors", format!("no supervisor `{}`", run.supervisor)))?;
+    let t = entry
+        .as_table_mut()
+        .ok_or_else(|| in_sweep("supervisors", "not a table".into()))?;
+    if run.forecast_spread.is_some() || run.forecast_seed.is_some() {
+        let mut noisy = toml::Table::new();
+        noisy.insert(
+            "spread_1h".into(),
+            toml::Value::Float(run.forecast_spread.unwrap_or(0.15)),
+        );
+        noisy.insert(
+            "seed_offset".into(),
+            int("axes.forecast_seed", run.forecast_seed.unwrap_or(0))?,
+        );
+        let mut f = toml::Table::new();
+        f.insert("noisy".into(), toml::Value::Table(noisy));
+        t.insert("forecast".into(), toml::Value::Table(f));
+    }
+    for (key, value) in &run.params {
+        let mut parts: Vec<&str> = key.split('.').collect();
+        let leaf = parts.pop().unwrap_or_default();
+        let mut cur: &mut toml::Table = t;
+        for p in parts {
+            cur = cur
+                .get_mut(p)
+                .and_then(|x| x.as_table_mut())
+                .ok_or_else(|| {
+                    in_sweep(
+                        "axes.param.key",
+                        format!(
+                            "`{key}`: supervisor `{}` has no table `{p}`",
+                            run.supervisor
+                        ),
+                    )
+                })?;
+        }
+        let val = match cur.get(leaf) {
+            // An integer key stays an integer (a whole value within i64).
+            Some(toml::Value::Integer(_))
+                if value.fract() == 0.0 && value.abs() < 9.0e15 =>
+            {
+                toml::Value::Integer(crate::num::saturating_i64(*value))
+            }
+            _ => toml::Value::Float(*value),
+        };
+        cur.insert(leaf.into(), val);
+    }
+    v.insert("supervisor".into(), toml::Value::Array(vec![entry]));
+    let text = toml::to_string(&v).map_err(|e| Error::internal(e.to_string()))?;
+    Scenario::from_text(&text, base_path)
 }
 
 /// One run's result: the run and its deterministic metrics.

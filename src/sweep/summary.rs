@@ -183,7 +183,8 @@ fn quantile(v: &[f64], p: f64) -> f64 {
         return f64::NAN;
     }
     let h = (v.len() - 1) as f64 * p;
-    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    let last = v.len() - 1;
+    let (lo, hi) = (crate::num::floor_index(h, last), crate::num::floor_index(h.ceil(), last));
     v[lo] + (v[hi] - v[lo]) * (h - lo as f64)
 }
 
@@ -353,7 +354,7 @@ pub fn write_outputs(
     let meta = SweepMeta {
         name: sweep.name.clone(),
         hash: format!("{:016x}", sweep.hash),
-        total_runs: sweep.runs.len(),
+        total_runs: sweep.total_runs,
         shard,
     };
     let json = serde_json::to_string_pretty(&meta).map_err(|e| Error::internal(e.to_string()))?;
@@ -417,13 +418,13 @@ pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<Pa
             ));
         }
     }
-    if rows.len() != sweep.runs.len() {
+    if rows.len() != sweep.total_runs {
         return Err(Error::new(
             ErrorKind::InvalidValue,
             format!(
                 "the shards hold {} of {} runs",
                 rows.len(),
-                sweep.runs.len()
+                sweep.total_runs
             ),
         ));
     }

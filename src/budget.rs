@@ -1,0 +1,473 @@
+//! The resource budget: before a run, sweep or study allocates anything, estimate its work,
+//! memory and trace size from the scenario, and refuse what would exhaust the machine, naming
+//! the keys responsible and how to raise the cap.
+//!
+//! Units. *Work* counts plant component-steps (one turbine, the solar farm, the battery or a
+//! supervisor advanced one step ≈ 20–50 ns here): a run is `steps × supervisors × (turbines +
+//! 3)`, plus each wake evaluation's `turbines²`, plus each planner solve (a dispatch LP period
+//! ≈ 1 000, a mode-MILP interval with its binaries ≈ 30 000). The default cap, 2e9, is about a
+//! minute of one core; a year at 1 s of the paper plant with one supervisor is 4e8, the shipped
+//! `day_switching` (288 MILP re-plans) 6e8. *Memory* counts what a run holds regardless of its
+//! length once streamed: the inputs window (a day, or the whole run when a planner reads to its
+//! end), the figure columns of `hwb compare` (13 `f32` per step and supervisor), planner models
+//! and noisy-forecast paths. *Trace* counts the CSV bytes written.
+//!
+//! Raise a cap with `--allow-large` (the CLI; no cap at all) or the scenario's `[budget]`
+//! table (`max_work`, `max_trace_bytes`).
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+
+use crate::error::{Error, ErrorKind, Result, short};
+use crate::scenario::{Scenario, SupervisorEntry, WakeUpdate};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Default cap on the work of one command, component-steps.
+pub const MAX_WORK: f64 = 2e9;
+/// Default cap on the memory a command holds, bytes.
+pub const MAX_MEMORY_BYTES: f64 = 2e9;
+/// Default cap on the trace bytes a command writes.
+pub const MAX_TRACE_BYTES: f64 = 20e9;
+/// Default cap on the runs of one sweep (or shard) or study.
+pub const MAX_RUNS: f64 = 100_000.0;
+
+/// Work of one dispatch LP period (≈ 38 µs in HiGHS here), component-steps.
+const LP_PERIOD_WORK: f64 = 1_000.0;
+/// Work of one mode-MILP interval (two binaries; ≈ 0.3–1 ms), component-steps.
+const MILP_INTERVAL_WORK: f64 = 30_000.0;
+/// Bytes of inputs held per step: eight weather and demand columns, three of the PV chain.
+const INPUT_BYTES_PER_STEP: f64 = 11.0 * 8.0;
+/// Bytes of figure columns per step and supervisor (13 `f32`).
+const SERIES_BYTES_PER_STEP: f64 = 13.0 * 4.0;
+/// Trace bytes per cell (a number with its comma).
+const TRACE_BYTES_PER_CELL: f64 = 11.0;
+/// Trace columns without the per-turbine ones.
+const TRACE_BASE_COLUMNS: f64 = 70.0;
+/// Bytes of a planner's LP per period (variables, rows, the model's copies).
+const LP_BYTES_PER_PERIOD: f64 = 4_000.0;
+
+static ALLOW_LARGE: AtomicBool = AtomicBool::new(false);
+
+/// Lifts every cap of this process (the CLI's `--allow-large`); data files are then read up
+/// to [`crate::files::DATA_MAX_BYTES_LARGE`].
+pub fn set_allow_large(yes: bool) {
+    ALLOW_LARGE.store(yes, Ordering::Relaxed);
+    crate::files::set_data_cap(if yes {
+        crate::files::DATA_MAX_BYTES_LARGE
+    } else {
+        crate::files::DATA_MAX_BYTES_DEFAULT
+    });
+}
+
+/// Whether the caps are lifted.
+pub fn allow_large() -> bool {
+    ALLOW_LARGE.load(Ordering::Relaxed)
+}
+
+/// What a command will produce besides metrics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Outputs {
+    /// Trace CSVs written.
+    pub traces: bool,
+    /// Figure columns recorded (`hwb compare`).
+    pub figures: bool,
+    /// Traces kept in memory (the library's `TraceSink::Memory`).
+    pub in_memory: bool,
+}
+
+/// One term of an estimate and the keys that set it.
+#[derive(Debug, Clone)]
+struct Term {
+    amount: f64,
+    what: String,
+    keys: String,
+}
+
+/// The estimated cost of a command.
+#[derive(Debug, Clone, Default)]
+pub struct Estimate {
+    work: Vec<Term>,
+    memory: Vec<Term>,
+    trace: Vec<Term>,
+    /// Runs (a sweep's or a study's; 1 for a scenario run).
+    pub runs: f64,
+}
+
+impl Estimate {
+    /// Total work, component-steps.
+    pub fn work(&self) -> f64 {
+        self.work.iter().map(|t| t.amount).sum()
+    }
+    /// Peak memory, bytes (the terms are held at once).
+    pub fn memory_bytes(&self) -> f64 {
+        self.memory.iter().map(|t| t.amount).sum()
+    }
+    /// Trace bytes written.
+    pub fn trace_bytes(&self) -> f64 {
+        self.trace.iter().map(|t| t.amount).sum()
+    }
+
+    /// This estimate repeated `k` times in sequence (work and trace add up, memory does not).
+    pub fn times(mut self, k: f64, label: &str) -> Self {
+        for t in self.work.iter_mut().chain(self.trace.iter_mut()) {
+            t.amount *= k;
+            t.what = format!("{} × {label}", t.what);
+        }
+        self.runs *= k;
+        self
+    }
+
+    /// Adds `other` run after this one (work and trace add; memory is the larger).
+    pub fn then(mut self, other: Estimate) -> Self {
+        if other.memory_bytes() > self.memory_bytes() {
+            self.memory = other.memory;
+        }
+        self.work.extend(other.work);
+        self.trace.extend(other.trace);
+        self.runs += other.runs;
+        self
+    }
+}
+
+/// The caps a scenario runs under: the defaults, its `[budget]` table, or none.
+#[derive(Debug, Clone, Copy)]
+pub struct Caps {
+    /// Work, component-steps.
+    pub work: f64,
+    /// Memory, bytes.
+    pub memory_bytes: f64,
+    /// Trace bytes.
+    pub trace_bytes: f64,
+    /// Runs.
+    pub runs: f64,
+}
+
+impl Caps {
+    /// The caps of `sc` (its `[budget]` table over the defaults; none with `--allow-large`).
+    pub fn of(sc: &Scenario) -> Self {
+        if allow_large() {
+            return Caps {
+                work: f64::INFINITY,
+                memory_bytes: f64::INFINITY,
+                trace_bytes: f64::INFINITY,
+                runs: f64::INFINITY,
+            };
+        }
+        let b = &sc.spec.budget;
+        Caps {
+            work: b.max_work.unwrap_or(MAX_WORK),
+            memory_bytes: MAX_MEMORY_BYTES,
+            trace_bytes: b.max_trace_bytes.unwrap_or(MAX_TRACE_BYTES),
+            runs: MAX_RUNS,
+        }
+    }
+}
+
+fn term(amount: f64, what: impl Into<String>, keys: impl Into<String>) -> Term {
+    Term {
+        amount,
+        what: what.into(),
+        keys: keys.into(),
+    }
+}
+
+/// The estimate of running `entries` of `sc` once, together, with `out`.
+pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -> Estimate {
+    let s = &sc.spec;
+    let n = sc.n_steps as f64;
+    let m = entries.len().max(1) as f64;
+    let nt = s.wind.as_ref().map_or(0.0, |w| w.n_turbines as f64);
+    let components = nt + 3.0;
+    let mut e = Estimate {
+        runs: 1.0,
+        ..Default::default()
+    };
+    e.work.push(term(
+        n * m * components,
+        format!(
+            "{} steps × {} supervisors × {} components",
+            short(n),
+            m,
+            components
+        ),
+        "time.duration_s / time.dt_s, the [[supervisor]] entries, wind.n_turbines",
+    ));
+    if let Some(w) = &s.wind
+        && w.wake.model == crate::scenario::WakeModelKind::Gauss
+    {
+        let evals = match w.wake.update {
+            WakeUpdate::Window => (n * sc.dt_s() / w.wake.window_s).ceil(),
+            // A threshold cadence may re-evaluate every step in gusty wind.
+            WakeUpdate::EveryStep | WakeUpdate::Threshold => n,
+        };
+        e.work.push(term(
+            evals * nt * nt,
+            format!(
+                "{} wake evaluations × {}² turbine pairs",
+                short(evals),
+                nt
+            ),
+            "wind.n_turbines, wind.wake.update, time.dt_s",
+        ));
+    }
+    // What a run holds: the inputs window (a day, or the whole run when a planner reads to
+    // its end), the wake factors of that window, and per planner its LP and forecast paths.
+    let day_steps = (crate::workbench::STREAM_SEGMENT_S / sc.dt_s()).ceil().min(n);
+    let mut window = 2.0 * day_steps;
+    let mut window_keys = "time.dt_s (a day of steps is held)".to_string();
+    for (i, en) in entries.iter().enumerate() {
+        let idx = s
+            .supervisor
+            .iter()
+            .position(|x| std::ptr::eq(x, *en))
+            .unwrap_or(i);
+        let key = |k: &str| format!("supervisor[{idx}].{k}");
+        if let Some(d) = &en.dispatch {
+            let horizon = d.horizon_s.unwrap_or(s.time.duration_s);
+            let periods = (horizon / d.period_s).ceil();
+            let solves = match d.replan_every_s {
+                Some(r) => (s.time.duration_s / r).ceil(),
+                None => 1.0,
+            };
+            e.work.push(term(
+                solves * periods * LP_PERIOD_WORK * if d.no_simultaneous { 10.0 } else { 1.0 },
+                format!("`{}`: {} LP solves × {} periods", en.name, solves, periods),
+                format!(
+                    "{}, {}, {}",
+                    key("dispatch.horizon_s"),
+                    key("dispatch.period_s"),
+                    key("dispatch.replan_every_s")
+                ),
+            ));
+            e.memory.push(term(
+                periods * LP_BYTES_PER_PERIOD,
+                format!("`{}`: an LP of {} periods", en.name, periods),
+                format!("{}, {}", key("dispatch.horizon_s"), key("dispatch.period_s")),
+            ));
+            if d.horizon_s.is_none() && window < n {
+                window = n;
+                window_keys = format!(
+                    "{} absent: `{}` plans to the run's end, so the whole run's inputs are held",
+                    key("dispatch.horizon_s"),
+                    en.name
+                );
+            } else if let Some(h) = d.horizon_s {
+                window = window.max(day_steps + (h / sc.dt_s()).ceil()).min(n);
+            }
+        }
+        if let Some(f) = &en.fo_switching
+            && f.selector == crate::supervisor::fo_switching::SelectorKind::Milp
+        {
+            let p = &f.milp;
+            let intervals = (p.horizon_s / p.interval_s).ceil();
+            let solves = (s.time.duration_s / p.replan_every_s).ceil();
+            e.work.push(term(
+                solves * intervals * MILP_INTERVAL_WORK,
+                format!(
+                    "`{}`: {} mode-MILP solves × {} intervals",
+                    en.name, solves, intervals
+                ),
+                format!(
+                    "{}, {}, {}",
+                    key("fo_switching.milp.horizon_s"),
+                    key("fo_switching.milp.interval_s"),
+                    key("fo_switching.milp.replan_every_s")
+                ),
+            ));
+            window = window.max(day_steps + (p.horizon_s / sc.dt_s()).ceil()).min(n);
+        }
+        if let Some(crate::forecast::ForecastSpec::Noisy(p)) = &en.forecast {
+            let lead = en
+                .dispatch
+                .as_ref()
+                .map_or(s.time.duration_s, |d| d.horizon_s.unwrap_or(s.time.duration_s));
+            e.memory.push(term(
+                lead / p.resolution_s * 16.0,
+                format!(
+                    "`{}`: a noisy-forecast path of {} samples",
+                    en.name,
+                    short(lead / p.resolution_s)
+                ),
+                key("forecast.noisy.resolution_s"),
+            ));
+        }
+    }
+    e.memory.push(term(
+        window * (INPUT_BYTES_PER_STEP + 8.0 * nt),
+        format!("{} steps of inputs held", short(window)),
+        window_keys,
+    ));
+    if out.figures {
+        e.memory.push(term(
+            n * m * SERIES_BYTES_PER_STEP,
+            format!("figure columns of {} steps × {} supervisors", short(n), m),
+            "time.duration_s / time.dt_s (or --no-figures)",
+        ));
+    }
+    if out.in_memory {
+        e.memory.push(term(
+            n * m * (TRACE_BASE_COLUMNS + 2.0 * nt) * 8.0,
+            format!("traces of {} steps × {} supervisors in memory", short(n), m),
+            "time.duration_s / time.dt_s",
+        ));
+    }
+    if out.traces {
+        let per_turbine = if s.output.per_turbine { 2.0 * nt } else { 0.0 };
+        e.trace.push(term(
+            n * m * (TRACE_BASE_COLUMNS + per_turbine) * TRACE_BYTES_PER_CELL,
+            format!("{} trace rows × {} supervisors", short(n), m),
+            "time.duration_s / time.dt_s, output.per_turbine (or --no-trace)",
+        ));
+    }
+    e
+}
+
+/// The memory of a run's whole inputs held at once (what `hwb forecast-study` builds).
+pub fn whole_inputs(sc: &Scenario) -> Estimate {
+    let n = sc.n_steps as f64;
+    let nt = sc.spec.wind.as_ref().map_or(0.0, |w| w.n_turbines as f64);
+    Estimate {
+        memory: vec![term(
+            n * (INPUT_BYTES_PER_STEP + 8.0 * nt),
+            format!("the whole run's inputs, {} steps", short(n)),
+            "time.duration_s / time.dt_s",
+        )],
+        ..Default::default()
+    }
+}
+
+fn largest(terms: &[Term]) -> Option<&Term> {
+    terms.iter().max_by(|a, b| a.amount.total_cmp(&b.amount))
+}
+
+/// Refuses `e` when it exceeds `caps`; the error names the file, the largest term and its keys,
+/// and how to raise the cap.
+pub fn check(e: &Estimate, caps: Caps, file: &std::path::Path) -> Result<()> {
+    let raise = "raise the cap with `--allow-large`";
+    let fail = |what: &str, amount: f64, cap: f64, t: Option<&Term>, how: &str| {
+        let (detail, keys) = t.map_or((String::new(), String::new()), |t| {
+            (format!(" (largest: {})", t.what), t.keys.clone())
+        });
+        let mut err = Error::new(
+            ErrorKind::InvalidValue,
+            format!(
+                "refused before starting: {what} of {} exceeds the budget of {}{detail}; \
+                 keys responsible: {keys}; {how}",
+                short(amount.ceil()),
+                short(cap)
+            ),
+        )
+        .in_file(file);
+        if let Some(t) = t {
+            err = err.with_field(t.keys.split([',', ' ']).next().unwrap_or_default());
+        }
+        err
+    };
+    if e.runs > caps.runs {
+        return Err(fail(
+            "the number of runs",
+            e.runs,
+            caps.runs,
+            None,
+            &format!("shard the sweep (--shard i/n) or {raise}"),
+        ));
+    }
+    let w = e.work();
+    if w.is_nan() || w > caps.work {
+        return Err(fail(
+            "the work (component-steps)",
+            w,
+            caps.work,
+            largest(&e.work),
+            &format!("{raise} or the scenario's [budget] max_work"),
+        ));
+    }
+    let m = e.memory_bytes();
+    if m.is_nan() || m > caps.memory_bytes {
+        return Err(fail(
+            "the memory (bytes)",
+            m,
+            caps.memory_bytes,
+            largest(&e.memory),
+            raise,
+        ));
+    }
+    let t = e.trace_bytes();
+    if t.is_nan() || t > caps.trace_bytes {
+        return Err(fail(
+            "the trace size (bytes)",
+            t,
+            caps.trace_bytes,
+            largest(&e.trace),
+            &format!("{raise}, the scenario's [budget] max_trace_bytes, or --no-trace"),
+        ));
+    }
+    Ok(())
+}
+
+/// Estimates and checks running `entries` of `sc` once with `out`.
+pub fn check_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -> Result<()> {
+    check(&estimate_run(sc, entries, out), Caps::of(sc), &sc.path)
+}
+
+/// Checks that `jobs` worker threads (0 = all cores) do not exceed the machine's cores.
+pub fn check_jobs(jobs: usize) -> Result<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if jobs > cores {
+        return Err(Error::invalid(
+            "--jobs",
+            format!("{jobs} threads on a machine with {cores} cores; use at most {cores} (0 = all)"),
+        ));
+    }
+    Ok(if jobs == 0 { cores } else { jobs })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str) -> Scenario {
+        Scenario::from_text(text, std::path::Path::new("b.toml")).unwrap()
+    }
+
+    const BASE: &str = r#"
+[time]
+start_utc = "2024-06-24T18:00:00Z"
+duration_s = DUR
+dt_s = DT
+supervisory_period_s = 1
+
+[demand.constant]
+power_kw = 1000
+
+[[supervisor]]
+name = "r"
+[supervisor.rule_based]
+"#;
+
+    #[test]
+    fn a_long_fine_run_is_refused_naming_its_keys() {
+        let sc = load(&BASE.replace("DUR", "864000").replace("DT", "0.001"));
+        let entries: Vec<&SupervisorEntry> = sc.spec.supervisor.iter().collect();
+        let e = check_run(&sc, &entries, Outputs::default()).unwrap_err();
+        assert!(e.message.contains("time.duration_s / time.dt_s"), "{e}");
+        assert!(e.message.contains("--allow-large"), "{e}");
+        let sc = load(&BASE.replace("DUR", "86400").replace("DT", "1"));
+        let entries: Vec<&SupervisorEntry> = sc.spec.supervisor.iter().collect();
+        check_run(
+            &sc,
+            &entries,
+            Outputs {
+                traces: true,
+                figures: true,
+                in_memory: false,
+            },
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn jobs_are_bounded_by_the_cores() {
+        assert!(check_jobs(100_000).is_err());
+        assert!(check_jobs(0).unwrap() >= 1);
+    }
+}
