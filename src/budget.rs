@@ -15,7 +15,11 @@
 //! Raise a cap with `--allow-large` (the CLI; no cap at all) or the scenario's `[budget]`
 //! table (`max_work`, `max_trace_bytes`).
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 use crate::error::{Error, ErrorKind, Result, short};
 use crate::scenario::{Scenario, SupervisorEntry, WakeUpdate};
@@ -30,8 +34,11 @@ pub const MAX_TRACE_BYTES: f64 = 20e9;
 /// Default cap on the runs of one sweep (or shard) or study.
 pub const MAX_RUNS: f64 = 100_000.0;
 
-/// Work of one dispatch LP period (≈ 38 µs in HiGHS here), component-steps.
+/// Work of one dispatch LP period (≈ 38 µs in HiGHS here at 288 periods), component-steps;
+/// beyond [`LP_LINEAR_PERIODS`] a solve grows as periods^1.5 (measured: 43 200 periods, 8.9 s).
 const LP_PERIOD_WORK: f64 = 1_000.0;
+/// LP size up to which its solve time is about linear in its periods.
+const LP_LINEAR_PERIODS: f64 = 1_000.0;
 /// Work of one mode-MILP interval (two binaries; ≈ 0.3–1 ms), component-steps.
 const MILP_INTERVAL_WORK: f64 = 30_000.0;
 /// Bytes of inputs held per step: eight weather and demand columns, three of the PV chain.
@@ -90,6 +97,8 @@ pub struct Estimate {
     trace: Vec<Term>,
     /// Runs (a sweep's or a study's; 1 for a scenario run).
     pub runs: f64,
+    /// The keys that set the number of runs (a sweep's axes).
+    pub runs_keys: String,
 }
 
 impl Estimate {
@@ -124,6 +133,9 @@ impl Estimate {
         self.work.extend(other.work);
         self.trace.extend(other.trace);
         self.runs += other.runs;
+        if self.runs_keys.is_empty() {
+            self.runs_keys = other.runs_keys;
+        }
         self
     }
 }
@@ -201,17 +213,15 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
         };
         e.work.push(term(
             evals * nt * nt,
-            format!(
-                "{} wake evaluations × {}² turbine pairs",
-                short(evals),
-                nt
-            ),
+            format!("{} wake evaluations × {}² turbine pairs", short(evals), nt),
             "wind.n_turbines, wind.wake.update, time.dt_s",
         ));
     }
     // What a run holds: the inputs window (a day, or the whole run when a planner reads to
     // its end), the wake factors of that window, and per planner its LP and forecast paths.
-    let day_steps = (crate::workbench::STREAM_SEGMENT_S / sc.dt_s()).ceil().min(n);
+    let day_steps = (crate::workbench::STREAM_SEGMENT_S / sc.dt_s())
+        .ceil()
+        .min(n);
     let mut window = 2.0 * day_steps;
     let mut window_keys = "time.dt_s (a day of steps is held)".to_string();
     for (i, en) in entries.iter().enumerate() {
@@ -228,8 +238,13 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
                 Some(r) => (s.time.duration_s / r).ceil(),
                 None => 1.0,
             };
+            let superlinear = (periods / LP_LINEAR_PERIODS).max(1.0).sqrt();
             e.work.push(term(
-                solves * periods * LP_PERIOD_WORK * if d.no_simultaneous { 10.0 } else { 1.0 },
+                solves
+                    * periods
+                    * superlinear
+                    * LP_PERIOD_WORK
+                    * if d.no_simultaneous { 10.0 } else { 1.0 },
                 format!("`{}`: {} LP solves × {} periods", en.name, solves, periods),
                 format!(
                     "{}, {}, {}",
@@ -241,7 +256,11 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
             e.memory.push(term(
                 periods * LP_BYTES_PER_PERIOD,
                 format!("`{}`: an LP of {} periods", en.name, periods),
-                format!("{}, {}", key("dispatch.horizon_s"), key("dispatch.period_s")),
+                format!(
+                    "{}, {}",
+                    key("dispatch.horizon_s"),
+                    key("dispatch.period_s")
+                ),
             ));
             if d.horizon_s.is_none() && window < n {
                 window = n;
@@ -273,13 +292,14 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
                     key("fo_switching.milp.replan_every_s")
                 ),
             ));
-            window = window.max(day_steps + (p.horizon_s / sc.dt_s()).ceil()).min(n);
+            window = window
+                .max(day_steps + (p.horizon_s / sc.dt_s()).ceil())
+                .min(n);
         }
         if let Some(crate::forecast::ForecastSpec::Noisy(p)) = &en.forecast {
-            let lead = en
-                .dispatch
-                .as_ref()
-                .map_or(s.time.duration_s, |d| d.horizon_s.unwrap_or(s.time.duration_s));
+            let lead = en.dispatch.as_ref().map_or(s.time.duration_s, |d| {
+                d.horizon_s.unwrap_or(s.time.duration_s)
+            });
             e.memory.push(term(
                 lead / p.resolution_s * 16.0,
                 format!(
@@ -363,11 +383,16 @@ pub fn check(e: &Estimate, caps: Caps, file: &std::path::Path) -> Result<()> {
         err
     };
     if e.runs > caps.runs {
+        let keys = term(
+            e.runs,
+            format!("{} runs", short(e.runs)),
+            e.runs_keys.clone(),
+        );
         return Err(fail(
             "the number of runs",
             e.runs,
             caps.runs,
-            None,
+            Some(&keys),
             &format!("shard the sweep (--shard i/n) or {raise}"),
         ));
     }
@@ -404,9 +429,22 @@ pub fn check(e: &Estimate, caps: Caps, file: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
-/// Estimates and checks running `entries` of `sc` once with `out`.
+/// Estimates and checks running `entries` of `sc` once with `out`; a refusal names the line of
+/// the responsible key in the scenario.
 pub fn check_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -> Result<()> {
-    check(&estimate_run(sc, entries, out), Caps::of(sc), &sc.path)
+    check(&estimate_run(sc, entries, out), Caps::of(sc), &sc.path).map_err(|e| locate(e, &sc.text))
+}
+
+/// Adds the line of the error's field in the document `text`, when it has both.
+pub fn locate(e: Error, text: &str) -> Error {
+    let line = e
+        .field
+        .as_deref()
+        .and_then(|f| crate::scenario::line_of_key(text, f));
+    match line {
+        Some(l) => e.at_line(l),
+        None => e,
+    }
 }
 
 /// Checks that `jobs` worker threads (0 = all cores) do not exceed the machine's cores.
@@ -415,7 +453,9 @@ pub fn check_jobs(jobs: usize) -> Result<usize> {
     if jobs > cores {
         return Err(Error::invalid(
             "--jobs",
-            format!("{jobs} threads on a machine with {cores} cores; use at most {cores} (0 = all)"),
+            format!(
+                "{jobs} threads on a machine with {cores} cores; use at most {cores} (0 = all)"
+            ),
         ));
     }
     Ok(if jobs == 0 { cores } else { jobs })

@@ -6,7 +6,11 @@
 //! planner the plant's own available power under perfect weather, to bound what open-loop
 //! planning can achieve. It is never a default.
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 use crate::data::CsvTable;
 use crate::error::{Error, ErrorKind, Result};
@@ -462,11 +466,7 @@ pub enum ForecastSpec {
 impl ForecastSpec {
     /// Checks ranges (field names relative to the table).
     pub fn validate(&self) -> Result<()> {
-        crate::limits::check_serialized(
-            crate::limits::Doc::Scenario,
-            self,
-            "supervisor[].forecast",
-        )
+        crate::limits::check_serialized(crate::limits::Doc::Scenario, self, "supervisor[].forecast")
     }
 
     /// A short label (`noisy 15 %`).

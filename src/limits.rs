@@ -17,7 +17,11 @@
 //! Keys: `a.b` for tables, `a[]` for every element of an array (of tables or numbers), and
 //! `a[][0]` for the first number of each pair in an array of pairs.
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 use crate::error::{Error, ErrorKind, Result, short};
 
@@ -73,7 +77,11 @@ const fn o(key: &'static str, lo: f64, hi: f64, unit: &'static str) -> Limit {
 impl Limit {
     /// Whether `v` lies in the range (NaN never does).
     pub fn contains(&self, v: f64) -> bool {
-        let above = if self.lo_open { v > self.lo } else { v >= self.lo };
+        let above = if self.lo_open {
+            v > self.lo
+        } else {
+            v >= self.lo
+        };
         above && v <= self.hi
     }
 
@@ -198,7 +206,12 @@ const SCENARIO_OWN: &[Limit] = &[
     o("inputs.max_gap_s", 0.0, TIME_MAX_S, "s"),
     c("inputs.wind.synthetic.mean_mps", 0.0, 40.0, "m/s"),
     c("inputs.wind.synthetic.perturbation_mps", 0.0, 40.0, "m/s"),
-    c("inputs.wind.synthetic.perturbation_period_s", 1.0, TIME_MAX_S, "s"),
+    c(
+        "inputs.wind.synthetic.perturbation_period_s",
+        1.0,
+        TIME_MAX_S,
+        "s",
+    ),
     c("inputs.wind.synthetic.jitter_fraction", 0.0, 0.5, "-"),
     c("inputs.wind.synthetic.sample_period_s", 0.5, 86_400.0, "s"),
     c("inputs.wind.synthetic.direction_deg", 0.0, 360.0, "deg"),
@@ -206,7 +219,12 @@ const SCENARIO_OWN: &[Limit] = &[
     c("inputs.wind.constant.direction_deg", 0.0, 360.0, "deg"),
     c("inputs.solar.srrl.utc_offset_override_h", -14.0, 14.0, "h"),
     c("inputs.solar.psm3.utc_offset_override_h", -14.0, 14.0, "h"),
-    c("inputs.solar.weather_csv.utc_offset_override_h", -14.0, 14.0, "h"),
+    c(
+        "inputs.solar.weather_csv.utc_offset_override_h",
+        -14.0,
+        14.0,
+        "h",
+    ),
     c("inputs.solar.constant.ghi_w_m2", 0.0, 1500.0, "W/m2"),
     c("inputs.solar.constant.dni_w_m2", 0.0, 1500.0, "W/m2"),
     c("inputs.solar.constant.dhi_w_m2", 0.0, 1500.0, "W/m2"),
@@ -222,7 +240,12 @@ const SCENARIO_OWN: &[Limit] = &[
     c("demand.ramp.end_s", -TIME_MAX_S, TIME_MAX_S, "s"),
     c("demand.rega.base_kw", 0.0, POWER_MAX_KW, "kW"),
     c("demand.rega.band_kw", 0.0, POWER_MAX_KW, "kW"),
-    c("demand.rega.base_profile_kw[][0]", -TIME_MAX_S, TIME_MAX_S, "s"),
+    c(
+        "demand.rega.base_profile_kw[][0]",
+        -TIME_MAX_S,
+        TIME_MAX_S,
+        "s",
+    ),
     c("demand.rega.base_profile_kw[][1]", 0.0, POWER_MAX_KW, "kW"),
     c("demand.rega.bias", -1.0, 1.0, "-"),
     c("demand.rega.hold_s[]", 1.0, TIME_MAX_S, "s"),
@@ -244,23 +267,98 @@ const SCENARIO_OWN: &[Limit] = &[
     c("supervisor[].fo.u0_kw[]", 0.0, POWER_MAX_KW, "kW"),
     c("supervisor[].fo_switching.qb_charging", 0.0, 1e9, "-"),
     c("supervisor[].fo_switching.qb_discharging", 0.0, 1e9, "-"),
-    o("supervisor[].fo_switching.select_every_s", 0.0, 86_400.0, "s"),
-    c("supervisor[].fo_switching.switch_threshold_kw", 0.0, POWER_MAX_KW, "kW"),
-    o("supervisor[].fo_switching.milp.interval_s", 0.0, 86_400.0, "s"),
-    o("supervisor[].fo_switching.milp.horizon_s", 0.0, 30.0 * 86_400.0, "s"),
-    o("supervisor[].fo_switching.milp.replan_every_s", 0.0, 30.0 * 86_400.0, "s"),
-    c("supervisor[].fo_switching.milp.dwell_intervals", 1.0, 10_000.0, "-"),
-    c("supervisor[].fo_switching.milp.switch_penalty", 0.0, 1e9, "-"),
+    o(
+        "supervisor[].fo_switching.select_every_s",
+        0.0,
+        86_400.0,
+        "s",
+    ),
+    c(
+        "supervisor[].fo_switching.switch_threshold_kw",
+        0.0,
+        POWER_MAX_KW,
+        "kW",
+    ),
+    o(
+        "supervisor[].fo_switching.milp.interval_s",
+        0.0,
+        86_400.0,
+        "s",
+    ),
+    o(
+        "supervisor[].fo_switching.milp.horizon_s",
+        0.0,
+        30.0 * 86_400.0,
+        "s",
+    ),
+    o(
+        "supervisor[].fo_switching.milp.replan_every_s",
+        0.0,
+        30.0 * 86_400.0,
+        "s",
+    ),
+    c(
+        "supervisor[].fo_switching.milp.dwell_intervals",
+        1.0,
+        10_000.0,
+        "-",
+    ),
+    c(
+        "supervisor[].fo_switching.milp.switch_penalty",
+        0.0,
+        1e9,
+        "-",
+    ),
     c("supervisor[].fo_switching.milp.mode_cost", 0.0, 1e9, "-"),
-    c("supervisor[].fo_switching.milp.stored_value_per_kwh", 0.0, 1e6, "1/kWh"),
-    c("supervisor[].fo_switching.milp.samples_per_interval", 1.0, 1000.0, "-"),
+    c(
+        "supervisor[].fo_switching.milp.stored_value_per_kwh",
+        0.0,
+        1e6,
+        "1/kWh",
+    ),
+    c(
+        "supervisor[].fo_switching.milp.samples_per_interval",
+        1.0,
+        1000.0,
+        "-",
+    ),
     c("supervisor[].fo_switching.milp.mip_gap", 0.0, 1.0, "-"),
-    o("supervisor[].fo_switching.milp.time_limit_s", 0.0, 3600.0, "s"),
-    c("supervisor[].fo_switching.hysteresis.band_kw", 0.0, POWER_MAX_KW, "kW"),
-    c("supervisor[].fo_switching.hysteresis.soc_margin", 0.0, 0.5, "-"),
-    c("supervisor[].fo_switching.hysteresis.min_dwell_s", 0.0, TIME_MAX_S, "s"),
-    c("supervisor[].fo_switching.hysteresis.filter_s", 0.0, TIME_MAX_S, "s"),
-    c("supervisor[].fo_switching.hysteresis.wind_efficiency", 0.01, 1.0, "-"),
+    o(
+        "supervisor[].fo_switching.milp.time_limit_s",
+        0.0,
+        3600.0,
+        "s",
+    ),
+    c(
+        "supervisor[].fo_switching.hysteresis.band_kw",
+        0.0,
+        POWER_MAX_KW,
+        "kW",
+    ),
+    c(
+        "supervisor[].fo_switching.hysteresis.soc_margin",
+        0.0,
+        0.5,
+        "-",
+    ),
+    c(
+        "supervisor[].fo_switching.hysteresis.min_dwell_s",
+        0.0,
+        TIME_MAX_S,
+        "s",
+    ),
+    c(
+        "supervisor[].fo_switching.hysteresis.filter_s",
+        0.0,
+        TIME_MAX_S,
+        "s",
+    ),
+    c(
+        "supervisor[].fo_switching.hysteresis.wind_efficiency",
+        0.01,
+        1.0,
+        "-",
+    ),
     o("supervisor[].dispatch.period_s", 0.0, 86_400.0, "s"),
     o("supervisor[].dispatch.replan_every_s", 0.0, TIME_MAX_S, "s"),
     o("supervisor[].dispatch.horizon_s", 0.0, TIME_MAX_S, "s"),
@@ -268,10 +366,25 @@ const SCENARIO_OWN: &[Limit] = &[
     c("supervisor[].dispatch.samples_per_period", 1.0, 1000.0, "-"),
     o("supervisor[].dispatch.time_limit_s", 0.0, 3600.0, "s"),
     c("supervisor[].forecast.noisy.spread_1h", 0.0, 3.0, "-"),
-    o("supervisor[].forecast.noisy.correlation_time_s", 0.0, TIME_MAX_S, "s"),
+    o(
+        "supervisor[].forecast.noisy.correlation_time_s",
+        0.0,
+        TIME_MAX_S,
+        "s",
+    ),
     c("supervisor[].forecast.noisy.bias", -2.0, 2.0, "-"),
-    c("supervisor[].forecast.noisy.resolution_s", 1.0, 86_400.0, "s"),
-    c("supervisor[].forecast.noisy.seed_offset", 0.0, SEED_MAX, "-"),
+    c(
+        "supervisor[].forecast.noisy.resolution_s",
+        1.0,
+        86_400.0,
+        "s",
+    ),
+    c(
+        "supervisor[].forecast.noisy.seed_offset",
+        0.0,
+        SEED_MAX,
+        "-",
+    ),
 ];
 
 /// Keys of a sweep file.
@@ -335,10 +448,30 @@ const OBSERVATION: &[Limit] = &[
 /// Fields of a state file of `hwb decide` (`--state`), by supervisor kind.
 const STATE: &[Limit] = &[
     c("fo.u_kw[]", 0.0, POWER_MAX_KW, "kW"),
-    c("rule_based.filtered_wind_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
-    c("rule_based.filtered_solar_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
-    c("rule_based.wind_reference_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
-    c("rule_based.solar_reference_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
+    c(
+        "rule_based.filtered_wind_kw",
+        -POWER_MAX_KW,
+        POWER_MAX_KW,
+        "kW",
+    ),
+    c(
+        "rule_based.filtered_solar_kw",
+        -POWER_MAX_KW,
+        POWER_MAX_KW,
+        "kW",
+    ),
+    c(
+        "rule_based.wind_reference_kw",
+        -POWER_MAX_KW,
+        POWER_MAX_KW,
+        "kW",
+    ),
+    c(
+        "rule_based.solar_reference_kw",
+        -POWER_MAX_KW,
+        POWER_MAX_KW,
+        "kW",
+    ),
 ];
 
 /// Command-line options (the upper end of `--jobs` is the machine's cores, checked apart).
@@ -718,7 +851,10 @@ mod tests {
             keys.dedup();
             assert_eq!(keys.len(), n, "{doc:?} declares a key twice");
             for l in doc.limits() {
-                assert!(l.lo <= l.hi && l.lo.is_finite() && l.hi.is_finite(), "{l:?}");
+                assert!(
+                    l.lo <= l.hi && l.lo.is_finite() && l.hi.is_finite(),
+                    "{l:?}"
+                );
             }
         }
     }

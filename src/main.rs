@@ -494,8 +494,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let state = match state {
                 Some(p) => {
                     let t = files::read_document(&p)?;
-                    let v = workbench::parse_state(&sc, &supervisor, &t)
-                        .map_err(|e| e.in_file(&p))?;
+                    let v =
+                        workbench::parse_state(&sc, &supervisor, &t).map_err(|e| e.in_file(&p))?;
                     Some((p, v))
                 }
                 None => None,

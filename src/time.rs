@@ -6,7 +6,11 @@
 //! `f64` resolves 0.24 µs, far below the finest input resolution (0.5 s), so no separate
 //! integer/fraction representation is needed.
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 use jiff::civil::{Date, DateTime, Time};
 use jiff::fmt::temporal::{Pieces, PiecesOffset};
@@ -113,7 +117,9 @@ pub fn parse_iso8601(
     }
     let pieces = Pieces::parse(t).map_err(|e| bad(&e.to_string()))?;
     if pieces.time_zone_annotation().is_some() {
-        return Err(bad("named time zones are not supported; give a numeric offset"));
+        return Err(bad(
+            "named time zones are not supported; give a numeric offset",
+        ));
     }
     let time = pieces.time().ok_or_else(|| bad("no clock time"))?;
     let (offset_s, had_offset) = match pieces.offset() {

@@ -1,6 +1,10 @@
 //! Running supervisors on a scenario and writing what comes out: traces, metrics, summaries.
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::files;
@@ -582,9 +586,8 @@ pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor:
     })?;
     crate::limits::check_json(crate::limits::Doc::Observation, &v, "")
         .map_err(|e| locate_json(e, text))?;
-    let obs: crate::supervisor::Observation = serde_json::from_value(v).map_err(|e| {
-        Error::new(ErrorKind::InvalidValue, format!("not an observation: {e}"))
-    })?;
+    let obs: crate::supervisor::Observation = serde_json::from_value(v)
+        .map_err(|e| Error::new(ErrorKind::InvalidValue, format!("not an observation: {e}")))?;
     if obs.t_s > sc.spec.time.duration_s {
         return Err(locate_json(
             Error::invalid(
@@ -627,9 +630,10 @@ pub fn parse_state(sc: &Scenario, name: &str, text: &str) -> Result<serde_json::
             text,
         ));
     }
-    let inner = v.get("state").cloned().ok_or_else(|| {
-        Error::new(ErrorKind::MissingKey, "no `state`").with_field("state")
-    })?;
+    let inner = v
+        .get("state")
+        .cloned()
+        .ok_or_else(|| Error::new(ErrorKind::MissingKey, "no `state`").with_field("state"))?;
     crate::limits::check_json(crate::limits::Doc::State, &inner, kind)
         .map_err(|e| locate_json(e, text))?;
     Ok(inner)
@@ -661,7 +665,8 @@ pub fn decide(
         let mut e = crate::budget::estimate_run(sc, &[entry], crate::budget::Outputs::default());
         let share = (k_obs as f64 + 1.0) / n.max(1) as f64;
         e = e.times(share, "the share of the run up to t_s");
-        crate::budget::check(&e, crate::budget::Caps::of(sc), &sc.path)?;
+        crate::budget::check(&e, crate::budget::Caps::of(sc), &sc.path)
+            .map_err(|e| crate::budget::locate(e, &sc.text))?;
     }
     // A feedback supervisor reads no forecast: the first step is all it needs.
     if look.is_none_or(|l| l > 0.0) {
@@ -683,9 +688,9 @@ pub fn decide(
     Ok(DecideOutput {
         decision: d,
         components: d.set_points.components(),
-        state: sup.state_json().map(|s| {
-            serde_json::json!({ "kind": entry.kind_name(), "supervisor": name, "state": s })
-        }),
+        state: sup.state_json().map(
+            |s| serde_json::json!({ "kind": entry.kind_name(), "supervisor": name, "state": s }),
+        ),
     })
 }
 
@@ -739,7 +744,8 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
         est = est.then(one.times(rungs, &format!("forecast rungs of `{}`", e.name)));
     }
     est = est.then(crate::budget::whole_inputs(sc));
-    crate::budget::check(&est, crate::budget::Caps::of(sc), &sc.path)?;
+    crate::budget::check(&est, crate::budget::Caps::of(sc), &sc.path)
+        .map_err(|e| crate::budget::locate(e, &sc.text))?;
     let inputs = build_inputs(sc)?;
     let mut rows = Vec::new();
     let summarize = |name: &str, label: String, ms: &[Metrics]| StudyRow {

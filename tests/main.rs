@@ -7,6 +7,7 @@ mod it {
     pub mod dispatch;
     pub mod faults;
     pub mod fo;
+    pub mod hostile;
     pub mod invariants;
     pub mod modes;
     pub mod plant_reference;

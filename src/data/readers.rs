@@ -309,12 +309,12 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
             v[k] = crate::num::saturating_i64(x);
         }
         let ts = crate::time::unix_from_civil(v[0], v[1], v[2], v[3], v[4], 0.0, offset_s)
-        .map_err(|m| {
-            Error::new(ErrorKind::BadTimestamp, m)
-                .in_file(path)
-                .at_line(*line)
-                .with_field("Year..Minute")
-        })?;
+            .map_err(|m| {
+                Error::new(ErrorKind::BadTimestamp, m)
+                    .in_file(path)
+                    .at_line(*line)
+                    .with_field("Year..Minute")
+            })?;
         times.push(ts);
     }
     let s = weather_series(&t, "Year..Minute", times, &WeatherColumns::nsrdb())?;

@@ -14,7 +14,11 @@
 //! - **battery**: system TOML with the scenario's `[battery]` keys; requests CSV `dt_s,
 //!   power_setpoint_kw` (+ discharge) and `local_generation_kw`. Output: applied power, reject, SOC.
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 use super::battery::{Battery, BatteryParams, BatteryStep};
 use super::pvwatts::{ModuleType, PvRecord, PvSystem, PvWatts};

@@ -217,4 +217,3 @@ mod tests {
         assert!((s.power_kw - 3000.0).abs() < 1e-9);
     }
 }
-

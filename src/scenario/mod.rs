@@ -1,7 +1,11 @@
 //! Scenarios: TOML files parsed into a validated [`Scenario`], whose errors name file, line and
 //! field; and the [`Inputs`] (weather and demand on the simulation grid) built from them.
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 mod inputs;
 pub mod spec;
@@ -317,7 +321,8 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         .with_field("inputs.solar"));
     }
     if let Some(b) = &s.battery {
-        b.validate(Some(t.dt_s)).map_err(|e| prefix_field(e, "battery"))?;
+        b.validate(Some(t.dt_s))
+            .map_err(|e| prefix_field(e, "battery"))?;
     }
     validate_wind_input(s)?;
     validate_solar_input(s)?;

@@ -16,7 +16,11 @@
 //! - `[[axes.param]]`: a value grid for one key of one supervisor's table (dotted path relative
 //!   to its `[[supervisor]]` entry, e.g. `fo.qr`); only that supervisor's runs expand over it.
 // Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(clippy::cast_possible_truncation, clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 
 pub mod figures;
 pub mod summary;
@@ -185,11 +189,11 @@ impl Sweep {
                 None => e,
             }
         };
-        let doc: toml::Table = toml::from_str(&text)
-            .map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
+        let doc: toml::Table =
+            toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
         crate::limits::check_toml(crate::limits::Doc::Sweep, &doc).map_err(located)?;
-        let spec: SweepSpec = toml::from_str(&text)
-            .map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
+        let spec: SweepSpec =
+            toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
         let name = match &spec.name {
             Some(n) => n.clone(),
             None => path
@@ -286,7 +290,11 @@ impl Sweep {
             );
             estimate = estimate.then(one.times((runs / shards).ceil(), &format!("runs of `{s}`")));
         }
-        crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)?;
+        estimate.runs_keys = "axes.seed, axes.demand_seed, axes.forecast_seed, \
+            axes.forecast_spread, axes.param (their product)"
+            .into();
+        crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)
+            .map_err(|e| crate::budget::locate(e, &text))?;
         // Every distinct value of a parameter axis must make a valid scenario, named here in
         // the sweep file rather than in the base scenario when its run starts.
         for (j, p) in a.param.iter().enumerate() {
@@ -306,18 +314,22 @@ impl Sweep {
                     params: vec![(p.key.clone(), *v)],
                 };
                 apply(&base_text, &base_path, path, &probe).map_err(|e| {
-                    located(Error::new(
-                        e.kind,
-                        format!(
-                            "value {} of `{}` for supervisor `{}`: {}{}",
-                            crate::error::short(*v),
-                            p.key,
-                            p.supervisor,
-                            e.field.map(|f| format!("field `{f}`: ")).unwrap_or_default(),
-                            e.message
-                        ),
+                    located(
+                        Error::new(
+                            e.kind,
+                            format!(
+                                "value {} of `{}` for supervisor `{}`: {}{}",
+                                crate::error::short(*v),
+                                p.key,
+                                p.supervisor,
+                                e.field
+                                    .map(|f| format!("field `{f}`: "))
+                                    .unwrap_or_default(),
+                                e.message
+                            ),
+                        )
+                        .with_field(format!("axes.param[{j}].values")),
                     )
-                    .with_field(format!("axes.param[{j}].values")))
                 })?;
             }
         }
@@ -482,9 +494,7 @@ fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) ->
         }
         let val = match cur.get(leaf) {
             // An integer key stays an integer (a whole value within i64).
-            Some(toml::Value::Integer(_))
-                if value.fract() == 0.0 && value.abs() < 9.0e15 =>
-            {
+            Some(toml::Value::Integer(_)) if value.fract() == 0.0 && value.abs() < 9.0e15 => {
                 toml::Value::Integer(crate::num::saturating_i64(*value))
             }
             _ => toml::Value::Float(*value),

@@ -184,7 +184,10 @@ fn quantile(v: &[f64], p: f64) -> f64 {
     }
     let h = (v.len() - 1) as f64 * p;
     let last = v.len() - 1;
-    let (lo, hi) = (crate::num::floor_index(h, last), crate::num::floor_index(h.ceil(), last));
+    let (lo, hi) = (
+        crate::num::floor_index(h, last),
+        crate::num::floor_index(h.ceil(), last),
+    );
     v[lo] + (v[hi] - v[lo]) * (h - lo as f64)
 }
 
