@@ -17,6 +17,7 @@ mod it {
     pub mod report;
     pub mod runs;
     pub mod scenarios;
+    pub mod setup;
     pub mod streaming;
     pub mod sweep;
 }

@@ -264,3 +264,134 @@ fn solar_chain_matches_pvwatts_v8() {
         );
     }
 }
+
+/// A weather file's pressure, against PySAM PVWatts v8 given the same pressure
+/// (`tests/data/reference/pvwatts_pressure.csv`, made by `make_pvwatts_pressure.py`): used per
+/// row above 800 mbar, ignored at or below it as SSC's irradiance processor does. Near sunset a
+/// 818-mbar pressure moves the refraction, and so the angle of incidence, by up to 0.1 deg
+/// against 1013.25 mbar: the chain must follow the pressure PySAM was given.
+#[test]
+fn solar_chain_uses_the_weather_pressure_as_pvwatts_does() {
+    let mut rdr = csv::Reader::from_path(reference("pvwatts_pressure.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let mut cases: std::collections::BTreeMap<String, Vec<csv::StringRecord>> = Default::default();
+    for r in rdr.records() {
+        let r = r.unwrap();
+        cases.entry(r[col("case")].to_string()).or_default().push(r);
+    }
+    assert_eq!(cases.len(), 4);
+    let base = std::fs::read_to_string(root().join("tests/data/plant/srrl_tracker.toml")).unwrap();
+    // Our chain on one case's weather, with its pressure column when `with_pressure`.
+    let ours = |case: &str, with_pressure: bool| {
+        let rows = &cases[case];
+        let f = |r: &csv::StringRecord, n: &str| r[col(n)].to_string();
+        let dir = tmp_dir(&format!("pvwatts_p_{case}_{with_pressure}"));
+        let sys = dir.join("system.toml");
+        let r0 = &rows[0];
+        let text = base
+            .replace("lat = 39.7442", &format!("lat = {}", f(r0, "lat")))
+            .replace("lon = -105.1778", &format!("lon = {}", f(r0, "lon")))
+            .replace("elev = 1829.0", &format!("elev = {}", f(r0, "elev")));
+        std::fs::write(&sys, text).unwrap();
+        let pres = with_pressure && !f(r0, "pressure_mbar").is_empty();
+        let mut weather = String::from("time_utc,ghi_w_m2,dni_w_m2,dhi_w_m2,tdry_c,wspd_mps");
+        weather.push_str(if pres { ",pressure_mbar\n" } else { "\n" });
+        for r in rows {
+            write!(
+                weather,
+                "{},{},{},{},{},{}",
+                f(r, "time_utc"),
+                f(r, "ghi_w_m2"),
+                f(r, "dni_w_m2"),
+                f(r, "dhi_w_m2"),
+                f(r, "tdry_c"),
+                f(r, "wspd_mps")
+            )
+            .unwrap();
+            if pres {
+                write!(weather, ",{}", f(r, "pressure_mbar")).unwrap();
+            }
+            weather.push('\n');
+        }
+        std::fs::write(dir.join("weather.csv"), weather).unwrap();
+        standalone::solar(&sys, &dir.join("weather.csv")).unwrap()
+    };
+    let num = |r: &csv::StringRecord, n: &str| r[col(n)].parse::<f64>().unwrap();
+    for case in ["srrl_p818", "srrl_p790", "srrl_nopres", "psm3_2017-06-21"] {
+        let rows = &cases[case];
+        let out = ours(case, true);
+        let (mut worst_aoi, mut se) = (0.0f64, 0.0);
+        for (r, (_, o)) in rows.iter().zip(&out) {
+            se += (o.ac_kw - num(r, "ac_kw")).powi(2);
+            if num(r, "sunup") > 0.0 && num(r, "poa_w_m2") > 0.0 {
+                worst_aoi = worst_aoi.max((o.orientation.aoi_deg - num(r, "aoi_deg")).abs());
+            }
+        }
+        let rmse = (se / rows.len() as f64).sqrt();
+        eprintln!("{case}: worst AOI {worst_aoi:.4} deg, AC RMSE {rmse:.2} kW");
+        assert!(worst_aoi <= 0.05, "{case}: AOI off by {worst_aoi} deg");
+        assert!(rmse <= 0.015 * 100_000.0, "{case}: RMSE {rmse}");
+    }
+    // Where the given pressure matters, the chain follows it: closer to PySAM at that pressure
+    // than to PySAM at the default.
+    let (p818, none) = (&cases["srrl_p818"], &cases["srrl_nopres"]);
+    let out = ours("srrl_p818", true);
+    let mut sensitive = 0;
+    for ((a, b), (_, o)) in p818.iter().zip(none).zip(&out) {
+        let (ref_p, ref_d) = (num(a, "aoi_deg"), num(b, "aoi_deg"));
+        if num(a, "sunup") > 0.0 && (ref_p - ref_d).abs() > 0.05 {
+            sensitive += 1;
+            let o = o.orientation.aoi_deg;
+            assert!(
+                (o - ref_p).abs() < (o - ref_d).abs(),
+                "{}: AOI {o} nearer the 1013-mbar {ref_d} than the given-pressure {ref_p}",
+                &a[col("time_utc")]
+            );
+        }
+    }
+    assert!(sensitive >= 3, "{sensitive} rows where the pressure matters");
+    // At or below 800 mbar the file's pressure is ignored: bit for bit the default.
+    for case in ["srrl_p790", "psm3_2017-06-21"] {
+        let (with, without) = (ours(case, true), ours(case, false));
+        assert_eq!(with, without, "{case}");
+    }
+}
+
+/// `[wake] model = "none"` in `hwb plant wind`: every turbine in the free stream, as FLORIS's
+/// `run_no_wake` (the reference's `farm_power_nowake_kw`, ten times one isolated turbine).
+#[test]
+fn model_none_matches_floris_no_wake() {
+    let sys = root().join("tests/data/plant/paper_wind_nowake.toml");
+    let file = reference("floris_paper_layout.csv");
+    let mut rdr = csv::Reader::from_path(&file).unwrap();
+    let hdr = rdr.headers().unwrap().clone();
+    let col = |n: &str| hdr.iter().position(|c| c == n).unwrap();
+    let records: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    let dir = tmp_dir("floris_nowake");
+    let mut text = String::from("wind_speed_mps,wind_direction_deg\n");
+    for r in &records {
+        writeln!(text, "{},{}", &r[col("wind_speed_mps")], &r[col("wind_direction_deg")]).unwrap();
+    }
+    std::fs::write(dir.join("cases.csv"), text).unwrap();
+    let out = standalone::wind(&sys, &dir.join("cases.csv")).unwrap();
+    let mut waked_rows = 0;
+    for (r, o) in records.iter().zip(&out) {
+        let nowake: f64 = r[col("farm_power_nowake_kw")].parse().unwrap();
+        let waked: f64 = r[col("farm_power_kw")].parse().unwrap();
+        assert!(
+            (o.farm_power_kw - nowake).abs() <= 1e-6 * nowake.max(1.0),
+            "{:?}: {} vs FLORIS no-wake {nowake}",
+            (&r[0], &r[1]),
+            o.farm_power_kw
+        );
+        for p in &o.turbine_power_kw {
+            assert!((p - nowake / 10.0).abs() <= 1e-6 * nowake.max(1.0));
+        }
+        if nowake - waked > 0.01 * nowake {
+            waked_rows += 1;
+        }
+    }
+    // The reference has wakes in most rows: the model really was switched off.
+    assert!(waked_rows > 30, "{waked_rows}");
+}

@@ -49,6 +49,9 @@ fn good_files_read() {
     );
     assert_eq!(hwb::time::format_utc(p.t_unix_s[0]), "2017-01-01T07:00:00Z");
     assert_eq!(p.median_step_s(), 1800.0);
+    // The per-row pressure (mbar) comes along for the PV chain's sun position.
+    let pres = p.get(data::COL_PRESSURE).unwrap();
+    assert_eq!((pres[0], pres[1]), (779.0, 778.0));
 
     let e = data::read_weather_csv(
         &data_file("solar/test_psm3_2019_5min.csv"),
