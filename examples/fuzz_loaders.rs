@@ -1,13 +1,15 @@
-//! A mutational fuzzer for the scenario and CSV loading path that runs on stable Rust (cargo-fuzz
-//! needs a nightly toolchain; `fuzz/` holds the same target for it).
+//! A mutational fuzzer of the CLI's input paths that runs on stable Rust (`fuzz/` holds the
+//! same targets for cargo-fuzz).
 //!
 //! `cargo run --release --example fuzz_loaders -- [--seconds 600] [--seed 1] [--out fuzz/found]`
 //!
-//! Each iteration takes a seed input — a shipped or malformed scenario, or the head of a data
-//! file — applies 1–4 random mutations (byte flips, insertions, deletions, duplicated or swapped
-//! lines, numbers replaced by NaN, inf, -1, 0, 1e308, huge integers, empty cells), and pushes it
-//! through the loaders: scenario parsing and validation, input building (readers, resampling,
-//! the PV chain and wakes), plant and supervisor construction, and for short scenarios a run.
+//! Each iteration takes a seed input — a shipped or malformed scenario, the head of a data
+//! file, or a multi-part input of another path (a `hwb plant` system with its data file, a
+//! scenario with an observation and a state for `hwb decide`, a sweep file, a time stamp) — and
+//! applies 1–4 random mutations (byte flips, insertions, deletions, duplicated or swapped lines,
+//! numbers replaced by NaN, inf, -1, 0, 1e308, huge integers, empty cells, multi-byte
+//! characters) to one part, then pushes it through its path ([`hwb::fuzzing`]): for scenarios,
+//! parsing and validation, input building, plant and supervisors, and for short ones a run.
 //! Any error is fine; a panic is a finding: the input is saved under `--out` and counted.
 
 use hwb::Scenario;
@@ -75,7 +77,94 @@ const SUPERVISORS: &str = "[[supervisor]]\nname = \"rule\"\n[supervisor.rule_bas
     [[supervisor]]\nname = \"fo\"\n[supervisor.fo]\nmode = \"charging\"\nqr = 0.3\nqb = 10.0\n\
     [[supervisor]]\nname = \"d\"\n[supervisor.dispatch]\nperiod_s = 30.0\n";
 
-const SPECIALS: [&str; 12] = [
+/// A multi-part seed of another CLI path: the selector byte of [`hwb::fuzzing::bytes`] and
+/// its parts (only one is mutated per iteration).
+struct CliSeed {
+    label: &'static str,
+    selector: u8,
+    parts: Vec<String>,
+}
+
+/// The seeds of `hwb plant`, `hwb decide`, sweep files and time stamps, paths made absolute.
+fn cli_seeds(root: &Path) -> Vec<CliSeed> {
+    let read = |rel: &str| std::fs::read_to_string(root.join(rel)).expect("seed file");
+    let abs = |rel: &str| format!("{:?}", root.join(rel).display().to_string());
+    let wind_system = read("tests/data/plant/paper_wind.toml")
+        .replace(
+            "\"../../../scenarios/data/turbines/nrel_5MW.csv\"",
+            &abs("scenarios/data/turbines/nrel_5MW.csv"),
+        )
+        .replace(
+            "\"paper_layout.csv\"",
+            &abs("tests/data/plant/paper_layout.csv"),
+        );
+    let weather = "time_utc,ghi_w_m2,dni_w_m2,dhi_w_m2,tdry_c,wspd_mps,pressure_mbar\n\
+        2024-06-24T18:00:00Z,655.8,365.6,303.0,30.8,3.25,818\n\
+        2024-06-24T18:01:00Z,700.1,420.0,300.2,30.9,3.1,818.1\n\
+        2024-06-25T02:30:00Z,0,0,0,20.5,1.0,819\n\
+        2024-06-25T02:31:00-07:00,-2,0,1,20.4,1.2,795\n"
+        .to_string();
+    let tiny = read("scenarios/tiny.toml").replace(
+        "\"data/turbines/nrel_5MW.csv\"",
+        &abs("scenarios/data/turbines/nrel_5MW.csv"),
+    );
+    let obs = read("tests/data/bad/hostile/messages/obs_ok.json");
+    let rule_state = r#"{"kind": "rule_based", "supervisor": "rule", "state": {"filtered_wind_kw": 3000.0, "filtered_solar_kw": 900.0, "wind_reference_kw": 3100.0, "solar_reference_kw": 950.0, "started": true}}"#;
+    let sweep = format!(
+        "name = \"fuzz_sweep\"\nbase = {}\nsupervisors = [\"rule\"]\n[axes]\nseed = {{ from = 1, to = 3 }}\n\
+         [[axes.param]]\nsupervisor = \"rule\"\nkey = \"rule_based.filter_alpha\"\nvalues = [0.1, 0.5]\n",
+        abs("scenarios/tiny.toml")
+    );
+    let part = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    vec![
+        CliSeed {
+            label: "plant_wind",
+            selector: 1,
+            parts: vec![wind_system, read("tests/data/plant/cases_example.csv")],
+        },
+        CliSeed {
+            label: "plant_solar",
+            selector: 2,
+            parts: vec![read("tests/data/plant/srrl_tracker.toml"), weather],
+        },
+        CliSeed {
+            label: "plant_battery",
+            selector: 3,
+            parts: vec![
+                read("tests/data/plant/paper_battery.toml")
+                    + "ramp_up_kw_per_s = 50.0\nramp_down_kw_per_s = 50.0\nself_discharge_tau_s = 86400.0\n",
+                read("tests/data/plant/requests_example.csv"),
+            ],
+        },
+        CliSeed {
+            label: "decide",
+            selector: 4,
+            parts: vec![tiny.clone(), obs.clone(), rule_state.to_string()],
+        },
+        CliSeed {
+            label: "decide_no_state",
+            selector: 4,
+            parts: vec![tiny, obs, String::new()],
+        },
+        CliSeed {
+            label: "sweep",
+            selector: 5,
+            parts: vec![sweep],
+        },
+        CliSeed {
+            label: "time",
+            selector: 6,
+            parts: part(&["2024-06-24T19:00:00.250+05:30"]),
+        },
+        CliSeed {
+            label: "clock",
+            selector: 6,
+            parts: part(&["23:59:58.5"]),
+        },
+    ]
+}
+
+const SPECIALS: [&str; 14] = [
     "NaN",
     "inf",
     "-inf",
@@ -88,6 +177,8 @@ const SPECIALS: [&str; 12] = [
     "1e-320",
     "nan",
     "+0",
+    "é",
+    "\u{1F600}",
 ];
 
 /// Applies 1–4 random mutations to `text`.
@@ -231,6 +322,26 @@ fn main() {
         scenario_seeds.len(),
         csv_seeds.len()
     );
+    let cli = cli_seeds(&root);
+    eprintln!(
+        "{} seeds of the plant, decide, sweep and time paths",
+        cli.len()
+    );
+    // `--write-seeds DIR`: the multi-part seeds as cargo-fuzz corpus files (`cli_paths`).
+    if let Some(dir) = args
+        .iter()
+        .position(|a| a == "--write-seeds")
+        .and_then(|i| args.get(i + 1))
+    {
+        std::fs::create_dir_all(dir).expect("seed directory");
+        for s in &cli {
+            let mut bytes = vec![s.selector];
+            bytes.extend_from_slice(s.parts.join(hwb::fuzzing::PART_SEPARATOR).as_bytes());
+            std::fs::write(Path::new(dir).join(s.label), bytes).expect("write seed");
+        }
+        println!("wrote {} seeds to {dir}", cli.len());
+        return;
+    }
     // Quiet panics: they are caught, saved and counted.
     std::panic::set_hook(Box::new(|_| {}));
     let mut r = Rng::new(seed);
@@ -238,7 +349,29 @@ fn main() {
     let (mut n, mut found) = (0u64, 0u64);
     while started.elapsed() < Duration::from_secs(seconds) {
         n += 1;
-        let which = (r.next_u64() as usize) % (scenario_seeds.len() + CSV_SEEDS.len());
+        let which = (r.next_u64() as usize) % (scenario_seeds.len() + CSV_SEEDS.len() + cli.len());
+        if which >= scenario_seeds.len() + CSV_SEEDS.len() {
+            let seed = &cli[which - scenario_seeds.len() - CSV_SEEDS.len()];
+            let mut parts = seed.parts.clone();
+            let k = (r.next_u64() as usize) % parts.len();
+            parts[k] = mutate(&parts[k], &mut r);
+            let mut bytes = vec![seed.selector];
+            bytes.extend_from_slice(parts.join(hwb::fuzzing::PART_SEPARATOR).as_bytes());
+            let scenarios = root.join("scenarios");
+            let outcome =
+                std::panic::catch_unwind(|| hwb::fuzzing::bytes(&bytes, &scenarios, &work));
+            if outcome.is_err() {
+                found += 1;
+                let p = out.join(format!("{}_{n}.fuzz", seed.label));
+                std::fs::write(&p, &bytes).expect("save");
+                eprintln!(
+                    "panic #{found} on iteration {n} ({}); saved {}",
+                    seed.label,
+                    p.display()
+                );
+            }
+            continue;
+        }
         let (label, scenario_text, csv, path) = if which < scenario_seeds.len() {
             let (p, t) = &scenario_seeds[which];
             (

@@ -23,6 +23,7 @@ pub mod data;
 pub mod error;
 pub mod files;
 pub mod forecast;
+pub mod fuzzing;
 pub mod interp;
 pub mod limits;
 pub mod metrics;

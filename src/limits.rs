@@ -492,8 +492,6 @@ pub const IRRADIANCE: Limit = c("irradiance_w_m2", -30.0, 1500.0, "W/m2");
 pub const AIR_TEMP: Limit = c("air_temp_c", -60.0, 60.0, "degC");
 /// Station pressure in a data file, mbar (the highest and lowest sites with weather stations).
 pub const PRESSURE: Limit = c("pressure_mbar", 300.0, 1100.0, "mbar");
-/// A power in a data file (demand, forecast), kW.
-pub const POWER: Limit = c("power_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW");
 /// A demand in a data file (demand files before their `scale`, forecast files), kW.
 pub const DEMAND: Limit = c("demand_kw", 0.0, POWER_MAX_KW, "kW");
 /// A normalized regulation signal (published files round to 6 decimals, hence the 1e-9).
@@ -506,12 +504,11 @@ pub const COLUMNS: &[Limit] = &[
     IRRADIANCE,
     AIR_TEMP,
     PRESSURE,
-    POWER,
     DEMAND,
     REGULATION_SIGNAL,
     c("turbine_wind_speed_mps", 0.0, 100.0, "m/s"),
     c("turbine_power_kw", 0.0, 1e5, "kW"),
-    c("thrust_coefficient", 0.0, 2.0, "-"),
+    c("thrust_coefficient", 0.0, 3.0, "-"),
     c("layout_m", -1e5, 1e5, "m"),
     c("turbulence_intensity", 0.001, 1.0, "-"),
     c("wind_shear", 0.0, 1.0, "-"),

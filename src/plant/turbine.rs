@@ -37,21 +37,15 @@ impl PowerTable {
                 )
                 .with_field("wind_speed_mps")));
             }
-            if ws[i] < 0.0 {
-                return Err(at(Error::new(ErrorKind::OutOfRange, "negative wind speed")
-                    .with_field("wind_speed_mps")));
-            }
-            if p[i] < 0.0 {
-                return Err(at(
-                    Error::new(ErrorKind::OutOfRange, "negative power").with_field("power_kw")
-                ));
-            }
-            if !(0.0..=3.0).contains(&ct[i]) {
-                return Err(at(Error::new(
-                    ErrorKind::OutOfRange,
-                    "thrust coefficient outside [0, 3]",
-                )
-                .with_field("thrust_coefficient")));
+            // The declared ranges of a power table's columns (`crate::limits::COLUMNS`).
+            for (field, quantity, v) in [
+                ("wind_speed_mps", "turbine_wind_speed_mps", ws[i]),
+                ("power_kw", "turbine_power_kw", p[i]),
+                ("thrust_coefficient", "thrust_coefficient", ct[i]),
+            ] {
+                crate::limits::column(quantity)
+                    .check(field, v)
+                    .map_err(at)?;
             }
         }
         if ws.len() < 2 {

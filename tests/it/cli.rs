@@ -157,3 +157,18 @@ fn bad_input_exits_non_zero_with_a_located_message() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no supervisor `nope`"));
     let _ = bad("x");
 }
+
+#[test]
+fn the_readme_lists_the_declared_ranges() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let (a, b) = (
+        readme.find("<!-- ranges:begin -->").unwrap(),
+        readme.find("<!-- ranges:end -->").unwrap(),
+    );
+    let listed = readme[a + "<!-- ranges:begin -->".len()..b].trim();
+    assert_eq!(
+        listed,
+        hwb::limits::markdown().trim(),
+        "README's declared ranges differ from `hwb ranges`: paste its output between the markers"
+    );
+}

@@ -350,7 +350,10 @@ fn solar_chain_uses_the_weather_pressure_as_pvwatts_does() {
             );
         }
     }
-    assert!(sensitive >= 3, "{sensitive} rows where the pressure matters");
+    assert!(
+        sensitive >= 3,
+        "{sensitive} rows where the pressure matters"
+    );
     // At or below 800 mbar the file's pressure is ignored: bit for bit the default.
     for case in ["srrl_p790", "psm3_2017-06-21"] {
         let (with, without) = (ours(case, true), ours(case, false));
@@ -371,7 +374,13 @@ fn model_none_matches_floris_no_wake() {
     let dir = tmp_dir("floris_nowake");
     let mut text = String::from("wind_speed_mps,wind_direction_deg\n");
     for r in &records {
-        writeln!(text, "{},{}", &r[col("wind_speed_mps")], &r[col("wind_direction_deg")]).unwrap();
+        writeln!(
+            text,
+            "{},{}",
+            &r[col("wind_speed_mps")],
+            &r[col("wind_direction_deg")]
+        )
+        .unwrap();
     }
     std::fs::write(dir.join("cases.csv"), text).unwrap();
     let out = standalone::wind(&sys, &dir.join("cases.csv")).unwrap();

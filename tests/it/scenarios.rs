@@ -193,3 +193,51 @@ fn shipped_scenarios_load_and_build() {
     assert_eq!(sc.name, hwb::scenario::DEFAULT_SCENARIO);
     hwb::build_inputs(&sc).unwrap();
 }
+
+/// Every numeric key of every scenario the repository ships or tests with (every default
+/// filled in) has a declared range: a key added without one would go unchecked.
+#[test]
+fn every_numeric_key_has_a_declared_range() {
+    let mut dirs = vec![
+        super::common::root().join("scenarios"),
+        super::common::root().join("scenarios/long"),
+        super::common::root().join("tests/data/plant"),
+    ];
+    for class in [
+        "panics", "budget", "garbage", "outside", "outputs", "messages",
+    ] {
+        dirs.push(
+            super::common::root()
+                .join("tests/data/bad/hostile")
+                .join(class),
+        );
+    }
+    let mut checked = 0;
+    for d in dirs {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_none_or(|x| x != "toml") {
+                continue;
+            }
+            let Ok(sc) = hwb::Scenario::load(&p) else {
+                continue;
+            };
+            let v = serde_json::to_value(&sc.spec).unwrap();
+            let missing = hwb::limits::undeclared(hwb::limits::Doc::Scenario, &v);
+            assert!(
+                missing.is_empty(),
+                "{}: undeclared {missing:?}",
+                p.display()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 10, "{checked} scenarios checked");
+    // The other documents: an observation, and the states `hwb decide` prints.
+    let obs = serde_json::to_value(hwb::Observation::default()).unwrap();
+    assert!(hwb::limits::undeclared(hwb::limits::Doc::Observation, &obs).is_empty());
+    let rule = serde_json::json!({ "rule_based": hwb::supervisor::rule::RuleState::default() });
+    assert!(hwb::limits::undeclared(hwb::limits::Doc::State, &rule).is_empty());
+    let fo = serde_json::json!({ "fo": { "u_kw": [0.0, 0.0, 0.0, 0.0, 0.0] } });
+    assert!(hwb::limits::undeclared(hwb::limits::Doc::State, &fo).is_empty());
+}

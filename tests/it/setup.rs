@@ -68,5 +68,8 @@ fn the_names_bindgen_loads_are_found() {
 fn the_makefile_installs_through_the_script() {
     let mk = std::fs::read_to_string(root().join("Makefile")).unwrap();
     assert!(mk.contains("scripts/deps.sh install"), "deps target");
-    assert!(!mk.contains("sh.rustup.rs"), "no rustup download: the image ships cargo");
+    assert!(
+        !mk.contains("sh.rustup.rs"),
+        "no rustup download: the image ships cargo"
+    );
 }
