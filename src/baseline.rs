@@ -118,6 +118,18 @@ pub fn compare(old: &Baseline, new: &Baseline) -> Vec<Mismatch> {
                 });
             }
         }
+        // Both ways: a metric deleted from the baseline (by hand, or a truncated file) must not
+        // pass for a match.
+        for (k, &v_new) in now {
+            if !metrics.contains_key(k) {
+                out.push(Mismatch {
+                    supervisor: sup.clone(),
+                    metric: format!("{k} (not in the baseline)"),
+                    old: f64::NAN,
+                    new: v_new,
+                });
+            }
+        }
     }
     for sup in new.supervisors.keys() {
         if !old.supervisors.contains_key(sup) {

@@ -41,6 +41,28 @@ const LP_PERIOD_WORK: f64 = 1_000.0;
 const LP_LINEAR_PERIODS: f64 = 1_000.0;
 /// Work of one mode-MILP interval (two binaries; ≈ 0.3–1 ms), component-steps.
 const MILP_INTERVAL_WORK: f64 = 30_000.0;
+/// Work of starting one run (its scenario applied and validated, files read, plant and
+/// supervisors built): ≈ 30 ms measured on a 240-step sweep run.
+const RUN_START_WORK: f64 = 1e6;
+/// Work of one evaluation of the PVWatts chain (≈ 2.2 µs here).
+const PV_CHAIN_WORK: f64 = 75.0;
+/// Work per decision of a supervisor, by kind: the rule's few operations, FO's dense QP
+/// (0.25–0.5 µs), FO on Clarabel (≈ 27 µs), a planner's plan lookup.
+const DECISION_WORK_RULE: f64 = 1.0;
+/// See [`DECISION_WORK_RULE`].
+const DECISION_WORK_FO_DENSE: f64 = 20.0;
+/// See [`DECISION_WORK_RULE`].
+const DECISION_WORK_FO_CLARABEL: f64 = 1_000.0;
+/// Work per sample of a noisy forecast's error path, generated afresh for every issue time
+/// (≈ 16 ns measured: 1e10 samples in 166 s).
+const NOISE_SAMPLE_WORK: f64 = 1.0;
+/// Work per sample of the synthetic wind's spline.
+const WIND_SAMPLE_WORK: f64 = 2.0;
+/// Work of one mode-MILP interval at the reference size, and of a `no_simultaneous`
+/// dispatch MILP period at 288 periods (260 ms measured); MILPs grow as periods^1.8.
+const MILP_PERIOD_WORK: f64 = 30_000.0;
+/// Size at which [`MILP_PERIOD_WORK`] was measured for the dispatch MILP.
+const MILP_REFERENCE_PERIODS: f64 = 288.0;
 /// Bytes of inputs held per step: eight weather and demand columns, three of the PV chain.
 const INPUT_BYTES_PER_STEP: f64 = 11.0 * 8.0;
 /// Bytes of figure columns per step and supervisor (13 `f32`).
@@ -49,8 +71,9 @@ const SERIES_BYTES_PER_STEP: f64 = 13.0 * 4.0;
 const TRACE_BYTES_PER_CELL: f64 = 11.0;
 /// Trace columns without the per-turbine ones.
 const TRACE_BASE_COLUMNS: f64 = 70.0;
-/// Bytes of a planner's LP per period (variables, rows, the model's copies).
-const LP_BYTES_PER_PERIOD: f64 = 4_000.0;
+/// Bytes of a planner's LP per period (variables, rows, HiGHS's copies; 3.16 GB measured for
+/// 450 000 periods).
+const LP_BYTES_PER_PERIOD: f64 = 8_000.0;
 
 static ALLOW_LARGE: AtomicBool = AtomicBool::new(false);
 
@@ -99,6 +122,8 @@ pub struct Estimate {
     pub runs: f64,
     /// The keys that set the number of runs (a sweep's axes).
     pub runs_keys: String,
+    /// How to bring the number of runs down (default: shard the sweep).
+    pub runs_hint: String,
 }
 
 impl Estimate {
@@ -194,7 +219,7 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
         ..Default::default()
     };
     e.work.push(term(
-        n * m * components,
+        n * m * components + m * RUN_START_WORK,
         format!(
             "{} steps × {} supervisors × {} components",
             short(n),
@@ -203,6 +228,29 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
         ),
         "time.duration_s / time.dt_s, the [[supervisor]] entries, wind.n_turbines",
     ));
+    if let Some(p) = &s.solar
+        && p.model == crate::scenario::SolarModelKind::Pvwatts
+    {
+        e.work.push(term(
+            n * m * PV_CHAIN_WORK,
+            format!("{} evaluations of the PVWatts chain × {} runs", short(n), m),
+            "time.duration_s / time.dt_s, solar.model",
+        ));
+    }
+    if let Some(crate::scenario::WindInput::Synthetic {
+        sample_period_s,
+        perturbation_period_s,
+        ..
+    }) = &s.inputs.wind
+    {
+        let samples =
+            s.time.duration_s / sample_period_s + s.time.duration_s / perturbation_period_s;
+        e.work.push(term(
+            m * samples * WIND_SAMPLE_WORK,
+            format!("{} samples of the synthetic wind", short(samples)),
+            "inputs.wind.synthetic.sample_period_s, time.duration_s",
+        ));
+    }
     if let Some(w) = &s.wind
         && w.wake.model == crate::scenario::WakeModelKind::Gauss
     {
@@ -231,6 +279,28 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
             .position(|x| std::ptr::eq(x, *en))
             .unwrap_or(i);
         let key = |k: &str| format!("supervisor[{idx}].{k}");
+        let period_steps =
+            (en.period_s.unwrap_or(s.time.supervisory_period_s) / sc.dt_s()).max(1.0);
+        let per_decision = if let Some(f) = &en.fo {
+            if f.backend == crate::qp::Backend::Clarabel {
+                DECISION_WORK_FO_CLARABEL
+            } else {
+                DECISION_WORK_FO_DENSE
+            }
+        } else if let Some(f) = &en.fo_switching {
+            if f.backend == crate::qp::Backend::Clarabel {
+                DECISION_WORK_FO_CLARABEL
+            } else {
+                DECISION_WORK_FO_DENSE
+            }
+        } else {
+            DECISION_WORK_RULE
+        };
+        e.work.push(term(
+            n / period_steps * per_decision,
+            format!("`{}`: {} decisions", en.name, short(n / period_steps)),
+            format!("{}, time.supervisory_period_s", key("fo.backend")),
+        ));
         if let Some(d) = &en.dispatch {
             let horizon = d.horizon_s.unwrap_or(s.time.duration_s);
             let periods = (horizon / d.period_s).ceil();
@@ -238,13 +308,13 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
                 Some(r) => (s.time.duration_s / r).ceil(),
                 None => 1.0,
             };
-            let superlinear = (periods / LP_LINEAR_PERIODS).max(1.0).sqrt();
+            let per_solve = if d.no_simultaneous {
+                periods * MILP_PERIOD_WORK * (periods / MILP_REFERENCE_PERIODS).max(1.0).powf(0.8)
+            } else {
+                periods * LP_PERIOD_WORK * (periods / LP_LINEAR_PERIODS).max(1.0).sqrt()
+            };
             e.work.push(term(
-                solves
-                    * periods
-                    * superlinear
-                    * LP_PERIOD_WORK
-                    * if d.no_simultaneous { 10.0 } else { 1.0 },
+                solves * per_solve,
                 format!("`{}`: {} LP solves × {} periods", en.name, solves, periods),
                 format!(
                     "{}, {}, {}",
@@ -280,7 +350,7 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
             let intervals = (p.horizon_s / p.interval_s).ceil();
             let solves = (s.time.duration_s / p.replan_every_s).ceil();
             e.work.push(term(
-                solves * intervals * MILP_INTERVAL_WORK,
+                solves * intervals * MILP_INTERVAL_WORK * (intervals / 60.0).max(1.0).powf(0.8),
                 format!(
                     "`{}`: {} mode-MILP solves × {} intervals",
                     en.name, solves, intervals
@@ -297,9 +367,30 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
                 .min(n);
         }
         if let Some(crate::forecast::ForecastSpec::Noisy(p)) = &en.forecast {
-            let lead = en.dispatch.as_ref().map_or(s.time.duration_s, |d| {
-                d.horizon_s.unwrap_or(s.time.duration_s)
-            });
+            let (lead, issues) = if let Some(d) = &en.dispatch {
+                (
+                    d.horizon_s.unwrap_or(s.time.duration_s),
+                    d.replan_every_s
+                        .map_or(1.0, |r| (s.time.duration_s / r).ceil()),
+                )
+            } else if let Some(f) = &en.fo_switching {
+                (
+                    f.milp.horizon_s,
+                    (s.time.duration_s / f.milp.replan_every_s).ceil(),
+                )
+            } else {
+                (0.0, 0.0)
+            };
+            e.work.push(term(
+                issues * lead / p.resolution_s * NOISE_SAMPLE_WORK,
+                format!(
+                    "`{}`: {} forecast issues × {} error samples",
+                    en.name,
+                    issues,
+                    short(lead / p.resolution_s)
+                ),
+                key("forecast.noisy.resolution_s"),
+            ));
             e.memory.push(term(
                 lead / p.resolution_s * 16.0,
                 format!(
@@ -388,12 +479,17 @@ pub fn check(e: &Estimate, caps: Caps, file: &std::path::Path) -> Result<()> {
             format!("{} runs", short(e.runs)),
             e.runs_keys.clone(),
         );
+        let hint = if e.runs_hint.is_empty() {
+            format!("shard the sweep (--shard i/n) or {raise}")
+        } else {
+            format!("{} or {raise}", e.runs_hint)
+        };
         return Err(fail(
             "the number of runs",
             e.runs,
             caps.runs,
             Some(&keys),
-            &format!("shard the sweep (--shard i/n) or {raise}"),
+            &hint,
         ));
     }
     let w = e.work();
@@ -445,6 +541,81 @@ pub fn locate(e: Error, text: &str) -> Error {
         Some(l) => e.at_line(l),
         None => e,
     }
+}
+
+/// Checks `hwb plant wind` on `cases` rows of a farm of `turbines`: each waked case evaluates
+/// every turbine pair on the rotor grid (≈ 3 × turbines² component-steps; 89 ms measured for
+/// 1000 turbines), and every case's per-turbine results are kept.
+pub fn check_plant_wind(
+    cases: usize,
+    turbines: usize,
+    waked: bool,
+    file: &std::path::Path,
+) -> Result<()> {
+    if allow_large() {
+        return Ok(());
+    }
+    let (c, t) = (cases as f64, turbines as f64);
+    let per_case = if waked { 3.0 * t * t + t } else { t };
+    let e = Estimate {
+        work: vec![term(
+            c * per_case,
+            format!("{} cases × {} turbines", short(c), t),
+            "the cases file's rows, the layout's turbines",
+        )],
+        memory: vec![term(
+            c * t * 16.0,
+            format!("{} cases × {} turbines of results", short(c), t),
+            "the cases file's rows, the layout's turbines",
+        )],
+        ..Default::default()
+    };
+    check(
+        &e,
+        Caps {
+            work: MAX_WORK,
+            memory_bytes: MAX_MEMORY_BYTES,
+            trace_bytes: f64::INFINITY,
+            runs: f64::INFINITY,
+        },
+        file,
+    )
+}
+
+/// Checks that redrawing from traces of `trace_bytes` each fits the memory cap: a trace is
+/// parsed whole (about twice its size while it is read), and its figure columns kept (13
+/// `f32` per row of at least 140 bytes).
+pub fn check_replot(trace_bytes: &[u64], file: &std::path::Path) -> Result<()> {
+    if allow_large() {
+        return Ok(());
+    }
+    let sizes: Vec<f64> = trace_bytes.iter().map(|&b| b as f64).collect();
+    let peak = sizes.iter().fold(0.0_f64, |m, &b| m.max(b));
+    let kept: f64 = sizes
+        .iter()
+        .map(|b| b / 140.0 * SERIES_BYTES_PER_STEP)
+        .sum();
+    let e = Estimate {
+        memory: vec![
+            term(2.0 * peak, "parsing the largest trace", "traces/"),
+            term(
+                kept,
+                format!("figure columns of {} traces", sizes.len()),
+                "supervisors",
+            ),
+        ],
+        ..Default::default()
+    };
+    check(
+        &e,
+        Caps {
+            work: f64::INFINITY,
+            memory_bytes: MAX_MEMORY_BYTES,
+            trace_bytes: f64::INFINITY,
+            runs: f64::INFINITY,
+        },
+        file,
+    )
 }
 
 /// Checks that `jobs` worker threads (0 = all cores) do not exceed the machine's cores.

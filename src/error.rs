@@ -122,11 +122,30 @@ impl Error {
     }
 }
 
+/// `s` with control characters escaped (`\n`, `\u{0}`), so that an error stays one line
+/// whatever the input it quotes (a file name, a CSV header, a cell).
+fn one_line(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.chars().any(char::is_control) {
+        s.chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_debug().to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect::<String>()
+            .into()
+    } else {
+        s.into()
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut wrote = false;
         if let Some(p) = &self.path {
-            write!(f, "{}", p.display())?;
+            write!(f, "{}", one_line(&p.display().to_string()))?;
             if let Some(l) = self.line {
                 write!(f, ":{l}")?;
             }
@@ -139,13 +158,13 @@ impl fmt::Display for Error {
             if wrote {
                 write!(f, ": ")?;
             }
-            write!(f, "field `{field}`")?;
+            write!(f, "field `{}`", one_line(field))?;
             wrote = true;
         }
         if wrote {
             write!(f, ": ")?;
         }
-        write!(f, "{}", self.message)
+        write!(f, "{}", one_line(&self.message))
     }
 }
 
@@ -226,6 +245,12 @@ mod tests {
         );
         let e = Error::invalid("dt_s", "must be > 0");
         assert_eq!(e.to_string(), "field `dt_s`: must be > 0");
+    }
+
+    #[test]
+    fn messages_stay_on_one_line() {
+        let e = Error::new(ErrorKind::MissingColumn, "no column `a\nb`").with_field("a\u{0}b");
+        assert_eq!(e.to_string(), "field `a\\0b`: no column `a\\nb`");
     }
 
     #[test]

@@ -109,11 +109,20 @@ fn read_capped(path: &Path, cap: u64, raise: &str) -> Result<String> {
             .map(str::to_string)
             .ok_or_else(|| Error::new(ErrorKind::Io, "no such embedded file").in_file(path));
     }
-    let f = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
-    let meta = f.metadata().map_err(|e| Error::io(path, &e))?;
+    // Only regular files (or links to them) are read: opening a FIFO blocks until a writer
+    // comes, and a device such as /dev/zero never ends.
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, &e))?;
     if meta.is_dir() {
         return Err(Error::new(ErrorKind::Io, "is a directory, not a file").in_file(path));
     }
+    if !meta.is_file() {
+        return Err(Error::new(
+            ErrorKind::Io,
+            "is not a regular file (a FIFO, socket or device); inputs are read from files",
+        )
+        .in_file(path));
+    }
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
     let too_long = || {
         Error::new(
             ErrorKind::InvalidValue,
@@ -121,8 +130,8 @@ fn read_capped(path: &Path, cap: u64, raise: &str) -> Result<String> {
         )
         .in_file(path)
     };
-    // A regular file says its length; a FIFO or device does not, so the read itself is capped.
-    if meta.is_file() && meta.len() > cap {
+    // The length is checked before reading, and the read itself is capped (the file may grow).
+    if meta.len() > cap {
         return Err(too_long());
     }
     let mut bytes = Vec::new();
@@ -184,6 +193,82 @@ pub fn under(root: &Path, parts: &[&str]) -> Result<PathBuf> {
         }
     }
     Ok(p)
+}
+
+/// The folders this process may write under (the CLI registers `--out`, `--baselines`, the
+/// folder of `hwb plant --out FILE`); empty = unconfined (the library used directly).
+static OUTPUT_ROOTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// An absolute, lexically normalized form of `p` (`.` and `..` resolved without following
+/// links), so that a path's place under a root can be decided from its components.
+fn absolute(p: &Path) -> PathBuf {
+    let joined = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir().unwrap_or_default().join(p)
+    };
+    let mut out = PathBuf::new();
+    for c in joined.components() {
+        match c {
+            Component::ParentDir => {
+                out.pop();
+            }
+            Component::CurDir => {}
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+/// Confines every later write of this process to folders under `root` (and any other root
+/// registered): a destination elsewhere, or reached through a symbolic link below its root,
+/// is refused.
+pub fn confine_outputs_to(root: &Path) {
+    let mut g = OUTPUT_ROOTS.lock().unwrap_or_else(|p| p.into_inner());
+    g.push(absolute(root));
+}
+
+/// Refuses `dest` when outputs are confined and it is not under a root, or when a folder
+/// between its root and it is a symbolic link (which would carry the write elsewhere).
+fn require_confined(dest: &Path) -> Result<()> {
+    let roots = OUTPUT_ROOTS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .clone();
+    if roots.is_empty() {
+        return Ok(());
+    }
+    let d = absolute(dest);
+    let Some(root) = roots
+        .iter()
+        .filter(|r| d.starts_with(r))
+        .max_by_key(|r| r.components().count())
+    else {
+        return Err(Error::new(
+            ErrorKind::Io,
+            "is outside the output folder (--out); refusing to write it",
+        )
+        .in_file(dest));
+    };
+    let mut p = root.clone();
+    let rel = d.strip_prefix(root).unwrap_or(Path::new(""));
+    let n = rel.components().count();
+    for (i, c) in rel.components().enumerate() {
+        p.push(c);
+        if i + 1 == n {
+            break; // the file itself: checked by `require_replaceable`
+        }
+        if let Ok(m) = std::fs::symlink_metadata(&p)
+            && m.file_type().is_symlink()
+        {
+            return Err(Error::new(
+                ErrorKind::Io,
+                "is a symbolic link inside the output folder; outputs are not written through links",
+            )
+            .in_file(&p));
+        }
+    }
+    Ok(())
 }
 
 /// Refuses to replace `dest` when it exists and is not a regular file.
@@ -284,6 +369,7 @@ impl TempBeside {
     /// Creates the temporary for `dest`; `suffix` ends its name (`.tmp`, or `.tmp.png` where
     /// an encoder picks the format from the extension).
     pub fn new(dest: &Path, suffix: &str) -> Result<Self> {
+        require_confined(dest)?;
         require_replaceable(dest)?;
         let dir = match dest.parent().filter(|d| !d.as_os_str().is_empty()) {
             Some(d) => d.to_path_buf(),
@@ -295,12 +381,23 @@ impl TempBeside {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
+        // Mode 0666 before the umask, as any file the shell would create (a temporary's usual
+        // 0600 would leak into the output); an existing destination keeps its own mode.
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(dest).map_or(0o666, |m| m.permissions().mode() & 0o7777);
         let f = tempfile::Builder::new()
             .prefix(&format!(".{name}.{}.", std::process::id()))
             .suffix(suffix)
             .rand_bytes(8)
+            .permissions(std::fs::Permissions::from_mode(mode))
             .tempfile_in(&dir)
             .map_err(|e| Error::io(&dir, &e))?;
+        if std::fs::metadata(dest).is_ok() {
+            // The umask applied at creation; an existing file's mode is restored exactly.
+            let _ = f
+                .as_file()
+                .set_permissions(std::fs::Permissions::from_mode(mode));
+        }
         let (file, path) = f.into_parts();
         live(|s| {
             s.insert(path.to_path_buf());
@@ -437,6 +534,22 @@ mod tests {
     }
 
     #[test]
+    fn outputs_get_the_usual_mode() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("m.txt");
+        write_atomic(&p, b"x").unwrap();
+        let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        // 0666 masked by whatever umask the test runs under: at least the owner's rw, and not
+        // the temporary's 0600 unless the umask says so.
+        assert_eq!(mode & 0o600, 0o600);
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write_atomic(&p, b"y").unwrap();
+        let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o640, "an existing file keeps its mode");
+    }
+
+    #[test]
     fn temporaries_are_unique_and_name_their_process() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("a.csv");
@@ -478,7 +591,7 @@ mod tests {
     #[test]
     fn reads_are_capped() {
         let e = read_document(Path::new("/dev/zero")).unwrap_err();
-        assert!(e.message.contains("cap"), "{e}");
+        assert!(e.message.contains("not a regular file"), "{e}");
         let dir = tempfile::tempdir().unwrap();
         let e = read_to_string(dir.path()).unwrap_err();
         assert!(e.message.contains("directory"), "{e}");

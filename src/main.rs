@@ -220,7 +220,10 @@ enum PlantCmd {
 
 fn emit(text: &str, out: Option<&Path>) -> Result<()> {
     match out {
-        Some(p) => Ok(files::write_atomic(p, text.as_bytes())?),
+        Some(p) => {
+            files::confine_outputs_to(p.parent().unwrap_or(Path::new(".")));
+            Ok(files::write_atomic(p, text.as_bytes())?)
+        }
         None => {
             out!("{text}");
             Ok(())
@@ -302,8 +305,10 @@ fn cli_range(option: &str, v: f64) -> Result<()> {
     Ok(())
 }
 
-/// `out/<name>/<more...>`, each part a plain component and no symbolic link on the way.
+/// `out/<name>/<more...>`, each part a plain component and no symbolic link on the way; every
+/// later write of the process is confined to `out`.
 fn out_dir(out: &Path, parts: &[&str]) -> Result<PathBuf> {
+    files::confine_outputs_to(out);
     Ok(files::under(out, parts)?)
 }
 
@@ -454,6 +459,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Plot { dir } => {
+            files::confine_outputs_to(&dir);
             let (figs, wall) = hwb::report::replot(&dir)?;
             outln!(
                 "drew {} figures in {:.3} s wall; wrote {}",

@@ -557,6 +557,12 @@ pub struct DecideOutput {
     pub state: Option<serde_json::Value>,
 }
 
+/// The 1-based line of the last key of `field` (`a.b[2]` → `"b"`) in a JSON text.
+pub fn json_line(text: &str, field: &str) -> Option<usize> {
+    let key = field.rsplit('.').next().unwrap_or(field);
+    json_line_of_key(text, key.split('[').next().unwrap_or(key))
+}
+
 /// The 1-based line of the first occurrence of `"key"` in a JSON text (for messages).
 fn json_line_of_key(text: &str, key: &str) -> Option<usize> {
     let needle = format!("\"{key}\"");
@@ -744,6 +750,8 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
         est = est.then(one.times(rungs, &format!("forecast rungs of `{}`", e.name)));
     }
     est = est.then(crate::budget::whole_inputs(sc));
+    est.runs_keys = "--seeds, --spreads (seeds × spreads runs per dispatch entry)".into();
+    est.runs_hint = "use fewer --seeds or --spreads".into();
     crate::budget::check(&est, crate::budget::Caps::of(sc), &sc.path)
         .map_err(|e| crate::budget::locate(e, &sc.text))?;
     let inputs = build_inputs(sc)?;

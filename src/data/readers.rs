@@ -273,16 +273,22 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
     let text = crate::files::read_to_string(path)?;
     let head: String = text.lines().take(2).collect::<Vec<_>>().join("\n");
     let meta_t = CsvTable::parse(&head, path, 0)?;
-    let meta_val = |name: &str| -> Result<f64> {
+    // Each metadata value within its range, named at its own line (the values' line, 2).
+    let meta_val = |name: &str, lo: f64, hi: f64| -> Result<f64> {
         let c = meta_t.column(name)?;
         let (line, cells) = &meta_t.rows[0];
-        super::parse_number(&cells[c], path, *line, name)
+        let v = super::parse_number(&cells[c], path, *line, name)?;
+        crate::error::require_in(name, v, lo, hi).map_err(|e| {
+            let mut e = e.in_file(path).at_line(*line);
+            e.kind = ErrorKind::OutOfRange;
+            e
+        })
     };
     let meta = Psm3Meta {
-        latitude_deg: meta_val("Latitude")?,
-        longitude_deg: meta_val("Longitude")?,
-        elevation_m: meta_val("Elevation")?,
-        utc_offset_h: meta_val("Time Zone")?,
+        latitude_deg: meta_val("Latitude", -90.0, 90.0)?,
+        longitude_deg: meta_val("Longitude", -180.0, 180.0)?,
+        elevation_m: meta_val("Elevation", -500.0, 9000.0)?,
+        utc_offset_h: meta_val("Time Zone", -14.0, 14.0)?,
     };
     let t = CsvTable::parse(&text, path, 2)?;
     let offset_s = override_offset_h.unwrap_or(meta.utc_offset_h) * 3600.0;
@@ -290,15 +296,28 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
         .iter()
         .map(|n| t.column(n))
         .collect::<Result<_>>()?;
+    // The clock parts' own ranges, checked on the parsed value before any conversion.
+    const PARTS: [(f64, f64); 5] = [
+        (crate::time::MIN_YEAR as f64, crate::time::MAX_YEAR as f64),
+        (1.0, 12.0),
+        (1.0, 31.0),
+        (0.0, 23.0),
+        (0.0, 59.0),
+    ];
     let mut times = Vec::with_capacity(t.rows.len());
     for (line, cells) in &t.rows {
         let mut v = [0i64; 5];
         for (k, &c) in cols.iter().enumerate() {
             let x = super::parse_number(&cells[c], path, *line, &t.header[c])?;
-            if x.fract() != 0.0 || x < 0.0 {
+            let (lo, hi) = PARTS[k];
+            if x.fract() != 0.0 || !(lo..=hi).contains(&x) {
                 return Err(Error::new(
                     ErrorKind::BadTimestamp,
-                    format!("not a whole number: {x}"),
+                    format!(
+                        "{} must be a whole number in [{lo}, {hi}], got {}",
+                        t.header[c],
+                        crate::error::short(x)
+                    ),
                 )
                 .in_file(path)
                 .at_line(*line)

@@ -172,6 +172,7 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
         opt("air_density_kg_m3")?,
     );
     let free_stream = sys.wake.model == WakeModelKind::None;
+    crate::budget::check_plant_wind(ws.len(), x.len(), !free_stream, cases)?;
     let mut farm = WakeFarm::new(
         x,
         y,

@@ -280,6 +280,59 @@ pub fn replot(dir: &Path) -> Result<(Vec<Figure>, f64)> {
             .in_file(&meta_path)
             .at_line(e.line())
     })?;
+    // A report folder is input too: names become file names, numbers size the axes.
+    let meta_err = |field: String, e: Error| {
+        let line = crate::workbench::json_line(&text, &field);
+        let mut e = e.in_file(&meta_path);
+        e.field = Some(field);
+        match line {
+            Some(l) => e.at_line(l),
+            None => e,
+        }
+    };
+    let mut trace_bytes = Vec::new();
+    for (i, name) in meta.supervisors.iter().enumerate() {
+        crate::scenario::require_identifier("supervisors", name)
+            .map_err(|e| meta_err(format!("supervisors[{i}]"), e))?;
+        if meta.supervisors[..i].contains(name) {
+            return Err(meta_err(
+                format!("supervisors[{i}]"),
+                Error::invalid("supervisors", format!("`{name}` is listed twice")),
+            ));
+        }
+        let trace = dir.join("traces").join(format!("{name}.csv"));
+        trace_bytes.push(std::fs::metadata(&trace).map_or(0, |m| m.len()));
+    }
+    crate::budget::check_replot(&trace_bytes, &meta_path)?;
+    crate::time::parse_iso8601(&meta.figure.start_utc, 0.0, None).map_err(|m| {
+        meta_err(
+            "figure.start_utc".into(),
+            Error::new(ErrorKind::BadTimestamp, m),
+        )
+    })?;
+    crate::scenario::require_identifier("scenario", &meta.figure.scenario)
+        .map_err(|e| meta_err("figure.scenario".into(), e))?;
+    let duration = crate::limits::Limit {
+        key: "figure.duration_s",
+        lo: 0.0,
+        lo_open: true,
+        hi: crate::limits::TIME_MAX_S,
+        unit: "s",
+    };
+    duration
+        .check("figure.duration_s", meta.figure.duration_s)
+        .map_err(|e| meta_err("figure.duration_s".into(), e))?;
+    if let Some((lo, hi)) = meta.figure.soc_limits
+        && !(0.0 <= lo && lo < hi && hi <= 1.0)
+    {
+        return Err(meta_err(
+            "figure.soc_limits".into(),
+            Error::new(
+                ErrorKind::OutOfRange,
+                format!("[{lo}, {hi}] is not a SOC range"),
+            ),
+        ));
+    }
     let metrics_path = dir.join("metrics.json");
     let text = crate::files::read_document(&metrics_path)?;
     let bad = |msg: String, line: usize| {

@@ -509,11 +509,16 @@ pub(crate) fn toml_error(e: &toml::de::Error, text: &str, path: &Path) -> Error 
         let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
         err = err.at_line(line);
         // Name the field: from the message when it quotes one, else the key the span sits on.
+        let variant = msg.starts_with("unknown variant");
         let quoted = msg
             .split('`')
             .nth(1)
             .filter(|_| matches!(kind, ErrorKind::UnknownKey | ErrorKind::MissingKey))
+            .filter(|_| !variant)
             .map(str::to_string);
+        // An unknown variant names the value, not the key: the field is the key it was given
+        // to (`supervisor[1].fo.mode`, or `demand` for a `[demand.sine]` table).
+        let quoted = quoted.or_else(|| variant.then(|| dotted_key_at(text, span.start)).flatten());
         let unexpected = msg
             .strip_prefix("unexpected keys in table: ")
             .and_then(|r| r.split(',').next())
@@ -526,6 +531,57 @@ pub(crate) fn toml_error(e: &toml::de::Error, text: &str, path: &Path) -> Error 
         }
     }
     err
+}
+
+/// The dotted key (`supervisor[1].fo.mode`) of the `key = value` line containing byte `pos`,
+/// from the table header above it (arrays of tables get their index); on a header line, the
+/// header's parent table (the key whose variant the header names).
+fn dotted_key_at(text: &str, pos: usize) -> Option<String> {
+    let pos = (0..=pos.min(text.len()))
+        .rev()
+        .find(|&i| text.is_char_boundary(i))?;
+    let before = &text[..pos];
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[pos..].find('\n').map_or(text.len(), |i| pos + i);
+    let line = text[line_start..line_end].trim();
+    let header_of = |l: &str| -> Option<String> {
+        let l = l.trim();
+        l.starts_with('[')
+            .then(|| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+    };
+    // The table this line belongs to, with array indices counted up to it.
+    let index_path = |header: &str, upto: &str| -> String {
+        let mut out = Vec::new();
+        let mut prefix = String::new();
+        for seg in header.split('.') {
+            let seg = seg.trim();
+            if !prefix.is_empty() {
+                prefix.push('.');
+            }
+            prefix.push_str(seg);
+            let arrays = upto
+                .lines()
+                .filter(|l| l.trim() == format!("[[{prefix}]]"))
+                .count();
+            out.push(if arrays > 0 {
+                format!("{seg}[{}]", arrays - 1)
+            } else {
+                seg.to_string()
+            });
+        }
+        out.join(".")
+    };
+    if let Some(h) = header_of(line) {
+        let parent = h.rsplit_once('.').map(|(p, _)| p.to_string())?;
+        return Some(index_path(&parent, before));
+    }
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    let header = before[..line_start].lines().rev().find_map(header_of);
+    Some(match header {
+        Some(h) => format!("{}.{key}", index_path(&h, &before[..line_start])),
+        None => key.to_string(),
+    })
 }
 
 /// The key of `key = value` on the line containing byte `pos`, or the table name of a header.

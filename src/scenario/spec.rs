@@ -503,8 +503,10 @@ pub fn require_stable_self_discharge(field: &str, tau_s: f64, dt_s: f64) -> crat
         return Err(crate::error::Error::invalid(
             field,
             format!(
-                "{tau_s} s is shorter than the step of {dt_s} s: explicit Euler needs tau >= dt \
-                 (the energy would change sign every step)"
+                "self_discharge_tau_s = {} s is shorter than the step dt_s = {} s: explicit \
+                 Euler needs tau >= dt (the energy would change sign every step)",
+                crate::error::short(tau_s),
+                crate::error::short(dt_s)
             ),
         ));
     }

@@ -58,11 +58,13 @@ impl SeedList {
         }
     }
 
-    /// The seeds; call only after [`Self::count`] was checked.
-    fn values(&self) -> Vec<u64> {
+    /// The `k`-th seed (below [`Self::count`]).
+    fn nth(&self, k: usize) -> u64 {
         match self {
-            SeedList::List(v) => v.clone(),
-            SeedList::Range { from, to } => (*from..=*to).collect(),
+            SeedList::List(v) => v.get(k).copied().unwrap_or_default(),
+            SeedList::Range { from, .. } => {
+                from.saturating_add(u64::try_from(k).unwrap_or(u64::MAX))
+            }
         }
     }
 }
@@ -264,37 +266,66 @@ impl Sweep {
                 ));
             }
         }
-        let shards = shard.map_or(1.0, |(_, n)| n as f64);
-        let mut estimate = crate::budget::Estimate::default();
+        // Runs are numbered supervisor by supervisor, and within one by seed, demand seed,
+        // forecast seed, spread and parameter point (innermost); each supervisor is a block.
+        let count = |x: f64, field: &str| -> Result<usize> {
+            crate::num::round_usize(field, x, MAX_SWEEP_RUNS).map_err(located)
+        };
+        let (ns, nd) = (
+            count(n_seeds, "axes.seed")?,
+            count(n_dseeds, "axes.demand_seed")?,
+        );
+        let mut blocks: Vec<Block> = Vec::new();
         let mut total = 0.0;
         for s in &sups {
-            let entry = base.supervisor(s)?;
-            let planner = is_planner(entry);
-            let grid: f64 = a
+            let planner = is_planner(base.supervisor(s)?);
+            let axes: Vec<ParamAxis> = a
                 .param
                 .iter()
                 .filter(|p| &p.supervisor == s)
-                .map(|p| p.values.len() as f64)
-                .product();
-            let forecast = if planner { n_fseeds * n_spreads } else { 1.0 };
-            let runs = n_seeds * n_dseeds * forecast * grid;
-            total += runs;
-            let one = crate::budget::estimate_run(
-                &base,
-                &[entry],
-                crate::budget::Outputs {
-                    traces: false,
-                    figures: false,
-                    in_memory: false,
-                },
-            );
-            estimate = estimate.then(one.times((runs / shards).ceil(), &format!("runs of `{s}`")));
+                .cloned()
+                .collect();
+            let n_points: f64 = axes.iter().map(|p| p.values.len() as f64).product();
+            let (nf, nx) = if planner {
+                (
+                    count(n_fseeds, "axes.forecast_seed")?,
+                    count(n_spreads, "axes.forecast_spread")?,
+                )
+            } else {
+                (1, 1)
+            };
+            total += n_seeds * n_dseeds * nf as f64 * nx as f64 * n_points;
+            if n_points > MAX_GRID_POINTS as f64 && !crate::budget::allow_large() {
+                return Err(bad(
+                    "axes.param",
+                    format!(
+                        "the parameter grid of supervisor `{s}` has {} points; each is checked \
+                         before the sweep starts, at most {MAX_GRID_POINTS} (or --allow-large)",
+                        crate::error::short(n_points)
+                    ),
+                ));
+            }
+            blocks.push(Block {
+                supervisor: s.clone(),
+                planner,
+                dims: [ns, nd, nf, nx, 0],
+                axes,
+                points: Vec::new(),
+                offset: 0,
+            });
         }
+        let shards = shard.map_or(1.0, |(_, n)| n as f64);
+        let in_shard = (total / shards).ceil();
+        let mut estimate = crate::budget::Estimate::default();
+        estimate.runs = in_shard;
         estimate.runs_keys = "axes.seed, axes.demand_seed, axes.forecast_seed, \
-            axes.forecast_spread, axes.param (their product)"
+                              axes.forecast_spread, axes.param (their product)"
             .into();
+        // The run count first (nothing is listed yet), then every parameter point applied,
+        // checked and costed as it will run.
         crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)
             .map_err(|e| crate::budget::locate(e, &text))?;
+        let total = count(total, "axes")?;
         // Every distinct value of a parameter axis must make a valid scenario, named here in
         // the sweep file rather than in the base scenario when its run starts.
         for (j, p) in a.param.iter().enumerate() {
@@ -333,68 +364,77 @@ impl Sweep {
                 })?;
             }
         }
-        let seeds = a
-            .seed
-            .as_ref()
-            .map_or(vec![base.spec.time.seed], SeedList::values);
-        let dseeds: Vec<Option<u64>> = a
-            .demand_seed
-            .as_ref()
-            .map_or(vec![None], |l| l.values().into_iter().map(Some).collect());
-        let fseeds: Vec<Option<u64>> = a
-            .forecast_seed
-            .as_ref()
-            .map_or(vec![None], |l| l.values().into_iter().map(Some).collect());
-        let spreads: Vec<Option<f64>> = a
-            .forecast_spread
-            .as_ref()
-            .map_or(vec![None], |v| v.iter().copied().map(Some).collect());
-        let keep = |id: usize| shard.is_none_or(|(i, n)| id % n == i);
-        let mut runs = Vec::new();
-        let mut id = 0usize;
-        for s in &sups {
-            let planner = is_planner(base.supervisor(s)?);
-            let grid: Vec<&ParamAxis> = a.param.iter().filter(|p| &p.supervisor == s).collect();
-            let mut points: Vec<Vec<(String, f64)>> = vec![Vec::new()];
-            for axis in &grid {
-                points = points
-                    .into_iter()
-                    .flat_map(|pt| {
-                        axis.values.iter().map(move |v| {
-                            let mut q = pt.clone();
-                            q.push((axis.key.clone(), *v));
-                            q
-                        })
-                    })
-                    .collect();
-            }
-            let (fs, sp): (Vec<Option<u64>>, Vec<Option<f64>>) = if planner {
-                (fseeds.clone(), spreads.clone())
-            } else {
-                (vec![None], vec![None])
-            };
-            for &seed in &seeds {
-                for &d in &dseeds {
-                    for &f in &fs {
-                        for &x in &sp {
-                            for pt in &points {
-                                if keep(id) {
-                                    runs.push(RunSpec {
-                                        id,
-                                        supervisor: s.clone(),
-                                        seed,
-                                        demand_seed: d,
-                                        forecast_seed: f,
-                                        forecast_spread: x,
-                                        params: pt.clone(),
-                                    });
-                                }
-                                id += 1;
-                            }
-                        }
-                    }
+        let first_seed = |l: &Option<SeedList>| l.as_ref().map(|l| l.nth(0));
+        let mut offset = 0;
+        for blk in blocks.iter_mut() {
+            blk.offset = offset;
+            blk.points = grid_points(&blk.axes);
+            blk.dims[4] = blk.points.len();
+            offset += blk.dims.iter().product::<usize>();
+            let per_point = (blk.dims[..4].iter().product::<usize>() as f64 / shards).ceil();
+            let j = a
+                .param
+                .iter()
+                .position(|p| p.supervisor == blk.supervisor)
+                .unwrap_or(0);
+            for pt in &blk.points {
+                let probe = RunSpec {
+                    id: 0,
+                    supervisor: blk.supervisor.clone(),
+                    seed: base.spec.time.seed,
+                    demand_seed: first_seed(&a.demand_seed),
+                    forecast_seed: None,
+                    forecast_spread: None,
+                    params: pt.clone(),
                 }
+                .with_forecast(blk, a, 0, 0);
+                let sc = apply(&base_text, &base_path, path, &probe).map_err(|e| {
+                    let what: Vec<String> = pt
+                        .iter()
+                        .map(|(k, v)| format!("{k} = {}", crate::error::short(*v)))
+                        .collect();
+                    located(
+                        Error::new(
+                            e.kind,
+                            format!(
+                                "the point {} for supervisor `{}`: {}{}",
+                                what.join(", "),
+                                blk.supervisor,
+                                e.field
+                                    .map(|f| format!("field `{f}`: "))
+                                    .unwrap_or_default(),
+                                e.message
+                            ),
+                        )
+                        .with_field(format!("axes.param[{j}]")),
+                    )
+                })?;
+                let entry = sc.supervisor(&blk.supervisor)?;
+                let one = crate::budget::estimate_run(
+                    &sc,
+                    &[entry],
+                    crate::budget::Outputs {
+                        traces: false,
+                        figures: false,
+                        in_memory: false,
+                    },
+                );
+                estimate = estimate.then(one.times(
+                    per_point,
+                    &format!("runs of `{}` at one parameter point", blk.supervisor),
+                ));
             }
+        }
+        estimate.runs = in_shard;
+        crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)
+            .map_err(|e| crate::budget::locate(e, &text))?;
+        // Only this shard's runs are listed, each decoded from its number.
+        let (first, step) = shard.unwrap_or((0, 1));
+        let mut runs = Vec::new();
+        let mut id = first;
+        while id < total {
+            runs.push(decode(id, &blocks, a, base.spec.time.seed));
+            id = id.saturating_add(step);
         }
         let hash = fnv(
             base_text.as_bytes(),
@@ -408,7 +448,7 @@ impl Sweep {
             base_path,
             base,
             runs,
-            total_runs: crate::num::round_usize("runs", total, usize::MAX)?,
+            total_runs: total,
             hash,
         })
     }
@@ -504,6 +544,81 @@ fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) ->
     v.insert("supervisor".into(), toml::Value::Array(vec![entry]));
     let text = toml::to_string(&v).map_err(|e| Error::internal(e.to_string()))?;
     Scenario::from_text(&text, base_path)
+}
+
+/// Most runs a sweep may have at all, whatever the budget (ids stay exact in `f64`).
+pub const MAX_SWEEP_RUNS: usize = 1 << 53;
+/// Most parameter points per supervisor: each is applied and checked before the sweep starts.
+pub const MAX_GRID_POINTS: usize = 10_000;
+
+/// The runs of one supervisor: `dims` are the counts of seeds, demand seeds, forecast seeds,
+/// spreads and parameter points (innermost), starting at run `offset`.
+struct Block {
+    supervisor: String,
+    planner: bool,
+    dims: [usize; 5],
+    axes: Vec<ParamAxis>,
+    points: Vec<Vec<(String, f64)>>,
+    offset: usize,
+}
+
+/// Every point of the product of `axes` (one empty point without axes).
+fn grid_points(axes: &[ParamAxis]) -> Vec<Vec<(String, f64)>> {
+    let mut points: Vec<Vec<(String, f64)>> = vec![Vec::new()];
+    for axis in axes {
+        points = points
+            .into_iter()
+            .flat_map(|pt| {
+                axis.values.iter().map(move |v| {
+                    let mut q = pt.clone();
+                    q.push((axis.key.clone(), *v));
+                    q
+                })
+            })
+            .collect();
+    }
+    points
+}
+
+/// The run numbered `id` (below the sweep's total): its block, then the mixed-radix digits of
+/// its place in the block; `base_seed` without a seed axis.
+fn decode(id: usize, blocks: &[Block], a: &Axes, base_seed: u64) -> RunSpec {
+    let blk = blocks
+        .iter()
+        .rev()
+        .find(|b| b.offset <= id)
+        .unwrap_or(&blocks[0]);
+    let [_, nd, nf, nx, np] = blk.dims.map(|d| d.max(1));
+    let mut r = id - blk.offset;
+    let pt = r % np;
+    r /= np;
+    let x = r % nx;
+    r /= nx;
+    let f = r % nf;
+    r /= nf;
+    let d = r % nd;
+    let seed = r / nd;
+    RunSpec {
+        id,
+        supervisor: blk.supervisor.clone(),
+        seed: a.seed.as_ref().map_or(base_seed, |l| l.nth(seed)),
+        demand_seed: a.demand_seed.as_ref().map(|l| l.nth(d)),
+        forecast_seed: None,
+        forecast_spread: None,
+        params: blk.points.get(pt).cloned().unwrap_or_default(),
+    }
+    .with_forecast(blk, a, f, x)
+}
+
+impl RunSpec {
+    /// Sets the forecast axes of a planner's run (supervisors without forecasts have none).
+    fn with_forecast(mut self, blk: &Block, a: &Axes, f: usize, x: usize) -> Self {
+        if blk.planner {
+            self.forecast_seed = a.forecast_seed.as_ref().map(|l| l.nth(f));
+            self.forecast_spread = a.forecast_spread.as_ref().and_then(|v| v.get(x).copied());
+        }
+        self
+    }
 }
 
 /// One run's result: the run and its deterministic metrics.

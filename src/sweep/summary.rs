@@ -79,29 +79,34 @@ fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map_or(String::new(), |x| x.to_string())
 }
 
+/// The cells that describe a run (id, supervisor, seeds, spread, parameters), as `runs.csv`
+/// writes them before the metrics.
+pub fn run_cells(sweep: &Sweep, run: &crate::sweep::RunSpec) -> Vec<String> {
+    let mut cells = vec![
+        run.id.to_string(),
+        run.supervisor.clone(),
+        run.seed.to_string(),
+        opt(run.demand_seed),
+        opt(run.forecast_seed),
+        opt(run.forecast_spread),
+    ];
+    for k in &param_keys(sweep) {
+        let v = run
+            .params
+            .iter()
+            .find(|(key, _)| format!("{}:{key}", run.supervisor) == *k)
+            .map(|p| p.1);
+        cells.push(opt(v));
+    }
+    cells
+}
+
 /// The CSV lines (no header) of `results`.
 pub fn rows_text(sweep: &Sweep, results: &[RunResult]) -> Vec<String> {
-    let keys = param_keys(sweep);
     results
         .iter()
         .map(|r| {
-            let run = &r.run;
-            let mut cells = vec![
-                run.id.to_string(),
-                run.supervisor.clone(),
-                run.seed.to_string(),
-                opt(run.demand_seed),
-                opt(run.forecast_seed),
-                opt(run.forecast_spread),
-            ];
-            for k in &keys {
-                let v = run
-                    .params
-                    .iter()
-                    .find(|(key, _)| format!("{}:{key}", run.supervisor) == *k)
-                    .map(|p| p.1);
-                cells.push(opt(v));
-            }
+            let mut cells = run_cells(sweep, &r.run);
             for m in RUN_METRICS {
                 let v = metric_value(&r.metrics, m);
                 cells.push(if v.is_finite() {
@@ -122,6 +127,8 @@ pub struct Row {
     pub id: usize,
     /// The cells as written.
     pub cells: Vec<String>,
+    /// The 1-based line it was read from.
+    pub line: usize,
 }
 
 /// Parses `runs.csv` text; errors name the file and line.
@@ -153,7 +160,11 @@ pub fn parse_rows(text: &str, path: &Path, expected_header: &[String]) -> Result
                 .at_line(i + 2)
                 .with_field("id")
         })?;
-        rows.push(Row { id, cells });
+        rows.push(Row {
+            id,
+            cells,
+            line: i + 2,
+        });
     }
     Ok(rows)
 }
@@ -387,7 +398,7 @@ pub fn write_outputs(
 pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let h = header(sweep);
     let want = format!("{:016x}", sweep.hash);
-    let mut rows: Vec<Row> = Vec::new();
+    let mut rows: Vec<(PathBuf, Row)> = Vec::new();
     for d in shard_dirs {
         let meta_path = d.join("sweep.json");
         let meta: SweepMeta = serde_json::from_str(&crate::files::read_document(&meta_path)?)
@@ -405,20 +416,42 @@ pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<Pa
             .with_field("hash"));
         }
         let p = d.join("runs.csv");
-        rows.extend(parse_rows(&crate::files::read_to_string(&p)?, &p, &h)?);
+        for r in parse_rows(&crate::files::read_to_string(&p)?, &p, &h)? {
+            rows.push((p.clone(), r));
+        }
     }
-    rows.sort_by_key(|r| r.id);
-    for (i, r) in rows.iter().enumerate() {
+    rows.sort_by_key(|(_, r)| r.id);
+    // Every run exactly once, and each row the run the sweep file says it is (a row of another
+    // supervisor or seed under a run's id would be merged into the summary silently).
+    let expected = &sweep.runs;
+    for (i, (p, r)) in rows.iter().enumerate() {
         if r.id != i {
             let what = if r.id < i {
                 format!("run {} appears twice", r.id)
             } else {
-                format!("run {i} is missing")
+                format!("run {i} is missing (this row is run {})", r.id)
             };
-            return Err(Error::new(
-                ErrorKind::InvalidValue,
-                format!("{what} in the shards"),
-            ));
+            return Err(
+                Error::new(ErrorKind::InvalidValue, format!("{what} in the shards"))
+                    .in_file(p)
+                    .at_line(r.line)
+                    .with_field("id"),
+            );
+        }
+        if let Some(run) = expected.get(i) {
+            let want = run_cells(sweep, run);
+            if r.cells[..want.len()] != want[..] {
+                return Err(Error::new(
+                    ErrorKind::InvalidValue,
+                    format!(
+                        "row of run {i} reads `{}`, the sweep file makes it `{}`",
+                        r.cells[..want.len()].join(","),
+                        want.join(",")
+                    ),
+                )
+                .in_file(p)
+                .at_line(r.line));
+            }
         }
     }
     if rows.len() != sweep.total_runs {
@@ -429,8 +462,10 @@ pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<Pa
                 rows.len(),
                 sweep.total_runs
             ),
-        ));
+        )
+        .in_file(&sweep.path));
     }
+    let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
     let lines: Vec<String> = rows.into_iter().map(|r| r.cells.join(",")).collect();
     write_outputs(dir, sweep, &lines, None)
 }

@@ -171,7 +171,11 @@ const CASES: &[Case] = &[
     case(
         "budget",
         &["sweep", "{in}/sweep_billion_grid.toml", "--out", "{out}"],
-        &["sweep_billion_grid.toml", "axes.param", "number of runs"],
+        &[
+            "sweep_billion_grid.toml:4:",
+            "axes.param",
+            "1000000000 points",
+        ],
     ),
     case(
         "budget",
@@ -224,7 +228,7 @@ const CASES: &[Case] = &[
     case(
         "budget",
         &["run", "{in}/dev_zero_table.toml", "--out", "{out}"],
-        &["/dev/zero", "cap of"],
+        &["/dev/zero", "not a regular file"],
     ),
     case(
         "budget",
@@ -258,7 +262,7 @@ const CASES: &[Case] = &[
     case(
         "budget",
         &["run", "/dev/zero", "--out", "{out}"],
-        &["/dev/zero", "cap of"],
+        &["/dev/zero", "not a regular file"],
     ),
     // Garbage that was accepted.
     case(
@@ -313,7 +317,7 @@ const CASES: &[Case] = &[
     case(
         "garbage",
         &["run", "{in}/psm3_month_huge.toml", "--out", "{out}"],
-        &["psm3_month_huge.csv:5:", "Year..Minute", "4294967302"],
+        &["psm3_month_huge.csv:5:", "field `Month`", "4294967302"],
     ),
     case(
         "garbage",
@@ -368,7 +372,17 @@ const CASES: &[Case] = &[
         ],
         &["name_dot.toml:2:", "field `name`"],
     ),
+    case(
+        "outside",
+        &["plot", "{in}/tampered_report"],
+        &["report.json:14:", "supervisors[1]", "is not a name"],
+    ),
     // Names that split CSV rows and Markdown tables.
+    case(
+        "outputs",
+        &["plot", "{in}/duplicate_report"],
+        &["report.json:14:", "supervisors[1]", "listed twice"],
+    ),
     case(
         "outputs",
         &["run", "{in}/name_newline.toml", "--out", "{out}"],
@@ -406,6 +420,20 @@ const CASES: &[Case] = &[
             "sweep_axis_value.toml:7:",
             "axes.param[0].values",
             "value -5 of `fo.qr`",
+        ],
+    ),
+    case(
+        "messages",
+        &[
+            "sweep",
+            "{in}/sweep_axis_combination.toml",
+            "--out",
+            "{out}",
+        ],
+        &[
+            "sweep_axis_combination.toml:5:",
+            "axes.param[0]",
+            "dispatch.period_s = 100, dispatch.replan_every_s = 180",
         ],
     ),
     case(
@@ -753,4 +781,83 @@ fn an_interrupted_run_leaves_no_temporary_and_a_killed_one_is_swept() {
     );
     assert_eq!(o.code, Some(0), "{}", o.stderr);
     assert!(!stale.exists(), "stale temporary left");
+}
+
+#[test]
+fn a_fifo_is_refused_rather_than_waited_on() {
+    let scratch = tempfile::tempdir().unwrap();
+    let fifo = scratch.path().join("scenario.toml");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let o = run_limited(
+        scratch.path(),
+        &[
+            "run".into(),
+            fifo.to_string_lossy().into(),
+            "--out".into(),
+            "out".into(),
+        ],
+    );
+    assert_eq!(o.code, Some(1), "{}", o.stderr);
+    assert!(o.stderr.contains("not a regular file"), "{}", o.stderr);
+    // A folder listing with a FIFO in it lists the FIFO as invalid and goes on.
+    let o = run_limited(
+        &root(),
+        &[
+            "scenarios".into(),
+            "--dir".into(),
+            scratch.path().to_string_lossy().into(),
+        ],
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(o.stdout.contains("not a regular file"), "{}", o.stdout);
+}
+
+#[test]
+fn a_linked_folder_inside_out_is_not_written_through() {
+    let scratch = tempfile::tempdir().unwrap();
+    let elsewhere = scratch.path().join("elsewhere");
+    let out = scratch.path().join("out");
+    std::fs::create_dir_all(out.join("tiny/run")).unwrap();
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, out.join("tiny/run/traces")).unwrap();
+    let o = run_limited(
+        &root(),
+        &[
+            "run".into(),
+            "scenarios/tiny.toml".into(),
+            "--out".into(),
+            out.to_string_lossy().into(),
+        ],
+    );
+    assert_eq!(o.code, Some(1), "{}", o.stdout);
+    assert!(o.stderr.contains("symbolic link"), "{}", o.stderr);
+    assert_eq!(files_under(&elsewhere), Vec::<PathBuf>::new());
+}
+
+#[test]
+fn outputs_get_the_mode_the_umask_gives() {
+    use std::os::unix::fs::PermissionsExt;
+    let scratch = tempfile::tempdir().unwrap();
+    let out = scratch.path().join("out");
+    let status = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "umask 022 && exec {} run scenarios/tiny.toml --out {} > /dev/null",
+            env!("CARGO_BIN_EXE_hwb"),
+            out.display()
+        ))
+        .current_dir(root())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    for f in ["tiny/run/metrics.json", "tiny/run/traces/rule.csv"] {
+        let mode = std::fs::metadata(out.join(f)).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o644, "{f}: {mode:o}");
+    }
 }

@@ -265,7 +265,7 @@ fn malformed_files_name_file_line_and_field() {
             psm3,
             K::BadTimestamp,
             Some(5),
-            Some("Year..Minute"),
+            Some("Month"),
         ),
         (
             "psm3_temperature_out_of_range.csv",

@@ -95,7 +95,7 @@ fn malformed_scenarios_are_located() {
             "unknown_demand_kind.toml",
             K::UnknownKey,
             Some(43),
-            Some("sine"),
+            Some("demand"),
         ),
         (
             "bad_start_time.toml",
@@ -121,7 +121,7 @@ fn malformed_scenarios_are_located() {
             "fault_unknown_field.toml",
             K::UnknownKey,
             Some(54),
-            Some("wind_gust"),
+            Some("measurement_fault[0].field"),
         ),
         (
             "fault_bad_window.toml",
