@@ -66,11 +66,10 @@ pub fn parse_times(t: &CsvTable, col: usize, fmt: TimeFormat) -> Result<Vec<f64>
     } else {
         name
     };
-    t.rows
-        .iter()
+    t.iter()
         .map(|(line, cells)| {
-            let cell = &cells[col];
-            let loc = |e: Error| e.in_file(&t.path).at_line(*line).with_field(field.clone());
+            let cell = cells.get(col);
+            let loc = |e: Error| e.in_file(&t.path).at_line(line).with_field(field.clone());
             match fmt {
                 TimeFormat::Iso {
                     default_offset_s,
@@ -79,7 +78,7 @@ pub fn parse_times(t: &CsvTable, col: usize, fmt: TimeFormat) -> Result<Vec<f64>
                     .map(|p| p.unix_s)
                     .map_err(|m| loc(Error::new(ErrorKind::BadTimestamp, m))),
                 TimeFormat::SecondsFrom { t0_unix_s } => {
-                    super::parse_number(cell, &t.path, *line, &field).map(|s| t0_unix_s + s)
+                    super::parse_number(cell, &t.path, line, &field).map(|s| t0_unix_s + s)
                 }
             }
         })
@@ -276,10 +275,10 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
     // Each metadata value within its range, named at its own line (the values' line, 2).
     let meta_val = |name: &str, lo: f64, hi: f64| -> Result<f64> {
         let c = meta_t.column(name)?;
-        let (line, cells) = &meta_t.rows[0];
-        let v = super::parse_number(&cells[c], path, *line, name)?;
+        let (line, cells) = (meta_t.line(0), meta_t.row(0));
+        let v = super::parse_number(cells.get(c), path, line, name)?;
         crate::error::require_in(name, v, lo, hi).map_err(|e| {
-            let mut e = e.in_file(path).at_line(*line);
+            let mut e = e.in_file(path).at_line(line);
             e.kind = ErrorKind::OutOfRange;
             e
         })
@@ -304,11 +303,11 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
         (0.0, 23.0),
         (0.0, 59.0),
     ];
-    let mut times = Vec::with_capacity(t.rows.len());
-    for (line, cells) in &t.rows {
+    let mut times = Vec::with_capacity(t.len());
+    for (line, cells) in t.iter() {
         let mut v = [0i64; 5];
         for (k, &c) in cols.iter().enumerate() {
-            let x = super::parse_number(&cells[c], path, *line, &t.header[c])?;
+            let x = super::parse_number(cells.get(c), path, line, &t.header[c])?;
             let (lo, hi) = PARTS[k];
             if x.fract() != 0.0 || !(lo..=hi).contains(&x) {
                 return Err(Error::new(
@@ -320,7 +319,7 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
                     ),
                 )
                 .in_file(path)
-                .at_line(*line)
+                .at_line(line)
                 .with_field(t.header[c].clone()));
             }
             // Whole and non-negative by the check above; beyond i64 it saturates, and the
@@ -331,7 +330,7 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
             .map_err(|m| {
                 Error::new(ErrorKind::BadTimestamp, m)
                     .in_file(path)
-                    .at_line(*line)
+                    .at_line(line)
                     .with_field("Year..Minute")
             })?;
         times.push(ts);
@@ -376,12 +375,12 @@ pub fn read_rega(path: &Path, column: &RegaColumn, day_start_unix_s: f64) -> Res
             1 + i
         }
     };
-    let mut times = Vec::with_capacity(t.rows.len());
-    for (line, cells) in &t.rows {
-        let s = crate::time::parse_clock(&cells[0]).map_err(|m| {
+    let mut times = Vec::with_capacity(t.len());
+    for (line, cells) in t.iter() {
+        let s = crate::time::parse_clock(cells.get(0)).map_err(|m| {
             Error::new(ErrorKind::BadTimestamp, m)
                 .in_file(path)
-                .at_line(*line)
+                .at_line(line)
                 .with_field(t.header[0].clone())
         })?;
         times.push(day_start_unix_s + s);

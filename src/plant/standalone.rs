@@ -69,10 +69,10 @@ fn column_in(t: &CsvTable, name: &str, quantity: &str) -> Result<Vec<f64>> {
 fn checked(t: &CsvTable, c: usize, quantity: &str) -> Result<Vec<f64>> {
     let limit = crate::limits::column(quantity);
     let v = t.numbers(c)?;
-    for (x, (line, _)) in v.iter().zip(&t.rows) {
+    for (x, line) in v.iter().zip(t.lines()) {
         limit
             .check(&t.header[c], *x)
-            .map_err(|e| e.in_file(&t.path).at_line(*line))?;
+            .map_err(|e| e.in_file(&t.path).at_line(line))?;
     }
     Ok(v)
 }
@@ -144,16 +144,16 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
     let max_turbines = crate::limits::Doc::Scenario
         .find("wind.n_turbines")
         .map_or(1000.0, |l| l.hi);
-    if lay.rows.len() as f64 > max_turbines {
+    if lay.len() as f64 > max_turbines {
         return Err(Error::new(
             ErrorKind::OutOfRange,
             format!(
                 "{} turbines; a farm may have at most {max_turbines}",
-                lay.rows.len()
+                lay.len()
             ),
         )
         .in_file(&lay.path)
-        .at_line(lay.rows[0].0));
+        .at_line(lay.line(0)));
     }
     let x = column_in(&lay, "x_m", "layout_m")?;
     let y = column_in(&lay, "y_m", "layout_m")?;
@@ -382,7 +382,7 @@ pub fn solar(system: &Path, weather: &Path) -> Result<Vec<(f64, PvRecord)>> {
         Ok(c) => Some(checked(&t, c, "pressure_mbar")?),
         Err(_) => None,
     };
-    Ok((0..t.rows.len())
+    Ok((0..t.len())
         .map(|k| {
             let p = pres.as_ref().map(|p| p[k]);
             (
