@@ -63,6 +63,11 @@ const WIND_SAMPLE_WORK: f64 = 2.0;
 const MILP_PERIOD_WORK: f64 = 30_000.0;
 /// Size at which [`MILP_PERIOD_WORK`] was measured for the dispatch MILP.
 const MILP_REFERENCE_PERIODS: f64 = 288.0;
+/// Work of checking one sweep point per byte of its base scenario (the base edited, parsed and
+/// validated: ≈ 0.5 s for a 2.5 MB base).
+pub const PROBE_BYTE_WORK: f64 = 7.0;
+/// Work of starting one run, for callers that count runs before estimating them.
+pub const RUN_START: f64 = RUN_START_WORK;
 /// Bytes of inputs held per step: eight weather and demand columns, three of the PV chain.
 const INPUT_BYTES_PER_STEP: f64 = 11.0 * 8.0;
 /// Bytes of figure columns per step and supervisor (13 `f32`).
@@ -138,6 +143,11 @@ impl Estimate {
     /// Trace bytes written.
     pub fn trace_bytes(&self) -> f64 {
         self.trace.iter().map(|t| t.amount).sum()
+    }
+
+    /// Adds a work term (`what` it is, the `keys` that set it).
+    pub fn add_work(&mut self, amount: f64, what: impl Into<String>, keys: impl Into<String>) {
+        self.work.push(term(amount, what, keys));
     }
 
     /// This estimate repeated `k` times in sequence (work and trace add up, memory does not).
@@ -297,7 +307,7 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
             DECISION_WORK_RULE
         };
         e.work.push(term(
-            n / period_steps * per_decision,
+            n / period_steps * (per_decision + s.measurement_fault.len() as f64),
             format!("`{}`: {} decisions", en.name, short(n / period_steps)),
             format!("{}, time.supervisory_period_s", key("fo.backend")),
         ));
@@ -582,40 +592,50 @@ pub fn check_plant_wind(
     )
 }
 
-/// Checks that redrawing from traces of `trace_bytes` each fits the memory cap: a trace is
-/// parsed whole (about twice its size while it is read), and its figure columns kept (13
-/// `f32` per row of at least 140 bytes).
-pub fn check_replot(trace_bytes: &[u64], file: &std::path::Path) -> Result<()> {
+/// A data file's bytes, lines, commas and first-line columns ([`crate::data::scan_counts`]).
+pub type FileCounts = (usize, usize, usize, usize);
+
+/// Checks that redrawing from `traces` (each with its counts from [`crate::data::scan_counts`])
+/// fits the memory cap: one trace parsed at a time ([`crate::data::table_bytes`]), and the
+/// figure columns of every one kept (13 `f32` per row).
+pub fn check_replot(traces: &[(std::path::PathBuf, FileCounts)]) -> Result<()> {
     if allow_large() {
         return Ok(());
     }
-    let sizes: Vec<f64> = trace_bytes.iter().map(|&b| b as f64).collect();
-    let peak = sizes.iter().fold(0.0_f64, |m, &b| m.max(b));
-    let kept: f64 = sizes
+    let kept: f64 = traces
         .iter()
-        .map(|b| b / 140.0 * SERIES_BYTES_PER_STEP)
+        .map(|(_, (_, rows, _, _))| *rows as f64 * SERIES_BYTES_PER_STEP)
         .sum();
-    let e = Estimate {
-        memory: vec![
-            term(2.0 * peak, "parsing the largest trace", "traces/"),
-            term(
-                kept,
-                format!("figure columns of {} traces", sizes.len()),
-                "supervisors",
-            ),
-        ],
-        ..Default::default()
-    };
-    check(
-        &e,
-        Caps {
-            work: f64::INFINITY,
-            memory_bytes: MAX_MEMORY_BYTES,
-            trace_bytes: f64::INFINITY,
-            runs: f64::INFINITY,
-        },
-        file,
-    )
+    for (path, (bytes, rows, commas, ncol)) in traces {
+        let (bytes, rows, commas, ncol) = (*bytes, *rows, *commas, *ncol);
+        let parse = crate::data::table_bytes(bytes, rows, commas, ncol);
+        let e = Estimate {
+            memory: vec![
+                term(
+                    parse,
+                    format!("parsing {} rows", short(rows as f64)),
+                    "the trace",
+                ),
+                term(
+                    kept,
+                    format!("figure columns of {} traces", traces.len()),
+                    "report.json supervisors",
+                ),
+            ],
+            ..Default::default()
+        };
+        check(
+            &e,
+            Caps {
+                work: f64::INFINITY,
+                memory_bytes: MAX_MEMORY_BYTES,
+                trace_bytes: f64::INFINITY,
+                runs: f64::INFINITY,
+            },
+            path,
+        )?;
+    }
+    Ok(())
 }
 
 /// Checks that `jobs` worker threads (0 = all cores) do not exceed the machine's cores.
@@ -646,6 +666,24 @@ start_utc = "2024-06-24T18:00:00Z"
 duration_s = DUR
 dt_s = DT
 supervisory_period_s = 1
+
+[battery]
+charge_rate_kw = 100
+discharge_rate_kw = 100
+energy_kwh = 400
+soc_initial = 0.5
+
+[solar]
+capacity_dc_kw = 1000
+latitude_deg = 40
+longitude_deg = -105
+model = "simple"
+
+[inputs.solar.constant]
+ghi_w_m2 = 800
+dni_w_m2 = 700
+dhi_w_m2 = 100
+air_temp_c = 25
 
 [demand.constant]
 power_kw = 1000

@@ -89,18 +89,6 @@ fn embedded(path: &Path) -> Option<&'static str> {
     EMBEDDED.iter().find(|(k, _)| *k == key).map(|(_, v)| *v)
 }
 
-/// Refuses a text of `len` bytes as a document (scenario text given directly, not from a file).
-pub fn require_text_size(path: &Path, len: usize) -> Result<()> {
-    if u64::try_from(len).map_or(true, |l| l > DOCUMENT_MAX_BYTES) {
-        return Err(Error::new(
-            ErrorKind::InvalidValue,
-            format!("is {len} bytes; a document may have at most {DOCUMENT_MAX_BYTES}"),
-        )
-        .in_file(path));
-    }
-    Ok(())
-}
-
 /// Reads at most `cap` bytes of text from `path`; an error naming the file when it is longer,
 /// a directory, or not UTF-8.
 fn read_capped(path: &Path, cap: u64, raise: &str) -> Result<String> {

@@ -132,6 +132,33 @@ pub fn run_entry_with_series(
     live.finish()
 }
 
+/// Places an error raised while building or running `entry` of `sc` (a supervisor's own
+/// checks at reset, say) in the scenario: its file, the entry's key and that key's line.
+fn locate_entry(e: Error, sc: &Scenario, entry: &SupervisorEntry) -> Error {
+    if e.path.is_some() {
+        return e;
+    }
+    let i = sc
+        .spec
+        .supervisor
+        .iter()
+        .position(|x| x.name == entry.name)
+        .unwrap_or(0);
+    let mut e = e;
+    let field = match e.field.take() {
+        Some(f) if f.starts_with("supervisor[") => f,
+        Some(f) => format!("supervisor[{i}].{f}"),
+        None => format!("supervisor[{i}]"),
+    };
+    let line = super::scenario::line_of_key(&sc.text, &field);
+    e.field = Some(field);
+    let e = e.in_file(&sc.path);
+    match line {
+        Some(l) => e.at_line(l),
+        None => e,
+    }
+}
+
 /// A supervisor entry's run in progress with its observers (metrics, trace, figure columns).
 struct LiveRun<'e> {
     entry: &'e SupervisorEntry,
@@ -329,7 +356,7 @@ pub fn run_entries(
     let mut runs = entries
         .iter()
         .zip(sinks)
-        .map(|(e, sink)| LiveRun::new(sc, e, sink, series))
+        .map(|(e, sink)| LiveRun::new(sc, e, sink, series).map_err(|x| locate_entry(x, sc, e)))
         .collect::<Result<Vec<_>>>()?;
     // What must be held past a segment's end: the longest look-ahead of the group.
     let looks: Vec<Option<f64>> = runs.iter().map(|r| r.sup.lookahead_s()).collect();
@@ -353,8 +380,12 @@ pub fn run_entries(
         let k2 = (k + segment).min(n);
         stream.fill(&mut window, k2.saturating_add(ahead));
         for r in runs.iter_mut() {
-            let forecast = r.forecast(sc, &window)?;
-            r.advance(sc, &window, forecast.as_ref(), k2)?;
+            let entry = r.entry;
+            let forecast = r
+                .forecast(sc, &window)
+                .map_err(|x| locate_entry(x, sc, entry))?;
+            r.advance(sc, &window, forecast.as_ref(), k2)
+                .map_err(|x| locate_entry(x, sc, entry))?;
             check_misses(&window, &r.entry.name)?;
         }
         window.drop_before(k2);

@@ -18,9 +18,11 @@ use std::path::{Path, PathBuf};
 
 /// A CSV file read into memory: its header and its data rows, each with its line number.
 ///
-/// The cells of every row are kept in one buffer with their end offsets (8 bytes a cell and 16
-/// a row on top of the text), not as a record per row: a 200 MB wind file peaked at 1.1 GB of
-/// resident memory as records (5.7× its size), and the per-row allocations were most of it.
+/// The cells of every row are kept in one buffer with their end offsets (4 bytes a cell and 8
+/// a row on top of the text; trailing empty cells beyond the header are not kept), not as a
+/// record per row: a 200 MB wind file peaked at 1.1 GB of resident memory as records (5.7× its
+/// size), and the per-row allocations were most of it. What a file will take is bounded
+/// before anything is stored (rows and commas counted), and refused beyond the memory budget.
 #[derive(Debug, Clone)]
 pub struct CsvTable {
     /// The file the table came from.
@@ -32,9 +34,9 @@ pub struct CsvTable {
     /// Every data cell's text, trimmed, one after the other.
     cells: String,
     /// End offset in `cells` of each cell.
-    ends: Vec<usize>,
+    ends: Vec<u32>,
     /// Per data row: its 1-based line in the file and the index of its first cell.
-    rows: Vec<(usize, usize)>,
+    rows: Vec<(u32, u32)>,
 }
 
 /// One data row of a [`CsvTable`]: its cells by index (`row[2]`) or in order.
@@ -62,8 +64,10 @@ impl<'a> CsvRow<'a> {
             return "";
         }
         let k = self.first + i;
-        let start = if k == 0 { 0 } else { self.table.ends[k - 1] };
-        &self.table.cells[start..self.table.ends[k]]
+        // Offsets below 2^32 by construction, so they fit a usize.
+        let at = |j: usize| self.table.ends[j] as usize;
+        let start = if k == 0 { 0 } else { at(k - 1) };
+        &self.table.cells[start..at(k)]
     }
 
     /// The cells in order.
@@ -127,7 +131,32 @@ impl CsvTable {
                 continue;
             }
             if header.is_none() {
-                header = Some(rec.iter().map(str::to_string).collect());
+                let h: Vec<String> = rec.iter().map(str::to_string).collect();
+                // What the table will hold, bounded before anything is stored: at most one
+                // row per remaining line, `ncol` cells a row (4-byte offsets), the text, and the
+                // numbers readers take from it.
+                let ncol = h.len().max(1);
+                let rest = bytes.get(line_start(bytes, &rec)..).unwrap_or_default();
+                let max_rows = rest.iter().filter(|&&c| c == b'\n').count() + 1;
+                let commas = rest.iter().filter(|&&c| c == b',').count();
+                let max_cells = (commas + max_rows).min(max_rows.saturating_mul(ncol));
+                let estimate = table_bytes(rest.len(), max_rows, commas, ncol);
+                if estimate > crate::budget::MAX_MEMORY_BYTES && !crate::budget::allow_large() {
+                    return Err(Error::new(
+                        ErrorKind::InvalidValue,
+                        format!(
+                            "holds up to {} rows of {ncol} columns: about {} bytes once parsed, \
+                             above the memory budget of {} (`--allow-large` lifts it)",
+                            max_rows,
+                            crate::error::short(estimate.round()),
+                            crate::error::short(crate::budget::MAX_MEMORY_BYTES)
+                        ),
+                    )
+                    .in_file(path));
+                }
+                table.rows.reserve_exact(max_rows);
+                table.ends.reserve_exact(max_cells);
+                header = Some(h);
                 header_line = line;
                 continue;
             }
@@ -135,10 +164,37 @@ impl CsvTable {
             if rec.iter().all(|c| c.is_empty()) {
                 continue;
             }
-            table.rows.push((line, table.ends.len()));
-            for c in rec.iter() {
+            let ncol = header.as_ref().map_or(0, Vec::len);
+            // Trailing empty cells beyond the header are tolerated (NSRDB files have them) and
+            // not stored; a row with fewer cells, or with more that are not empty, is malformed.
+            let used = (0..rec.len())
+                .rev()
+                .find(|&i| !rec[i].is_empty())
+                .map_or(0, |i| i + 1);
+            if rec.len() < ncol || used > ncol {
+                return Err(Error::new(
+                    ErrorKind::MalformedRow,
+                    format!("row has {} cells, header has {ncol}", rec.len()),
+                )
+                .in_file(path)
+                .at_line(line));
+            }
+            let too_big = || {
+                Error::new(
+                    ErrorKind::InvalidValue,
+                    "has more than 2^32 cells or bytes of cells; split it",
+                )
+                .in_file(path)
+                .at_line(line)
+            };
+            let line32 = u32::try_from(line).map_err(|_| too_big())?;
+            let first = u32::try_from(table.ends.len()).map_err(|_| too_big())?;
+            table.rows.push((line32, first));
+            for c in rec.iter().take(ncol) {
                 table.cells.push_str(c);
-                table.ends.push(table.cells.len());
+                table
+                    .ends
+                    .push(u32::try_from(table.cells.len()).map_err(|_| too_big())?);
             }
         }
         let header = header.ok_or_else(|| {
@@ -154,22 +210,6 @@ impl CsvTable {
         table.cells.shrink_to_fit();
         table.ends.shrink_to_fit();
         table.rows.shrink_to_fit();
-        let ncol = table.header.len();
-        for (line, cells) in table.iter() {
-            // Trailing empty cells beyond the header are tolerated (NSRDB files have them).
-            let used = (0..cells.len())
-                .rev()
-                .find(|&i| !cells[i].is_empty())
-                .map_or(0, |i| i + 1);
-            if cells.len() < ncol || used > ncol {
-                return Err(Error::new(
-                    ErrorKind::MalformedRow,
-                    format!("row has {} cells, header has {ncol}", cells.len()),
-                )
-                .in_file(path)
-                .at_line(line));
-            }
-        }
         Ok(table)
     }
 
@@ -185,8 +225,11 @@ impl CsvTable {
 
     /// Data row `i`.
     pub fn row(&self, i: usize) -> CsvRow<'_> {
-        let first = self.rows[i].1;
-        let end = self.rows.get(i + 1).map_or(self.ends.len(), |r| r.1);
+        let first = self.rows[i].1 as usize;
+        let end = self
+            .rows
+            .get(i + 1)
+            .map_or(self.ends.len(), |r| r.1 as usize);
         CsvRow {
             table: self,
             first,
@@ -196,7 +239,7 @@ impl CsvTable {
 
     /// The 1-based file line of data row `i`.
     pub fn line(&self, i: usize) -> usize {
-        self.rows[i].0
+        self.rows[i].0 as usize
     }
 
     /// Every data row with its 1-based file line.
@@ -245,8 +288,56 @@ impl CsvTable {
 
     /// The file line of every data row.
     pub fn lines(&self) -> Vec<usize> {
-        self.rows.iter().map(|(l, _)| *l).collect()
+        self.rows.iter().map(|(l, _)| *l as usize).collect()
     }
+
+    /// The bytes the table holds (for budgets).
+    pub fn heap_bytes(&self) -> usize {
+        self.cells.capacity() + 4 * self.ends.capacity() + 8 * self.rows.capacity()
+    }
+}
+
+/// An upper bound of the memory a table of a file of `bytes` (with `rows` lines, `commas`
+/// commas and `ncol` header columns) takes while parsed and read: the file's text and the
+/// cells' copy, 4 bytes a cell, 8 a row, and up to four numeric columns and the times.
+pub fn table_bytes(bytes: usize, rows: usize, commas: usize, ncol: usize) -> f64 {
+    let cells = (commas + rows).min(rows.saturating_mul(ncol.max(1)));
+    2.0 * bytes as f64 + cells as f64 * 4.0 + rows as f64 * (8.0 + 8.0 * ncol.clamp(1, 4) as f64)
+}
+
+/// Counts, without reading `path` into memory, its bytes, lines, commas and the columns of its
+/// first line (for [`table_bytes`] before a file is parsed).
+pub fn scan_counts(path: &Path) -> Result<(usize, usize, usize, usize)> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
+    let mut r = std::io::BufReader::with_capacity(1 << 16, f);
+    let mut buf = vec![0u8; 1 << 16];
+    let (mut bytes, mut lines, mut commas, mut first_commas) = (0usize, 1usize, 0usize, None);
+    loop {
+        let n = r.read(&mut buf).map_err(|e| Error::io(path, &e))?;
+        if n == 0 {
+            break;
+        }
+        for &c in &buf[..n] {
+            match c {
+                b'\n' => {
+                    first_commas.get_or_insert(commas);
+                    lines += 1;
+                }
+                b',' => commas += 1,
+                _ => {}
+            }
+        }
+        bytes += n;
+    }
+    let ncol = first_commas.unwrap_or(commas) + 1;
+    Ok((bytes, lines, commas, ncol))
+}
+
+/// The byte offset where record `rec` starts (0 when the reader does not say).
+fn line_start(_bytes: &[u8], rec: &csv::StringRecord) -> usize {
+    rec.position()
+        .map_or(0, |p| usize::try_from(p.byte()).unwrap_or(usize::MAX))
 }
 
 /// The 1-based line of byte offsets met in increasing order (newlines counted incrementally).
@@ -502,6 +593,31 @@ impl TimeSeries {
         let unwrapped = crate::interp::unwrap_deg(self.get(name)?);
         let r = crate::interp::resample_linear(&self.t_unix_s, &unwrapped, t0, dt, n);
         Ok(r.into_iter().map(|a| a.rem_euclid(360.0)).collect())
+    }
+}
+
+#[cfg(test)]
+mod table_budget_tests {
+    use super::*;
+
+    #[test]
+    fn a_comma_file_is_bounded_before_it_is_stored() {
+        // 256 MB of `1,2` rows with 997 empty cells each: at most two cells a row are kept.
+        let rows = 256_000_000 / 1002;
+        let e = table_bytes(256_000_000, rows, rows * 998, 2);
+        assert!(e < 1.0e9, "{e}");
+        // 256 MB of one-byte rows: a row each, refused by the 2 GB budget.
+        let e = table_bytes(256_000_000, 128_000_000, 0, 1);
+        assert!(e > crate::budget::MAX_MEMORY_BYTES, "{e}");
+    }
+
+    #[test]
+    fn trailing_empty_cells_are_not_stored() {
+        let t = CsvTable::parse("a,b\n1,2,,,,\n3,4\n", Path::new("t.csv"), 0).unwrap();
+        assert_eq!(t.row(0).len(), 2);
+        assert_eq!(t.numbers(1).unwrap(), vec![2.0, 4.0]);
+        let e = CsvTable::parse("a,b\n1,2,,5\n", Path::new("t.csv"), 0).unwrap_err();
+        assert_eq!((e.kind, e.line), (ErrorKind::MalformedRow, Some(2)));
     }
 }
 

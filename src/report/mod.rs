@@ -301,9 +301,11 @@ pub fn replot(dir: &Path) -> Result<(Vec<Figure>, f64)> {
             ));
         }
         let trace = dir.join("traces").join(format!("{name}.csv"));
-        trace_bytes.push(std::fs::metadata(&trace).map_or(0, |m| m.len()));
+        if trace.is_file() {
+            trace_bytes.push((trace.clone(), crate::data::scan_counts(&trace)?));
+        }
     }
-    crate::budget::check_replot(&trace_bytes, &meta_path)?;
+    crate::budget::check_replot(&trace_bytes)?;
     crate::time::parse_iso8601(&meta.figure.start_utc, 0.0, None).map_err(|m| {
         meta_err(
             "figure.start_utc".into(),

@@ -55,7 +55,6 @@ impl Scenario {
 
     /// Parses and validates scenario text as if read from `path`.
     pub fn from_text(text: &str, path: &Path) -> Result<Scenario> {
-        files::require_text_size(path, text.len())?;
         let located = |e: Error| locate(e, text, path);
         // Ranges first, on the parsed document: a value out of range is refused before the
         // typed scenario (and anything sized from it) exists.
@@ -240,6 +239,11 @@ pub fn require_multiple(field: &str, value: f64, dt: f64) -> Result<usize> {
     Ok(k)
 }
 
+/// Most `[[measurement_fault]]` entries of a scenario.
+pub const MAX_FAULTS: usize = 1000;
+/// Most points of a REG-A demand's `base_profile_kw`.
+pub const MAX_PROFILE_POINTS: usize = 100_000;
+
 /// Longest name of a scenario, sweep or supervisor, bytes.
 pub const NAME_MAX_BYTES: usize = 64;
 
@@ -272,6 +276,28 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
     let t = &s.time;
     let t0 = parse_instant("time.start_utc", &t.start_utc)?;
     let n_steps = require_multiple("time.duration_s", t.duration_s, t.dt_s)?;
+    if s.measurement_fault.len() > MAX_FAULTS {
+        return Err(Error::invalid(
+            "measurement_fault",
+            format!(
+                "{} faults; at most {MAX_FAULTS} (each is checked at every decision)",
+                s.measurement_fault.len()
+            ),
+        ));
+    }
+    if let DemandSpec::Rega {
+        base_profile_kw, ..
+    } = &s.demand
+        && base_profile_kw.len() > MAX_PROFILE_POINTS
+    {
+        return Err(Error::invalid(
+            "demand.rega.base_profile_kw",
+            format!(
+                "{} points; at most {MAX_PROFILE_POINTS}",
+                base_profile_kw.len()
+            ),
+        ));
+    }
     for (i, f) in s.measurement_fault.iter().enumerate() {
         if f.to_s <= f.from_s {
             return Err(Error::invalid(
@@ -361,6 +387,12 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(r) = &e.rule_based {
             r.validate()
                 .map_err(|err| prefix_field(err, &f("rule_based")))?;
+            if s.wind.is_none() && s.solar.is_none() {
+                return Err(Error::invalid(
+                    f("rule_based"),
+                    "the rule-based supervisor needs wind or solar (hycon requires one)",
+                ));
+            }
         }
         if let Some(p) = &e.fo {
             p.validate().map_err(|err| prefix_field(err, &f("fo")))?;

@@ -321,10 +321,35 @@ impl Sweep {
         estimate.runs_keys = "axes.seed, axes.demand_seed, axes.forecast_seed, \
                               axes.forecast_spread, axes.param (their product)"
             .into();
-        // The run count first (nothing is listed yet), then every parameter point applied,
-        // checked and costed as it will run.
+        // The run count, the runs' start-up and the checking of every point first (nothing is
+        // listed or probed yet), then every parameter point applied, checked and costed as it
+        // will run.
+        let points: f64 = blocks
+            .iter()
+            .map(|b| {
+                b.axes
+                    .iter()
+                    .map(|p| p.values.len() as f64)
+                    .product::<f64>()
+            })
+            .sum();
+        estimate.add_work(
+            in_shard * crate::budget::RUN_START,
+            format!("starting {} runs", crate::error::short(in_shard)),
+            "axes (the number of runs)",
+        );
+        estimate.add_work(
+            points * base_text.len() as f64 * crate::budget::PROBE_BYTE_WORK,
+            format!(
+                "checking {} parameter points on a base of {} bytes",
+                points,
+                base_text.len()
+            ),
+            "axes.param, base",
+        );
         crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)
             .map_err(|e| crate::budget::locate(e, &text))?;
+        let mut estimate = crate::budget::Estimate::default();
         let total = count(total, "axes")?;
         // Every distinct value of a parameter axis must make a valid scenario, named here in
         // the sweep file rather than in the base scenario when its run starts.
@@ -393,20 +418,28 @@ impl Sweep {
                         .iter()
                         .map(|(k, v)| format!("{k} = {}", crate::error::short(*v)))
                         .collect();
+                    let (point, field) = if what.is_empty() {
+                        (String::from("the runs"), "supervisors".to_string())
+                    } else {
+                        (
+                            format!("the point {}", what.join(", ")),
+                            format!("axes.param[{j}]"),
+                        )
+                    };
                     located(
                         Error::new(
                             e.kind,
                             format!(
-                                "the point {} for supervisor `{}`: {}{}",
-                                what.join(", "),
+                                "{point} of supervisor `{}` (base {}): {}{}",
                                 blk.supervisor,
+                                base_path.display(),
                                 e.field
                                     .map(|f| format!("field `{f}`: "))
                                     .unwrap_or_default(),
                                 e.message
                             ),
                         )
-                        .with_field(format!("axes.param[{j}]")),
+                        .with_field(field),
                     )
                 })?;
                 let entry = sc.supervisor(&blk.supervisor)?;

@@ -438,6 +438,31 @@ pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<Pa
                     .with_field("id"),
             );
         }
+        // The metrics as `hwb sweep` writes them: empty, or a finite number within the
+        // metric's own range (none is negative; SOCs and the PJM score are at most 1).
+        let first_metric = h.len() - RUN_METRICS.len();
+        for (m, cell) in RUN_METRICS.iter().zip(&r.cells[first_metric..]) {
+            if cell.is_empty() {
+                continue;
+            }
+            let hi = if m.starts_with("soc_") && !m.ends_with("violations") || *m == "pjm_score" {
+                1.0
+            } else {
+                f64::MAX
+            };
+            match cell.parse::<f64>() {
+                Ok(v) if v.is_finite() && (0.0..=hi).contains(&v) => {}
+                _ => {
+                    return Err(Error::new(
+                        ErrorKind::OutOfRange,
+                        format!("`{cell}` is not a value `hwb sweep` writes for {m}"),
+                    )
+                    .in_file(p)
+                    .at_line(r.line)
+                    .with_field(*m));
+                }
+            }
+        }
         if let Some(run) = expected.get(i) {
             let want = run_cells(sweep, run);
             if r.cells[..want.len()] != want[..] {

@@ -233,7 +233,7 @@ const CASES: &[Case] = &[
     case(
         "budget",
         &["compare", "{in}/figures_memory.toml", "--out", "{out}"],
-        &["figures_memory.toml:5:", "memory", "--no-figures"],
+        &["figures_memory.toml:6:", "memory", "--no-figures"],
     ),
     case(
         "budget",
@@ -263,6 +263,11 @@ const CASES: &[Case] = &[
         "budget",
         &["run", "/dev/zero", "--out", "{out}"],
         &["/dev/zero", "not a regular file"],
+    ),
+    case(
+        "budget",
+        &["run", "{in}/faults_many.toml", "--out", "{out}"],
+        &["faults_many.toml:50:", "measurement_fault", "at most 1000"],
     ),
     // Garbage that was accepted.
     case(
@@ -507,6 +512,15 @@ const CASES: &[Case] = &[
             "name_nul.toml:48:",
             "supervisor[0].name",
             "control character",
+        ],
+    ),
+    case(
+        "messages",
+        &["run", "{in}/rule_no_generation.toml", "--out", "{out}"],
+        &[
+            "rule_no_generation.toml:18:",
+            "supervisor[0].rule_based",
+            "needs wind or solar",
         ],
     ),
     case(

@@ -112,6 +112,34 @@ fn results_do_not_depend_on_jobs_and_shards_merge_to_the_same_bytes() {
     assert!(e.to_string().contains("missing"), "{e}");
     let e = summary::merge(&dir.join("m3"), &s, &[a.clone(), a.clone(), b.clone()]).unwrap_err();
     assert!(e.to_string().contains("twice"), "{e}");
+    // Tampered rows are refused with their file, line and field: an impossible metric, and a
+    // row whose description is not the run the sweep file makes of its id.
+    let runs_a = std::fs::read_to_string(a.join("runs.csv")).unwrap();
+    let header: Vec<&str> = runs_a.lines().next().unwrap().split(',').collect();
+    let rmse = header.iter().position(|c| *c == "rmse_kw").unwrap();
+    for (bad, want) in [("1e400", "rmse_kw"), ("-5", "rmse_kw"), ("x", "rmse_kw")] {
+        let t = dir.join(format!("tampered_{}", bad.len()));
+        std::fs::create_dir_all(&t).unwrap();
+        std::fs::copy(a.join("sweep.json"), t.join("sweep.json")).unwrap();
+        let mut lines: Vec<String> = runs_a.lines().map(str::to_string).collect();
+        let mut cells: Vec<String> = lines[1].split(',').map(str::to_string).collect();
+        cells[rmse] = bad.to_string();
+        lines[1] = cells.join(",");
+        std::fs::write(t.join("runs.csv"), lines.join("\n") + "\n").unwrap();
+        let e = summary::merge(&dir.join("m5"), &s, &[t.clone(), b.clone()]).unwrap_err();
+        assert_eq!(e.line, Some(2), "{e}");
+        assert_eq!(e.field.as_deref(), Some(want), "{e}");
+    }
+    let t = dir.join("tampered_identity");
+    std::fs::create_dir_all(&t).unwrap();
+    std::fs::copy(a.join("sweep.json"), t.join("sweep.json")).unwrap();
+    let mut lines: Vec<String> = runs_a.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[1].split(',').map(str::to_string).collect();
+    cells[1] = "ghost".into();
+    lines[1] = cells.join(",");
+    std::fs::write(t.join("runs.csv"), lines.join("\n") + "\n").unwrap();
+    let e = summary::merge(&dir.join("m6"), &s, &[t, b.clone()]).unwrap_err();
+    assert!(e.to_string().contains("ghost"), "{e}");
     let other_path = dir.join("other.toml");
     std::fs::write(
         &other_path,
