@@ -538,19 +538,8 @@ pub fn check(e: &Estimate, caps: Caps, file: &std::path::Path) -> Result<()> {
 /// Estimates and checks running `entries` of `sc` once with `out`; a refusal names the line of
 /// the responsible key in the scenario.
 pub fn check_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -> Result<()> {
-    check(&estimate_run(sc, entries, out), Caps::of(sc), &sc.path).map_err(|e| locate(e, &sc.text))
-}
-
-/// Adds the line of the error's field in the document `text`, when it has both.
-pub fn locate(e: Error, text: &str) -> Error {
-    let line = e
-        .field
-        .as_deref()
-        .and_then(|f| crate::scenario::line_of_key(text, f));
-    match line {
-        Some(l) => e.at_line(l),
-        None => e,
-    }
+    check(&estimate_run(sc, entries, out), Caps::of(sc), &sc.path)
+        .map_err(|e| crate::scenario::locate(e, &sc.text, &sc.path))
 }
 
 /// Checks `hwb plant wind` on `cases` rows of a farm of `turbines`: each waked case evaluates

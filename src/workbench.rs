@@ -703,7 +703,7 @@ pub fn decide(
         let share = (k_obs as f64 + 1.0) / n.max(1) as f64;
         e = e.times(share, "the share of the run up to t_s");
         crate::budget::check(&e, crate::budget::Caps::of(sc), &sc.path)
-            .map_err(|e| crate::budget::locate(e, &sc.text))?;
+            .map_err(|e| crate::scenario::locate(e, &sc.text, &sc.path))?;
     }
     // A feedback supervisor reads no forecast: the first step is all it needs.
     if look.is_none_or(|l| l > 0.0) {
@@ -784,7 +784,7 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
     est.runs_keys = "--seeds, --spreads (seeds × spreads runs per dispatch entry)".into();
     est.runs_hint = "use fewer --seeds or --spreads".into();
     crate::budget::check(&est, crate::budget::Caps::of(sc), &sc.path)
-        .map_err(|e| crate::budget::locate(e, &sc.text))?;
+        .map_err(|e| crate::scenario::locate(e, &sc.text, &sc.path))?;
     let inputs = build_inputs(sc)?;
     let mut rows = Vec::new();
     let summarize = |name: &str, label: String, ms: &[Metrics]| StudyRow {

@@ -45,17 +45,7 @@ fn load_toml<T: serde::de::DeserializeOwned>(path: &Path, doc: Doc) -> Result<T>
     };
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::TomlSyntax))?;
-    crate::limits::check_toml(doc, &table).map_err(|e| {
-        let line = e
-            .field
-            .as_deref()
-            .and_then(|f| crate::scenario::line_of_key(&text, f));
-        let e = e.in_file(path);
-        match line {
-            Some(l) => e.at_line(l),
-            None => e,
-        }
-    })?;
+    crate::limits::check_toml(doc, &table).map_err(|e| crate::scenario::locate(e, &text, path))?;
     toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::InvalidValue))
 }
 

@@ -629,8 +629,10 @@ fn key_on_line(text: &str, pos: usize) -> Option<String> {
     Some(k.trim().trim_matches('"').to_string())
 }
 
-/// Fills in the line of an error whose field is a dotted path like `supervisor[1].rule_based.x`.
-fn locate(mut e: Error, text: &str, path: &Path) -> Error {
+/// Places an error in the TOML document `text` read from `path`: the file (unless it names
+/// another), and the line of its field's dotted key (`supervisor[1].rule_based.x`) unless it
+/// has one.
+pub fn locate(mut e: Error, text: &str, path: &Path) -> Error {
     e = e.in_file(path);
     if e.line.is_some() {
         return e;

@@ -180,17 +180,7 @@ impl Sweep {
     /// axis value are checked before any run is listed.
     pub fn load_shard(path: &Path, shard: Option<(usize, usize)>) -> Result<Sweep> {
         let text = crate::files::read_document(path)?;
-        let located = |e: Error| {
-            let line = e
-                .field
-                .as_deref()
-                .and_then(|f| crate::scenario::line_of_key(&text, f));
-            let e = e.in_file(path);
-            match line {
-                Some(l) => e.at_line(l),
-                None => e,
-            }
-        };
+        let located = |e: Error| crate::scenario::locate(e, &text, path);
         let doc: toml::Table =
             toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
         crate::limits::check_toml(crate::limits::Doc::Sweep, &doc).map_err(located)?;
@@ -348,7 +338,7 @@ impl Sweep {
             "axes.param, base",
         );
         crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)
-            .map_err(|e| crate::budget::locate(e, &text))?;
+            .map_err(|e| crate::scenario::locate(e, &text, path))?;
         let mut estimate = crate::budget::Estimate::default();
         let total = count(total, "axes")?;
         // Every distinct value of a parameter axis must make a valid scenario, named here in
@@ -460,7 +450,7 @@ impl Sweep {
         }
         estimate.runs = in_shard;
         crate::budget::check(&estimate, crate::budget::Caps::of(&base), path)
-            .map_err(|e| crate::budget::locate(e, &text))?;
+            .map_err(|e| crate::scenario::locate(e, &text, path))?;
         // Only this shard's runs are listed, each decoded from its number.
         let (first, step) = shard.unwrap_or((0, 1));
         let mut runs = Vec::new();
