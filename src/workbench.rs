@@ -125,7 +125,7 @@ pub fn run_entry_with_series(
     sink: &TraceSink,
     series: bool,
 ) -> Result<RunResult> {
-    let mut live = LiveRun::new(sc, entry, sink, series)?;
+    let mut live = LiveRun::new(sc, entry, sink, series, &supervisor::build)?;
     let forecast = live.forecast(sc, inputs)?;
     live.advance(sc, inputs, forecast.as_ref(), inputs.n)?;
     drop(forecast);
@@ -199,11 +199,12 @@ impl<'e> LiveRun<'e> {
         entry: &'e SupervisorEntry,
         sink: &TraceSink,
         series: bool,
+        build: &Builder,
     ) -> Result<Self> {
         let per_turbine = sc.spec.output.per_turbine;
         Ok(LiveRun {
             entry,
-            sup: supervisor::build(entry, sc)?,
+            sup: build(entry, sc)?,
             forecast_cache: ForecastCache::default(),
             sinks: Sinks {
                 acc: MetricsAccumulator::new(),
@@ -346,6 +347,21 @@ pub fn run_entries(
     series: bool,
     mode: InputMode,
 ) -> Result<Vec<RunResult>> {
+    run_entries_with(sc, entries, sinks, series, mode, &supervisor::build)
+}
+
+/// What builds a supervisor from its entry (`supervisor::build`, or a test's wrapper).
+pub type Builder = dyn Fn(&SupervisorEntry, &Scenario) -> Result<Box<dyn supervisor::Supervisor>>;
+
+/// [`run_entries`] with the supervisors made by `build` (a test wraps the shipped ones).
+pub fn run_entries_with(
+    sc: &Scenario,
+    entries: &[&SupervisorEntry],
+    sinks: &[TraceSink],
+    series: bool,
+    mode: InputMode,
+    build: &Builder,
+) -> Result<Vec<RunResult>> {
     let n = sc.n_steps;
     let segment = match mode {
         InputMode::Whole => n,
@@ -356,7 +372,9 @@ pub fn run_entries(
     let mut runs = entries
         .iter()
         .zip(sinks)
-        .map(|(e, sink)| LiveRun::new(sc, e, sink, series).map_err(|x| locate_entry(x, sc, e)))
+        .map(|(e, sink)| {
+            LiveRun::new(sc, e, sink, series, build).map_err(|x| locate_entry(x, sc, e))
+        })
         .collect::<Result<Vec<_>>>()?;
     // What must be held past a segment's end: the longest look-ahead of the group.
     let looks: Vec<Option<f64>> = runs.iter().map(|r| r.sup.lookahead_s()).collect();

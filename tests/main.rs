@@ -1,6 +1,7 @@
 //! Integration tests: one binary, one module per area.
 
 mod it {
+    pub mod accounting;
     pub mod battery_reference;
     pub mod cli;
     pub mod common;

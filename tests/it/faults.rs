@@ -92,6 +92,11 @@ fn fo_falls_back_when_its_qp_fails_or_returns_garbage() {
     let sc = Scenario::load(&scenario("paper_discharging")).unwrap();
     let p = sc.supervisor("fo_tuned").unwrap().fo.clone().unwrap();
     let n = 40_000;
+    // The fault-free run of the same supervisor, computed here, is what the faulty ones are
+    // held to.
+    let mut clean = Fo::new("fo_tuned", p.clone());
+    let (m_clean, _) = run(&sc, "fo_tuned", &mut clean);
+    assert_eq!(m_clean.fallbacks, 0);
     for (every, garbage) in [(7, false), (5, true)] {
         let factory: hwb::supervisor::fo::SolverFactory = Arc::new(move || {
             Box::new(FaultyQp {
@@ -116,8 +121,13 @@ fn fo_falls_back_when_its_qp_fails_or_returns_garbage() {
             n / every
         );
         assert_clean(&t, &sc);
-        // Tracking survives a failure every few steps.
-        assert!(m.rmse_kw < 1.2 * 3833.0, "{}", m.rmse_kw);
+        // Tracking survives a failure every few steps: within 20 % of the fault-free run.
+        assert!(
+            m.rmse_kw < 1.2 * m_clean.rmse_kw,
+            "{} vs fault-free {}",
+            m.rmse_kw,
+            m_clean.rmse_kw
+        );
     }
 }
 

@@ -1,4 +1,4 @@
-//! Whole runs: energy balance, battery bookkeeping, limits, determinism.
+//! Whole runs: limits and determinism (the bookkeeping is in `accounting.rs`).
 
 use super::common::scenario;
 use hwb::workbench::{self, TraceSink};
@@ -15,57 +15,6 @@ fn run_trace(name: &str, sup: &str) -> (Scenario, hwb::workbench::RunResult) {
     )
     .unwrap();
     (sc, r)
-}
-
-#[test]
-fn energy_balance_closes() {
-    for name in ["tiny", "paper_charging", "day_realistic"] {
-        let (sc, r) = run_trace(name, "rule");
-        let t = r.trace.as_ref().unwrap();
-        let dt = sc.dt_s();
-        let (mut plant, mut wind, mut solar, mut charge, mut discharge) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for row in &t.rows {
-            let p = &row.plant;
-            // Per step: plant = wind + solar + battery (+ discharge).
-            let rel = (p.plant_kw - (p.wind_kw + p.solar_kw + p.battery_kw)).abs()
-                / p.plant_kw.abs().max(1.0);
-            assert!(rel < 1e-12, "{name} step {}: {rel}", row.k);
-            plant += p.plant_kw * dt;
-            wind += p.wind_kw * dt;
-            solar += p.solar_kw * dt;
-            charge += (-p.battery_kw).max(0.0) * dt;
-            discharge += p.battery_kw.max(0.0) * dt;
-        }
-        let balance = wind + solar - charge + discharge;
-        assert!(
-            (plant - balance).abs() <= 1e-9 * plant.abs(),
-            "{name}: {plant} vs {balance}"
-        );
-        // The metrics' energies are the same integrals.
-        let m = &r.metrics;
-        assert!((m.plant_mwh - plant / 3.6e6).abs() <= 1e-9 * m.plant_mwh.abs());
-        assert!(
-            (m.battery_charge_mwh - charge / 3.6e6).abs()
-                <= 1e-9 * m.battery_charge_mwh.abs().max(1e-9)
-        );
-    }
-}
-
-#[test]
-fn battery_energy_bookkeeping_matches_efficiencies() {
-    // Stored-energy change = eta * charge - discharge / eta (no self-discharge in day_realistic).
-    let (sc, r) = run_trace("day_realistic", "rule");
-    let b = sc.spec.battery.as_ref().unwrap();
-    let eta = b.roundtrip_efficiency.sqrt();
-    let internal = b.energy_kwh / eta;
-    let m = &r.metrics;
-    let stored_change_kwh = (m.soc_final - b.soc_initial) * internal;
-    let expect = 1000.0 * (eta * m.battery_charge_mwh - m.battery_discharge_mwh / eta);
-    assert!(
-        (stored_change_kwh - expect).abs() < 1e-6 * internal,
-        "{stored_change_kwh} vs {expect}"
-    );
-    assert!(m.battery_throughput_mwh > 1.0, "the battery is used");
 }
 
 #[test]

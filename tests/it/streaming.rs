@@ -295,3 +295,53 @@ fn decide_on_a_window_matches_decide_on_whole_inputs() {
         assert_eq!(whole, windowed, "{name}");
     }
 }
+
+/// A supervisor that reads as far ahead as `inner` but says it reads `fraction` of that.
+struct ShortSighted {
+    inner: Box<dyn hwb::Supervisor>,
+    fraction: f64,
+}
+
+impl hwb::Supervisor for ShortSighted {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn reset(&mut self, ctx: &hwb::RunContext, f: &dyn hwb::Forecast) -> hwb::Result<()> {
+        self.inner.reset(ctx, f)
+    }
+    fn step(&mut self, o: &hwb::Observation, f: &dyn hwb::Forecast) -> hwb::Result<hwb::Decision> {
+        self.inner.step(o, f)
+    }
+    fn lookahead_s(&self) -> Option<f64> {
+        self.inner.lookahead_s().map(|s| s * self.fraction)
+    }
+}
+
+#[test]
+fn an_under_reported_look_ahead_stops_the_run_naming_the_supervisor() {
+    // The rolling planner of day_realistic (6-h horizon) on streamed windows of 1 000 steps:
+    // with its look-ahead told truly the run completes; cut to a quarter, the planner reads
+    // past the window, and the run stops with an error naming it rather than planning on
+    // clamped values.
+    let sc = Scenario::load(&scenario("day_realistic")).unwrap();
+    let entry = sc.supervisor("dispatch_rolling").unwrap();
+    let mode = workbench::InputMode::Stream {
+        segment_steps: 1000,
+    };
+    let run = |fraction: f64| {
+        let build = move |e: &hwb::scenario::SupervisorEntry, s: &Scenario| {
+            Ok(Box::new(ShortSighted {
+                inner: hwb::supervisor::build(e, s)?,
+                fraction,
+            }) as Box<dyn hwb::Supervisor>)
+        };
+        workbench::run_entries_with(&sc, &[entry], &[TraceSink::None], false, mode, &build)
+    };
+    let ok = run(1.0).unwrap();
+    assert_eq!(ok[0].metrics.n_steps, 86_400);
+    let e = run(0.25).unwrap_err();
+    assert!(
+        e.message.contains("dispatch_rolling") && e.message.contains("lookahead_s is too short"),
+        "{e}"
+    );
+}
