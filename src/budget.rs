@@ -23,12 +23,9 @@
 
 use crate::error::{Error, ErrorKind, Result, short};
 use crate::scenario::{Scenario, SupervisorEntry, WakeUpdate};
-use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Default cap on the work of one command, component-steps.
-pub const MAX_WORK: f64 = 2e9;
-/// Default cap on the memory a command holds, bytes.
-pub const MAX_MEMORY_BYTES: f64 = 2e9;
+pub use crate::limits::MAX_MEMORY_BYTES;
+pub use crate::limits::MAX_WORK;
 /// Default cap on the trace bytes a command writes.
 pub const MAX_TRACE_BYTES: f64 = 20e9;
 /// Default cap on the runs of one sweep (or shard) or study.
@@ -80,23 +77,7 @@ const TRACE_BASE_COLUMNS: f64 = 70.0;
 /// 450 000 periods).
 const LP_BYTES_PER_PERIOD: f64 = 8_000.0;
 
-static ALLOW_LARGE: AtomicBool = AtomicBool::new(false);
-
-/// Lifts every cap of this process (the CLI's `--allow-large`); data files are then read up
-/// to [`crate::files::DATA_MAX_BYTES_LARGE`].
-pub fn set_allow_large(yes: bool) {
-    ALLOW_LARGE.store(yes, Ordering::Relaxed);
-    crate::files::set_data_cap(if yes {
-        crate::files::DATA_MAX_BYTES_LARGE
-    } else {
-        crate::files::DATA_MAX_BYTES_DEFAULT
-    });
-}
-
-/// Whether the caps are lifted.
-pub fn allow_large() -> bool {
-    ALLOW_LARGE.load(Ordering::Relaxed)
-}
+pub use crate::limits::{allow_large, set_allow_large};
 
 /// What a command will produce besides metrics.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -277,7 +258,7 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
     }
     // What a run holds: the inputs window (a day, or the whole run when a planner reads to
     // its end), the wake factors of that window, and per planner its LP and forecast paths.
-    let day_steps = (crate::workbench::STREAM_SEGMENT_S / sc.dt_s())
+    let day_steps = (crate::scenario::STREAM_SEGMENT_S / sc.dt_s())
         .ceil()
         .min(n);
     let mut window = 2.0 * day_steps;
@@ -540,45 +521,6 @@ pub fn check(e: &Estimate, caps: Caps, file: &std::path::Path) -> Result<()> {
 pub fn check_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -> Result<()> {
     check(&estimate_run(sc, entries, out), Caps::of(sc), &sc.path)
         .map_err(|e| crate::scenario::locate(e, &sc.text, &sc.path))
-}
-
-/// Checks `hwb plant wind` on `cases` rows of a farm of `turbines`: each waked case evaluates
-/// every turbine pair on the rotor grid (≈ 3 × turbines² component-steps; 89 ms measured for
-/// 1000 turbines), and every case's per-turbine results are kept.
-pub fn check_plant_wind(
-    cases: usize,
-    turbines: usize,
-    waked: bool,
-    file: &std::path::Path,
-) -> Result<()> {
-    if allow_large() {
-        return Ok(());
-    }
-    let (c, t) = (cases as f64, turbines as f64);
-    let per_case = if waked { 3.0 * t * t + t } else { t };
-    let e = Estimate {
-        work: vec![term(
-            c * per_case,
-            format!("{} cases × {} turbines", short(c), t),
-            "the cases file's rows, the layout's turbines",
-        )],
-        memory: vec![term(
-            c * t * 16.0,
-            format!("{} cases × {} turbines of results", short(c), t),
-            "the cases file's rows, the layout's turbines",
-        )],
-        ..Default::default()
-    };
-    check(
-        &e,
-        Caps {
-            work: MAX_WORK,
-            memory_bytes: MAX_MEMORY_BYTES,
-            trace_bytes: f64::INFINITY,
-            runs: f64::INFINITY,
-        },
-        file,
-    )
 }
 
 /// A data file's bytes, lines, commas and first-line columns ([`crate::data::scan_counts`]).

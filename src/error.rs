@@ -170,6 +170,19 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// The 1-based line of the last key of `field` (`a.b[2]` → `"b"`) in a JSON text.
+pub fn json_line(text: &str, field: &str) -> Option<usize> {
+    let key = field.rsplit('.').next().unwrap_or(field);
+    json_line_of_key(text, key.split('[').next().unwrap_or(key))
+}
+
+/// The 1-based line of the first occurrence of `"key"` in a JSON text (for messages).
+pub fn json_line_of_key(text: &str, key: &str) -> Option<usize> {
+    let needle = format!("\"{key}\"");
+    let pos = text.find(&needle)?;
+    Some(text[..pos].matches('\n').count() + 1)
+}
+
 /// Rejects a non-finite value with an error naming `field`.
 pub fn require_finite(field: &str, value: f64) -> Result<f64> {
     if value.is_finite() {

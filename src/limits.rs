@@ -24,6 +24,7 @@
 )]
 
 use crate::error::{Error, ErrorKind, Result, short};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Largest power anywhere in the workbench, kW (10 GW: beyond the largest plants built).
 pub const POWER_MAX_KW: f64 = 1e7;
@@ -36,6 +37,32 @@ pub const TIME_MAX_S: f64 = 3.2e8;
 pub const SEED_MAX: f64 = 9_007_199_254_740_992.0;
 /// Longest string value, bytes (names, paths, descriptions, time stamps).
 pub const STRING_MAX_BYTES: usize = 4096;
+
+/// Default cap on the work of one command, in component-steps of `crate::budget` (about a
+/// minute of one core).
+pub const MAX_WORK: f64 = 2e9;
+/// Default cap on the memory one command may hold, bytes (the resource budget's, see
+/// `crate::budget`; the CSV reader bounds its tables by it too).
+pub const MAX_MEMORY_BYTES: f64 = 2e9;
+
+/// Whether `--allow-large` lifted the caps of this process.
+static ALLOW_LARGE: AtomicBool = AtomicBool::new(false);
+
+/// Lifts every cap of this process (the CLI's `--allow-large`); data files are then read up
+/// to [`crate::files::DATA_MAX_BYTES_LARGE`].
+pub fn set_allow_large(yes: bool) {
+    ALLOW_LARGE.store(yes, Ordering::Relaxed);
+    crate::files::set_data_cap(if yes {
+        crate::files::DATA_MAX_BYTES_LARGE
+    } else {
+        crate::files::DATA_MAX_BYTES_DEFAULT
+    });
+}
+
+/// Whether the caps are lifted.
+pub fn allow_large() -> bool {
+    ALLOW_LARGE.load(Ordering::Relaxed)
+}
 
 /// One declared range.
 #[derive(Debug, Clone, Copy, PartialEq)]

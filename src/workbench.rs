@@ -279,8 +279,7 @@ impl<'e> LiveRun<'e> {
     }
 }
 
-/// Simulated time an input window of a streamed run advances by, s.
-pub const STREAM_SEGMENT_S: f64 = 86_400.0;
+pub use crate::scenario::STREAM_SEGMENT_S;
 
 /// How a run of several supervisors holds its inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -606,19 +605,6 @@ pub struct DecideOutput {
     pub state: Option<serde_json::Value>,
 }
 
-/// The 1-based line of the last key of `field` (`a.b[2]` → `"b"`) in a JSON text.
-pub fn json_line(text: &str, field: &str) -> Option<usize> {
-    let key = field.rsplit('.').next().unwrap_or(field);
-    json_line_of_key(text, key.split('[').next().unwrap_or(key))
-}
-
-/// The 1-based line of the first occurrence of `"key"` in a JSON text (for messages).
-fn json_line_of_key(text: &str, key: &str) -> Option<usize> {
-    let needle = format!("\"{key}\"");
-    let pos = text.find(&needle)?;
-    Some(text[..pos].matches('\n').count() + 1)
-}
-
 /// Locates an error of a JSON document `text` at the line of its field's last key.
 fn locate_json(e: Error, text: &str) -> Error {
     let key = e
@@ -626,7 +612,7 @@ fn locate_json(e: Error, text: &str) -> Error {
         .as_deref()
         .map(|f| f.rsplit('.').next().unwrap_or(f))
         .map(|k| k.split('[').next().unwrap_or(k).to_string());
-    match key.and_then(|k| json_line_of_key(text, &k)) {
+    match key.and_then(|k| crate::error::json_line_of_key(text, &k)) {
         Some(l) => e.at_line(l),
         None => e,
     }

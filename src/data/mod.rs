@@ -141,7 +141,7 @@ impl CsvTable {
                 let commas = rest.iter().filter(|&&c| c == b',').count();
                 let max_cells = (commas + max_rows).min(max_rows.saturating_mul(ncol));
                 let estimate = table_bytes(rest.len(), max_rows, commas, ncol);
-                if estimate > crate::budget::MAX_MEMORY_BYTES && !crate::budget::allow_large() {
+                if estimate > crate::limits::MAX_MEMORY_BYTES && !crate::limits::allow_large() {
                     return Err(Error::new(
                         ErrorKind::InvalidValue,
                         format!(
@@ -149,7 +149,7 @@ impl CsvTable {
                              above the memory budget of {} (`--allow-large` lifts it)",
                             max_rows,
                             crate::error::short(estimate.round()),
-                            crate::error::short(crate::budget::MAX_MEMORY_BYTES)
+                            crate::error::short(crate::limits::MAX_MEMORY_BYTES)
                         ),
                     )
                     .in_file(path));
@@ -608,7 +608,7 @@ mod table_budget_tests {
         assert!(e < 1.0e9, "{e}");
         // 256 MB of one-byte rows: a row each, refused by the 2 GB budget.
         let e = table_bytes(256_000_000, 128_000_000, 0, 1);
-        assert!(e > crate::budget::MAX_MEMORY_BYTES, "{e}");
+        assert!(e > crate::limits::MAX_MEMORY_BYTES, "{e}");
     }
 
     #[test]

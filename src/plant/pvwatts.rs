@@ -23,25 +23,12 @@
 //! The equations are those of the cited papers as PVWatts v8 (NREL SSC `cmod_pvwattsv8`) combines
 //! them; the tests compare this chain with PySAM's output for the SRRL day.
 
+pub use crate::config::ModuleType;
 use crate::solar::geometry::{Mount, Orientation};
 use crate::solar::position::{Site, SunPosition, sun_position_p};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 const DEG: f64 = PI / 180.0;
-
-/// PVWatts module types.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ModuleType {
-    /// Standard crystalline silicon (PVWatts 0).
-    #[default]
-    Standard,
-    /// Premium (PVWatts 1).
-    Premium,
-    /// Thin film (PVWatts 2).
-    ThinFilm,
-}
 
 /// Parameters of a CEC single-diode module (reference conditions 1000 W/m2, 25 deg C).
 #[derive(Debug, Clone, Copy, PartialEq)]

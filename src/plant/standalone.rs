@@ -162,7 +162,7 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
         opt("air_density_kg_m3")?,
     );
     let free_stream = sys.wake.model == WakeModelKind::None;
-    crate::budget::check_plant_wind(ws.len(), x.len(), !free_stream, cases)?;
+    check_wind_cases(ws.len(), x.len(), !free_stream, cases)?;
     let mut farm = WakeFarm::new(
         x,
         y,
@@ -201,6 +201,39 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
         });
     }
     Ok(out)
+}
+
+/// Refuses `cases` rows of a farm of `turbines` beyond the resource caps: each waked case
+/// evaluates every turbine pair on the rotor grid (≈ 3 × turbines² component-steps of the
+/// budget's unit; 89 ms measured for 1000 turbines), and every case's per-turbine results are
+/// kept (16 bytes each).
+fn check_wind_cases(cases: usize, turbines: usize, waked: bool, file: &Path) -> Result<()> {
+    if crate::limits::allow_large() {
+        return Ok(());
+    }
+    let (c, t) = (cases as f64, turbines as f64);
+    let work = c * if waked { 3.0 * t * t + t } else { t };
+    let memory = c * t * 16.0;
+    for (what, amount, cap) in [
+        ("work (component-steps)", work, crate::limits::MAX_WORK),
+        ("memory (bytes)", memory, crate::limits::MAX_MEMORY_BYTES),
+    ] {
+        if amount > cap {
+            return Err(Error::new(
+                ErrorKind::InvalidValue,
+                format!(
+                    "refused before starting: the {what} of {} cases × {turbines} turbines, {}, \
+                     exceeds the budget of {}; split the cases file or raise the cap with \
+                     `--allow-large`",
+                    cases,
+                    crate::error::short(amount.ceil()),
+                    crate::error::short(cap)
+                ),
+            )
+            .in_file(file));
+        }
+    }
+    Ok(())
 }
 
 /// CSV text of wind results.

@@ -372,3 +372,19 @@ impl WakeFarm {
         out.power_kw.resize(n, p);
     }
 }
+
+impl crate::config::WakeSpec {
+    /// The wake model's parameters.
+    pub fn params(&self) -> WakeParams {
+        WakeParams {
+            alpha: self.alpha,
+            beta: self.beta,
+            ka: self.ka,
+            kb: self.kb,
+            turbulence_intensity: self.turbulence_intensity,
+            shear_exponent: self.shear_exponent,
+            air_density_kg_m3: self.air_density_kg_m3,
+            ..Default::default()
+        }
+    }
+}

@@ -12,6 +12,7 @@
 mod clarabel_backend;
 mod dense;
 
+pub use crate::config::Backend;
 pub use clarabel_backend::{ClarabelQp, settings as clarabel_settings};
 pub use dense::DenseQp;
 
@@ -141,17 +142,6 @@ pub trait QpSolver {
     fn name(&self) -> &'static str;
     /// Solves `qp`.
     fn solve(&mut self, qp: &Qp) -> QpSolution;
-}
-
-/// Which back end to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Backend {
-    /// The exact dense active-set solver (fast default).
-    #[default]
-    Dense,
-    /// Clarabel (interior point), updated in place.
-    Clarabel,
 }
 
 /// A boxed solver for `backend`.

@@ -282,7 +282,7 @@ pub fn replot(dir: &Path) -> Result<(Vec<Figure>, f64)> {
     })?;
     // A report folder is input too: names become file names, numbers size the axes.
     let meta_err = |field: String, e: Error| {
-        let line = crate::workbench::json_line(&text, &field);
+        let line = crate::error::json_line(&text, &field);
         let mut e = e.in_file(&meta_path);
         e.field = Some(field);
         match line {

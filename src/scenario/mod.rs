@@ -8,10 +8,16 @@
 )]
 
 mod inputs;
-pub mod spec;
+/// The scenario format's types (they live in [`crate::config`]).
+pub mod spec {
+    pub use crate::config::*;
+}
 
 pub use inputs::{InputStream, Inputs, build_inputs};
-pub use spec::*;
+
+/// Simulated time an input window of a streamed run advances by, s.
+pub const STREAM_SEGMENT_S: f64 = 86_400.0;
+pub use crate::config::*;
 
 use crate::error::{Error, ErrorKind, Result, require_positive};
 use crate::files;

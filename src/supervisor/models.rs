@@ -10,25 +10,10 @@
 //!   `A_pv * eta_ref` from the DC rating (1 kW per kW_dc at 1000 W/m2), the temperature
 //!   coefficient applied at a NOCT cell temperature, and a fixed derate for losses and inverter.
 
+pub use crate::config::models::{default_albedo, default_one, default_solar_derate};
 use crate::plant::{SolarInfo, WindInfo};
 use crate::scenario::ArrayType;
 use crate::solar::{self, Mount, Orientation, Site};
-
-/// Default derate of the supervisors' solar model: PVWatts' 14.08 % system losses and 96 %
-/// inverter efficiency lumped into one factor (serde default shared by FO and the planners).
-pub fn default_solar_derate() -> f64 {
-    (1.0 - 0.1408) * 0.96
-}
-
-/// Default ground albedo of the supervisors' irradiance model.
-pub fn default_albedo() -> f64 {
-    0.2
-}
-
-/// Serde default 1.0 (efficiencies that default to "no loss").
-pub fn default_one() -> f64 {
-    1.0
-}
 
 /// Cubic fit of a turbine power curve.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -23,6 +23,7 @@
 //! count at the first solve, and one thread is deterministic. Its output is silent unless
 //! [`set_verbose`] was called.
 
+pub use crate::config::Weights;
 use crate::supervisor::BatteryMode;
 use good_lp::{
     Expression, ProblemVariables, ResolutionError, Solution, SolutionStatus, SolverModel, Variable,
@@ -86,48 +87,6 @@ impl BatteryLp {
             eta_c: b.roundtrip_efficiency,
             eta_d: 1.0,
             e_target_kwh: target_soc.clamp(b.soc_min, b.soc_max) * c,
-        }
-    }
-}
-
-/// Objective weights (per kWh).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct Weights {
-    /// Tracking error (shortfall and surplus).
-    #[serde(default = "w_track")]
-    pub track_per_kwh: f64,
-    /// Battery throughput (charge + discharge).
-    #[serde(default = "w_thru")]
-    pub throughput_per_kwh: f64,
-    /// Curtailment.
-    #[serde(default = "w_curt")]
-    pub curtail_per_kwh: f64,
-    /// Missing terminal energy.
-    #[serde(default = "w_term")]
-    pub terminal_per_kwh: f64,
-}
-
-fn w_track() -> f64 {
-    1000.0
-}
-fn w_thru() -> f64 {
-    1.0
-}
-fn w_curt() -> f64 {
-    5.0
-}
-fn w_term() -> f64 {
-    50.0
-}
-
-impl Default for Weights {
-    fn default() -> Self {
-        Weights {
-            track_per_kwh: w_track(),
-            throughput_per_kwh: w_thru(),
-            curtail_per_kwh: w_curt(),
-            terminal_per_kwh: w_term(),
         }
     }
 }

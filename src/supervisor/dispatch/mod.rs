@@ -25,64 +25,10 @@ use super::{
     BatteryMode, Decision, Diagnostics, Observation, PlanPoint, RunContext, SetPoints, Status,
     Supervisor,
 };
+pub use crate::config::DispatchParams;
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
-use lp::{BatteryLp, DispatchLp, LpBackend, LpStatus, Period, Plan, PlanPeriod, Weights};
-use serde::{Deserialize, Serialize};
-
-/// Parameters of the dispatch supervisor (`[supervisor.dispatch]`).
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct DispatchParams {
-    /// Dispatch resolution, s (default 300).
-    #[serde(default = "default_period")]
-    pub period_s: f64,
-    /// Re-plan period, s (a multiple of `period_s`); absent = solve once at the start (day-ahead).
-    pub replan_every_s: Option<f64>,
-    /// Horizon of each plan, s; default to the end of the run.
-    pub horizon_s: Option<f64>,
-    /// A binary per period so the battery cannot charge and discharge in the same period (MILP).
-    #[serde(default)]
-    pub no_simultaneous: bool,
-    /// Interpolate the schedule between period centres instead of holding it.
-    #[serde(default)]
-    pub interpolate: bool,
-    /// Send a generator its rating, not the forecast, when the plan does not curtail it, so the
-    /// plant delivers what the weather actually gives (an operator curtails only on purpose).
-    #[serde(default)]
-    pub uncap_uncurtailed: bool,
-    /// Objective weights.
-    #[serde(default)]
-    pub weights: Weights,
-    /// Terminal SOC target; default the SOC measured at the first plan.
-    pub terminal_soc: Option<f64>,
-    /// Forecast samples averaged per period.
-    #[serde(default = "default_samples")]
-    pub samples_per_period: usize,
-    /// Solver time limit per plan, s.
-    #[serde(default = "default_time_limit")]
-    pub time_limit_s: f64,
-    /// Farm efficiency the planner applies to its wake-free wind model (1 = the paper's model);
-    /// an operator would calibrate it on history (wake and availability losses).
-    #[serde(default = "crate::supervisor::models::default_one")]
-    pub wind_efficiency: f64,
-    /// Derate of the planner's solar model (losses and inverter).
-    #[serde(default = "crate::supervisor::models::default_solar_derate")]
-    pub solar_derate: f64,
-    /// Albedo of the planner's solar model.
-    #[serde(default = "crate::supervisor::models::default_albedo")]
-    pub albedo: f64,
-}
-
-fn default_period() -> f64 {
-    300.0
-}
-fn default_samples() -> usize {
-    5
-}
-fn default_time_limit() -> f64 {
-    10.0
-}
+use lp::{BatteryLp, DispatchLp, LpBackend, LpStatus, Period, Plan, PlanPeriod};
 
 impl DispatchParams {
     /// Checks ranges; field names relative to the table.

@@ -1,4 +1,5 @@
 //! The scenario file format: serde structs mirroring the TOML, with `deny_unknown_fields`.
+//! (Part of `crate::config`, which depends on nothing above `error` and `limits`.)
 //!
 //! Variants are chosen by sub-table name (`[demand.rega]`, `[inputs.wind.hycon_csv]`,
 //! `[supervisor.rule_based]`) rather than by a `kind = ...` key: the TOML parser then keeps the
@@ -305,22 +306,6 @@ impl Default for WakeSpec {
     }
 }
 
-impl WakeSpec {
-    /// The wake model's parameters.
-    pub fn params(&self) -> crate::plant::wake::WakeParams {
-        crate::plant::wake::WakeParams {
-            alpha: self.alpha,
-            beta: self.beta,
-            ka: self.ka,
-            kb: self.kb,
-            turbulence_intensity: self.turbulence_intensity,
-            shear_exponent: self.shear_exponent,
-            air_density_kg_m3: self.air_density_kg_m3,
-            ..Default::default()
-        }
-    }
-}
-
 /// PV array mounting (PVWatts `array_type` names).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -340,7 +325,7 @@ pub enum ArrayType {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolarModelKind {
-    /// The PVWatts v8 chain ([`crate::plant::pvwatts`]).
+    /// The PVWatts v8 chain (`crate::plant::pvwatts`).
     #[default]
     Pvwatts,
     /// Horizontal irradiance times a temperature-corrected efficiency (no geometry).
@@ -390,7 +375,7 @@ pub struct SolarSpec {
     pub model: SolarModelKind,
     /// PVWatts module type.
     #[serde(default)]
-    pub module_type: crate::plant::pvwatts::ModuleType,
+    pub module_type: super::ModuleType,
     /// Tracker rotation limit, deg.
     #[serde(default = "default_rotlim")]
     pub rotation_limit_deg: f64,
@@ -792,15 +777,15 @@ pub struct SupervisorEntry {
     /// Supervisory period override, s (a multiple of `dt_s`).
     pub period_s: Option<f64>,
     /// The hycon baseline rules.
-    pub rule_based: Option<crate::supervisor::rule::RuleParams>,
+    pub rule_based: Option<super::RuleParams>,
     /// The seed paper's feedback optimization.
-    pub fo: Option<crate::supervisor::fo::FoParams>,
+    pub fo: Option<super::FoParams>,
     /// The offline (open-loop, forecast-based) dispatch baseline.
-    pub dispatch: Option<crate::supervisor::dispatch::DispatchParams>,
+    pub dispatch: Option<super::DispatchParams>,
     /// FO with its battery mode chosen by a mode selector (MILP or hysteresis).
-    pub fo_switching: Option<crate::supervisor::fo_switching::FoSwitchingParams>,
+    pub fo_switching: Option<super::FoSwitchingParams>,
     /// The forecast the supervisor is given (planners); default perfect.
-    pub forecast: Option<crate::forecast::ForecastSpec>,
+    pub forecast: Option<super::ForecastSpec>,
 }
 
 impl SupervisorEntry {

@@ -1,0 +1,23 @@
+//! Configuration: the serde types of every file format the workbench reads — scenarios
+//! (with the supervisors' and forecasts' tables) — and nothing else. This layer is a leaf: it
+//! depends on `error` and `limits` only, so the plant, the supervisors, the forecasts, the
+//! runner and the loaders all read it and it reads none of them.
+
+mod dispatch;
+mod fo;
+mod fo_switching;
+mod forecast;
+mod mode;
+pub mod models;
+mod plant;
+mod rule;
+mod scenario;
+
+pub use dispatch::*;
+pub use fo::*;
+pub use fo_switching::*;
+pub use forecast::*;
+pub use mode::*;
+pub use plant::*;
+pub use rule::*;
+pub use scenario::*;

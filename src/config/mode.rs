@@ -1,0 +1,164 @@
+//! The mode selectors' tables (`[supervisor.fo_switching.milp]`, `.hysteresis`).
+
+use super::Weights;
+use serde::{Deserialize, Serialize};
+
+fn default_band() -> f64 {
+    2000.0
+}
+
+fn default_margin() -> f64 {
+    0.005
+}
+
+fn default_dwell_s() -> f64 {
+    300.0
+}
+
+fn default_filter() -> f64 {
+    60.0
+}
+
+/// Parameters of the hysteresis selector (`[supervisor.fo_switching.hysteresis]`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HysteresisParams {
+    /// Dead band on the filtered surplus (available generation − demand), kW: charge above
+    /// `+band`, discharge below `−band`, keep the mode in between.
+    #[serde(default = "default_band")]
+    pub band_kw: f64,
+    /// Stop charging (idle) within this SOC of the upper limit, discharging within it of the lower.
+    #[serde(default = "default_margin")]
+    pub soc_margin: f64,
+    /// A mode lasts at least this long, s.
+    #[serde(default = "default_dwell_s")]
+    pub min_dwell_s: f64,
+    /// Time constant of the surplus filter, s.
+    #[serde(default = "default_filter")]
+    pub filter_s: f64,
+    /// Farm efficiency applied to the wake-free wind model.
+    #[serde(default = "crate::config::models::default_one")]
+    pub wind_efficiency: f64,
+}
+
+impl Default for HysteresisParams {
+    fn default() -> Self {
+        HysteresisParams {
+            band_kw: default_band(),
+            soc_margin: default_margin(),
+            min_dwell_s: default_dwell_s(),
+            filter_s: default_filter(),
+            wind_efficiency: 1.0,
+        }
+    }
+}
+
+fn default_interval() -> f64 {
+    60.0
+}
+
+fn default_horizon() -> f64 {
+    3600.0
+}
+
+fn default_replan() -> f64 {
+    300.0
+}
+
+fn default_dwell() -> usize {
+    5
+}
+
+fn default_switch_penalty() -> f64 {
+    500.0
+}
+
+fn default_mode_cost() -> f64 {
+    0.01
+}
+
+fn default_stored() -> f64 {
+    10.0
+}
+
+fn default_samples() -> usize {
+    3
+}
+
+fn default_time_limit() -> f64 {
+    1.0
+}
+
+fn default_gap() -> f64 {
+    1e-3
+}
+
+/// Parameters of the MILP selector (`[supervisor.fo_switching.milp]`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MilpParams {
+    /// Interval of one mode binary, s (default 60).
+    #[serde(default = "default_interval")]
+    pub interval_s: f64,
+    /// Receding horizon, s (default 3600: 60 intervals).
+    #[serde(default = "default_horizon")]
+    pub horizon_s: f64,
+    /// Re-plan period, s, a multiple of `interval_s` (default 300); between re-plans the plan's
+    /// mode of the current interval is used.
+    #[serde(default = "default_replan")]
+    pub replan_every_s: f64,
+    /// Minimum intervals a mode lasts once entered.
+    #[serde(default = "default_dwell")]
+    pub dwell_intervals: usize,
+    /// Cost of switching a mode binary (objective units: the weights are per kWh).
+    #[serde(default = "default_switch_penalty")]
+    pub switch_penalty: f64,
+    /// Cost per interval of a non-idle mode (ties go to idle).
+    #[serde(default = "default_mode_cost")]
+    pub mode_cost: f64,
+    /// Value of energy left in the battery at the horizon's end, per kWh below the upper limit.
+    #[serde(default = "default_stored")]
+    pub stored_value_per_kwh: f64,
+    /// Tracking, throughput and curtailment weights (the terminal weight is `stored_value_per_kwh`).
+    #[serde(default)]
+    pub weights: Weights,
+    /// Forecast samples averaged per interval.
+    #[serde(default = "default_samples")]
+    pub samples_per_interval: usize,
+    /// Relative MIP gap at which the solve stops (default 1e-3).
+    #[serde(default = "default_gap")]
+    pub mip_gap: f64,
+    /// Solver time limit, s (the selector runs in the loop).
+    #[serde(default = "default_time_limit")]
+    pub time_limit_s: f64,
+    /// Farm efficiency applied to the wake-free wind model.
+    #[serde(default = "crate::config::models::default_one")]
+    pub wind_efficiency: f64,
+    /// Derate of the solar model.
+    #[serde(default = "crate::config::models::default_solar_derate")]
+    pub solar_derate: f64,
+    /// Albedo of the solar model.
+    #[serde(default = "crate::config::models::default_albedo")]
+    pub albedo: f64,
+}
+
+impl Default for MilpParams {
+    fn default() -> Self {
+        MilpParams {
+            interval_s: default_interval(),
+            horizon_s: default_horizon(),
+            replan_every_s: default_replan(),
+            dwell_intervals: default_dwell(),
+            switch_penalty: default_switch_penalty(),
+            mode_cost: default_mode_cost(),
+            stored_value_per_kwh: default_stored(),
+            weights: Weights::default(),
+            samples_per_interval: default_samples(),
+            time_limit_s: default_time_limit(),
+            mip_gap: default_gap(),
+            wind_efficiency: 1.0,
+            solar_derate: crate::config::models::default_solar_derate(),
+            albedo: crate::config::models::default_albedo(),
+        }
+    }
+}
