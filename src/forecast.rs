@@ -16,7 +16,7 @@ pub use crate::config::{DemandForecast, ForecastSpec, NoiseParams};
 use crate::data::CsvTable;
 use crate::error::{Error, ErrorKind, Result};
 use crate::rng::Rng;
-use crate::scenario::Inputs;
+use crate::window::Inputs;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -171,7 +171,7 @@ impl<'a> NoisyForecast<'a> {
     pub fn factors(&self, issued_s: f64, at_s: f64) -> (f64, f64) {
         let lead = (at_s - issued_s).max(0.0);
         let x = lead / self.p.resolution_s;
-        let i = crate::num::floor_index(x, crate::scenario::MAX_STEPS);
+        let i = crate::num::floor_index(x, crate::config::MAX_STEPS);
         let key = crate::num::saturating_i64((issued_s * 1000.0).round());
         let mut slot = self.cache.borrow_mut();
         if slot.as_ref().is_none_or(|c| c.key != key) {

@@ -39,6 +39,7 @@ pub mod solar;
 pub mod supervisor;
 pub mod sweep;
 pub mod time;
+pub mod window;
 pub mod workbench;
 
 pub use error::{Error, ErrorKind, Result};

@@ -429,7 +429,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let results = hwb::sweep::execute(&sweep, &opt)?;
             let run_s = t.elapsed().as_secs_f64();
             let lines = hwb::sweep::summary::rows_text(&sweep, &results);
-            hwb::sweep::summary::write_outputs(&dir, &sweep, &lines, shard)?;
+            hwb::sweep::write_outputs(&dir, &sweep, &lines, shard)?;
             if shard.is_none() {
                 out!("{}", files::read_to_string(&dir.join("summary.md"))?);
             }
@@ -448,7 +448,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Cmd::SweepMerge { file, shards, out } => {
             let sweep = hwb::sweep::Sweep::load(&file)?;
             let dir = out_dir(&out, &[&sweep.name])?;
-            hwb::sweep::summary::merge(&dir, &sweep, &shards)?;
+            hwb::sweep::merge(&dir, &sweep, &shards)?;
             out!("{}", files::read_to_string(&dir.join("summary.md"))?);
             outln!(
                 "merged {} shards ({} runs) into {}",

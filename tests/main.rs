@@ -2,6 +2,7 @@
 
 mod it {
     pub mod accounting;
+    pub mod architecture;
     pub mod battery_reference;
     pub mod cli;
     pub mod common;

@@ -4,6 +4,7 @@
 //! runner and the loaders all read it and it reads none of them.
 
 mod dispatch;
+mod document;
 mod fo;
 mod fo_switching;
 mod forecast;
@@ -11,13 +12,16 @@ mod mode;
 pub mod models;
 mod plant;
 mod rule;
+mod run;
 mod scenario;
 
 pub use dispatch::*;
+pub use document::*;
 pub use fo::*;
 pub use fo_switching::*;
 pub use forecast::*;
 pub use mode::*;
 pub use plant::*;
 pub use rule::*;
+pub use run::*;
 pub use scenario::*;

@@ -17,7 +17,7 @@
 //!   generated power, each widened to include 0 as in Hercules; then the ramp limits around
 //!   the last applied power; `reject = request - applied`.
 
-use crate::scenario::BatterySpec;
+use crate::config::BatterySpec;
 
 /// One step's result.
 #[derive(Debug, Clone, Copy, PartialEq)]

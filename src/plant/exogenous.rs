@@ -7,44 +7,13 @@ use super::pvwatts::{PvSystem, PvWatts};
 use super::solar::SolarFarm;
 use super::turbine::PowerTable;
 use super::wake::{WakeFarm, WakeResult};
-use crate::error::Result;
-use crate::scenario::{
-    ArrayType, Inputs, Scenario, SolarModelKind, SolarSpec, WakeModelKind, WakeUpdate, WindSpec,
+use crate::config::{
+    ArrayType, Scenario, SolarModelKind, SolarSpec, WakeModelKind, WakeUpdate, WindSpec,
 };
+use crate::error::Result;
 use crate::solar::{Mount, Site};
-
-/// The solar farm's availability on the grid.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct PvSeries {
-    /// Available AC power, kW.
-    pub available_kw: Vec<f64>,
-    /// Plane-of-array irradiance, W/m2.
-    pub poa_w_m2: Vec<f64>,
-    /// Angle of incidence, deg (0 while the sun is down).
-    pub aoi_deg: Vec<f64>,
-}
-
-/// Per-turbine rotor speed factors (rotor-average speed / free-stream hub speed) from the wake
-/// evaluations, and which evaluation applies at each step.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct WakeSeries {
-    /// Factors of each evaluation, one per turbine.
-    pub factors: Vec<Vec<f64>>,
-    /// Index into `factors` for every step.
-    pub index: Vec<u32>,
-}
-
-impl WakeSeries {
-    /// The factors in force at the `i`-th step held.
-    pub fn at(&self, i: usize) -> &[f64] {
-        &self.factors[self.index[i] as usize]
-    }
-
-    /// Number of wake evaluations made.
-    pub fn evaluations(&self) -> usize {
-        self.factors.len()
-    }
-}
+use crate::window::Inputs;
+pub use crate::window::{PvSeries, WakeSeries};
 
 /// The PVWatts system of a scenario's solar farm.
 pub fn pv_system(spec: &SolarSpec) -> PvSystem {
@@ -125,15 +94,6 @@ impl PvChain {
                 out.aoi_deg.push(0.0);
             }
         }
-    }
-}
-
-impl PvSeries {
-    /// Drops the first `d` steps.
-    pub fn drop_front(&mut self, d: usize) {
-        self.available_kw.drain(..d);
-        self.poa_w_m2.drain(..d);
-        self.aoi_deg.drain(..d);
     }
 }
 
@@ -269,22 +229,6 @@ impl WakeStream {
             }
         }
         out.index.push((out.factors.len() - 1) as u32);
-    }
-}
-
-impl WakeSeries {
-    /// Drops the first `d` steps and the evaluations no remaining step refers to.
-    pub fn drop_front(&mut self, d: usize) {
-        self.index.drain(..d);
-        let first = self
-            .index
-            .first()
-            .map_or(self.factors.len().saturating_sub(1), |&i| i as usize);
-        if first > 0 {
-            self.factors.drain(..first);
-            let shift = first as u32;
-            self.index.iter_mut().for_each(|i| *i -= shift);
-        }
     }
 }
 

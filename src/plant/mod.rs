@@ -10,8 +10,9 @@ pub mod turbine;
 pub mod wake;
 pub mod wind;
 
+use crate::config::{ArrayType, Scenario};
 use crate::error::Result;
-use crate::scenario::{ArrayType, Inputs, Scenario};
+use crate::window::Inputs;
 use battery::{Battery, BatteryParams};
 use serde::{Deserialize, Serialize};
 use solar::SolarFarm;

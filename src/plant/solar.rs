@@ -1,7 +1,7 @@
 //! Solar farm: available AC power from the weather, and `min(available, set point)` as its
 //! low-level response (inverters curtail within a step).
 
-use crate::scenario::SolarSpec;
+use crate::config::SolarSpec;
 
 /// Solar farm state.
 #[derive(Debug, Clone)]

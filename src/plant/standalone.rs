@@ -24,10 +24,10 @@ use super::battery::{Battery, BatteryParams, BatteryStep};
 use super::pvwatts::{ModuleType, PvRecord, PvSystem, PvWatts};
 use super::turbine::PowerTable;
 use super::wake::{WakeFarm, WakeResult};
+use crate::config::{BatterySpec, WakeModelKind, WakeSpec};
 use crate::data::CsvTable;
 use crate::error::{Error, ErrorKind, Result};
 use crate::limits::Doc;
-use crate::scenario::{BatterySpec, WakeModelKind, WakeSpec};
 use crate::solar::{Mount, Site};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -45,7 +45,7 @@ fn load_toml<T: serde::de::DeserializeOwned>(path: &Path, doc: Doc) -> Result<T>
     };
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::TomlSyntax))?;
-    crate::limits::check_toml(doc, &table).map_err(|e| crate::scenario::locate(e, &text, path))?;
+    crate::limits::check_toml(doc, &table).map_err(|e| crate::config::locate(e, &text, path))?;
     toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::InvalidValue))
 }
 
@@ -121,7 +121,7 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
     .map_err(|e| {
         let line = crate::files::read_document(system)
             .ok()
-            .and_then(|t| crate::scenario::line_of_key(&t, "hub_height_m"));
+            .and_then(|t| crate::config::line_of_key(&t, "hub_height_m"));
         let e = e.in_file(system);
         match line {
             Some(l) => e.at_line(l),
@@ -453,7 +453,7 @@ pub fn battery(system: &Path, requests: &Path) -> Result<Vec<BatteryStep>> {
         let line = e.field.as_deref().and_then(|f| {
             crate::files::read_document(system)
                 .ok()
-                .and_then(|t| crate::scenario::line_of_key(&t, f))
+                .and_then(|t| crate::config::line_of_key(&t, f))
         });
         let e = e.in_file(system);
         match line {
@@ -468,7 +468,7 @@ pub fn battery(system: &Path, requests: &Path) -> Result<Vec<BatteryStep>> {
     let lines = t.lines();
     if let Some(tau) = spec.self_discharge_tau_s {
         for (i, d) in dt.iter().enumerate() {
-            crate::scenario::require_stable_self_discharge("dt_s", tau, *d)
+            crate::config::require_stable_self_discharge("dt_s", tau, *d)
                 .map_err(|e| e.in_file(requests).at_line(lines[i]))?;
         }
     }

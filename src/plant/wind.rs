@@ -7,7 +7,7 @@
 //! curtailment is immediate.
 
 use super::turbine::PowerTable;
-use crate::scenario::{Distribution, WindSpec};
+use crate::config::{Distribution, WindSpec};
 
 /// Wind farm state.
 #[derive(Debug, Clone)]

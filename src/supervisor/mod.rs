@@ -9,10 +9,10 @@ pub mod mode;
 pub mod models;
 pub mod rule;
 
+use crate::config::{Scenario, SupervisorEntry};
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use crate::plant::{ComponentSetPoints, PlantInfo};
-use crate::scenario::{Scenario, SupervisorEntry};
 use serde::{Deserialize, Serialize};
 
 /// Set points in the paper's five-way split, kW, all >= 0.

@@ -10,9 +10,9 @@
 //!   `A_pv * eta_ref` from the DC rating (1 kW per kW_dc at 1000 W/m2), the temperature
 //!   coefficient applied at a NOCT cell temperature, and a fixed derate for losses and inverter.
 
+use crate::config::ArrayType;
 pub use crate::config::models::{default_albedo, default_one, default_solar_derate};
 use crate::plant::{SolarInfo, WindInfo};
-use crate::scenario::ArrayType;
 use crate::solar::{self, Mount, Orientation, Site};
 
 /// Cubic fit of a turbine power curve.

@@ -216,9 +216,9 @@ impl Supervisor for RuleBased {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::ArrayType;
     use crate::forecast::Weather;
     use crate::plant::{BatteryInfo, PlantInfo, SolarInfo, WindInfo};
-    use crate::scenario::ArrayType;
 
     struct NoForecast;
     impl Forecast for NoForecast {

@@ -569,6 +569,57 @@ fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) ->
     Scenario::from_text(&text, base_path)
 }
 
+/// Writes `runs.csv`, `sweep.json` and — unless a shard — the summary and figures into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    sweep: &Sweep,
+    lines: &[String],
+    shard: Option<(usize, usize)>,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
+    let h = summary::header(sweep);
+    let text = format!(
+        "{}\n{}",
+        h.join(","),
+        lines.iter().map(|l| format!("{l}\n")).collect::<String>()
+    );
+    crate::files::write_atomic(&dir.join("runs.csv"), text.as_bytes())?;
+    let meta = summary::SweepMeta {
+        name: sweep.name.clone(),
+        hash: format!("{:016x}", sweep.hash),
+        total_runs: sweep.total_runs,
+        shard,
+    };
+    let json = serde_json::to_string_pretty(&meta).map_err(|e| Error::internal(e.to_string()))?;
+    crate::files::write_atomic(&dir.join("sweep.json"), (json + "\n").as_bytes())?;
+    let mut written = vec![dir.join("runs.csv"), dir.join("sweep.json")];
+    if shard.is_none() {
+        let rows = summary::parse_rows(&text, &dir.join("runs.csv"), &h)?;
+        let (csv, md) = summary::summary_text(sweep, &h, &rows);
+        let figs = figures::draw(dir, sweep, &h, &rows)?;
+        let mut md = md;
+        if !figs.is_empty() {
+            md.push_str("\n## Figures\n");
+            for f in &figs {
+                let rel = f.strip_prefix(dir).unwrap_or(f).display().to_string();
+                md.push_str(&format!("\n![{rel}]({rel})\n"));
+            }
+        }
+        crate::files::write_atomic(&dir.join("summary.csv"), csv.as_bytes())?;
+        crate::files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+        written.extend([dir.join("summary.csv"), dir.join("summary.md")]);
+        written.extend(figs);
+    }
+    Ok(written)
+}
+
+/// Merges shard directories of `sweep` into `dir`: the same `runs.csv`, summary and figures as
+/// an unsharded run ([`summary::merge_rows`] checks the shards).
+pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let lines = summary::merge_rows(sweep, shard_dirs)?;
+    write_outputs(dir, sweep, &lines, None)
+}
+
 /// Most runs a sweep may have at all, whatever the budget (ids stay exact in `f64`).
 pub const MAX_SWEEP_RUNS: usize = 1 << 53;
 /// Most parameter points per supervisor: each is applied and checked before the sweep starts.

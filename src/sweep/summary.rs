@@ -350,52 +350,9 @@ pub struct SweepMeta {
     pub shard: Option<(usize, usize)>,
 }
 
-/// Writes `runs.csv`, `sweep.json` and — unless a shard — the summary and figures into `dir`.
-pub fn write_outputs(
-    dir: &Path,
-    sweep: &Sweep,
-    lines: &[String],
-    shard: Option<(usize, usize)>,
-) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
-    let h = header(sweep);
-    let text = format!(
-        "{}\n{}",
-        h.join(","),
-        lines.iter().map(|l| format!("{l}\n")).collect::<String>()
-    );
-    crate::files::write_atomic(&dir.join("runs.csv"), text.as_bytes())?;
-    let meta = SweepMeta {
-        name: sweep.name.clone(),
-        hash: format!("{:016x}", sweep.hash),
-        total_runs: sweep.total_runs,
-        shard,
-    };
-    let json = serde_json::to_string_pretty(&meta).map_err(|e| Error::internal(e.to_string()))?;
-    crate::files::write_atomic(&dir.join("sweep.json"), (json + "\n").as_bytes())?;
-    let mut written = vec![dir.join("runs.csv"), dir.join("sweep.json")];
-    if shard.is_none() {
-        let rows = parse_rows(&text, &dir.join("runs.csv"), &h)?;
-        let (csv, md) = summary_text(sweep, &h, &rows);
-        let figs = super::figures::draw(dir, sweep, &h, &rows)?;
-        let mut md = md;
-        if !figs.is_empty() {
-            md.push_str("\n## Figures\n");
-            for f in &figs {
-                let rel = f.strip_prefix(dir).unwrap_or(f).display().to_string();
-                md.push_str(&format!("\n![{rel}]({rel})\n"));
-            }
-        }
-        crate::files::write_atomic(&dir.join("summary.csv"), csv.as_bytes())?;
-        crate::files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
-        written.extend([dir.join("summary.csv"), dir.join("summary.md")]);
-        written.extend(figs);
-    }
-    Ok(written)
-}
-
-/// Merges shard directories of `sweep` into `dir`: every run exactly once, same sweep hash.
-pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+/// The `runs.csv` lines (no header) of shard directories of `sweep`, merged in run order: every
+/// run exactly once, each row the run the sweep file makes of its id, the same sweep hash.
+pub fn merge_rows(sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<String>> {
     let h = header(sweep);
     let want = format!("{:016x}", sweep.hash);
     let mut rows: Vec<(PathBuf, Row)> = Vec::new();
@@ -491,6 +448,5 @@ pub fn merge(dir: &Path, sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<Pa
         .in_file(&sweep.path));
     }
     let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
-    let lines: Vec<String> = rows.into_iter().map(|r| r.cells.join(",")).collect();
-    write_outputs(dir, sweep, &lines, None)
+    Ok(rows.into_iter().map(|r| r.cells.join(",")).collect())
 }

@@ -25,7 +25,7 @@ fn run_into(sweep: &Sweep, dir: &Path, jobs: usize, shard: Option<(usize, usize)
     };
     let results = sweep::execute(sweep, &opt).unwrap();
     let lines = summary::rows_text(sweep, &results);
-    summary::write_outputs(dir, sweep, &lines, shard).unwrap();
+    hwb::sweep::write_outputs(dir, sweep, &lines, shard).unwrap();
 }
 
 fn read(p: PathBuf) -> Vec<u8> {
@@ -99,7 +99,7 @@ fn results_do_not_depend_on_jobs_and_shards_merge_to_the_same_bytes() {
     run_into(&s, &b, 2, Some((1, 2)));
     assert!(!a.join("summary.md").exists(), "shards write no summary");
     let merged = dir.join("merged");
-    summary::merge(&merged, &s, &[b.clone(), a.clone()]).unwrap();
+    hwb::sweep::merge(&merged, &s, &[b.clone(), a.clone()]).unwrap();
     for f in files {
         assert_eq!(
             read(one.join(f)),
@@ -108,9 +108,9 @@ fn results_do_not_depend_on_jobs_and_shards_merge_to_the_same_bytes() {
         );
     }
     // Missing, duplicated and foreign shards are refused.
-    let e = summary::merge(&dir.join("m2"), &s, std::slice::from_ref(&a)).unwrap_err();
+    let e = hwb::sweep::merge(&dir.join("m2"), &s, std::slice::from_ref(&a)).unwrap_err();
     assert!(e.to_string().contains("missing"), "{e}");
-    let e = summary::merge(&dir.join("m3"), &s, &[a.clone(), a.clone(), b.clone()]).unwrap_err();
+    let e = hwb::sweep::merge(&dir.join("m3"), &s, &[a.clone(), a.clone(), b.clone()]).unwrap_err();
     assert!(e.to_string().contains("twice"), "{e}");
     // Tampered rows are refused with their file, line and field: an impossible metric, and a
     // row whose description is not the run the sweep file makes of its id.
@@ -126,7 +126,7 @@ fn results_do_not_depend_on_jobs_and_shards_merge_to_the_same_bytes() {
         cells[rmse] = bad.to_string();
         lines[1] = cells.join(",");
         std::fs::write(t.join("runs.csv"), lines.join("\n") + "\n").unwrap();
-        let e = summary::merge(&dir.join("m5"), &s, &[t.clone(), b.clone()]).unwrap_err();
+        let e = hwb::sweep::merge(&dir.join("m5"), &s, &[t.clone(), b.clone()]).unwrap_err();
         assert_eq!(e.line, Some(2), "{e}");
         assert_eq!(e.field.as_deref(), Some(want), "{e}");
     }
@@ -138,7 +138,7 @@ fn results_do_not_depend_on_jobs_and_shards_merge_to_the_same_bytes() {
     cells[1] = "ghost".into();
     lines[1] = cells.join(",");
     std::fs::write(t.join("runs.csv"), lines.join("\n") + "\n").unwrap();
-    let e = summary::merge(&dir.join("m6"), &s, &[t, b.clone()]).unwrap_err();
+    let e = hwb::sweep::merge(&dir.join("m6"), &s, &[t, b.clone()]).unwrap_err();
     assert!(e.to_string().contains("ghost"), "{e}");
     let other_path = dir.join("other.toml");
     std::fs::write(
@@ -149,7 +149,7 @@ fn results_do_not_depend_on_jobs_and_shards_merge_to_the_same_bytes() {
     )
     .unwrap();
     let other = Sweep::load(&other_path).unwrap();
-    let e = summary::merge(&dir.join("m4"), &other, &[a, b]).unwrap_err();
+    let e = hwb::sweep::merge(&dir.join("m4"), &other, &[a, b]).unwrap_err();
     assert!(e.to_string().contains("another sweep"), "{e}");
 }
 

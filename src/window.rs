@@ -1,0 +1,230 @@
+//! A window of a run's inputs on the simulation grid — weather, demand and the plant's
+//! weather-only series (PV availability, wake factors) — as plain data. The scenario's input
+//! stream fills it, the plant, the forecasts and the runner read it; it depends on nothing but
+//! `num`, so none of them depends on another through it.
+
+/// Inputs on a window of the simulation grid `t_k = t0 + k*dt`, `k = 0..n`: the steps
+/// `k0 .. k0 + len()` (all of them unless the run streams its inputs, see `crate::scenario::InputStream`).
+/// Vectors are indexed by position in the window, `k - k0`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inputs {
+    /// Number of plant steps of the whole run.
+    pub n: usize,
+    /// Plant step, s.
+    pub dt_s: f64,
+    /// Start, Unix s.
+    pub t0_unix_s: f64,
+    /// Run step of the window's first element.
+    pub k0: usize,
+    /// Free-stream hub-height wind speed, m/s.
+    pub wind_speed_mps: Vec<f64>,
+    /// Wind direction (from), deg.
+    pub wind_dir_deg: Vec<f64>,
+    /// Global horizontal irradiance, W/m2.
+    pub ghi_w_m2: Vec<f64>,
+    /// Direct normal irradiance, W/m2.
+    pub dni_w_m2: Vec<f64>,
+    /// Diffuse horizontal irradiance, W/m2.
+    pub dhi_w_m2: Vec<f64>,
+    /// Air temperature, deg C.
+    pub air_temp_c: Vec<f64>,
+    /// Wind speed at the PV array (cell temperature), m/s.
+    pub array_wind_mps: Vec<f64>,
+    /// Power demand, kW.
+    pub demand_kw: Vec<f64>,
+    /// The solar farm's availability (weather-only; computed once).
+    pub pv: Option<PvSeries>,
+    /// The wind farm's wake factors (weather-only; computed once).
+    pub wake: Option<WakeSeries>,
+    /// Forecast reads that fell outside the window (a look-ahead shorter than the reads).
+    pub misses: Misses,
+}
+
+/// A count of reads outside an input window; shared reads (`&Inputs`) may count, so it is
+/// atomic. Not part of the inputs' equality.
+#[derive(Debug, Default)]
+pub struct Misses(std::sync::atomic::AtomicU64);
+
+impl Misses {
+    fn add(&self) {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// The count so far, reset to zero.
+    pub fn take(&self) -> u64 {
+        self.0.swap(0, std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+impl Clone for Misses {
+    fn clone(&self) -> Self {
+        Misses(std::sync::atomic::AtomicU64::new(
+            self.0.load(std::sync::atomic::Ordering::Relaxed),
+        ))
+    }
+}
+
+impl PartialEq for Misses {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl Inputs {
+    /// An empty window at the start of a run of `n` steps.
+    pub fn empty(n: usize, dt_s: f64, t0_unix_s: f64) -> Self {
+        Inputs {
+            n,
+            dt_s,
+            t0_unix_s,
+            k0: 0,
+            wind_speed_mps: Vec::new(),
+            wind_dir_deg: Vec::new(),
+            ghi_w_m2: Vec::new(),
+            dni_w_m2: Vec::new(),
+            dhi_w_m2: Vec::new(),
+            air_temp_c: Vec::new(),
+            array_wind_mps: Vec::new(),
+            demand_kw: Vec::new(),
+            pv: None,
+            wake: None,
+            misses: Misses::default(),
+        }
+    }
+
+    /// Time of run step `k`, s after start.
+    pub fn t_s(&self, k: usize) -> f64 {
+        k as f64 * self.dt_s
+    }
+
+    /// Steps held.
+    pub fn len(&self) -> usize {
+        self.demand_kw.len()
+    }
+
+    /// Whether no step is held.
+    pub fn is_empty(&self) -> bool {
+        self.demand_kw.is_empty()
+    }
+
+    /// One past the last run step held.
+    pub fn end(&self) -> usize {
+        self.k0 + self.len()
+    }
+
+    /// Position of run step `k` in the window.
+    #[inline]
+    pub fn at(&self, k: usize) -> usize {
+        debug_assert!(
+            k >= self.k0 && k < self.end(),
+            "step {k} outside the window"
+        );
+        k - self.k0
+    }
+
+    /// Linear interpolation of the window series `v` at `at_s` s after start, clamped to the
+    /// run (the same value whatever window holds the two steps around `at_s`; a read outside
+    /// the window is clamped to it and counted in `misses`).
+    pub fn sample(&self, v: &[f64], at_s: f64) -> f64 {
+        if v.is_empty() || self.n == 0 {
+            return 0.0;
+        }
+        let x = (at_s / self.dt_s).clamp(0.0, (self.n - 1) as f64);
+        let i = crate::num::floor_index(x, self.n - 1);
+        let j = (i + 1).min(self.n - 1);
+        if i < self.k0 || j >= self.k0 + v.len() {
+            self.misses.add();
+        }
+        let last = v.len() - 1;
+        let (li, lj) = (
+            i.saturating_sub(self.k0).min(last),
+            j.saturating_sub(self.k0).min(last),
+        );
+        v[li] + (v[lj] - v[li]) * (x - i as f64)
+    }
+
+    /// Drops the steps before run step `k` (keeps at least the last step held).
+    pub fn drop_before(&mut self, k: usize) {
+        let d = k.saturating_sub(self.k0).min(self.len().saturating_sub(1));
+        if d == 0 {
+            return;
+        }
+        for v in [
+            &mut self.wind_speed_mps,
+            &mut self.wind_dir_deg,
+            &mut self.ghi_w_m2,
+            &mut self.dni_w_m2,
+            &mut self.dhi_w_m2,
+            &mut self.air_temp_c,
+            &mut self.array_wind_mps,
+            &mut self.demand_kw,
+        ] {
+            v.drain(..d);
+        }
+        if let Some(pv) = self.pv.as_mut() {
+            pv.drop_front(d);
+        }
+        if let Some(w) = self.wake.as_mut() {
+            w.drop_front(d);
+        }
+        self.k0 += d;
+    }
+}
+
+/// The solar farm's availability on the grid.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PvSeries {
+    /// Available AC power, kW.
+    pub available_kw: Vec<f64>,
+    /// Plane-of-array irradiance, W/m2.
+    pub poa_w_m2: Vec<f64>,
+    /// Angle of incidence, deg (0 while the sun is down).
+    pub aoi_deg: Vec<f64>,
+}
+
+/// Per-turbine rotor speed factors (rotor-average speed / free-stream hub speed) from the wake
+/// evaluations, and which evaluation applies at each step.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct WakeSeries {
+    /// Factors of each evaluation, one per turbine.
+    pub factors: Vec<Vec<f64>>,
+    /// Index into `factors` for every step.
+    pub index: Vec<u32>,
+}
+
+impl WakeSeries {
+    /// The factors in force at the `i`-th step held.
+    pub fn at(&self, i: usize) -> &[f64] {
+        &self.factors[self.index[i] as usize]
+    }
+
+    /// Number of wake evaluations made.
+    pub fn evaluations(&self) -> usize {
+        self.factors.len()
+    }
+}
+
+impl PvSeries {
+    /// Drops the first `d` steps.
+    pub fn drop_front(&mut self, d: usize) {
+        self.available_kw.drain(..d);
+        self.poa_w_m2.drain(..d);
+        self.aoi_deg.drain(..d);
+    }
+}
+
+impl WakeSeries {
+    /// Drops the first `d` steps and the evaluations no remaining step refers to.
+    pub fn drop_front(&mut self, d: usize) {
+        self.index.drain(..d);
+        let first = self
+            .index
+            .first()
+            .map_or(self.factors.len().saturating_sub(1), |&i| i as usize);
+        if first > 0 {
+            self.factors.drain(..first);
+            let shift = first as u32;
+            self.index.iter_mut().for_each(|i| *i -= shift);
+        }
+    }
+}
