@@ -23,7 +23,7 @@ fn day_problem() -> DispatchLp {
     let entry = sc.supervisor("dispatch_da").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
     let f = PerfectForecast::new(&inputs);
-    let mut d = Dispatch::new("bench", entry.dispatch.clone().unwrap());
+    let mut d = Dispatch::new("bench", entry.params().unwrap());
     d.reset(&ctx, &f).unwrap();
     d.problem(0.0, 0.5, &f)
 }
@@ -37,7 +37,7 @@ fn mode_problem(t_s: f64) -> DispatchLp {
     let plant = Plant::new(&sc, &inputs).unwrap();
     let entry = sc.supervisor("fo_switching_milp").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
-    let p = entry.fo_switching.clone().unwrap();
+    let p: hwb::config::FoSwitchingParams = entry.params().unwrap();
     let mut m = Milp::new(p.milp, p.hysteresis);
     m.reset(&ctx).unwrap();
     let f = PerfectForecast::new(&inputs);

@@ -31,35 +31,16 @@ pub const MAX_TRACE_BYTES: f64 = 20e9;
 /// Default cap on the runs of one sweep (or shard) or study.
 pub const MAX_RUNS: f64 = 100_000.0;
 
-/// Work of one dispatch LP period (≈ 38 µs in HiGHS here at 288 periods), component-steps;
-/// beyond [`LP_LINEAR_PERIODS`] a solve grows as periods^1.5 (measured: 43 200 periods, 8.9 s).
-const LP_PERIOD_WORK: f64 = 1_000.0;
-/// LP size up to which its solve time is about linear in its periods.
-const LP_LINEAR_PERIODS: f64 = 1_000.0;
-/// Work of one mode-MILP interval (two binaries; ≈ 0.3–1 ms), component-steps.
-const MILP_INTERVAL_WORK: f64 = 30_000.0;
 /// Work of starting one run (its scenario applied and validated, files read, plant and
 /// supervisors built): ≈ 30 ms measured on a 240-step sweep run.
 const RUN_START_WORK: f64 = 1e6;
 /// Work of one evaluation of the PVWatts chain (≈ 2.2 µs here).
 const PV_CHAIN_WORK: f64 = 75.0;
-/// Work per decision of a supervisor, by kind: the rule's few operations, FO's dense QP
-/// (0.25–0.5 µs), FO on Clarabel (≈ 27 µs), a planner's plan lookup.
-const DECISION_WORK_RULE: f64 = 1.0;
-/// See [`DECISION_WORK_RULE`].
-const DECISION_WORK_FO_DENSE: f64 = 20.0;
-/// See [`DECISION_WORK_RULE`].
-const DECISION_WORK_FO_CLARABEL: f64 = 1_000.0;
 /// Work per sample of a noisy forecast's error path, generated afresh for every issue time
 /// (≈ 16 ns measured: 1e10 samples in 166 s).
 const NOISE_SAMPLE_WORK: f64 = 1.0;
 /// Work per sample of the synthetic wind's spline.
 const WIND_SAMPLE_WORK: f64 = 2.0;
-/// Work of one mode-MILP interval at the reference size, and of a `no_simultaneous`
-/// dispatch MILP period at 288 periods (260 ms measured); MILPs grow as periods^1.8.
-const MILP_PERIOD_WORK: f64 = 30_000.0;
-/// Size at which [`MILP_PERIOD_WORK`] was measured for the dispatch MILP.
-const MILP_REFERENCE_PERIODS: f64 = 288.0;
 /// Work of checking one sweep point per byte of its base scenario (the base edited, parsed and
 /// validated: ≈ 0.5 s for a 2.5 MB base).
 pub const PROBE_BYTE_WORK: f64 = 7.0;
@@ -73,9 +54,6 @@ const SERIES_BYTES_PER_STEP: f64 = 13.0 * 4.0;
 const TRACE_BYTES_PER_CELL: f64 = 11.0;
 /// Trace columns without the per-turbine ones.
 const TRACE_BASE_COLUMNS: f64 = 70.0;
-/// Bytes of a planner's LP per period (variables, rows, HiGHS's copies; 3.16 GB measured for
-/// 450 000 periods).
-const LP_BYTES_PER_PERIOD: f64 = 8_000.0;
 
 pub use crate::limits::{allow_large, set_allow_large};
 
@@ -272,106 +250,50 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
         let key = |k: &str| format!("supervisor[{idx}].{k}");
         let period_steps =
             (en.period_s.unwrap_or(s.time.supervisory_period_s) / sc.dt_s()).max(1.0);
-        let per_decision = if let Some(f) = &en.fo {
-            if f.backend == crate::qp::Backend::Clarabel {
-                DECISION_WORK_FO_CLARABEL
-            } else {
-                DECISION_WORK_FO_DENSE
-            }
-        } else if let Some(f) = &en.fo_switching {
-            if f.backend == crate::qp::Backend::Clarabel {
-                DECISION_WORK_FO_CLARABEL
-            } else {
-                DECISION_WORK_FO_DENSE
-            }
-        } else {
-            DECISION_WORK_RULE
+        // What the kind costs, by its own account (the supervisor registry).
+        let c = crate::supervisor::registry::cost(en, s);
+        let table = en.kind_name().to_string();
+        let keys_of = |ks: &[&str]| {
+            ks.iter()
+                .map(|k| key(&format!("{table}.{k}")))
+                .collect::<Vec<_>>()
+                .join(", ")
         };
         e.work.push(term(
-            n / period_steps * (per_decision + s.measurement_fault.len() as f64),
+            n / period_steps * (c.decision_work + s.measurement_fault.len() as f64),
             format!("`{}`: {} decisions", en.name, short(n / period_steps)),
-            format!("{}, time.supervisory_period_s", key("fo.backend")),
+            format!("{}, time.supervisory_period_s", key(&table)),
         ));
-        if let Some(d) = &en.dispatch {
-            let horizon = d.horizon_s.unwrap_or(s.time.duration_s);
-            let periods = (horizon / d.period_s).ceil();
-            let solves = match d.replan_every_s {
-                Some(r) => (s.time.duration_s / r).ceil(),
-                None => 1.0,
-            };
-            let per_solve = if d.no_simultaneous {
-                periods * MILP_PERIOD_WORK * (periods / MILP_REFERENCE_PERIODS).max(1.0).powf(0.8)
-            } else {
-                periods * LP_PERIOD_WORK * (periods / LP_LINEAR_PERIODS).max(1.0).sqrt()
-            };
+        for sv in &c.solves {
             e.work.push(term(
-                solves * per_solve,
-                format!("`{}`: {} LP solves × {} periods", en.name, solves, periods),
-                format!(
-                    "{}, {}, {}",
-                    key("dispatch.horizon_s"),
-                    key("dispatch.period_s"),
-                    key("dispatch.replan_every_s")
-                ),
+                sv.count * sv.work,
+                format!("`{}`: {} solves × {}", en.name, sv.count, sv.what),
+                keys_of(&sv.keys),
             ));
             e.memory.push(term(
-                periods * LP_BYTES_PER_PERIOD,
-                format!("`{}`: an LP of {} periods", en.name, periods),
-                format!(
-                    "{}, {}",
-                    key("dispatch.horizon_s"),
-                    key("dispatch.period_s")
-                ),
+                sv.memory_bytes,
+                format!("`{}`: a {}", en.name, sv.what),
+                keys_of(&sv.keys),
             ));
-            if d.horizon_s.is_none() && window < n {
-                window = n;
-                window_keys = format!(
-                    "{} absent: `{}` plans to the run's end, so the whole run's inputs are held",
-                    key("dispatch.horizon_s"),
-                    en.name
-                );
-            } else if let Some(h) = d.horizon_s {
-                window = window.max(day_steps + (h / sc.dt_s()).ceil()).min(n);
+        }
+        let reads = crate::supervisor::registry::reads_forecasts(en);
+        if reads {
+            match c.lookahead_s {
+                None if window < n => {
+                    window = n;
+                    window_keys = format!(
+                        "{} absent: `{}` plans to the run's end, so the whole run's inputs are held",
+                        key(&format!("{table}.{}", c.lookahead_key)),
+                        en.name
+                    );
+                }
+                Some(h) => window = window.max(day_steps + (h / sc.dt_s()).ceil()).min(n),
+                None => {}
             }
         }
-        if let Some(f) = &en.fo_switching
-            && f.selector == crate::supervisor::fo_switching::SelectorKind::Milp
-        {
-            let p = &f.milp;
-            let intervals = (p.horizon_s / p.interval_s).ceil();
-            let solves = (s.time.duration_s / p.replan_every_s).ceil();
-            e.work.push(term(
-                solves * intervals * MILP_INTERVAL_WORK * (intervals / 60.0).max(1.0).powf(0.8),
-                format!(
-                    "`{}`: {} mode-MILP solves × {} intervals",
-                    en.name, solves, intervals
-                ),
-                format!(
-                    "{}, {}, {}",
-                    key("fo_switching.milp.horizon_s"),
-                    key("fo_switching.milp.interval_s"),
-                    key("fo_switching.milp.replan_every_s")
-                ),
-            ));
-            window = window
-                .max(day_steps + (p.horizon_s / sc.dt_s()).ceil())
-                .min(n);
-        }
-        if let Some(crate::forecast::ForecastSpec::Noisy(p)) = &en.forecast {
-            let (lead, issues) = if let Some(d) = &en.dispatch {
-                (
-                    d.horizon_s.unwrap_or(s.time.duration_s),
-                    d.replan_every_s
-                        .map_or(1.0, |r| (s.time.duration_s / r).ceil()),
-                )
-            } else if let Some(f) = &en.fo_switching {
-                (
-                    f.milp.horizon_s,
-                    (s.time.duration_s / f.milp.replan_every_s).ceil(),
-                )
-            } else {
-                (0.0, 0.0)
-            };
+        if let (true, Some(crate::config::ForecastSpec::Noisy(p))) = (reads, &en.forecast) {
+            let lead = c.lookahead_s.unwrap_or(s.time.duration_s);
+            let issues = c.forecast_issues;
             e.work.push(term(
                 issues * lead / p.resolution_s * NOISE_SAMPLE_WORK,
                 format!(

@@ -776,7 +776,7 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
     // before anything is built.
     let mut est = crate::budget::Estimate::default();
     for e in &sc.spec.supervisor {
-        let rungs = if e.dispatch.is_some() {
+        let rungs = if crate::supervisor::registry::reads_forecasts(e) {
             2.0 + spreads.len() as f64 * seeds.max(1) as f64
         } else {
             1.0
@@ -804,7 +804,7 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
         curtailment_mwh: median(ms.iter().map(|m| m.curtailment_mwh).collect()),
     };
     for e in &sc.spec.supervisor {
-        if e.dispatch.is_none() {
+        if !crate::supervisor::registry::reads_forecasts(e) {
             let r = run_entry(sc, &inputs, e, &TraceSink::None)?;
             rows.push(summarize(&e.name, "none".into(), &[r.metrics]));
             continue;

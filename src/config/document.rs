@@ -220,3 +220,33 @@ pub fn line_of_key(text: &str, field: &str) -> Option<usize> {
     }
     best
 }
+
+/// An error of reading a TOML value (a kind table) as a type, with the key it names: an
+/// unknown or missing field, or a wrong type or variant `in `a.b``; `table` is prefixed to it.
+pub fn value_error(e: &toml::de::Error, table: &str) -> Error {
+    let msg = e.message().trim().to_string();
+    let shown = e.to_string();
+    let quoted = msg.split('`').nth(1).map(str::to_string);
+    let at_path = || {
+        shown
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("in `"))
+            .map(|l| l.trim_end_matches('`').to_string())
+    };
+    let (kind, key) = if msg.starts_with("unknown field") {
+        (ErrorKind::UnknownKey, quoted)
+    } else if msg.starts_with("missing field") {
+        (ErrorKind::MissingKey, quoted)
+    } else if msg.starts_with("invalid type") {
+        (ErrorKind::WrongType, at_path())
+    } else if msg.starts_with("unknown variant") {
+        (ErrorKind::UnknownKey, at_path())
+    } else {
+        (ErrorKind::InvalidValue, at_path())
+    };
+    let field = match key {
+        Some(k) => format!("{table}.{k}"),
+        None => table.to_string(),
+    };
+    Error::new(kind, msg).with_field(field)
+}

@@ -768,40 +768,100 @@ pub enum FileTimeFormat {
     Seconds,
 }
 
-/// One supervisor of the scenario: a name and exactly one parameter table naming its kind.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+/// One supervisor of the scenario: a name, an optional period and forecast, and its kind table
+/// (`[supervisor.fo]`, …) kept as written. Which kinds exist, what their tables hold and how they
+/// are built is the supervisor registry's business (`crate::supervisor::registry`): this layer
+/// knows no kind, so adding one touches its own file and the registry only.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SupervisorEntry {
     /// Name used in outputs (`--supervisor NAME`).
     pub name: String,
     /// Supervisory period override, s (a multiple of `dt_s`).
     pub period_s: Option<f64>,
-    /// The hycon baseline rules.
-    pub rule_based: Option<super::RuleParams>,
-    /// The seed paper's feedback optimization.
-    pub fo: Option<super::FoParams>,
-    /// The offline (open-loop, forecast-based) dispatch baseline.
-    pub dispatch: Option<super::DispatchParams>,
-    /// FO with its battery mode chosen by a mode selector (MILP or hysteresis).
-    pub fo_switching: Option<super::FoSwitchingParams>,
     /// The forecast the supervisor is given (planners); default perfect.
     pub forecast: Option<super::ForecastSpec>,
+    /// The entry's other keys: its kind table by name (exactly one in a valid scenario).
+    pub kinds: std::collections::BTreeMap<String, toml::Value>,
 }
 
 impl SupervisorEntry {
-    /// The name of the entry's kind table (`rule_based`, `fo`, `dispatch`, `fo_switching`).
-    pub fn kind_name(&self) -> &'static str {
-        if self.rule_based.is_some() {
-            "rule_based"
-        } else if self.fo.is_some() {
-            "fo"
-        } else if self.dispatch.is_some() {
-            "dispatch"
-        } else if self.fo_switching.is_some() {
-            "fo_switching"
-        } else {
-            "none"
+    /// The name of the entry's kind table (`rule_based`, `fo`, …), when it has exactly one.
+    pub fn kind_name(&self) -> &str {
+        match self.kinds.len() {
+            1 => self.kinds.keys().next().map_or("none", String::as_str),
+            _ => "none",
         }
+    }
+
+    /// The kind table, when the entry has exactly one and it is a table.
+    pub fn kind_table(&self) -> Option<&toml::Table> {
+        match self.kinds.len() {
+            1 => self.kinds.values().next().and_then(toml::Value::as_table),
+            _ => None,
+        }
+    }
+
+    /// The kind table read as `T`; errors name the key inside the table (`fo.qr`, `fo.milp.x`).
+    pub fn params<T: serde::de::DeserializeOwned>(&self) -> crate::Result<T> {
+        let table = self.kind_table().cloned().unwrap_or_default();
+        toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| super::value_error(&e, self.kind_name()))
+    }
+}
+
+impl<'de> Deserialize<'de> for SupervisorEntry {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = SupervisorEntry;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a [[supervisor]] table")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut m: A,
+            ) -> Result<Self::Value, A::Error> {
+                let (mut name, mut period_s, mut forecast) = (None, None, None);
+                let mut kinds = std::collections::BTreeMap::new();
+                while let Some(k) = m.next_key::<String>()? {
+                    match k.as_str() {
+                        "name" => name = Some(m.next_value::<String>()?),
+                        "period_s" => period_s = Some(m.next_value::<f64>()?),
+                        "forecast" => forecast = Some(m.next_value::<super::ForecastSpec>()?),
+                        _ => {
+                            let v = m.next_value::<toml::Value>()?;
+                            kinds.insert(k, v);
+                        }
+                    }
+                }
+                Ok(SupervisorEntry {
+                    name: name.ok_or_else(|| serde::de::Error::missing_field("name"))?,
+                    period_s,
+                    forecast,
+                    kinds,
+                })
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+impl Serialize for SupervisorEntry {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(None)?;
+        m.serialize_entry("name", &self.name)?;
+        if let Some(p) = self.period_s {
+            m.serialize_entry("period_s", &p)?;
+        }
+        for (k, v) in &self.kinds {
+            m.serialize_entry(k, v)?;
+        }
+        if let Some(f) = &self.forecast {
+            m.serialize_entry("forecast", f)?;
+        }
+        m.end()
     }
 }
 

@@ -185,49 +185,9 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(p) = e.period_s {
             require_multiple(&f("period_s"), p, t.dt_s)?;
         }
-        let kinds = [
-            e.rule_based.is_some(),
-            e.fo.is_some(),
-            e.dispatch.is_some(),
-            e.fo_switching.is_some(),
-        ];
-        let n = kinds.iter().filter(|k| **k).count();
-        if n != 1 {
-            return Err(Error::new(
-                ErrorKind::MissingKey,
-                format!(
-                    "supervisor `{}` needs exactly one kind table ([supervisor.rule_based], [supervisor.fo], [supervisor.dispatch] or [supervisor.fo_switching]), found {n}",
-                    e.name
-                ),
-            )
-            .with_field(f("name")));
-        }
-        if let Some(r) = &e.rule_based {
-            r.validate()
-                .map_err(|err| prefix_field(err, &f("rule_based")))?;
-            if s.wind.is_none() && s.solar.is_none() {
-                return Err(Error::invalid(
-                    f("rule_based"),
-                    "the rule-based supervisor needs wind or solar (hycon requires one)",
-                ));
-            }
-        }
-        if let Some(p) = &e.fo {
-            p.validate().map_err(|err| prefix_field(err, &f("fo")))?;
-        }
-        if let Some(p) = &e.dispatch {
-            p.validate()
-                .map_err(|err| prefix_field(err, &f("dispatch")))?;
-            p.validate_against(t.dt_s)
-                .map_err(|err| prefix_field(err, &f("dispatch")))?;
-        }
-        if let Some(p) = &e.fo_switching {
-            p.validate()
-                .map_err(|err| prefix_field(err, &f("fo_switching")))?;
-            p.milp
-                .validate_against(t.dt_s)
-                .map_err(|err| prefix_field(err, &f("fo_switching")))?;
-        }
+        // The kind's own table and its rules: the supervisor registry's.
+        crate::supervisor::registry::validate(e, s)
+            .map_err(|err| prefix_field(err, &format!("supervisor[{i}]")))?;
         if let Some(fc) = &e.forecast {
             fc.validate()
                 .map_err(|err| prefix_field(err, &f("forecast")))?;

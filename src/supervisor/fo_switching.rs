@@ -222,3 +222,43 @@ impl Supervisor for FoSwitching {
         }))
     }
 }
+
+impl super::registry::KindParams for FoSwitchingParams {
+    fn validate(&self, spec: &crate::config::ScenarioSpec) -> Result<()> {
+        FoSwitchingParams::validate(self)?;
+        self.milp.validate_against(spec.time.dt_s)
+    }
+    fn build(&self, name: &str) -> Box<dyn Supervisor> {
+        Box::new(FoSwitching::new(name, self.clone()))
+    }
+    fn cost(&self, spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
+        use super::registry as r;
+        let decision_work = match self.backend {
+            crate::config::Backend::Clarabel => r::DECISION_WORK_FO_CLARABEL,
+            crate::config::Backend::Dense => r::DECISION_WORK_FO_DENSE,
+        };
+        if self.selector != SelectorKind::Milp {
+            return r::KindCost {
+                decision_work,
+                ..r::KindCost::default()
+            };
+        }
+        let p = &self.milp;
+        let intervals = (p.horizon_s / p.interval_s).ceil();
+        let count = (spec.time.duration_s / p.replan_every_s).ceil();
+        r::KindCost {
+            decision_work,
+            solves: vec![r::Solves {
+                count,
+                // Branch and bound grows as intervals^1.8 beyond an hour of minutes.
+                work: intervals * r::MILP_INTERVAL_WORK * (intervals / 60.0).max(1.0).powf(0.8),
+                memory_bytes: intervals * r::LP_BYTES_PER_PERIOD,
+                what: format!("mode MILP of {intervals} intervals"),
+                keys: vec!["milp.horizon_s", "milp.interval_s", "milp.replan_every_s"],
+            }],
+            lookahead_s: Some(p.horizon_s),
+            lookahead_key: "milp.horizon_s",
+            forecast_issues: count,
+        }
+    }
+}

@@ -7,6 +7,7 @@ pub mod fo;
 pub mod fo_switching;
 pub mod mode;
 pub mod models;
+pub mod registry;
 pub mod rule;
 
 use crate::config::{Scenario, SupervisorEntry};
@@ -272,27 +273,9 @@ pub trait Supervisor {
     }
 }
 
-/// Builds the supervisor described by `entry`.
+/// Builds the supervisor described by `entry` (see [`registry`]).
 pub fn build(entry: &SupervisorEntry, _scenario: &Scenario) -> Result<Box<dyn Supervisor>> {
-    if let Some(p) = &entry.rule_based {
-        return Ok(Box::new(rule::RuleBased::new(&entry.name, p.clone())));
-    }
-    if let Some(p) = &entry.fo {
-        return Ok(Box::new(fo::Fo::new(&entry.name, p.clone())));
-    }
-    if let Some(p) = &entry.dispatch {
-        return Ok(Box::new(dispatch::Dispatch::new(&entry.name, p.clone())));
-    }
-    if let Some(p) = &entry.fo_switching {
-        return Ok(Box::new(fo_switching::FoSwitching::new(
-            &entry.name,
-            p.clone(),
-        )));
-    }
-    Err(Error::internal(format!(
-        "supervisor `{}` has no kind",
-        entry.name
-    )))
+    registry::build(entry)
 }
 
 #[cfg(test)]

@@ -213,6 +213,25 @@ impl Supervisor for RuleBased {
     }
 }
 
+impl super::registry::KindParams for RuleParams {
+    fn validate(&self, spec: &crate::config::ScenarioSpec) -> Result<()> {
+        RuleParams::validate(self)?;
+        if spec.wind.is_none() && spec.solar.is_none() {
+            return Err(Error::new(
+                crate::error::ErrorKind::InvalidValue,
+                "the rule-based supervisor needs wind or solar (hycon requires one)",
+            ));
+        }
+        Ok(())
+    }
+    fn build(&self, name: &str) -> Box<dyn Supervisor> {
+        Box::new(RuleBased::new(name, self.clone()))
+    }
+    fn cost(&self, _spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
+        super::registry::KindCost::default()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

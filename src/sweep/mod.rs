@@ -158,7 +158,7 @@ pub struct Sweep {
 
 /// Whether an entry uses forecasts (planners).
 fn is_planner(e: &crate::scenario::SupervisorEntry) -> bool {
-    e.dispatch.is_some() || e.fo_switching.is_some()
+    crate::supervisor::registry::reads_forecasts(e)
 }
 
 fn fnv(bytes: &[u8], mut h: u64) -> u64 {

@@ -90,7 +90,7 @@ fn assert_clean(t: &TraceBuffer, sc: &Scenario) {
 #[test]
 fn fo_falls_back_when_its_qp_fails_or_returns_garbage() {
     let sc = Scenario::load(&scenario("paper_discharging")).unwrap();
-    let p = sc.supervisor("fo_tuned").unwrap().fo.clone().unwrap();
+    let p: hwb::config::FoParams = sc.supervisor("fo_tuned").unwrap().params().unwrap();
     let n = 40_000;
     // The fault-free run of the same supervisor, computed here, is what the faulty ones are
     // held to.
@@ -151,12 +151,8 @@ fn faulty_lp(every: usize, garbage: bool, calls: Arc<AtomicUsize>) -> LpSolverFn
 #[test]
 fn dispatch_falls_back_when_its_lp_fails_or_returns_garbage() {
     let sc = Scenario::load(&scenario("paper_discharging")).unwrap();
-    let p = sc
-        .supervisor("dispatch_rolling")
-        .unwrap()
-        .dispatch
-        .clone()
-        .unwrap();
+    let p: hwb::config::DispatchParams =
+        sc.supervisor("dispatch_rolling").unwrap().params().unwrap();
     for garbage in [false, true] {
         let calls = Arc::new(AtomicUsize::new(0));
         let mut d = Dispatch::with_lp_solver(
@@ -187,11 +183,10 @@ fn the_mode_milp_falls_back_to_hysteresis_when_its_solver_fails() {
         .unwrap()
         .replace("duration_s = 86400.0", "duration_s = 3600.0");
     let sc = Scenario::from_text(&text, &scenario("day_switching")).unwrap();
-    let p = sc
+    let p: hwb::config::FoSwitchingParams = sc
         .supervisor("fo_switching_milp")
         .unwrap()
-        .fo_switching
-        .clone()
+        .params()
         .unwrap();
     let calls = Arc::new(AtomicUsize::new(0));
     let milp = Milp::with_lp_solver(p.milp, p.hysteresis, faulty_lp(3, false, calls.clone()));

@@ -275,7 +275,14 @@ fn a_failing_milp_falls_back_to_hysteresis_and_is_counted() {
     assert_eq!(sc.spec.time.duration_s, 3600.0);
     let inputs = build_inputs(&sc).unwrap();
     let mut entry = sc.supervisor("fo_switching_milp").unwrap().clone();
-    entry.fo_switching.as_mut().unwrap().milp.time_limit_s = 1e-7;
+    // The MILP's time limit cut to nothing, in the entry's own table.
+    entry
+        .kinds
+        .get_mut("fo_switching")
+        .and_then(|t| t.get_mut("milp"))
+        .and_then(|t| t.as_table_mut())
+        .unwrap()
+        .insert("time_limit_s".into(), toml::Value::Float(1e-7));
     let r = workbench::run_entry(&sc, &inputs, &entry, &TraceSink::Memory).unwrap();
     // One selection per minute, every one by the rule.
     assert_eq!(r.metrics.fallbacks, 60, "{:?}", r.metrics);

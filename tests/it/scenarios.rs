@@ -77,7 +77,7 @@ fn malformed_scenarios_are_located() {
             "unknown_supervisor_kind.toml",
             K::UnknownKey,
             Some(50),
-            Some("fuzzy_logic"),
+            Some("supervisor[0].fuzzy_logic"),
         ),
         (
             "supervisor_without_kind.toml",

@@ -425,3 +425,38 @@ impl Supervisor for Dispatch {
         }))
     }
 }
+
+impl super::registry::KindParams for DispatchParams {
+    fn validate(&self, spec: &crate::config::ScenarioSpec) -> Result<()> {
+        DispatchParams::validate(self)?;
+        self.validate_against(spec.time.dt_s)
+    }
+    fn build(&self, name: &str) -> Box<dyn Supervisor> {
+        Box::new(Dispatch::new(name, self.clone()))
+    }
+    fn cost(&self, spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
+        use super::registry as r;
+        let duration = spec.time.duration_s;
+        let periods = (self.horizon_s.unwrap_or(duration) / self.period_s).ceil();
+        let count = self.replan_every_s.map_or(1.0, |e| (duration / e).ceil());
+        // HiGHS: an LP grows as periods^1.5 beyond a thousand periods, the MILP as periods^1.8.
+        let work = if self.no_simultaneous {
+            periods * r::MILP_PERIOD_WORK * (periods / r::MILP_REFERENCE_PERIODS).max(1.0).powf(0.8)
+        } else {
+            periods * r::LP_PERIOD_WORK * (periods / r::LP_LINEAR_PERIODS).max(1.0).sqrt()
+        };
+        r::KindCost {
+            decision_work: r::DECISION_WORK_RULE,
+            solves: vec![r::Solves {
+                count,
+                work,
+                memory_bytes: periods * r::LP_BYTES_PER_PERIOD,
+                what: format!("LP of {periods} periods"),
+                keys: vec!["horizon_s", "period_s", "replan_every_s"],
+            }],
+            lookahead_s: self.horizon_s,
+            lookahead_key: "horizon_s",
+            forecast_issues: count,
+        }
+    }
+}

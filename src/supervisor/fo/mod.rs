@@ -501,3 +501,23 @@ impl Supervisor for Fo {
         Ok(())
     }
 }
+
+impl super::registry::KindParams for FoParams {
+    fn validate(&self, _spec: &crate::config::ScenarioSpec) -> Result<()> {
+        FoParams::validate(self)
+    }
+    fn build(&self, name: &str) -> Box<dyn Supervisor> {
+        Box::new(Fo::new(name, self.clone()))
+    }
+    fn cost(&self, _spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
+        use super::registry::{DECISION_WORK_FO_CLARABEL, DECISION_WORK_FO_DENSE, KindCost};
+        KindCost {
+            decision_work: match self.backend {
+                crate::config::Backend::Clarabel => DECISION_WORK_FO_CLARABEL,
+                crate::config::Backend::Dense => DECISION_WORK_FO_DENSE,
+            },
+            lookahead_key: "backend",
+            ..KindCost::default()
+        }
+    }
+}
