@@ -9,6 +9,9 @@
 //! one [`Kind`] to [`KINDS`]. Sweeps, forecast studies, `decide`, the budget and the property
 //! tests ask the registry, so they pick the kind up with no other change.
 
+#[path = "hold.rs"]
+pub mod hold;
+
 use super::Supervisor;
 use crate::config::{ScenarioSpec, SupervisorEntry};
 use crate::error::{Error, ErrorKind, Result};
@@ -131,6 +134,12 @@ pub static KINDS: &[Kind] = &[
         reads_forecasts: true,
         parse: parse::<crate::config::DispatchParams>,
         example: "period_s = 60.0\n",
+    },
+    Kind {
+        name: "hold",
+        reads_forecasts: false,
+        parse: parse::<hold::HoldParams>,
+        example: "",
     },
     Kind {
         name: "fo_switching",

@@ -1,0 +1,68 @@
+//! `[supervisor.hold]` (a module of the registry, declared there): holds the set points of its first decision for the whole run — wind
+//! and solar to the load at what they measured then, the battery idle. A do-nothing reference
+//! for comparisons, and the registry's example of a kind added as one file and one entry.
+
+use super::{KindCost, KindParams};
+use crate::config::ScenarioSpec;
+use crate::error::Result;
+use crate::forecast::Forecast;
+use crate::plant::ComponentSetPoints;
+use crate::supervisor::{Decision, Observation, RunContext, SetPoints, Status, Supervisor};
+use serde::{Deserialize, Serialize};
+
+/// The table `[supervisor.hold]` (no keys).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoldParams {}
+
+impl KindParams for HoldParams {
+    fn validate(&self, _spec: &ScenarioSpec) -> Result<()> {
+        Ok(())
+    }
+    fn build(&self, name: &str) -> Box<dyn Supervisor> {
+        Box::new(Hold {
+            name: name.to_string(),
+            held: None,
+            ratings_kw: (0.0, 0.0),
+        })
+    }
+    fn cost(&self, _spec: &ScenarioSpec) -> KindCost {
+        KindCost::default()
+    }
+}
+
+/// The supervisor: its first set points, held.
+pub struct Hold {
+    name: String,
+    held: Option<SetPoints>,
+    ratings_kw: (f64, f64),
+}
+
+impl Supervisor for Hold {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
+        self.held = None;
+        self.ratings_kw = (ctx.plant.wind_rating_kw(), ctx.plant.solar_rating_kw());
+        Ok(())
+    }
+    fn step(&mut self, obs: &Observation, _forecast: &dyn Forecast) -> Result<Decision> {
+        let (w, s) = self.ratings_kw;
+        let set_points = *self.held.get_or_insert_with(|| {
+            SetPoints::from_components(&ComponentSetPoints {
+                wind_kw: obs.wind_kw.clamp(0.0, w.max(0.0)),
+                solar_kw: obs.solar_kw.clamp(0.0, s.max(0.0)),
+                battery_kw: 0.0,
+            })
+        });
+        Ok(Decision {
+            set_points,
+            status: Status::Ok,
+            ..Decision::default()
+        })
+    }
+    fn lookahead_s(&self) -> Option<f64> {
+        Some(0.0)
+    }
+}
