@@ -15,6 +15,7 @@ mod it {
     pub mod plant_reference;
     pub mod qp_equivalence;
     pub mod readers;
+    pub mod registry;
     pub mod regression;
     pub mod report;
     pub mod runs;
