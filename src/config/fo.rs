@@ -1,6 +1,10 @@
-//! The FO supervisor's table (`[supervisor.fo]`): the seed paper's gains and models.
+//! The FO supervisor's table (`[supervisor.fo]`): the seed paper's gains and models. The gains
+//! and FO's own models are one struct, [`FoGains`], that `[supervisor.fo]` and
+//! `[supervisor.fo_switching]` both embed (their keys stay flat in the table); each setting is
+//! declared, defaulted and documented once.
 
 use super::Backend;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 /// The battery mode FO runs in.
@@ -16,12 +20,11 @@ pub enum FoMode {
     Idle,
 }
 
-/// Parameters of the FO supervisor (scenario table `[supervisor.fo]`).
+/// FO's gains and its own plant models, shared by `[supervisor.fo]` and
+/// `[supervisor.fo_switching]`.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct FoParams {
-    /// Battery mode.
-    pub mode: FoMode,
+pub struct FoGains {
     /// Control gain `eta` (paper 0.95).
     #[serde(default = "default_eta")]
     pub eta: f64,
@@ -30,14 +33,10 @@ pub struct FoParams {
     pub beta: f64,
     /// Tracking weight `Qr`, 1/kW (paper: 45 charging, 10 discharging).
     pub qr: f64,
-    /// Battery weight `Qb` (paper: 2 charging, 80 discharging).
-    pub qb: f64,
     /// Euler step, s; default the supervisory period.
     pub dt_s: Option<f64>,
     /// Rate limits `|theta_i| <= r_i`, kW/s, in the paper's input order; 0 means none.
     pub rate_limits_kw_per_s: Option<[f64; 5]>,
-    /// Initial set points, kW; default: measured wind and solar to the load, battery idle.
-    pub u0_kw: Option<[f64; 5]>,
     /// QP back end.
     #[serde(default)]
     pub backend: Backend,
@@ -53,6 +52,104 @@ pub struct FoParams {
     /// the paper's model); an operator would calibrate it on history (wake losses).
     #[serde(default = "crate::config::models::default_one")]
     pub wind_efficiency: f64,
+}
+
+/// The keys of [`FoGains`].
+pub const FO_GAIN_KEYS: &[&str] = &[
+    "eta",
+    "beta",
+    "qr",
+    "dt_s",
+    "rate_limits_kw_per_s",
+    "backend",
+    "energy_horizon_s",
+    "albedo",
+    "solar_derate",
+    "wind_efficiency",
+];
+
+/// Parameters of the FO supervisor (scenario table `[supervisor.fo]`): its mode, battery
+/// weight and start, and the shared [`FoGains`] (read through `Deref`: `p.eta`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FoParams {
+    /// Battery mode.
+    pub mode: FoMode,
+    /// Battery weight `Qb` (paper: 2 charging, 80 discharging).
+    pub qb: f64,
+    /// Initial set points, kW; default: measured wind and solar to the load, battery idle.
+    pub u0_kw: Option<[f64; 5]>,
+    /// The gains and models.
+    #[serde(flatten)]
+    pub gains: FoGains,
+}
+
+/// `[supervisor.fo]`'s own keys, read with `deny_unknown_fields` after the gains are split off.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FoOwn {
+    mode: FoMode,
+    qb: f64,
+    u0_kw: Option<[f64; 5]>,
+}
+
+impl std::ops::Deref for FoParams {
+    type Target = FoGains;
+    fn deref(&self) -> &FoGains {
+        &self.gains
+    }
+}
+
+/// Reads a table whose keys are split between a kind's own struct `O` (`own` lists its keys)
+/// and [`FoGains`], each with `deny_unknown_fields`; a key of neither is an unknown field that
+/// names both sets, so a misspelt key stays an error (serde's `flatten` cannot do that).
+pub fn split_gains<'de, D, O>(d: D, own: &[&str]) -> Result<(O, FoGains), D::Error>
+where
+    D: serde::Deserializer<'de>,
+    O: DeserializeOwned,
+{
+    use serde::de::Error as _;
+    let table = toml::Table::deserialize(d)?;
+    if let Some(k) = table
+        .keys()
+        .find(|k| !own.contains(&k.as_str()) && !FO_GAIN_KEYS.contains(&k.as_str()))
+    {
+        let all: Vec<String> = own
+            .iter()
+            .chain(FO_GAIN_KEYS)
+            .map(|k| format!("`{k}`"))
+            .collect();
+        return Err(D::Error::custom(format!(
+            "unknown field `{k}`, expected one of {}",
+            all.join(", ")
+        )));
+    }
+    let (mut mine, mut gains) = (toml::Table::new(), toml::Table::new());
+    for (k, v) in table {
+        if own.contains(&k.as_str()) {
+            mine.insert(k, v);
+        } else {
+            gains.insert(k, v);
+        }
+    }
+    let o = toml::Value::Table(mine)
+        .try_into()
+        .map_err(|e: toml::de::Error| D::Error::custom(e.to_string()))?;
+    let g = toml::Value::Table(gains)
+        .try_into()
+        .map_err(|e: toml::de::Error| D::Error::custom(e.to_string()))?;
+    Ok((o, g))
+}
+
+impl<'de> Deserialize<'de> for FoParams {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let (o, gains): (FoOwn, FoGains) = split_gains(d, &["mode", "qb", "u0_kw"])?;
+        Ok(FoParams {
+            mode: o.mode,
+            qb: o.qb,
+            u0_kw: o.u0_kw,
+            gains,
+        })
+    }
 }
 
 /// FO's default `eta` (the paper's).

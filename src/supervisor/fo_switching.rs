@@ -37,18 +37,9 @@ impl FoSwitchingParams {
     pub fn fo_params(&self, mode: FoMode) -> FoParams {
         FoParams {
             mode,
-            eta: self.eta,
-            beta: self.beta,
-            qr: self.qr,
             qb: self.qb(mode),
-            dt_s: self.dt_s,
-            rate_limits_kw_per_s: self.rate_limits_kw_per_s,
             u0_kw: None,
-            backend: self.backend,
-            energy_horizon_s: self.energy_horizon_s,
-            albedo: self.albedo,
-            solar_derate: self.solar_derate,
-            wind_efficiency: self.wind_efficiency,
+            gains: self.gains.clone(),
         }
     }
 }

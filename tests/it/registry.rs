@@ -82,3 +82,17 @@ fn kinds_are_listed_from_the_registry() {
     }
     assert!(names.contains("[supervisor.hold]"));
 }
+
+#[test]
+fn stepping_before_reset_is_an_error_not_a_panic() {
+    for k in hwb::supervisor::registry::KINDS {
+        let text = format!("name = \"x\"\n[{}]\n{}", k.name, k.example);
+        let entry: hwb::scenario::SupervisorEntry = toml::from_str(&text).unwrap();
+        let mut sup = hwb::supervisor::registry::build(&entry).unwrap();
+        let inputs = hwb::Inputs::empty(10, 1.0, 0.0);
+        let f = hwb::PerfectForecast::new(&inputs);
+        let obs = hwb::Observation::default();
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| sup.step(&obs, &f)));
+        assert!(r.is_ok(), "`{}` panicked when stepped before reset", k.name);
+    }
+}
