@@ -248,8 +248,7 @@ pub fn estimate_run(sc: &Scenario, entries: &[&SupervisorEntry], out: Outputs) -
             .position(|x| std::ptr::eq(x, *en))
             .unwrap_or(i);
         let key = |k: &str| format!("supervisor[{idx}].{k}");
-        let period_steps =
-            (en.period_s.unwrap_or(s.time.supervisory_period_s) / sc.dt_s()).max(1.0);
+        let period_steps = sc.period_steps(en) as f64;
         // What the kind costs, by its own account (the supervisor registry).
         let c = crate::supervisor::registry::cost(en, s);
         let table = en.kind_name().to_string();

@@ -13,31 +13,16 @@
 )]
 
 pub use crate::config::{DemandForecast, ForecastSpec, NoiseParams};
+use crate::config::{Scenario, SupervisorEntry};
 use crate::data::CsvTable;
 use crate::error::{Error, ErrorKind, Result};
 use crate::rng::Rng;
 use crate::window::Inputs;
-use serde::{Deserialize, Serialize};
+pub use crate::window::Weather;
+
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::Path;
-
-/// Weather at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct Weather {
-    /// Free-stream wind speed, m/s.
-    pub wind_speed_mps: f64,
-    /// Wind direction, deg.
-    pub wind_dir_deg: f64,
-    /// Global horizontal irradiance, W/m2.
-    pub ghi_w_m2: f64,
-    /// Direct normal irradiance, W/m2.
-    pub dni_w_m2: f64,
-    /// Diffuse horizontal irradiance, W/m2.
-    pub dhi_w_m2: f64,
-    /// Air temperature, deg C.
-    pub air_temp_c: f64,
-}
 
 /// A source of forecasts. Times are seconds after the run's start.
 pub trait Forecast {
@@ -416,6 +401,86 @@ impl ForecastSpec {
             ForecastSpec::Oracle {} => "oracle".into(),
         }
     }
+}
+
+/// Builds a supervisor entry's forecast on each window of the run's inputs, reading what it
+/// needs from files once per run (a streamed run rebuilds the forecast on every window).
+#[derive(Debug)]
+pub struct ForecastBuilder {
+    spec: ForecastSpec,
+    seed: u64,
+    file: Option<std::path::PathBuf>,
+    file_data: Option<std::sync::Arc<FileForecastData>>,
+    power: Option<crate::plant::turbine::PowerTable>,
+}
+
+impl ForecastBuilder {
+    /// The builder of `entry`'s forecast (perfect when it names none) in scenario `sc`, the
+    /// plant's tables already read (the oracle models the plant's wind farm with them).
+    pub fn new(sc: &Scenario, entry: &SupervisorEntry, tables: &crate::plant::PlantTables) -> Self {
+        let spec = entry.forecast.clone().unwrap_or(ForecastSpec::Perfect {});
+        ForecastBuilder {
+            file: match &spec {
+                ForecastSpec::File { path } => Some(sc.resolve(path)),
+                _ => None,
+            },
+            power: match spec {
+                ForecastSpec::Oracle {} => tables.power.clone(),
+                _ => None,
+            },
+            spec,
+            seed: sc.spec.time.seed,
+            file_data: None,
+        }
+    }
+
+    /// The forecast on the window `inputs`.
+    pub fn build<'a>(
+        &mut self,
+        sc: &Scenario,
+        inputs: &'a Inputs,
+    ) -> Result<Box<dyn Forecast + 'a>> {
+        Ok(match &self.spec {
+            ForecastSpec::Perfect {} => Box::new(PerfectForecast::new(inputs)),
+            ForecastSpec::Persistence { demand } => {
+                Box::new(PersistenceForecast::new(inputs, *demand))
+            }
+            ForecastSpec::Noisy(p) => Box::new(NoisyForecast::new(inputs, *p, self.seed)),
+            ForecastSpec::File { .. } => {
+                let data = match &self.file_data {
+                    Some(d) => d.clone(),
+                    None => {
+                        let path = self
+                            .file
+                            .as_deref()
+                            .ok_or_else(|| Error::internal("a file forecast without its path"))?;
+                        self.file_data
+                            .insert(std::sync::Arc::new(FileForecast::read_data(inputs, path)?))
+                            .clone()
+                    }
+                };
+                Box::new(FileForecast::with_data(inputs, data))
+            }
+            ForecastSpec::Oracle {} => Box::new(OracleForecast::new(
+                inputs,
+                crate::plant::exogenous::wind_available_with(sc, self.power.as_ref(), inputs),
+            )),
+        })
+    }
+}
+
+/// The forecast `entry` of `sc` asked for (perfect by default) on `inputs`, reading its tables
+/// and files (one-off uses; a run keeps a [`ForecastBuilder`]).
+pub fn build<'a>(
+    sc: &Scenario,
+    inputs: &'a Inputs,
+    entry: &SupervisorEntry,
+) -> Result<Box<dyn Forecast + 'a>> {
+    let tables = match entry.forecast {
+        Some(ForecastSpec::Oracle {}) => crate::plant::PlantTables::read(sc)?,
+        _ => crate::plant::PlantTables::default(),
+    };
+    ForecastBuilder::new(sc, entry, &tables).build(sc, inputs)
 }
 
 #[cfg(test)]

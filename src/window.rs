@@ -3,6 +3,24 @@
 //! stream fills it, the plant, the forecasts and the runner read it; it depends on nothing but
 //! `num`, so none of them depends on another through it.
 
+/// Weather at one instant (what the inputs hold per step, what a supervisor measures and a
+/// forecast predicts, what a trace row records).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Weather {
+    /// Free-stream wind speed, m/s.
+    pub wind_speed_mps: f64,
+    /// Wind direction, deg.
+    pub wind_dir_deg: f64,
+    /// Global horizontal irradiance, W/m2.
+    pub ghi_w_m2: f64,
+    /// Direct normal irradiance, W/m2.
+    pub dni_w_m2: f64,
+    /// Diffuse horizontal irradiance, W/m2.
+    pub dhi_w_m2: f64,
+    /// Air temperature, deg C.
+    pub air_temp_c: f64,
+}
+
 /// Inputs on a window of the simulation grid `t_k = t0 + k*dt`, `k = 0..n`: the steps
 /// `k0 .. k0 + len()` (all of them unless the run streams its inputs, see `crate::scenario::InputStream`).
 /// Vectors are indexed by position in the window, `k - k0`.
@@ -89,6 +107,19 @@ impl Inputs {
             pv: None,
             wake: None,
             misses: Misses::default(),
+        }
+    }
+
+    /// The weather at window position `i` (run step `k0 + i`).
+    #[inline]
+    pub fn weather(&self, i: usize) -> Weather {
+        Weather {
+            wind_speed_mps: self.wind_speed_mps[i],
+            wind_dir_deg: self.wind_dir_deg[i],
+            ghi_w_m2: self.ghi_w_m2[i],
+            dni_w_m2: self.dni_w_m2[i],
+            dhi_w_m2: self.dhi_w_m2[i],
+            air_temp_c: self.air_temp_c[i],
         }
     }
 

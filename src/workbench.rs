@@ -8,8 +8,9 @@
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::files;
-use crate::forecast::{Forecast, PerfectForecast};
+use crate::forecast::ForecastBuilder;
 use crate::metrics::{self, Metrics, MetricsAccumulator};
+use crate::plant::PlantTables;
 use crate::scenario::{Inputs, Scenario, SupervisorEntry, build_inputs};
 use crate::sim::{self, CsvTraceWriter, Observer, RunOutcome, TraceBuffer};
 use crate::supervisor;
@@ -44,68 +45,7 @@ pub struct RunResult {
 }
 
 /// The forecast an entry asked for (perfect by default).
-pub fn build_forecast<'a>(
-    sc: &Scenario,
-    inputs: &'a Inputs,
-    entry: &SupervisorEntry,
-) -> Result<Box<dyn Forecast + 'a>> {
-    build_forecast_cached(sc, inputs, entry, &mut ForecastCache::default())
-}
-
-/// What building an entry's forecast reads from files, kept so a streamed run rebuilding the
-/// forecast on each window reads each file once.
-#[derive(Default)]
-pub struct ForecastCache {
-    file: Option<std::sync::Arc<crate::forecast::FileForecastData>>,
-    power_table: Option<Option<crate::plant::turbine::PowerTable>>,
-}
-
-/// [`build_forecast`] reading its files through `cache`.
-pub fn build_forecast_cached<'a>(
-    sc: &Scenario,
-    inputs: &'a Inputs,
-    entry: &SupervisorEntry,
-    cache: &mut ForecastCache,
-) -> Result<Box<dyn Forecast + 'a>> {
-    use crate::forecast::{
-        FileForecast, ForecastSpec, NoisyForecast, OracleForecast, PersistenceForecast,
-    };
-    Ok(match &entry.forecast {
-        None | Some(ForecastSpec::Perfect {}) => Box::new(PerfectForecast::new(inputs)),
-        Some(ForecastSpec::Persistence { demand }) => {
-            Box::new(PersistenceForecast::new(inputs, *demand))
-        }
-        Some(ForecastSpec::Noisy(p)) => Box::new(NoisyForecast::new(inputs, *p, sc.spec.time.seed)),
-        Some(ForecastSpec::File { path }) => {
-            let data = match &cache.file {
-                Some(d) => d.clone(),
-                None => cache
-                    .file
-                    .insert(std::sync::Arc::new(FileForecast::read_data(
-                        inputs,
-                        &sc.resolve(path),
-                    )?))
-                    .clone(),
-            };
-            Box::new(FileForecast::with_data(inputs, data))
-        }
-        Some(ForecastSpec::Oracle {}) => {
-            let table = match &cache.power_table {
-                Some(t) => t,
-                None => cache.power_table.insert(match &sc.spec.wind {
-                    Some(w) => Some(crate::plant::turbine::PowerTable::read(
-                        &sc.resolve(&w.turbine_table),
-                    )?),
-                    None => None,
-                }),
-            };
-            Box::new(OracleForecast::new(
-                inputs,
-                crate::plant::exogenous::wind_available_with(sc, table.as_ref(), inputs),
-            ))
-        }
-    })
-}
+pub use crate::forecast::build as build_forecast;
 
 /// Runs one supervisor entry of `sc` on `inputs`.
 pub fn run_entry(
@@ -125,10 +65,9 @@ pub fn run_entry_with_series(
     sink: &TraceSink,
     series: bool,
 ) -> Result<RunResult> {
-    let mut live = LiveRun::new(sc, entry, sink, series, &supervisor::build)?;
-    let forecast = live.forecast(sc, inputs)?;
-    live.advance(sc, inputs, forecast.as_ref(), inputs.n)?;
-    drop(forecast);
+    let tables = PlantTables::read(sc)?;
+    let mut live = LiveRun::new(sc, &tables, entry, sink, series, &supervisor::build)?;
+    live.advance(sc, &tables, inputs, inputs.n)?;
     live.finish()
 }
 
@@ -159,13 +98,19 @@ fn locate_entry(e: Error, sc: &Scenario, entry: &SupervisorEntry) -> Error {
     }
 }
 
-/// A supervisor entry's run in progress with its observers (metrics, trace, figure columns).
+/// A supervisor entry's run: built and waiting for its first window, then in progress.
 struct LiveRun<'e> {
     entry: &'e SupervisorEntry,
-    sup: Box<dyn supervisor::Supervisor>,
-    forecast_cache: ForecastCache,
-    sinks: Sinks,
-    stepper: Option<sim::Stepper>,
+    forecasts: ForecastBuilder,
+    phase: Option<Phase>,
+}
+
+/// Where a [`LiveRun`] is.
+enum Phase {
+    /// Built, not started (its supervisor and sinks wait for the first window).
+    Ready(Box<dyn supervisor::Supervisor>, Box<Sinks>),
+    /// Started: the stepper owns them.
+    Running(Box<sim::Stepper<'static, Sinks>>),
 }
 
 /// What a run's rows go to.
@@ -178,97 +123,122 @@ struct Sinks {
 }
 
 impl Sinks {
-    fn observers(&mut self) -> Vec<&mut dyn Observer> {
-        let mut obs: Vec<&mut dyn Observer> = vec![&mut self.acc];
+    /// Every sink in use, in a fixed order.
+    fn each(&mut self, mut f: impl FnMut(&mut dyn Observer) -> Result<()>) -> Result<()> {
+        f(&mut self.acc)?;
         if self.keep {
-            obs.push(&mut self.buf);
+            f(&mut self.buf)?;
         }
         if let Some(w) = self.writer.as_mut() {
-            obs.push(w);
+            f(w)?;
         }
         if let Some(r) = self.rec.as_mut() {
-            obs.push(r);
+            f(r)?;
         }
-        obs
+        Ok(())
+    }
+}
+
+impl Observer for Sinks {
+    fn on_start(&mut self, info: &sim::RunInfo) -> Result<()> {
+        self.each(|o| o.on_start(info))
+    }
+    fn on_step(&mut self, row: &sim::Row, plant: &crate::plant::Plant) -> Result<()> {
+        self.acc.on_step(row, plant)?;
+        if self.keep {
+            self.buf.on_step(row, plant)?;
+        }
+        if let Some(w) = self.writer.as_mut() {
+            w.on_step(row, plant)?;
+        }
+        if let Some(r) = self.rec.as_mut() {
+            r.on_step(row, plant)?;
+        }
+        Ok(())
+    }
+    fn on_finish(&mut self) -> Result<()> {
+        self.each(|o| o.on_finish())
     }
 }
 
 impl<'e> LiveRun<'e> {
     fn new(
         sc: &Scenario,
+        tables: &PlantTables,
         entry: &'e SupervisorEntry,
         sink: &TraceSink,
         series: bool,
         build: &Builder,
     ) -> Result<Self> {
         let per_turbine = sc.spec.output.per_turbine;
+        let sinks = Sinks {
+            acc: MetricsAccumulator::new(),
+            buf: TraceBuffer::new(per_turbine),
+            keep: matches!(sink, TraceSink::Memory | TraceSink::Both(_)),
+            writer: match sink {
+                TraceSink::File(p) | TraceSink::Both(p) => {
+                    Some(CsvTraceWriter::new(p, per_turbine))
+                }
+                _ => None,
+            },
+            rec: series.then(|| crate::report::SeriesRecorder::new(&entry.name)),
+        };
         Ok(LiveRun {
             entry,
-            sup: build(entry, sc)?,
-            forecast_cache: ForecastCache::default(),
-            sinks: Sinks {
-                acc: MetricsAccumulator::new(),
-                buf: TraceBuffer::new(per_turbine),
-                keep: matches!(sink, TraceSink::Memory | TraceSink::Both(_)),
-                writer: match sink {
-                    TraceSink::File(p) | TraceSink::Both(p) => {
-                        Some(CsvTraceWriter::new(p, per_turbine))
-                    }
-                    _ => None,
-                },
-                rec: series.then(|| crate::report::SeriesRecorder::new(&entry.name)),
-            },
-            stepper: None,
+            forecasts: ForecastBuilder::new(sc, entry, tables),
+            phase: Some(Phase::Ready(build(entry, sc)?, Box::new(sinks))),
         })
     }
 
-    /// The entry's forecast on the window `inputs` (its files read once per run).
-    fn forecast<'a>(
-        &mut self,
-        sc: &Scenario,
-        inputs: &'a Inputs,
-    ) -> Result<Box<dyn Forecast + 'a>> {
-        build_forecast_cached(sc, inputs, self.entry, &mut self.forecast_cache)
+    /// How far ahead the supervisor reads its forecast ([`supervisor::Supervisor::lookahead_s`]).
+    fn lookahead_s(&self) -> Option<f64> {
+        match &self.phase {
+            Some(Phase::Ready(sup, _)) => sup.lookahead_s(),
+            _ => None,
+        }
     }
 
-    /// Simulates up to step `upto` on the window `inputs` (starting the run at its first call).
+    /// Simulates up to step `upto` on the window `inputs` (starting the run at its first call:
+    /// the plant is built and the supervisor reset on the first window).
     fn advance(
         &mut self,
         sc: &Scenario,
+        tables: &PlantTables,
         inputs: &Inputs,
-        forecast: &dyn Forecast,
         upto: usize,
     ) -> Result<()> {
-        let mut obs = self.sinks.observers();
-        let stepper = match self.stepper.as_mut() {
-            Some(s) => s,
-            None => self.stepper.insert(sim::Stepper::start(
-                sc,
-                inputs,
-                self.entry,
-                self.sup.as_mut(),
-                forecast,
-                &mut obs,
-            )?),
+        let forecast = self.forecasts.build(sc, inputs)?;
+        let stepper = match self.phase.take() {
+            Some(Phase::Ready(sup, sinks)) => {
+                let plant = crate::plant::Plant::with_tables(sc, inputs, tables)?;
+                let spec = sim::RunSpec::new(sc, inputs, self.entry);
+                self.phase
+                    .insert(Phase::Running(Box::new(sim::Stepper::start(
+                        spec,
+                        plant,
+                        sup,
+                        *sinks,
+                        forecast.as_ref(),
+                    )?)))
+            }
+            Some(p @ Phase::Running(_)) => self.phase.insert(p),
+            None => return Err(Error::internal("a run advanced after it failed")),
         };
-        stepper.advance(
-            sc,
-            inputs,
-            self.entry,
-            self.sup.as_mut(),
-            forecast,
-            &mut obs,
-            upto,
-        )
+        match stepper {
+            Phase::Running(s) => s.advance(inputs, forecast.as_ref(), upto),
+            Phase::Ready(..) => Err(Error::internal("a run advanced before it started")),
+        }
     }
 
-    fn finish(mut self) -> Result<RunResult> {
-        let stepper = self
-            .stepper
-            .take()
-            .ok_or_else(|| Error::internal("run finished before it started"))?;
-        let outcome = stepper.finish(&mut self.sinks.observers())?;
-        let s = self.sinks;
+    fn started(&self) -> bool {
+        matches!(self.phase, Some(Phase::Running(_)))
+    }
+
+    fn finish(self) -> Result<RunResult> {
+        let Some(Phase::Running(stepper)) = self.phase else {
+            return Err(Error::internal("run finished before it started"));
+        };
+        let (outcome, s) = stepper.finish()?;
         Ok(RunResult {
             supervisor: self.entry.name.clone(),
             metrics: s.acc.finish(),
@@ -316,7 +286,7 @@ pub fn streams_inputs(sc: &Scenario) -> bool {
 fn ahead_steps(sc: &Scenario, entry: &SupervisorEntry, look: Option<f64>) -> usize {
     match look {
         Some(s) => crate::num::floor_index((s / sc.dt_s()).ceil(), sc.n_steps)
-            .saturating_add(2 * sc.period_steps(entry).max(1) + 2),
+            .saturating_add(2 * sc.period_steps(entry) + 2),
         None => sc.n_steps,
     }
 }
@@ -368,15 +338,18 @@ pub fn run_entries_with(
         InputMode::Stream { segment_steps } => segment_steps.max(1),
     }
     .max(1);
+    // The plant's tables are read once and shared by the input stream, every supervisor's
+    // plant and the oracle forecasts.
+    let tables = PlantTables::read(sc)?;
     let mut runs = entries
         .iter()
         .zip(sinks)
         .map(|(e, sink)| {
-            LiveRun::new(sc, e, sink, series, build).map_err(|x| locate_entry(x, sc, e))
+            LiveRun::new(sc, &tables, e, sink, series, build).map_err(|x| locate_entry(x, sc, e))
         })
         .collect::<Result<Vec<_>>>()?;
     // What must be held past a segment's end: the longest look-ahead of the group.
-    let looks: Vec<Option<f64>> = runs.iter().map(|r| r.sup.lookahead_s()).collect();
+    let looks: Vec<Option<f64>> = runs.iter().map(LiveRun::lookahead_s).collect();
     let ahead = runs
         .iter()
         .zip(&looks)
@@ -390,18 +363,15 @@ pub fn run_entries_with(
         .filter(|(_, l)| l.is_none())
         .map(|(r, _)| r.entry.name.clone())
         .collect();
-    let mut stream = crate::scenario::InputStream::new(sc)?;
+    let mut stream = crate::scenario::InputStream::with_tables(sc, &tables)?;
     let mut window = stream.window();
     let mut k = 0;
-    while k < n || runs.iter().any(|r| r.stepper.is_none()) {
+    while k < n || runs.iter().any(|r| !r.started()) {
         let k2 = (k + segment).min(n);
         stream.fill(&mut window, k2.saturating_add(ahead));
         for r in runs.iter_mut() {
             let entry = r.entry;
-            let forecast = r
-                .forecast(sc, &window)
-                .map_err(|x| locate_entry(x, sc, entry))?;
-            r.advance(sc, &window, forecast.as_ref(), k2)
+            r.advance(sc, &tables, &window, k2)
                 .map_err(|x| locate_entry(x, sc, entry))?;
             check_misses(&window, &r.entry.name)?;
         }
@@ -693,11 +663,12 @@ pub fn decide(
     // step (the plant's initial state), then — for a supervisor that reads forecasts — the run
     // up to the observation's time plus its look-ahead, streamed (so one decision late in a
     // year-long scenario needs neither a year of inputs in memory nor, for feedback, its time).
-    let mut stream = crate::scenario::InputStream::new(sc)?;
+    let tables = PlantTables::read(sc)?;
+    let mut stream = crate::scenario::InputStream::with_tables(sc, &tables)?;
     let mut window = stream.window();
     stream.fill(&mut window, 1);
-    let plant = crate::plant::Plant::new(sc, &window)?;
-    let ctx = sim::context(sc, &window, entry, plant.info());
+    let plant = crate::plant::Plant::with_tables(sc, &window, &tables)?;
+    let ctx = sim::RunSpec::new(sc, &window, entry).context(plant.info());
     let n = sc.n_steps;
     let k_obs = crate::num::floor_index(obs.t_s / sc.dt_s(), n.saturating_sub(1));
     let look = sup.lookahead_s();
@@ -719,7 +690,7 @@ pub fn decide(
             window.drop_before(next.min(k_obs));
         }
     }
-    let forecast = build_forecast(sc, &window, entry)?;
+    let forecast = ForecastBuilder::new(sc, entry, &tables).build(sc, &window)?;
     sup.reset(&ctx, forecast.as_ref())?;
     if let Some(s) = state {
         sup.load_state_json(s)?;

@@ -47,8 +47,10 @@ impl Scenario {
         let p = entry
             .period_s
             .unwrap_or(self.spec.time.supervisory_period_s);
-        // A whole multiple of dt_s, checked at validation.
-        crate::num::round_usize("period_s", p / self.spec.time.dt_s, MAX_STEPS).unwrap_or(1)
+        // A whole multiple of dt_s, checked at validation; at least one step.
+        crate::num::round_usize("period_s", p / self.spec.time.dt_s, MAX_STEPS)
+            .unwrap_or(1)
+            .max(1)
     }
 
     /// The supervisor entry called `name`.

@@ -10,7 +10,6 @@ use super::wake::{WakeFarm, WakeResult};
 use crate::config::{
     ArrayType, Scenario, SolarModelKind, SolarSpec, WakeModelKind, WakeUpdate, WindSpec,
 };
-use crate::error::Result;
 use crate::solar::{Mount, Site};
 use crate::window::Inputs;
 pub use crate::window::{PvSeries, WakeSeries};
@@ -244,24 +243,14 @@ fn rotor_shear_factor(farm: &WakeFarm) -> f64 {
 }
 
 /// The wind farm's available power at every step of the window `inputs` as the plant computes
-/// it (wakes, filter excluded), kW: what only the oracle forecast may hand a planner.
-pub fn wind_available_series(sc: &Scenario, inputs: &Inputs) -> Result<Vec<f64>> {
-    let table = match &sc.spec.wind {
-        Some(w) => Some(PowerTable::read(&sc.resolve(&w.turbine_table))?),
-        None => None,
-    };
-    Ok(wind_available_with(sc, table.as_ref(), inputs))
-}
-
-/// [`wind_available_series`] with the farm's power table already read (`None` without wind).
+/// it (wakes, filter excluded), kW, with the farm's power table (`None` without wind): what only
+/// the oracle forecast may hand a planner.
 pub fn wind_available_with(sc: &Scenario, table: Option<&PowerTable>, inputs: &Inputs) -> Vec<f64> {
     let (Some(w), Some(wake), Some(table)) = (&sc.spec.wind, &inputs.wake, table) else {
         return vec![0.0; inputs.len()];
     };
-    let rating = w
-        .rating_kw
-        .unwrap_or(w.n_turbines as f64 * table.rated_kw());
-    let rho = (w.wake.air_density_kg_m3 / 1.225).cbrt();
+    let rating = super::wind::farm_rating_kw(w, table);
+    let rho = super::wake::density_speed_factor(w.wake.air_density_kg_m3);
     (0..inputs.len())
         .map(|i| {
             let u = inputs.wind_speed_mps[i];

@@ -173,17 +173,51 @@ pub struct Plant {
     density_factor: f64,
 }
 
+/// The plant's data tables, read from their files once per run and shared by everything that
+/// models the plant in it (each supervisor's plant, the input stream's wake factors, the oracle
+/// forecast).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlantTables {
+    /// The turbines' power and thrust table (`None` without wind).
+    pub power: Option<PowerTable>,
+}
+
+impl PlantTables {
+    /// Reads the tables `sc` names.
+    pub fn read(sc: &Scenario) -> Result<Self> {
+        Ok(PlantTables {
+            power: match &sc.spec.wind {
+                Some(w) => Some(PowerTable::read(&sc.resolve(&w.turbine_table))?),
+                None => None,
+            },
+        })
+    }
+
+    /// The power table of a scenario with wind (an error names the gap otherwise).
+    pub fn power(&self) -> Result<&PowerTable> {
+        self.power
+            .as_ref()
+            .ok_or_else(|| crate::error::Error::internal("the plant's tables lack the power table"))
+    }
+}
+
 impl Plant {
-    /// Builds the plant of `sc` for the given inputs (a window starting at the run's first step).
+    /// Builds the plant of `sc` for the given inputs (a window starting at the run's first
+    /// step), reading its tables.
     pub fn new(sc: &Scenario, inputs: &Inputs) -> Result<Self> {
+        Self::with_tables(sc, inputs, &PlantTables::read(sc)?)
+    }
+
+    /// [`Plant::new`] with the run's tables already read.
+    pub fn with_tables(sc: &Scenario, inputs: &Inputs, tables: &PlantTables) -> Result<Self> {
         let dt = sc.dt_s();
         let s = &sc.spec;
         let mut info = PlantInfo::default();
         let mut density_factor = 1.0;
         let wind = match &s.wind {
             Some(w) => {
-                let table = PowerTable::read(&sc.resolve(&w.turbine_table))?;
-                density_factor = (w.wake.air_density_kg_m3 / 1.225).cbrt();
+                let table = tables.power()?;
+                density_factor = wake::density_speed_factor(w.wake.air_density_kg_m3);
                 let wake = inputs
                     .wake
                     .as_ref()

@@ -180,7 +180,7 @@ impl WakeFarm {
 
     /// Power scale of the density correction on speed, `(rho / 1.225)^(1/3)`.
     pub fn density_factor(&self) -> f64 {
-        (self.params.air_density_kg_m3 / 1.225).cbrt()
+        density_speed_factor(self.params.air_density_kg_m3)
     }
 
     /// Power of one turbine at rotor-average speed `v`, kW.
@@ -387,4 +387,13 @@ impl crate::config::WakeSpec {
             ..Default::default()
         }
     }
+}
+
+/// Air density the turbines' power tables are given for, kg/m3.
+pub const TABLE_AIR_DENSITY_KG_M3: f64 = 1.225;
+
+/// The factor on wind speed that corrects a power table for air density `rho_kg_m3`,
+/// `(rho / 1.225)^(1/3)` (equal power at equal `rho * v^3`).
+pub fn density_speed_factor(rho_kg_m3: f64) -> f64 {
+    (rho_kg_m3 / TABLE_AIR_DENSITY_KG_M3).cbrt()
 }

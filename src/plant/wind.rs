@@ -41,7 +41,7 @@ impl WindFarm {
     /// Hercules initialises its filter.
     pub fn new(spec: &WindSpec, table: PowerTable, dt_s: f64, initial_speed_mps: f64) -> Self {
         let n = spec.n_turbines;
-        let rating_kw = spec.rating_kw.unwrap_or(n as f64 * table.rated_kw());
+        let rating_kw = farm_rating_kw(spec, &table);
         let (x_m, y_m) = if spec.layout_x_m.is_empty() {
             // A single north-south row at 5 D: a layout is only needed for wakes.
             let d = 5.0 * spec.rotor_diameter_m;
@@ -177,6 +177,12 @@ pub fn require_rotor_clears_ground(
         ));
     }
     Ok(())
+}
+
+/// The farm's rating, kW: the declared `rating_kw`, else the turbines' rated power summed.
+pub fn farm_rating_kw(spec: &WindSpec, table: &PowerTable) -> f64 {
+    spec.rating_kw
+        .unwrap_or(spec.n_turbines as f64 * table.rated_kw())
 }
 
 #[cfg(test)]

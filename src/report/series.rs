@@ -194,8 +194,8 @@ impl Observer for SeriesRecorder {
         s.solar_kw.push(p.solar_kw as f32);
         s.battery_kw.push(p.battery_kw as f32);
         s.soc.push(p.soc as f32);
-        s.wind_speed_mps.push(r.wind_speed_mps as f32);
-        s.dni_w_m2.push(r.dni_w_m2 as f32);
+        s.wind_speed_mps.push(r.weather.wind_speed_mps as f32);
+        s.dni_w_m2.push(r.weather.dni_w_m2 as f32);
         s.aoi_deg.push(r.aoi_deg as f32);
         s.compute_us.push(if r.decided {
             (r.compute_s * 1e6) as f32

@@ -235,6 +235,12 @@ enum DemandGen {
 impl InputStream {
     /// Reads the files of `sc`, checks they cover the run, seeds the generators.
     pub fn new(sc: &Scenario) -> Result<Self> {
+        Self::with_tables(sc, &crate::plant::PlantTables::read(sc)?)
+    }
+
+    /// [`InputStream::new`] with the plant's tables already read (the wake factors use the
+    /// turbines' thrust table).
+    pub fn with_tables(sc: &Scenario, tables: &crate::plant::PlantTables) -> Result<Self> {
         let n = sc.n_steps;
         let dt = sc.dt_s();
         let t0 = sc.t0_unix_s;
@@ -411,10 +417,11 @@ impl InputStream {
             .as_ref()
             .map(crate::plant::exogenous::PvChain::new);
         let wake = match &sc.spec.wind {
-            Some(w) => {
-                let table = crate::plant::turbine::PowerTable::read(&sc.resolve(&w.turbine_table))?;
-                Some(crate::plant::exogenous::WakeStream::new(w, table, dt))
-            }
+            Some(w) => Some(crate::plant::exogenous::WakeStream::new(
+                w,
+                tables.power()?.clone(),
+                dt,
+            )),
             None => None,
         };
         Ok(InputStream {

@@ -26,18 +26,8 @@ pub struct Row {
     pub t_s: f64,
     /// Demand, kW.
     pub demand_kw: f64,
-    /// Free-stream wind speed, m/s.
-    pub wind_speed_mps: f64,
-    /// Wind direction, deg.
-    pub wind_dir_deg: f64,
-    /// GHI, W/m2.
-    pub ghi_w_m2: f64,
-    /// DNI, W/m2.
-    pub dni_w_m2: f64,
-    /// DHI, W/m2.
-    pub dhi_w_m2: f64,
-    /// Air temperature, deg C.
-    pub air_temp_c: f64,
+    /// Weather at the step (the inputs' truth, not what the supervisor measured).
+    pub weather: crate::window::Weather,
     /// Plane-of-array irradiance of the PV chain, W/m2 (0 without solar).
     pub poa_w_m2: f64,
     /// Angle of incidence on the PV modules, deg (0 while the sun is down or without solar).
@@ -105,6 +95,31 @@ pub trait Observer {
     }
 }
 
+impl<T: Observer + ?Sized> Observer for &mut T {
+    fn on_start(&mut self, info: &RunInfo) -> Result<()> {
+        (**self).on_start(info)
+    }
+    fn on_step(&mut self, row: &Row, plant: &Plant) -> Result<()> {
+        (**self).on_step(row, plant)
+    }
+    fn on_finish(&mut self) -> Result<()> {
+        (**self).on_finish()
+    }
+}
+
+/// Several observers, each told everything in turn.
+impl Observer for [&mut dyn Observer] {
+    fn on_start(&mut self, info: &RunInfo) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.on_start(info))
+    }
+    fn on_step(&mut self, row: &Row, plant: &Plant) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.on_step(row, plant))
+    }
+    fn on_finish(&mut self) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.on_finish())
+    }
+}
+
 /// What the runner reports besides what observers collected.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOutcome {
@@ -120,21 +135,79 @@ pub struct RunOutcome {
     pub speedup: f64,
 }
 
-/// What supervisor `entry` of `sc` is told about its run (plant facts, times, its period).
+/// The facts of one supervisor's run fixed before it starts, computed once: its grid, its
+/// supervisory period in plant steps and the measurement faults injected into what it sees.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// Scenario name.
+    pub scenario: String,
+    /// Supervisor name.
+    pub supervisor: String,
+    /// Plant steps of the run.
+    pub n_steps: usize,
+    /// Plant step, s.
+    pub dt_s: f64,
+    /// Start of the run, Unix s.
+    pub t0_unix_s: f64,
+    /// Plant steps per supervisory period (at least 1).
+    pub period_steps: usize,
+    /// Measurement faults (`[[measurement_fault]]`).
+    pub faults: Vec<crate::scenario::MeasurementFault>,
+}
+
+impl RunSpec {
+    /// The run of supervisor `entry` of `sc` on the grid of `inputs`.
+    pub fn new(sc: &Scenario, inputs: &Inputs, entry: &SupervisorEntry) -> Self {
+        RunSpec {
+            scenario: sc.name.clone(),
+            supervisor: entry.name.clone(),
+            n_steps: inputs.n,
+            dt_s: inputs.dt_s,
+            t0_unix_s: inputs.t0_unix_s,
+            period_steps: sc.period_steps(entry),
+            faults: sc.spec.measurement_fault.clone(),
+        }
+    }
+
+    /// Supervisory period, s.
+    pub fn period_s(&self) -> f64 {
+        self.period_steps as f64 * self.dt_s
+    }
+
+    /// What the supervisor is told about its run, on a plant of `plant`.
+    pub fn context(&self, plant: &PlantInfo) -> RunContext {
+        RunContext {
+            plant: plant.clone(),
+            t0_unix_s: self.t0_unix_s,
+            duration_s: self.n_steps as f64 * self.dt_s,
+            dt_s: self.dt_s,
+            period_s: self.period_s(),
+        }
+    }
+
+    /// What the observers are told at the start, on a plant of `plant`.
+    pub fn info(&self, plant: &PlantInfo) -> RunInfo {
+        RunInfo {
+            scenario: self.scenario.clone(),
+            supervisor: self.supervisor.clone(),
+            n_steps: self.n_steps,
+            dt_s: self.dt_s,
+            period_s: self.period_s(),
+            plant: plant.clone(),
+            n_turbines: plant.wind.as_ref().map_or(0, |w| w.n_turbines),
+        }
+    }
+}
+
+/// What supervisor `entry` of `sc` is told about its run on `inputs` (plant facts, times, its
+/// period).
 pub fn context(
     sc: &Scenario,
     inputs: &Inputs,
     entry: &SupervisorEntry,
     plant: &crate::plant::PlantInfo,
 ) -> RunContext {
-    let dt = inputs.dt_s;
-    RunContext {
-        plant: plant.clone(),
-        t0_unix_s: inputs.t0_unix_s,
-        duration_s: inputs.n as f64 * dt,
-        dt_s: dt,
-        period_s: sc.period_steps(entry).max(1) as f64 * dt,
-    }
+    RunSpec::new(sc, inputs, entry).context(plant)
 }
 
 /// Runs one supervisor over the scenario's inputs (all of them in `inputs`).
@@ -146,18 +219,23 @@ pub fn run(
     forecast: &dyn Forecast,
     observers: &mut [&mut dyn Observer],
 ) -> Result<RunOutcome> {
-    let mut s = Stepper::start(sc, inputs, entry, sup, forecast, observers)?;
-    s.advance(sc, inputs, entry, sup, forecast, observers, inputs.n)?;
-    s.finish(observers)
+    let plant = Plant::new(sc, inputs)?;
+    let spec = RunSpec::new(sc, inputs, entry);
+    let mut s = Stepper::start(spec, plant, Box::new(sup), observers, forecast)?;
+    s.advance(inputs, forecast, inputs.n)?;
+    Ok(s.finish()?.0)
 }
 
-/// One supervisor's run in progress, advanced window by window (a run whose inputs stream holds
-/// only a window of them; see [`crate::scenario::InputStream`]). Each call passes the same
-/// scenario, entry, supervisor and observers; the forecast may be rebuilt on each window.
-pub struct Stepper {
+/// One supervisor's run in progress: it owns its plant, its supervisor and its observers (`O`,
+/// one observer or a fan-out of several), and is advanced window by window — a run whose inputs
+/// stream holds only a window of them ([`crate::scenario::InputStream`]) passes each window
+/// with the forecast built on it.
+pub struct Stepper<'s, O: Observer> {
+    spec: RunSpec,
     plant: Plant,
+    supervisor: Box<dyn Supervisor + 's>,
+    observers: O,
     ctx: RunContext,
-    period_steps: usize,
     warnings: Vec<String>,
     decision: Decision,
     components: crate::plant::ComponentSetPoints,
@@ -166,46 +244,34 @@ pub struct Stepper {
     fallbacks: u64,
     sanitizer: Sanitizer,
     k: usize,
-    n: usize,
     wall_s: f64,
 }
 
-impl Stepper {
-    /// Builds the plant, resets the supervisor and starts the observers; `inputs` must hold the
-    /// run's first step.
+impl<'s, O: Observer> Stepper<'s, O> {
+    /// Resets the supervisor on `forecast` (built on a window holding the run's first step) and
+    /// starts the observers.
     pub fn start(
-        sc: &Scenario,
-        inputs: &Inputs,
-        entry: &SupervisorEntry,
-        sup: &mut dyn Supervisor,
+        spec: RunSpec,
+        plant: Plant,
+        mut supervisor: Box<dyn Supervisor + 's>,
+        mut observers: O,
         forecast: &dyn Forecast,
-        observers: &mut [&mut dyn Observer],
     ) -> Result<Self> {
         let started = Instant::now();
-        let plant = Plant::new(sc, inputs)?;
-        let period_steps = sc.period_steps(entry).max(1);
-        let ctx = context(sc, inputs, entry, plant.info());
-        let info = RunInfo {
-            scenario: sc.name.clone(),
-            supervisor: entry.name.clone(),
-            n_steps: inputs.n,
-            dt_s: inputs.dt_s,
-            period_s: ctx.period_s,
-            plant: ctx.plant.clone(),
-            n_turbines: ctx.plant.wind.as_ref().map_or(0, |w| w.n_turbines),
-        };
-        sup.reset(&ctx, forecast)
-            .map_err(|e| e.with_field(format!("supervisor `{}`", entry.name)))?;
-        let warnings = sup.warnings();
-        for o in observers.iter_mut() {
-            o.on_start(&info)?;
-        }
+        let ctx = spec.context(plant.info());
+        supervisor
+            .reset(&ctx, forecast)
+            .map_err(|e| e.with_field(format!("supervisor `{}`", spec.supervisor)))?;
+        let warnings = supervisor.warnings();
+        observers.on_start(&spec.info(plant.info()))?;
         let decision = Decision::default();
         Ok(Stepper {
             plant,
+            supervisor,
+            observers,
             sanitizer: Sanitizer::new(&ctx),
             ctx,
-            period_steps,
+            spec,
             warnings,
             components: decision.set_points.components(),
             decision,
@@ -213,7 +279,6 @@ impl Stepper {
             n_decisions: 0,
             fallbacks: 0,
             k: 0,
-            n: inputs.n,
             wall_s: started.elapsed().as_secs_f64(),
         })
     }
@@ -223,28 +288,26 @@ impl Stepper {
         self.k
     }
 
-    /// Simulates the steps up to (not including) `upto`, all held by `inputs`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn advance(
-        &mut self,
-        sc: &Scenario,
-        inputs: &Inputs,
-        entry: &SupervisorEntry,
-        sup: &mut dyn Supervisor,
-        forecast: &dyn Forecast,
-        observers: &mut [&mut dyn Observer],
-        upto: usize,
-    ) -> Result<()> {
+    /// The run's fixed facts.
+    pub fn spec(&self) -> &RunSpec {
+        &self.spec
+    }
+
+    /// Simulates the steps up to (not including) `upto`, all held by the window `inputs`, with
+    /// the forecast built on it.
+    pub fn advance(&mut self, inputs: &Inputs, forecast: &dyn Forecast, upto: usize) -> Result<()> {
         let started = Instant::now();
-        let faults = &sc.spec.measurement_fault;
-        let upto = upto.min(self.n);
-        // The loop works on locals (written back below): the observers' calls through `dyn`
+        let faults = &self.spec.faults;
+        let upto = upto.min(self.spec.n_steps);
+        // The loop works on locals (written back below): the supervisor's and observers' calls
         // would otherwise make the compiler reload every field of `self` each step.
-        let period_steps = self.period_steps;
+        let period_steps = self.spec.period_steps;
         let (mut decision, mut components, mut within) =
             (self.decision, self.components, self.within);
         let (mut n_decisions, mut fallbacks) = (self.n_decisions, self.fallbacks);
         let plant = &mut self.plant;
+        let sup = self.supervisor.as_mut();
+        let observers = &mut self.observers;
         let sanitizer = &mut self.sanitizer;
         let bounds = &self.ctx.plant;
         for k in self.k..upto {
@@ -266,7 +329,7 @@ impl Stepper {
                 if !decision.set_points.is_finite() {
                     return Err(Error::internal(format!(
                         "supervisor `{}` returned non-finite set points at t = {} s: {:?}",
-                        entry.name,
+                        self.spec.supervisor,
                         inputs.t_s(k),
                         decision.set_points
                     )));
@@ -279,12 +342,7 @@ impl Stepper {
                 k,
                 t_s: inputs.t_s(k),
                 demand_kw: inputs.demand_kw[i],
-                wind_speed_mps: inputs.wind_speed_mps[i],
-                wind_dir_deg: inputs.wind_dir_deg[i],
-                ghi_w_m2: inputs.ghi_w_m2[i],
-                dni_w_m2: inputs.dni_w_m2[i],
-                dhi_w_m2: inputs.dhi_w_m2[i],
-                air_temp_c: inputs.air_temp_c[i],
+                weather: inputs.weather(i),
                 poa_w_m2: inputs.pv.as_ref().map_or(0.0, |p| p.poa_w_m2[i]),
                 aoi_deg: inputs.pv.as_ref().map_or(0.0, |p| p.aoi_deg[i]),
                 plant: out,
@@ -295,9 +353,7 @@ impl Stepper {
                 fallbacks_total: fallbacks,
                 bad_measurements,
             };
-            for o in observers.iter_mut() {
-                o.on_step(&row, plant)?;
-            }
+            observers.on_step(&row, plant)?;
         }
         (self.decision, self.components, self.within) = (decision, components, within);
         (self.n_decisions, self.fallbacks) = (n_decisions, fallbacks);
@@ -306,20 +362,22 @@ impl Stepper {
         Ok(())
     }
 
-    /// Finishes the observers; the loop's timing.
-    pub fn finish(self, observers: &mut [&mut dyn Observer]) -> Result<RunOutcome> {
+    /// Finishes the observers; the loop's timing and the observers, handed back.
+    pub fn finish(mut self) -> Result<(RunOutcome, O)> {
         let started = Instant::now();
-        for o in observers.iter_mut() {
-            o.on_finish()?;
-        }
+        self.observers.on_finish()?;
         let wall_s = self.wall_s + started.elapsed().as_secs_f64();
-        Ok(RunOutcome {
-            warnings: self.warnings,
-            n_steps: self.n,
-            n_decisions: self.n_decisions,
-            wall_s,
-            speedup: self.n as f64 * self.ctx.dt_s / wall_s.max(1e-12),
-        })
+        let n = self.spec.n_steps;
+        Ok((
+            RunOutcome {
+                warnings: self.warnings,
+                n_steps: n,
+                n_decisions: self.n_decisions,
+                wall_s,
+                speedup: n as f64 * self.spec.dt_s / wall_s.max(1e-12),
+            },
+            self.observers,
+        ))
     }
 }
 
@@ -340,12 +398,12 @@ fn field_mut(obs: &mut Observation, f: crate::scenario::MeasuredField) -> &mut f
         M::SolarKw => &mut obs.solar_kw,
         M::BatteryKw => &mut obs.battery_kw,
         M::Soc => &mut obs.soc,
-        M::WindSpeedMps => &mut obs.wind_speed_mps,
-        M::WindDirDeg => &mut obs.wind_dir_deg,
-        M::GhiWM2 => &mut obs.ghi_w_m2,
-        M::DniWM2 => &mut obs.dni_w_m2,
-        M::DhiWM2 => &mut obs.dhi_w_m2,
-        M::AirTempC => &mut obs.air_temp_c,
+        M::WindSpeedMps => &mut obs.weather.wind_speed_mps,
+        M::WindDirDeg => &mut obs.weather.wind_dir_deg,
+        M::GhiWM2 => &mut obs.weather.ghi_w_m2,
+        M::DniWM2 => &mut obs.weather.dni_w_m2,
+        M::DhiWM2 => &mut obs.weather.dhi_w_m2,
+        M::AirTempC => &mut obs.weather.air_temp_c,
     }
 }
 
@@ -365,8 +423,11 @@ impl Sanitizer {
         Sanitizer {
             last: Observation {
                 soc: ctx.plant.battery.as_ref().map_or(0.0, |b| b.soc_min),
-                wind_dir_deg: 270.0,
-                air_temp_c: 20.0,
+                weather: crate::window::Weather {
+                    wind_dir_deg: 270.0,
+                    air_temp_c: 20.0,
+                    ..Default::default()
+                },
                 ..Default::default()
             },
         }
@@ -411,11 +472,6 @@ pub fn observe(k: usize, inputs: &Inputs, last: &PlantStep) -> Observation {
         solar_kw: last.solar_kw,
         battery_kw: last.battery_kw,
         soc: last.soc,
-        wind_speed_mps: inputs.wind_speed_mps[i],
-        wind_dir_deg: inputs.wind_dir_deg[i],
-        ghi_w_m2: inputs.ghi_w_m2[i],
-        dni_w_m2: inputs.dni_w_m2[i],
-        dhi_w_m2: inputs.dhi_w_m2[i],
-        air_temp_c: inputs.air_temp_c[i],
+        weather: inputs.weather(i),
     }
 }

@@ -212,18 +212,10 @@ pub struct Observation {
     pub battery_kw: f64,
     /// Measured state of charge, 0..1.
     pub soc: f64,
-    /// Measured ambient (free-stream) wind speed, m/s.
-    pub wind_speed_mps: f64,
-    /// Measured wind direction, deg.
-    pub wind_dir_deg: f64,
-    /// Measured global horizontal irradiance, W/m2.
-    pub ghi_w_m2: f64,
-    /// Measured direct normal irradiance, W/m2.
-    pub dni_w_m2: f64,
-    /// Measured diffuse horizontal irradiance, W/m2.
-    pub dhi_w_m2: f64,
-    /// Measured air temperature, deg C.
-    pub air_temp_c: f64,
+    /// Measured weather (ambient wind speed and direction, irradiance, air temperature); its
+    /// fields sit at the top level of the JSON form.
+    #[serde(flatten)]
+    pub weather: crate::window::Weather,
 }
 
 /// What a supervisor knows about its run, given once at reset.
@@ -270,6 +262,32 @@ pub trait Supervisor {
             "state",
             format!("supervisor `{}` has no restorable state", self.name()),
         ))
+    }
+}
+
+/// A supervisor borrowed for a run (the runner owns a boxed supervisor; a caller keeping its own
+/// lends it).
+impl<T: Supervisor + ?Sized> Supervisor for &mut T {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn reset(&mut self, ctx: &RunContext, forecast: &dyn Forecast) -> Result<()> {
+        (**self).reset(ctx, forecast)
+    }
+    fn step(&mut self, obs: &Observation, forecast: &dyn Forecast) -> Result<Decision> {
+        (**self).step(obs, forecast)
+    }
+    fn warnings(&self) -> Vec<String> {
+        (**self).warnings()
+    }
+    fn lookahead_s(&self) -> Option<f64> {
+        (**self).lookahead_s()
+    }
+    fn state_json(&self) -> Option<serde_json::Value> {
+        (**self).state_json()
+    }
+    fn load_state_json(&mut self, state: &serde_json::Value) -> Result<()> {
+        (**self).load_state_json(state)
     }
 }
 

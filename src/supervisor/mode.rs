@@ -83,14 +83,7 @@ impl Hysteresis {
 
     /// The filtered surplus, updated with `obs`.
     fn surplus(&mut self, obs: &Observation) -> f64 {
-        let wx = crate::forecast::Weather {
-            wind_speed_mps: obs.wind_speed_mps,
-            wind_dir_deg: obs.wind_dir_deg,
-            ghi_w_m2: obs.ghi_w_m2,
-            dni_w_m2: obs.dni_w_m2,
-            dhi_w_m2: obs.dhi_w_m2,
-            air_temp_c: obs.air_temp_c,
-        };
+        let wx = obs.weather;
         let (w, s) = self
             .models
             .as_mut()

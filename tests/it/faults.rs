@@ -244,7 +244,10 @@ fn the_sanitizer_holds_the_last_valid_value() {
     let mut first = hwb::Observation {
         soc: f64::NAN,
         demand_kw: 5000.0,
-        wind_speed_mps: 8.0,
+        weather: hwb::Weather {
+            wind_speed_mps: 8.0,
+            ..Default::default()
+        },
         ..Default::default()
     };
     assert_eq!(s.clean(&mut first), 1);
@@ -252,19 +255,25 @@ fn the_sanitizer_holds_the_last_valid_value() {
     let mut ok = hwb::Observation {
         soc: 0.6,
         demand_kw: 6000.0,
-        wind_speed_mps: 9.0,
+        weather: hwb::Weather {
+            wind_speed_mps: 9.0,
+            ..Default::default()
+        },
         ..Default::default()
     };
     assert_eq!(s.clean(&mut ok), 0);
     let mut bad = hwb::Observation {
         soc: 0.61,
         demand_kw: f64::INFINITY,
-        wind_speed_mps: f64::NAN,
+        weather: hwb::Weather {
+            wind_speed_mps: f64::NAN,
+            ..Default::default()
+        },
         ..Default::default()
     };
     assert_eq!(s.clean(&mut bad), 2);
     assert_eq!(
-        (bad.demand_kw, bad.wind_speed_mps, bad.soc),
+        (bad.demand_kw, bad.weather.wind_speed_mps, bad.soc),
         (6000.0, 9.0, 0.61)
     );
 }

@@ -63,7 +63,7 @@ fn charging_tracks_charges_and_follows_the_sun() {
             r.metrics.soc_final
         );
         // Solar carries most of the load while the irradiance is high.
-        let sunny: Vec<&Row> = rows.iter().filter(|x| x.dni_w_m2 > 600.0).collect();
+        let sunny: Vec<&Row> = rows.iter().filter(|x| x.weather.dni_w_m2 > 600.0).collect();
         assert!(sunny.len() > 10_000);
         let solar = mean(sunny.iter().map(|x| x.decision.set_points.solar_to_load_kw));
         let wind = mean(sunny.iter().map(|x| x.decision.set_points.wind_to_load_kw));

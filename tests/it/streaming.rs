@@ -267,12 +267,14 @@ fn decide_on_a_window_matches_decide_on_whole_inputs() {
         solar_kw: 4_000.0,
         battery_kw: 0.0,
         soc: 0.6,
-        wind_speed_mps: 9.0,
-        wind_dir_deg: 270.0,
-        ghi_w_m2: 500.0,
-        dni_w_m2: 600.0,
-        dhi_w_m2: 100.0,
-        air_temp_c: 20.0,
+        weather: hwb::Weather {
+            wind_speed_mps: 9.0,
+            wind_dir_deg: 270.0,
+            ghi_w_m2: 500.0,
+            dni_w_m2: 600.0,
+            dhi_w_m2: 100.0,
+            air_temp_c: 20.0,
+        },
     };
     let inputs = hwb::build_inputs(&sc).unwrap();
     for name in [

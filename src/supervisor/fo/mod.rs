@@ -181,19 +181,18 @@ impl Fo {
     fn bounds(&mut self, obs: &Observation) -> Bounds {
         let pl = self.plant.as_mut().expect("reset before step");
         let wind_kw = match &pl.wind {
-            Some(w) => {
-                (self.p.wind_efficiency * w.available_kw(obs.wind_speed_mps)).min(pl.wind_max_kw)
-            }
+            Some(w) => (self.p.wind_efficiency * w.available_kw(obs.weather.wind_speed_mps))
+                .min(pl.wind_max_kw),
             None => 0.0,
         };
         let solar_kw = match pl.solar.as_mut() {
             Some(s) => s
                 .available_kw(
                     pl.t0_unix_s + obs.t_s,
-                    obs.dni_w_m2,
-                    obs.dhi_w_m2,
-                    obs.ghi_w_m2,
-                    obs.air_temp_c,
+                    obs.weather.dni_w_m2,
+                    obs.weather.dhi_w_m2,
+                    obs.weather.ghi_w_m2,
+                    obs.weather.air_temp_c,
                 )
                 .min(pl.solar_max_kw),
             None => 0.0,
