@@ -158,6 +158,12 @@ const FO_COMMON: &[Limit] = &[
     c("albedo", 0.0, 1.0, "-"),
     c("solar_derate", 0.01, 1.0, "-"),
     c("wind_efficiency", 0.01, 1.0, "-"),
+    c("qp.dense_max_iter", 1.0, 10_000.0, "-"),
+    c("qp.clarabel_max_iter", 1.0, 10_000.0, "-"),
+    c("qp.clarabel_tol", 1e-15, 1e-3, "-"),
+    c("qp.clarabel_tol_ktratio", 1e-15, 1e-3, "-"),
+    c("qp.clarabel_retry_tol", 1e-15, 1e-3, "-"),
+    c("qp.clarabel_retry_tol_ktratio", 1e-15, 1e-3, "-"),
 ];
 
 /// The planners' dispatch weights, shared by dispatch and the mode MILP.

@@ -20,6 +20,7 @@ mod it {
     pub mod report;
     pub mod runs;
     pub mod scenarios;
+    pub mod settings;
     pub mod setup;
     pub mod streaming;
     pub mod sweep;

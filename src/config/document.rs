@@ -224,8 +224,17 @@ pub fn line_of_key(text: &str, field: &str) -> Option<usize> {
 /// An error of reading a TOML value (a kind table) as a type, with the key it names: an
 /// unknown or missing field, or a wrong type or variant `in `a.b``; `table` is prefixed to it.
 pub fn value_error(e: &toml::de::Error, table: &str) -> Error {
-    let msg = e.message().trim().to_string();
     let shown = e.to_string();
+    // The message's first line (a nested table's own reader may have appended its `in` path,
+    // read from `shown` below).
+    let msg = e
+        .message()
+        .trim()
+        .lines()
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_string();
     let quoted = msg.split('`').nth(1).map(str::to_string);
     let at_path = || {
         shown
@@ -233,10 +242,17 @@ pub fn value_error(e: &toml::de::Error, table: &str) -> Error {
             .find_map(|l| l.trim().strip_prefix("in `"))
             .map(|l| l.trim_end_matches('`').to_string())
     };
+    // A key quoted by the message sits in the table at `in` (`milp`, `qp`), if any.
+    let inside = |k: Option<String>| {
+        k.map(|k| match at_path() {
+            Some(p) if !p.is_empty() => format!("{p}.{k}"),
+            _ => k,
+        })
+    };
     let (kind, key) = if msg.starts_with("unknown field") {
-        (ErrorKind::UnknownKey, quoted)
+        (ErrorKind::UnknownKey, inside(quoted))
     } else if msg.starts_with("missing field") {
-        (ErrorKind::MissingKey, quoted)
+        (ErrorKind::MissingKey, inside(quoted))
     } else if msg.starts_with("invalid type") {
         (ErrorKind::WrongType, at_path())
     } else if msg.starts_with("unknown variant") {

@@ -8,6 +8,7 @@
 //! presolve off and structural zeros kept); otherwise it is rebuilt.
 
 use super::{N, Qp, QpSolution, QpSolver, QpStatus, Row, active_mask};
+use crate::config::QpSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
@@ -24,14 +25,23 @@ pub struct ClarabelQp {
     scale: f64,
     /// Times the solver was (re)built.
     pub builds: u64,
-    /// Solver settings used when (re)building.
-    pub settings: DefaultSettings<f64>,
+    /// The settings (tolerances, iteration cap, the retry's tolerances).
+    pub settings: QpSettings,
+    /// Clarabel's settings used when (re)building.
+    built_with: DefaultSettings<f64>,
     /// Clarabel's own status of the last solve (for diagnostics).
     pub last_status: SolverStatus,
 }
 
 impl Default for ClarabelQp {
     fn default() -> Self {
+        ClarabelQp::new(QpSettings::default())
+    }
+}
+
+impl ClarabelQp {
+    /// A back end with `settings`.
+    pub fn new(settings: QpSettings) -> Self {
         ClarabelQp {
             solver: None,
             built_for: Vec::new(),
@@ -40,7 +50,8 @@ impl Default for ClarabelQp {
             b: Vec::new(),
             scale: 1.0,
             builds: 0,
-            settings: settings(),
+            built_with: clarabel_settings(&settings, false),
+            settings,
             last_status: SolverStatus::Unsolved,
         }
     }
@@ -54,32 +65,24 @@ impl std::fmt::Debug for ClarabelQp {
     }
 }
 
-/// The back end's default settings: presolve off and structural zeros kept (so in-place updates
-/// are allowed), quiet, and tolerances tightened from Clarabel's 1e-8 to 1e-12.
-pub fn settings() -> DefaultSettings<f64> {
+/// Clarabel's settings for `s` (the retry's tolerances when `retry`): presolve off and
+/// structural zeros kept (so in-place updates are allowed), quiet.
+pub fn clarabel_settings(s: &QpSettings, retry: bool) -> DefaultSettings<f64> {
+    let (tol, kt) = if retry {
+        (s.clarabel_retry_tol, s.clarabel_retry_tol_ktratio)
+    } else {
+        (s.clarabel_tol, s.clarabel_tol_ktratio)
+    };
     DefaultSettings {
         verbose: false,
         presolve_enable: false,
         input_sparse_dropzeros: false,
-        // Much tighter than the defaults (1e-8) on the scaled problem: an interior-point gap
-        // of g leaves theta off by about sqrt(g), and the back ends must agree to 1e-6.
-        tol_gap_abs: 1e-12,
-        tol_gap_rel: 1e-12,
-        tol_feas: 1e-12,
-        tol_ktratio: 1e-10,
-        max_iter: 100,
+        tol_gap_abs: tol,
+        tol_gap_rel: tol,
+        tol_feas: tol,
+        tol_ktratio: kt,
+        max_iter: s.clarabel_max_iter,
         ..DefaultSettings::default()
-    }
-}
-
-/// The settings of the one retry after a numerical failure.
-fn relaxed_settings() -> DefaultSettings<f64> {
-    DefaultSettings {
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
-        tol_ktratio: 1e-8,
-        ..settings()
     }
 }
 
@@ -122,7 +125,7 @@ impl ClarabelQp {
             cones.push(SupportedConeT::NonnegativeConeT(qp.ineq().len()));
         }
         self.fill(qp);
-        match DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, self.settings.clone()) {
+        match DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, self.built_with.clone()) {
             Ok(s) => {
                 self.solver = Some(s);
                 self.built_for = rows;
@@ -303,10 +306,12 @@ impl QpSolver for ClarabelQp {
         ) {
             // The tight tolerances are out of reach for this instance: retry once with the
             // relaxed ones (Clarabel's own defaults, tightened 100x), then restore.
-            let tight = self.settings.clone();
-            self.settings = relaxed_settings();
+            let tight = std::mem::replace(
+                &mut self.built_with,
+                clarabel_settings(&self.settings, true),
+            );
             let rebuilt = self.build(qp);
-            self.settings = tight;
+            self.built_with = tight;
             if !rebuilt {
                 return failed(QpStatus::NumericalError);
             }

@@ -24,7 +24,9 @@ pub struct DenseQp {
 
 impl Default for DenseQp {
     fn default() -> Self {
-        DenseQp { max_iter: 200 }
+        DenseQp {
+            max_iter: crate::config::QpSettings::default().dense_max_iter,
+        }
     }
 }
 

@@ -13,7 +13,8 @@ mod clarabel_backend;
 mod dense;
 
 pub use crate::config::Backend;
-pub use clarabel_backend::{ClarabelQp, settings as clarabel_settings};
+pub use crate::config::QpSettings;
+pub use clarabel_backend::{ClarabelQp, clarabel_settings};
 pub use dense::DenseQp;
 
 /// Number of variables.
@@ -144,11 +145,13 @@ pub trait QpSolver {
     fn solve(&mut self, qp: &Qp) -> QpSolution;
 }
 
-/// A boxed solver for `backend`.
-pub fn solver(backend: Backend) -> Box<dyn QpSolver + Send> {
+/// A boxed solver for `backend` with `settings`.
+pub fn solver(backend: Backend, settings: &crate::config::QpSettings) -> Box<dyn QpSolver + Send> {
     match backend {
-        Backend::Dense => Box::new(DenseQp::default()),
-        Backend::Clarabel => Box::new(ClarabelQp::default()),
+        Backend::Dense => Box::new(DenseQp {
+            max_iter: settings.dense_max_iter,
+        }),
+        Backend::Clarabel => Box::new(ClarabelQp::new(*settings)),
     }
 }
 

@@ -224,10 +224,7 @@ impl super::registry::KindParams for FoSwitchingParams {
     }
     fn cost(&self, spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
         use super::registry as r;
-        let decision_work = match self.backend {
-            crate::config::Backend::Clarabel => r::DECISION_WORK_FO_CLARABEL,
-            crate::config::Backend::Dense => r::DECISION_WORK_FO_DENSE,
-        };
+        let decision_work = super::fo::decision_work(&self.gains);
         if self.selector != SelectorKind::Milp {
             return r::KindCost {
                 decision_work,

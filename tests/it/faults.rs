@@ -100,7 +100,7 @@ fn fo_falls_back_when_its_qp_fails_or_returns_garbage() {
     for (every, garbage) in [(7, false), (5, true)] {
         let factory: hwb::supervisor::fo::SolverFactory = Arc::new(move || {
             Box::new(FaultyQp {
-                inner: qp::solver(qp::Backend::Dense),
+                inner: qp::solver(qp::Backend::Dense, &Default::default()),
                 every,
                 calls: 0,
                 garbage,
@@ -367,12 +367,14 @@ fn fuzz_reproducers_are_errors_not_panics() {
 fn the_dense_qp_reports_non_finite_data_instead_of_panicking() {
     let mut q = Qp::new([f64::INFINITY, 0.0, 1.0, 0.0, 0.0]);
     q.push_le([1.0, 0.0, 0.0, 0.0, 0.0], 5.0);
-    let sol = qp::solver(qp::Backend::Dense).solve(&q);
+    let sol = qp::solver(qp::Backend::Dense, &Default::default()).solve(&q);
     assert_eq!(sol.status, QpStatus::NumericalError);
     let mut q = Qp::new([1.0; 5]);
     q.push_le([f64::NAN, 0.0, 0.0, 0.0, 0.0], 5.0);
     assert_eq!(
-        qp::solver(qp::Backend::Dense).solve(&q).status,
+        qp::solver(qp::Backend::Dense, &Default::default())
+            .solve(&q)
+            .status,
         QpStatus::NumericalError
     );
 }

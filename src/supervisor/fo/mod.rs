@@ -126,7 +126,7 @@ pub type SolverFactory = std::sync::Arc<dyn Fn() -> Box<dyn QpSolver + Send> + S
 impl Fo {
     /// A supervisor called `name`.
     pub fn new(name: &str, p: FoParams) -> Self {
-        let solver = qp::solver(p.backend);
+        let solver = qp::solver(p.backend, &p.qp);
         Fo {
             name: name.to_string(),
             u: p.u0_kw.unwrap_or([0.0; 5]),
@@ -384,7 +384,7 @@ impl Supervisor for Fo {
         self.started = false;
         self.solver = match &self.factory {
             Some(f) => f(),
-            None => qp::solver(self.p.backend),
+            None => qp::solver(self.p.backend, &self.p.qp),
         };
         self.warnings.clear();
         let n = self.p.mode.load_inputs();
@@ -501,6 +501,26 @@ impl Supervisor for Fo {
     }
 }
 
+/// The work of one FO decision with `gains`, component-steps: the back end's declared cost at
+/// its default iteration cap, scaled up with a larger cap (it may iterate that much more).
+pub fn decision_work(gains: &crate::config::FoGains) -> f64 {
+    use super::registry::{DECISION_WORK_FO_CLARABEL, DECISION_WORK_FO_DENSE};
+    let d = crate::config::QpSettings::default();
+    let (work, cap, cap0) = match gains.backend {
+        crate::config::Backend::Clarabel => (
+            DECISION_WORK_FO_CLARABEL,
+            gains.qp.clarabel_max_iter,
+            d.clarabel_max_iter,
+        ),
+        crate::config::Backend::Dense => (
+            DECISION_WORK_FO_DENSE,
+            gains.qp.dense_max_iter,
+            d.dense_max_iter,
+        ),
+    };
+    work * (f64::from(cap) / f64::from(cap0)).max(1.0)
+}
+
 impl super::registry::KindParams for FoParams {
     fn validate(&self, _spec: &crate::config::ScenarioSpec) -> Result<()> {
         FoParams::validate(self)
@@ -509,12 +529,9 @@ impl super::registry::KindParams for FoParams {
         Box::new(Fo::new(name, self.clone()))
     }
     fn cost(&self, _spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
-        use super::registry::{DECISION_WORK_FO_CLARABEL, DECISION_WORK_FO_DENSE, KindCost};
+        use super::registry::KindCost;
         KindCost {
-            decision_work: match self.backend {
-                crate::config::Backend::Clarabel => DECISION_WORK_FO_CLARABEL,
-                crate::config::Backend::Dense => DECISION_WORK_FO_DENSE,
-            },
+            decision_work: decision_work(&self.gains),
             lookahead_key: "backend",
             ..KindCost::default()
         }
