@@ -1,0 +1,275 @@
+//! A scenario's weather and demand tables (`[inputs]`, `[demand]`).
+
+use super::plant::one;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Weather inputs.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputsSpec {
+    /// Wind resource; required when the plant has wind.
+    pub wind: Option<WindInput>,
+    /// Solar resource; required when the plant has solar.
+    pub solar: Option<SolarInput>,
+    /// Largest allowed gap between samples inside the run, s; default ten median spacings
+    /// (at least 60 s).
+    pub max_gap_s: Option<f64>,
+    /// Tile the weather files' days over a longer run (day `d` of the run reads the file's
+    /// day `d mod n`): for long-run and reliability tests, not a climate.
+    #[serde(default)]
+    pub repeat_daily: bool,
+}
+
+/// Where the wind comes from.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum WindInput {
+    /// hycon/Hercules CSV `time_utc, wd_mean, ws_mean`.
+    HyconCsv {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Shift the file so its first sample falls at this instant (ISO-8601).
+        anchor_utc: Option<String>,
+    },
+    /// WHOC stand-in CSV `time, amr_wind_speed, amr_wind_direction` (time in s).
+    WhocCsv {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Instant of `time = 0`; defaults to the scenario start.
+        anchor_utc: Option<String>,
+    },
+    /// The paper's synthetic resource: a mean perturbed every `perturbation_period_s` by
+    /// U(-perturbation, +perturbation), sampled every `sample_period_s` within +-`jitter_fraction`,
+    /// spline-fitted.
+    Synthetic {
+        /// Mean hub-height speed, m/s.
+        mean_mps: f64,
+        /// Half-width of the uniform perturbation of the mean, m/s.
+        #[serde(default = "default_perturb")]
+        perturbation_mps: f64,
+        /// Period of the mean's perturbation, s.
+        #[serde(default = "default_perturb_period")]
+        perturbation_period_s: f64,
+        /// Relative half-width of the sample jitter.
+        #[serde(default = "default_jitter")]
+        jitter_fraction: f64,
+        /// Spacing of the jittered samples the spline passes through, s.
+        #[serde(default = "default_sample_period")]
+        sample_period_s: f64,
+        /// Constant wind direction, deg.
+        direction_deg: f64,
+    },
+    /// Constant wind.
+    Constant {
+        /// Speed, m/s.
+        speed_mps: f64,
+        /// Direction, deg.
+        direction_deg: f64,
+    },
+}
+
+fn default_perturb() -> f64 {
+    2.0
+}
+fn default_perturb_period() -> f64 {
+    600.0
+}
+fn default_jitter() -> f64 {
+    0.05
+}
+fn default_sample_period() -> f64 {
+    30.0
+}
+
+/// Where the irradiance and temperature come from.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum SolarInput {
+    /// NREL SRRL BMS export (columns found by name).
+    Srrl {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Read the clock in this zone (h east of UTC) whatever the stamps say. The shipped
+        /// SRRL file is stamped -06:00 but is MST: use -7.
+        utc_offset_override_h: Option<f64>,
+        /// Shift the file so its first sample falls at this instant (ISO-8601).
+        anchor_utc: Option<String>,
+    },
+    /// Raw NSRDB PSM3 CSV (two metadata lines, then the header).
+    Psm3 {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Override of the file's `Time Zone`, h east of UTC.
+        utc_offset_override_h: Option<f64>,
+        /// Shift the file so its first sample falls at this instant (ISO-8601).
+        anchor_utc: Option<String>,
+    },
+    /// Any CSV with an ISO time column and named irradiance/temperature columns
+    /// (defaults: pvlib's PSM3 export, time in the first column, `GHI, DNI, DHI, Temperature`).
+    WeatherCsv {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Time column; default the first column.
+        time_column: Option<String>,
+        /// GHI column name.
+        #[serde(default = "ghi_name")]
+        ghi_column: String,
+        /// DNI column name.
+        #[serde(default = "dni_name")]
+        dni_column: String,
+        /// DHI column name.
+        #[serde(default = "dhi_name")]
+        dhi_column: String,
+        /// Air temperature column name.
+        #[serde(default = "temp_name")]
+        air_temp_column: String,
+        /// Wind speed column (for the cell temperature); absent means 1 m/s.
+        wind_speed_column: Option<String>,
+        /// Station pressure column, mbar (for the sun position's refraction); absent means
+        /// the solar farm's `pressure_mbar`.
+        pressure_column: Option<String>,
+        /// Read the clock in this zone (h east of UTC) whatever the stamps say.
+        utc_offset_override_h: Option<f64>,
+        /// Shift the file so its first sample falls at this instant (ISO-8601).
+        anchor_utc: Option<String>,
+    },
+    /// Constant irradiance and temperature.
+    Constant {
+        /// GHI, W/m2.
+        ghi_w_m2: f64,
+        /// DNI, W/m2.
+        dni_w_m2: f64,
+        /// DHI, W/m2.
+        dhi_w_m2: f64,
+        /// Air temperature, deg C.
+        air_temp_c: f64,
+        /// Wind speed at the array, m/s.
+        #[serde(default = "one")]
+        wind_speed_mps: f64,
+    },
+}
+
+fn ghi_name() -> String {
+    "GHI".into()
+}
+fn dni_name() -> String {
+    "DNI".into()
+}
+fn dhi_name() -> String {
+    "DHI".into()
+}
+fn temp_name() -> String {
+    "Temperature".into()
+}
+
+/// The plant's power demand `P_r(t)`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum DemandSpec {
+    /// Constant demand.
+    Constant {
+        /// Demand, kW.
+        power_kw: f64,
+    },
+    /// A step at `at_s` (s after start).
+    Step {
+        /// Demand before the step, kW.
+        before_kw: f64,
+        /// Demand from the step on, kW.
+        after_kw: f64,
+        /// Time of the step, s after start.
+        at_s: f64,
+    },
+    /// A linear ramp between two times.
+    Ramp {
+        /// Demand until `start_s`, kW.
+        from_kw: f64,
+        /// Demand from `end_s` on, kW.
+        to_kw: f64,
+        /// Ramp start, s after start.
+        start_s: f64,
+        /// Ramp end, s after start.
+        end_s: f64,
+    },
+    /// Seeded REG-A-like regulation around a base: `base + band * s(t)`.
+    Rega {
+        /// Base demand, kW (ignored where `base_profile_kw` is given).
+        base_kw: f64,
+        /// Regulation band, kW.
+        band_kw: f64,
+        /// Optional piecewise-linear base `[[t_s, kW], ...]` (s after start) replacing `base_kw`.
+        #[serde(default)]
+        base_profile_kw: Vec<[f64; 2]>,
+        /// Mean of the signal's targets in [-1, 1]; default drawn from the seed in [-0.25, 0.25]
+        /// so the signal does not integrate to zero.
+        bias: Option<f64>,
+        /// Shortest and longest hold of a target, s.
+        #[serde(default = "default_hold")]
+        hold_s: [f64; 2],
+        /// Full-scale slew limit: time to move from -1 to +1, s.
+        #[serde(default = "default_slew")]
+        full_swing_s: f64,
+        /// Added to the scenario seed for this signal (to draw another signal with all else equal).
+        #[serde(default)]
+        seed_offset: u64,
+    },
+    /// A REG-A file (one column per day, `HH:MM:SS` rows at 2 s): `base + band * s(t)`.
+    RegaFile {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Day column by header text.
+        column: Option<String>,
+        /// Day column by 0-based index (when `column` is absent); default 0.
+        day_index: Option<usize>,
+        /// Base demand, kW.
+        base_kw: f64,
+        /// Regulation band, kW.
+        band_kw: f64,
+        /// Midnight of the day the file describes (ISO-8601); default the scenario start's UTC day.
+        day_start_utc: Option<String>,
+    },
+    /// A power time series from a CSV.
+    File {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Time column name.
+        #[serde(default = "time_utc_name")]
+        time_column: String,
+        /// Power column name.
+        #[serde(default = "power_ref_name")]
+        power_column: String,
+        /// Times are ISO stamps (`iso`) or seconds after `anchor_utc` (`seconds`).
+        #[serde(default)]
+        time_format: FileTimeFormat,
+        /// Instant of time 0 for `seconds`, or where the first ISO sample is moved to.
+        anchor_utc: Option<String>,
+        /// Multiplier applied to the values (e.g. 1000 for a file in MW).
+        #[serde(default = "one")]
+        scale: f64,
+    },
+}
+
+fn default_hold() -> [f64; 2] {
+    [60.0, 300.0]
+}
+fn default_slew() -> f64 {
+    300.0
+}
+fn time_utc_name() -> String {
+    "time_utc".into()
+}
+fn power_ref_name() -> String {
+    "plant_power_reference".into()
+}
+
+/// How a demand file writes time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FileTimeFormat {
+    /// ISO-8601 stamps.
+    #[default]
+    Iso,
+    /// Seconds after `anchor_utc` (default the scenario start).
+    Seconds,
+}

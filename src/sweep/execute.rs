@@ -1,0 +1,172 @@
+//! Executing a sweep (or one shard of it) on worker threads, with progress.
+
+use super::*;
+
+/// One run's result: the run and its deterministic metrics.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The run.
+    pub run: RunSpec,
+    /// Its metrics.
+    pub metrics: Metrics,
+}
+
+/// Options of a sweep execution.
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// Worker threads (0 = all cores).
+    pub jobs: usize,
+    /// `(i, n)`: run only the runs with `id % n == i`.
+    pub shard: Option<(usize, usize)>,
+    /// Write each run's trace under this directory.
+    pub keep_traces: Option<PathBuf>,
+    /// Show progress on stderr.
+    pub progress: bool,
+}
+
+/// Runs `sweep` (or its shard) and returns the results in run order.
+pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
+    use rayon::prelude::*;
+    let selected: Vec<&RunSpec> = sweep
+        .runs
+        .iter()
+        .filter(|r| opt.shard.is_none_or(|(i, n)| r.id % n == i))
+        .collect();
+    // Runs sharing their inputs (seeds) are grouped, so a worker builds the inputs once.
+    let mut groups: Vec<Vec<&RunSpec>> = Vec::new();
+    let mut key_of: std::collections::BTreeMap<(u64, Option<u64>), usize> = Default::default();
+    for r in &selected {
+        let k = (r.seed, r.demand_seed);
+        let g = *key_of.entry(k).or_insert_with(|| {
+            groups.push(Vec::new());
+            groups.len() - 1
+        });
+        groups[g].push(r);
+    }
+    let progress = Progress::new(selected.len(), opt.progress);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opt.jobs)
+        .build()
+        .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
+    let results: Vec<Result<Vec<RunResult>>> = pool.install(|| {
+        groups
+            .par_iter()
+            .map(|g| {
+                let first = sweep.scenario_for(g[0])?;
+                // Long runs stream their inputs run by run (flat memory per worker); short ones
+                // share the group's inputs, built once.
+                let inputs = if workbench::streams_inputs(&first) {
+                    None
+                } else {
+                    Some(build_inputs(&first)?)
+                };
+                let mut out = Vec::with_capacity(g.len());
+                for r in g {
+                    let sc = sweep.scenario_for(r)?;
+                    let entry = sc.supervisor(&r.supervisor)?;
+                    let sink = match &opt.keep_traces {
+                        Some(d) => {
+                            TraceSink::File(d.join(format!("run_{:05}_{}.csv", r.id, r.supervisor)))
+                        }
+                        None => TraceSink::None,
+                    };
+                    let res = match &inputs {
+                        Some(x) => workbench::run_entry(&sc, x, entry, &sink)?,
+                        None => workbench::run_entries(
+                            &sc,
+                            &[entry],
+                            std::slice::from_ref(&sink),
+                            false,
+                            workbench::InputMode::Auto,
+                        )?
+                        .remove(0),
+                    };
+                    out.push(RunResult {
+                        run: (*r).clone(),
+                        metrics: res.metrics,
+                    });
+                    progress.tick();
+                }
+                Ok(out)
+            })
+            .collect()
+    });
+    progress.finish();
+    let mut all = Vec::with_capacity(selected.len());
+    for r in results {
+        all.extend(r?);
+    }
+    all.sort_by_key(|r| r.run.id);
+    Ok(all)
+}
+
+/// Progress on stderr: a bar with rate and ETA on a terminal, plain lines otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    total: usize,
+    done: std::sync::atomic::AtomicUsize,
+    started: std::time::Instant,
+    plain: bool,
+}
+
+impl Progress {
+    fn new(total: usize, on: bool) -> Self {
+        use std::io::IsTerminal;
+        let tty = std::io::stderr().is_terminal();
+        let bar = (on && tty).then(|| {
+            let b = indicatif::ProgressBar::new(total as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}",
+            ) {
+                b.set_style(style);
+            }
+            b
+        });
+        Progress {
+            bar,
+            total,
+            done: Default::default(),
+            started: std::time::Instant::now(),
+            plain: on && !tty,
+        }
+    }
+
+    fn tick(&self) {
+        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if let Some(b) = &self.bar {
+            b.inc(1);
+        } else if self.plain {
+            let step = (self.total / 20).max(1);
+            if k % step == 0 || k == self.total {
+                let el = self.started.elapsed().as_secs_f64();
+                let rate = k as f64 / el.max(1e-9);
+                let eta = (self.total - k) as f64 / rate.max(1e-9);
+                eprintln!(
+                    "sweep: {k}/{} runs ({:.0} %), {rate:.1} runs/s, ETA {eta:.0} s",
+                    self.total,
+                    100.0 * k as f64 / self.total.max(1) as f64
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Parses `i/n` (0 <= i < n).
+pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let bad = || Error::invalid("--shard", format!("`{s}` is not `i/n` with 0 <= i < n"));
+    let (a, b) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}

@@ -1,0 +1,152 @@
+//! `hwb decide`: one supervisory decision from a measured observation and a saved state.
+// Parsed numbers reach integers only through `crate::num`'s checked conversions.
+#![deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
+
+use super::*;
+
+/// What `hwb decide` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DecideOutput {
+    /// The decision.
+    pub decision: crate::supervisor::Decision,
+    /// The per-component set points that follow from it.
+    pub components: crate::plant::ComponentSetPoints,
+    /// The supervisor's state after the step, tagged with its kind and supervisor
+    /// (`{"kind": "fo", "supervisor": "fo", "state": {...}}`; feed back with `--state`).
+    pub state: Option<serde_json::Value>,
+}
+
+/// Locates an error of a JSON document `text` at the line of its field's last key.
+fn locate_json(e: Error, text: &str) -> Error {
+    let key = e
+        .field
+        .as_deref()
+        .map(|f| f.rsplit('.').next().unwrap_or(f))
+        .map(|k| k.split('[').next().unwrap_or(k).to_string());
+    match key.and_then(|k| crate::error::json_line_of_key(text, &k)) {
+        Some(l) => e.at_line(l),
+        None => e,
+    }
+}
+
+/// Parses `hwb decide`'s observation: JSON, every field within its declared range
+/// ([`crate::limits`]) and `t_s` within the run of `sc`. Errors name the line and field (the
+/// caller adds the file).
+pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor::Observation> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        Error::new(ErrorKind::InvalidValue, format!("not JSON: {e}")).at_line(e.line())
+    })?;
+    crate::limits::check_json(crate::limits::Doc::Observation, &v, "")
+        .map_err(|e| locate_json(e, text))?;
+    let obs: crate::supervisor::Observation = serde_json::from_value(v)
+        .map_err(|e| Error::new(ErrorKind::InvalidValue, format!("not an observation: {e}")))?;
+    if obs.t_s > sc.spec.time.duration_s {
+        return Err(locate_json(
+            Error::invalid(
+                "t_s",
+                format!(
+                    "{} s is past the run's end ({} s)",
+                    obs.t_s, sc.spec.time.duration_s
+                ),
+            ),
+            text,
+        ));
+    }
+    Ok(obs)
+}
+
+/// Parses a `--state` file for supervisor `name` of `sc`: the tagged form `hwb decide`
+/// prints, of the same kind as the supervisor, its fields within their declared ranges. Returns
+/// the inner state. Errors name the line and field (the caller adds the file).
+pub fn parse_state(sc: &Scenario, name: &str, text: &str) -> Result<serde_json::Value> {
+    let entry = sc.supervisor(name)?;
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        Error::new(ErrorKind::InvalidValue, format!("not JSON: {e}")).at_line(e.line())
+    })?;
+    let kind = v.get("kind").and_then(|k| k.as_str()).ok_or_else(|| {
+        Error::new(
+            ErrorKind::MissingKey,
+            "not a state printed by `hwb decide` (no `kind`)",
+        )
+        .with_field("kind")
+    })?;
+    if kind != entry.kind_name() {
+        return Err(locate_json(
+            Error::invalid(
+                "kind",
+                format!(
+                    "a state of a `{kind}` supervisor, but `{name}` is `{}`",
+                    entry.kind_name()
+                ),
+            ),
+            text,
+        ));
+    }
+    let inner = v
+        .get("state")
+        .cloned()
+        .ok_or_else(|| Error::new(ErrorKind::MissingKey, "no `state`").with_field("state"))?;
+    crate::limits::check_json(crate::limits::Doc::State, &inner, kind)
+        .map_err(|e| locate_json(e, text))?;
+    Ok(inner)
+}
+
+/// One supervisory step of supervisor `name` of `sc` from an observation and optional state.
+pub fn decide(
+    sc: &Scenario,
+    name: &str,
+    obs: &crate::supervisor::Observation,
+    state: Option<&serde_json::Value>,
+) -> Result<DecideOutput> {
+    let entry = sc.supervisor(name)?;
+    let mut sup = supervisor::build(entry, sc)?;
+    // Only the inputs the step can read are generated, and a window of them held: the first
+    // step (the plant's initial state), then — for a supervisor that reads forecasts — the run
+    // up to the observation's time plus its look-ahead, streamed (so one decision late in a
+    // year-long scenario needs neither a year of inputs in memory nor, for feedback, its time).
+    let tables = PlantTables::read(sc)?;
+    let mut stream = crate::scenario::InputStream::with_tables(sc, &tables)?;
+    let mut window = stream.window();
+    stream.fill(&mut window, 1);
+    let plant = crate::plant::Plant::with_tables(sc, &window, &tables)?;
+    let ctx = sim::RunSpec::new(sc, &window, entry).context(plant.info());
+    let n = sc.n_steps;
+    let k_obs = crate::num::floor_index(obs.t_s / sc.dt_s(), n.saturating_sub(1));
+    let look = sup.lookahead_s();
+    if look.is_none_or(|l| l > 0.0) {
+        // A planner's decision late in a run generates the run up to it: budget that.
+        let mut e = crate::budget::estimate_run(sc, &[entry], crate::budget::Outputs::default());
+        let share = (k_obs as f64 + 1.0) / n.max(1) as f64;
+        e = e.times(share, "the share of the run up to t_s");
+        crate::budget::check(&e, crate::budget::Caps::of(sc), &sc.path)
+            .map_err(|e| crate::scenario::locate(e, &sc.text, &sc.path))?;
+    }
+    // A feedback supervisor reads no forecast: the first step is all it needs.
+    if look.is_none_or(|l| l > 0.0) {
+        let target = k_obs.saturating_add(ahead_steps(sc, entry, look)).min(n);
+        let seg = segment_steps(sc);
+        while window.end() < target {
+            let next = (window.end() + seg).min(target);
+            stream.fill(&mut window, next);
+            window.drop_before(next.min(k_obs));
+        }
+    }
+    let forecast = ForecastBuilder::new(sc, entry, &tables).build(sc, &window)?;
+    sup.reset(&ctx, forecast.as_ref())?;
+    if let Some(s) = state {
+        sup.load_state_json(s)?;
+    }
+    let d = sup.step(obs, forecast.as_ref())?;
+    check_misses(&window, name)?;
+    Ok(DecideOutput {
+        decision: d,
+        components: d.set_points.components(),
+        state: sup.state_json().map(
+            |s| serde_json::json!({ "kind": entry.kind_name(), "supervisor": name, "state": s }),
+        ),
+    })
+}
