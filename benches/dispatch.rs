@@ -10,7 +10,7 @@ use hwb::supervisor::dispatch::Dispatch;
 use hwb::supervisor::dispatch::lp::{DispatchLp, LpBackend};
 use hwb::supervisor::mode::{Milp, ModeSelector};
 use hwb::supervisor::{BatteryMode, Supervisor};
-use hwb::{PerfectForecast, Plant, Scenario, build_inputs};
+use hwb::{PerfectForecast, Plant, PlantSeries, Scenario, build_inputs};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -19,7 +19,8 @@ fn day_problem() -> DispatchLp {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/day_realistic.toml");
     let sc = Scenario::load(&path).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let plant = Plant::new(&sc, &inputs).unwrap();
+    let series = PlantSeries::of(&sc, &inputs).unwrap();
+    let plant = Plant::new(&sc, &inputs, &series).unwrap();
     let entry = sc.supervisor("dispatch_da").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
     let f = PerfectForecast::new(&inputs);
@@ -34,7 +35,8 @@ fn mode_problem(t_s: f64) -> DispatchLp {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/day_switching.toml");
     let sc = Scenario::load(&path).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let plant = Plant::new(&sc, &inputs).unwrap();
+    let series = PlantSeries::of(&sc, &inputs).unwrap();
+    let plant = Plant::new(&sc, &inputs, &series).unwrap();
     let entry = sc.supervisor("fo_switching_milp").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
     let p: hwb::config::FoSwitchingParams = entry.params().unwrap();

@@ -7,7 +7,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hwb::plant::exogenous;
 use hwb::plant::turbine::PowerTable;
 use hwb::plant::wake::{WakeFarm, WakeParams, WakeResult};
-use hwb::{ComponentSetPoints, Plant, Scenario, build_inputs};
+use hwb::{ComponentSetPoints, Plant, PlantSeries, Scenario, build_inputs};
 use std::hint::black_box;
 use std::path::Path;
 
@@ -44,7 +44,8 @@ fn wake(c: &mut Criterion) {
 fn plant_step(c: &mut Criterion) {
     let sc = Scenario::load(&root().join("scenarios/paper_charging.toml")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let mut p = Plant::new(&sc, &inputs).unwrap();
+    let series = PlantSeries::of(&sc, &inputs).unwrap();
+    let mut p = Plant::new(&sc, &inputs, &series).unwrap();
     let sp = ComponentSetPoints {
         wind_kw: 12_000.0,
         solar_kw: 40_000.0,
@@ -54,7 +55,7 @@ fn plant_step(c: &mut Criterion) {
     c.bench_function("plant_step_paper", |b| {
         b.iter(|| {
             k = (k + 1) % inputs.n;
-            black_box(p.step(k, &inputs, black_box(&sp)))
+            black_box(p.step(k, &inputs, &series, black_box(&sp)))
         })
     });
 }
@@ -62,7 +63,8 @@ fn plant_step(c: &mut Criterion) {
 fn components(c: &mut Criterion) {
     let sc = Scenario::load(&root().join("scenarios/paper_charging.toml")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let p = Plant::new(&sc, &inputs).unwrap();
+    let series = PlantSeries::of(&sc, &inputs).unwrap();
+    let p = Plant::new(&sc, &inputs, &series).unwrap();
     let mut farm = p.wind.clone().unwrap();
     let factors = vec![0.9; farm.n_turbines()];
     let mut k = 0usize;

@@ -351,16 +351,31 @@ impl Forecast for FileForecast<'_> {
 pub struct OracleForecast<'a> {
     perfect: PerfectForecast<'a>,
     wind_kw: Vec<f64>,
+    solar_kw: Option<Vec<f64>>,
 }
 
 impl<'a> OracleForecast<'a> {
-    /// The oracle of `inputs`, with the plant's wind availability per step of its window
-    /// (`wind_kw`).
-    pub fn new(inputs: &'a Inputs, wind_kw: Vec<f64>) -> Self {
+    /// The oracle of `inputs`, with the plant's wind and solar availability per step of its
+    /// window (`wind_kw`; `solar_kw`, `None` without solar).
+    pub fn new(inputs: &'a Inputs, wind_kw: Vec<f64>, solar_kw: Option<Vec<f64>>) -> Self {
         OracleForecast {
             perfect: PerfectForecast::new(inputs),
             wind_kw,
+            solar_kw,
         }
+    }
+
+    /// The oracle of `sc`'s plant on the window `inputs` and the plant's `series` derived from
+    /// it, with the farm's power table (`None` without wind).
+    pub fn of_plant(
+        sc: &Scenario,
+        power: Option<&crate::plant::turbine::PowerTable>,
+        inputs: &'a Inputs,
+        series: &crate::plant::PlantSeries,
+    ) -> Self {
+        let wind_kw = crate::plant::exogenous::wind_available_with(sc, power, inputs, series);
+        let solar_kw = series.pv.as_ref().map(|p| p.available_kw.clone());
+        Self::new(inputs, wind_kw, solar_kw)
     }
 }
 
@@ -376,11 +391,9 @@ impl Forecast for OracleForecast<'_> {
     }
     fn oracle_available_kw(&self, at_s: f64) -> Option<(f64, f64)> {
         let solar = self
-            .perfect
-            .inputs
-            .pv
+            .solar_kw
             .as_ref()
-            .map_or(0.0, |p| self.perfect.inputs.sample(&p.available_kw, at_s));
+            .map_or(0.0, |p| self.perfect.inputs.sample(p, at_s));
         Some((self.perfect.inputs.sample(&self.wind_kw, at_s), solar))
     }
 }
@@ -434,11 +447,13 @@ impl ForecastBuilder {
         }
     }
 
-    /// The forecast on the window `inputs`.
+    /// The forecast on the window `inputs` (and the plant's `series` derived from it, which
+    /// only the oracle reads).
     pub fn build<'a>(
         &mut self,
         sc: &Scenario,
         inputs: &'a Inputs,
+        series: &crate::plant::PlantSeries,
     ) -> Result<Box<dyn Forecast + 'a>> {
         Ok(match &self.spec {
             ForecastSpec::Perfect {} => Box::new(PerfectForecast::new(inputs)),
@@ -461,9 +476,11 @@ impl ForecastBuilder {
                 };
                 Box::new(FileForecast::with_data(inputs, data))
             }
-            ForecastSpec::Oracle {} => Box::new(OracleForecast::new(
+            ForecastSpec::Oracle {} => Box::new(OracleForecast::of_plant(
+                sc,
+                self.power.as_ref(),
                 inputs,
-                crate::plant::exogenous::wind_available_with(sc, self.power.as_ref(), inputs),
+                series,
             )),
         })
     }
@@ -476,11 +493,15 @@ pub fn build<'a>(
     inputs: &'a Inputs,
     entry: &SupervisorEntry,
 ) -> Result<Box<dyn Forecast + 'a>> {
-    let tables = match entry.forecast {
-        Some(ForecastSpec::Oracle {}) => crate::plant::PlantTables::read(sc)?,
-        _ => crate::plant::PlantTables::default(),
+    let (tables, series) = match entry.forecast {
+        Some(ForecastSpec::Oracle {}) => {
+            let tables = crate::plant::PlantTables::read(sc)?;
+            let series = crate::plant::PlantSeries::build(sc, &tables, inputs)?;
+            (tables, series)
+        }
+        _ => Default::default(),
     };
-    ForecastBuilder::new(sc, entry, &tables).build(sc, inputs)
+    ForecastBuilder::new(sc, entry, &tables).build(sc, inputs, &series)
 }
 
 #[cfg(test)]
@@ -501,8 +522,7 @@ mod tests {
             air_temp_c: vec![20.0; n],
             array_wind_mps: vec![1.0; n],
             demand_kw: (0..n).map(|k| 1000.0 + k as f64).collect(),
-            pv: None,
-            wake: None,
+            pressure_mbar: Vec::new(),
             misses: Default::default(),
         }
     }

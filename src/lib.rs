@@ -45,7 +45,7 @@ pub mod workbench;
 pub use error::{Error, ErrorKind, Result};
 pub use forecast::{Forecast, PerfectForecast, Weather};
 pub use metrics::{Metrics, MetricsAccumulator};
-pub use plant::{ComponentSetPoints, Plant, PlantInfo, PlantStep};
+pub use plant::{ComponentSetPoints, Plant, PlantInfo, PlantSeries, PlantStep};
 pub use scenario::{Inputs, Scenario, build_inputs};
 pub use sim::{Observer, Row, RunInfo, RunOutcome, TraceBuffer, run};
 pub use supervisor::{

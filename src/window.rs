@@ -1,7 +1,7 @@
-//! A window of a run's inputs on the simulation grid — weather, demand and the plant's
-//! weather-only series (PV availability, wake factors) — as plain data. The scenario's input
-//! stream fills it, the plant, the forecasts and the runner read it; it depends on nothing but
-//! `num`, so none of them depends on another through it.
+//! A window of a run's inputs on the simulation grid — weather and demand — as plain data. The
+//! scenario's input stream fills it; the plant (which derives its own weather-only series from
+//! it, `crate::plant::exogenous`), the forecasts and the runner read it. It depends on nothing
+//! but `num`, so none of them depends on another through it.
 
 /// Weather at one instant (what the inputs hold per step, what a supervisor measures and a
 /// forecast predicts, what a trace row records).
@@ -48,12 +48,10 @@ pub struct Inputs {
     pub air_temp_c: Vec<f64>,
     /// Wind speed at the PV array (cell temperature), m/s.
     pub array_wind_mps: Vec<f64>,
+    /// Air pressure, mbar, when the weather source has it (empty otherwise).
+    pub pressure_mbar: Vec<f64>,
     /// Power demand, kW.
     pub demand_kw: Vec<f64>,
-    /// The solar farm's availability (weather-only; computed once).
-    pub pv: Option<PvSeries>,
-    /// The wind farm's wake factors (weather-only; computed once).
-    pub wake: Option<WakeSeries>,
     /// Forecast reads that fell outside the window (a look-ahead shorter than the reads).
     pub misses: Misses,
 }
@@ -103,9 +101,8 @@ impl Inputs {
             dhi_w_m2: Vec::new(),
             air_temp_c: Vec::new(),
             array_wind_mps: Vec::new(),
+            pressure_mbar: Vec::new(),
             demand_kw: Vec::new(),
-            pv: None,
-            wake: None,
             misses: Misses::default(),
         }
     }
@@ -192,70 +189,9 @@ impl Inputs {
         ] {
             v.drain(..d);
         }
-        if let Some(pv) = self.pv.as_mut() {
-            pv.drop_front(d);
-        }
-        if let Some(w) = self.wake.as_mut() {
-            w.drop_front(d);
+        if !self.pressure_mbar.is_empty() {
+            self.pressure_mbar.drain(..d);
         }
         self.k0 += d;
-    }
-}
-
-/// The solar farm's availability on the grid.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct PvSeries {
-    /// Available AC power, kW.
-    pub available_kw: Vec<f64>,
-    /// Plane-of-array irradiance, W/m2.
-    pub poa_w_m2: Vec<f64>,
-    /// Angle of incidence, deg (0 while the sun is down).
-    pub aoi_deg: Vec<f64>,
-}
-
-/// Per-turbine rotor speed factors (rotor-average speed / free-stream hub speed) from the wake
-/// evaluations, and which evaluation applies at each step.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct WakeSeries {
-    /// Factors of each evaluation, one per turbine.
-    pub factors: Vec<Vec<f64>>,
-    /// Index into `factors` for every step.
-    pub index: Vec<u32>,
-}
-
-impl WakeSeries {
-    /// The factors in force at the `i`-th step held.
-    pub fn at(&self, i: usize) -> &[f64] {
-        &self.factors[self.index[i] as usize]
-    }
-
-    /// Number of wake evaluations made.
-    pub fn evaluations(&self) -> usize {
-        self.factors.len()
-    }
-}
-
-impl PvSeries {
-    /// Drops the first `d` steps.
-    pub fn drop_front(&mut self, d: usize) {
-        self.available_kw.drain(..d);
-        self.poa_w_m2.drain(..d);
-        self.aoi_deg.drain(..d);
-    }
-}
-
-impl WakeSeries {
-    /// Drops the first `d` steps and the evaluations no remaining step refers to.
-    pub fn drop_front(&mut self, d: usize) {
-        self.index.drain(..d);
-        let first = self
-            .index
-            .first()
-            .map_or(self.factors.len().saturating_sub(1), |&i| i as usize);
-        if first > 0 {
-            self.factors.drain(..first);
-            let shift = first as u32;
-            self.index.iter_mut().for_each(|i| *i -= shift);
-        }
     }
 }

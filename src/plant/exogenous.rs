@@ -1,7 +1,9 @@
-//! Plant quantities that depend only on the weather, computed once per scenario on the grid and
-//! shared by every supervisor's run: the PV chain's available AC power (with POA irradiance and
-//! angle of incidence for the trace) and the wake field's per-turbine speed factors at the
-//! configured cadence. (The weather is known ahead, so nothing here depends on control.)
+//! Plant quantities that depend only on the weather, derived by the plant from the inputs'
+//! weather once per scenario on the grid and shared by every supervisor's run: the PV chain's
+//! available AC power (with POA irradiance and angle of incidence for the trace) and the wake
+//! field's per-turbine speed factors at the configured cadence. (The weather is known ahead,
+//! so nothing here depends on control.) [`SeriesStream`] follows a streamed input window step
+//! for step, so a windowed run sees exactly the series of a run computed at once.
 
 use super::pvwatts::{PvSystem, PvWatts};
 use super::solar::SolarFarm;
@@ -10,9 +12,198 @@ use super::wake::{WakeFarm, WakeResult};
 use crate::config::{
     ArrayType, Scenario, SolarModelKind, SolarSpec, WakeModelKind, WakeUpdate, WindSpec,
 };
+use crate::error::Result;
 use crate::solar::{Mount, Site};
 use crate::window::Inputs;
-pub use crate::window::{PvSeries, WakeSeries};
+
+/// The plant's weather-only series on a window of the grid: the run steps
+/// `k0 .. k0 + len()`, aligned with the [`Inputs`] window they were derived from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlantSeries {
+    /// Run step of the first element.
+    pub k0: usize,
+    /// The solar farm's availability (`None` without solar).
+    pub pv: Option<PvSeries>,
+    /// The wind farm's wake factors (`None` without wind).
+    pub wake: Option<WakeSeries>,
+    len: usize,
+}
+
+impl PlantSeries {
+    /// The series of `sc` over the whole window `inputs` (one-off uses; runs stream them).
+    pub fn build(sc: &Scenario, tables: &super::PlantTables, inputs: &Inputs) -> Result<Self> {
+        let mut stream = SeriesStream::new(sc, tables)?;
+        let mut out = stream.window();
+        out.k0 = inputs.k0;
+        stream.next = inputs.k0;
+        stream.fill(inputs, &mut out);
+        Ok(out)
+    }
+
+    /// [`Self::build`], reading the plant's tables.
+    pub fn of(sc: &Scenario, inputs: &Inputs) -> Result<Self> {
+        Self::build(sc, &super::PlantTables::read(sc)?, inputs)
+    }
+
+    /// Steps held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no step is held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// One past the last run step held.
+    pub fn end(&self) -> usize {
+        self.k0 + self.len
+    }
+
+    /// Position of run step `k` in the window.
+    #[inline]
+    pub fn at(&self, k: usize) -> usize {
+        debug_assert!(
+            k >= self.k0 && k < self.end(),
+            "step {k} outside the series"
+        );
+        k - self.k0
+    }
+
+    /// Drops the steps before run step `k0` (the window's new start, see [`Inputs::drop_before`]).
+    pub fn drop_to(&mut self, k0: usize) {
+        let d = k0.saturating_sub(self.k0).min(self.len);
+        if d == 0 {
+            return;
+        }
+        if let Some(pv) = self.pv.as_mut() {
+            pv.drop_front(d);
+        }
+        if let Some(w) = self.wake.as_mut() {
+            w.drop_front(d);
+        }
+        self.k0 += d;
+        self.len -= d;
+    }
+}
+
+/// The plant's weather-only series of a scenario, derived step by step from the input windows
+/// as they are generated (every state — the wake cadence, its averaging window — moves forward
+/// only).
+pub struct SeriesStream {
+    pv: Option<PvChain>,
+    wake: Option<WakeStream>,
+    next: usize,
+}
+
+impl SeriesStream {
+    /// The stream of `sc`'s plant (the wake factors use the turbines' thrust table).
+    pub fn new(sc: &Scenario, tables: &super::PlantTables) -> Result<Self> {
+        let pv = sc.spec.solar.as_ref().map(PvChain::new);
+        let wake = match &sc.spec.wind {
+            Some(w) => Some(WakeStream::new(w, tables.power()?.clone(), sc.dt_s())),
+            None => None,
+        };
+        Ok(SeriesStream { pv, wake, next: 0 })
+    }
+
+    /// An empty window for [`Self::fill`], at the stream's next step.
+    pub fn window(&self) -> PlantSeries {
+        PlantSeries {
+            k0: self.next,
+            pv: self.pv.as_ref().map(|_| PvSeries::default()),
+            wake: self.wake.as_ref().map(|_| WakeSeries::default()),
+            len: 0,
+        }
+    }
+
+    /// Appends to `out` (which ends where the stream stands) the steps of `inputs` not derived
+    /// yet: up to the window's end.
+    pub fn fill(&mut self, inputs: &Inputs, out: &mut PlantSeries) {
+        debug_assert_eq!(out.end(), self.next, "series and stream out of step");
+        debug_assert!(
+            self.next >= inputs.k0,
+            "inputs dropped before they were derived"
+        );
+        for k in self.next..inputs.end() {
+            let i = inputs.at(k);
+            if let (Some(chain), Some(pv)) = (self.pv.as_ref(), out.pv.as_mut()) {
+                let w = [
+                    inputs.ghi_w_m2[i],
+                    inputs.dni_w_m2[i],
+                    inputs.dhi_w_m2[i],
+                    inputs.air_temp_c[i],
+                    inputs.array_wind_mps[i],
+                ];
+                let t_unix_s = inputs.t0_unix_s + k as f64 * inputs.dt_s;
+                chain.push(t_unix_s, w, inputs.pressure_mbar.get(i).copied(), pv);
+            }
+            if let (Some(stream), Some(wake)) = (self.wake.as_mut(), out.wake.as_mut()) {
+                stream.push(inputs.wind_speed_mps[i], inputs.wind_dir_deg[i], wake);
+            }
+        }
+        out.len += inputs.end().saturating_sub(self.next);
+        self.next = self.next.max(inputs.end());
+    }
+}
+
+/// The solar farm's availability on the grid.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PvSeries {
+    /// Available AC power, kW.
+    pub available_kw: Vec<f64>,
+    /// Plane-of-array irradiance, W/m2.
+    pub poa_w_m2: Vec<f64>,
+    /// Angle of incidence, deg (0 while the sun is down).
+    pub aoi_deg: Vec<f64>,
+}
+
+/// Per-turbine rotor speed factors (rotor-average speed / free-stream hub speed) from the wake
+/// evaluations, and which evaluation applies at each step.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct WakeSeries {
+    /// Factors of each evaluation, one per turbine.
+    pub factors: Vec<Vec<f64>>,
+    /// Index into `factors` for every step.
+    pub index: Vec<u32>,
+}
+
+impl WakeSeries {
+    /// The factors in force at the `i`-th step held.
+    pub fn at(&self, i: usize) -> &[f64] {
+        &self.factors[self.index[i] as usize]
+    }
+
+    /// Number of wake evaluations made.
+    pub fn evaluations(&self) -> usize {
+        self.factors.len()
+    }
+}
+
+impl PvSeries {
+    /// Drops the first `d` steps.
+    pub fn drop_front(&mut self, d: usize) {
+        self.available_kw.drain(..d);
+        self.poa_w_m2.drain(..d);
+        self.aoi_deg.drain(..d);
+    }
+}
+
+impl WakeSeries {
+    /// Drops the first `d` steps and the evaluations no remaining step refers to.
+    pub fn drop_front(&mut self, d: usize) {
+        self.index.drain(..d);
+        let first = self
+            .index
+            .first()
+            .map_or(self.factors.len().saturating_sub(1), |&i| i as usize);
+        if first > 0 {
+            self.factors.drain(..first);
+            let shift = first as u32;
+            self.index.iter_mut().for_each(|i| *i -= shift);
+        }
+    }
+}
 
 /// The PVWatts system of a scenario's solar farm.
 pub fn pv_system(spec: &SolarSpec) -> PvSystem {
@@ -245,8 +436,13 @@ fn rotor_shear_factor(farm: &WakeFarm) -> f64 {
 /// The wind farm's available power at every step of the window `inputs` as the plant computes
 /// it (wakes, filter excluded), kW, with the farm's power table (`None` without wind): what only
 /// the oracle forecast may hand a planner.
-pub fn wind_available_with(sc: &Scenario, table: Option<&PowerTable>, inputs: &Inputs) -> Vec<f64> {
-    let (Some(w), Some(wake), Some(table)) = (&sc.spec.wind, &inputs.wake, table) else {
+pub fn wind_available_with(
+    sc: &Scenario,
+    table: Option<&PowerTable>,
+    inputs: &Inputs,
+    series: &PlantSeries,
+) -> Vec<f64> {
+    let (Some(w), Some(wake), Some(table)) = (&sc.spec.wind, &series.wake, table) else {
         return vec![0.0; inputs.len()];
     };
     let rating = super::wind::farm_rating_kw(w, table);

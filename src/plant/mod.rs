@@ -14,6 +14,7 @@ use crate::config::{ArrayType, Scenario};
 use crate::error::Result;
 use crate::window::Inputs;
 use battery::{Battery, BatteryParams};
+pub use exogenous::{PlantSeries, SeriesStream};
 use serde::{Deserialize, Serialize};
 use solar::SolarFarm;
 use turbine::PowerTable;
@@ -174,8 +175,8 @@ pub struct Plant {
 }
 
 /// The plant's data tables, read from their files once per run and shared by everything that
-/// models the plant in it (each supervisor's plant, the input stream's wake factors, the oracle
-/// forecast).
+/// models the plant in it (each supervisor's plant, the wake factors of its weather-only
+/// series, the oracle forecast).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlantTables {
     /// The turbines' power and thrust table (`None` without wind).
@@ -202,14 +203,19 @@ impl PlantTables {
 }
 
 impl Plant {
-    /// Builds the plant of `sc` for the given inputs (a window starting at the run's first
-    /// step), reading its tables.
-    pub fn new(sc: &Scenario, inputs: &Inputs) -> Result<Self> {
-        Self::with_tables(sc, inputs, &PlantTables::read(sc)?)
+    /// Builds the plant of `sc` for the given inputs and the weather-only series derived from
+    /// them (windows starting at the run's first step), reading its tables.
+    pub fn new(sc: &Scenario, inputs: &Inputs, series: &PlantSeries) -> Result<Self> {
+        Self::with_tables(sc, inputs, series, &PlantTables::read(sc)?)
     }
 
     /// [`Plant::new`] with the run's tables already read.
-    pub fn with_tables(sc: &Scenario, inputs: &Inputs, tables: &PlantTables) -> Result<Self> {
+    pub fn with_tables(
+        sc: &Scenario,
+        inputs: &Inputs,
+        series: &PlantSeries,
+        tables: &PlantTables,
+    ) -> Result<Self> {
         let dt = sc.dt_s();
         let s = &sc.spec;
         let mut info = PlantInfo::default();
@@ -218,10 +224,13 @@ impl Plant {
             Some(w) => {
                 let table = tables.power()?;
                 density_factor = wake::density_speed_factor(w.wake.air_density_kg_m3);
-                let wake = inputs
+                let wake = series
                     .wake
                     .as_ref()
-                    .ok_or_else(|| crate::error::Error::internal("inputs lack the wake series"))?;
+                    .filter(|w| !w.index.is_empty())
+                    .ok_or_else(|| {
+                        crate::error::Error::internal("the plant's series lack the wake factors")
+                    })?;
                 let mut farm = WindFarm::new(w, table.clone(), dt, 0.0);
                 farm.start(
                     inputs.wind_speed_mps.first().copied().unwrap_or(0.0),
@@ -282,14 +291,14 @@ impl Plant {
             last: PlantStep::default(),
             density_factor,
         };
-        plant.last = plant.initial_measurement(inputs);
+        plant.last = plant.initial_measurement(series);
         Ok(plant)
     }
 
     /// What the plant reports before its first step: generators uncurtailed, battery idle.
-    fn initial_measurement(&self, inputs: &Inputs) -> PlantStep {
+    fn initial_measurement(&self, series: &PlantSeries) -> PlantStep {
         let wind_kw = self.wind.as_ref().map_or(0.0, |w| w.power_kw());
-        let solar_kw = inputs
+        let solar_kw = series
             .pv
             .as_ref()
             .and_then(|p| p.available_kw.first().copied())
@@ -317,15 +326,23 @@ impl Plant {
         &self.last
     }
 
-    /// Advances run step `k` (held by the window `inputs`) under set points `sp`.
-    pub fn step(&mut self, k: usize, inputs: &Inputs, sp: &ComponentSetPoints) -> PlantStep {
+    /// Advances run step `k` (held by the window `inputs` and the series derived from it)
+    /// under set points `sp`.
+    pub fn step(
+        &mut self,
+        k: usize,
+        inputs: &Inputs,
+        series: &PlantSeries,
+        sp: &ComponentSetPoints,
+    ) -> PlantStep {
         let dt = inputs.dt_s;
         let i = inputs.at(k);
-        let (wind_available_kw, wind_kw) = match (self.wind.as_mut(), inputs.wake.as_ref()) {
+        let j = series.at(k);
+        let (wind_available_kw, wind_kw) = match (self.wind.as_mut(), series.wake.as_ref()) {
             (Some(w), Some(wake)) => {
                 let s = w.step(
                     inputs.wind_speed_mps[i],
-                    wake.at(i),
+                    wake.at(j),
                     self.density_factor,
                     sp.wind_kw,
                 );
@@ -333,9 +350,9 @@ impl Plant {
             }
             _ => (0.0, 0.0),
         };
-        let (solar_available_kw, solar_kw) = match (self.solar.as_mut(), inputs.pv.as_ref()) {
+        let (solar_available_kw, solar_kw) = match (self.solar.as_mut(), series.pv.as_ref()) {
             (Some(s), Some(pv)) => {
-                let r = s.step(pv.available_kw[i], sp.solar_kw);
+                let r = s.step(pv.available_kw[j], sp.solar_kw);
                 (r.available_kw, r.power_kw)
             }
             _ => (0.0, 0.0),

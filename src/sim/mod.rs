@@ -10,7 +10,7 @@ pub mod trace;
 
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
-use crate::plant::{Plant, PlantInfo, PlantStep};
+use crate::plant::{Plant, PlantInfo, PlantSeries, PlantStep, PlantTables};
 use crate::scenario::{Inputs, Scenario, SupervisorEntry};
 use crate::supervisor::{Decision, Observation, RunContext, Status, Supervisor};
 use std::time::Instant;
@@ -210,7 +210,8 @@ pub fn context(
     RunSpec::new(sc, inputs, entry).context(plant)
 }
 
-/// Runs one supervisor over the scenario's inputs (all of them in `inputs`).
+/// Runs one supervisor over the scenario's inputs (all of them in `inputs`; the plant derives
+/// its weather-only series from them).
 pub fn run(
     sc: &Scenario,
     inputs: &Inputs,
@@ -219,17 +220,19 @@ pub fn run(
     forecast: &dyn Forecast,
     observers: &mut [&mut dyn Observer],
 ) -> Result<RunOutcome> {
-    let plant = Plant::new(sc, inputs)?;
+    let tables = PlantTables::read(sc)?;
+    let series = PlantSeries::build(sc, &tables, inputs)?;
+    let plant = Plant::with_tables(sc, inputs, &series, &tables)?;
     let spec = RunSpec::new(sc, inputs, entry);
     let mut s = Stepper::start(spec, plant, Box::new(sup), observers, forecast)?;
-    s.advance(inputs, forecast, inputs.n)?;
+    s.advance(inputs, &series, forecast, inputs.n)?;
     Ok(s.finish()?.0)
 }
 
 /// One supervisor's run in progress: it owns its plant, its supervisor and its observers (`O`,
 /// one observer or a fan-out of several), and is advanced window by window — a run whose inputs
 /// stream holds only a window of them ([`crate::scenario::InputStream`]) passes each window
-/// with the forecast built on it.
+/// with the plant's series derived from it and the forecast built on it.
 pub struct Stepper<'s, O: Observer> {
     spec: RunSpec,
     plant: Plant,
@@ -293,9 +296,15 @@ impl<'s, O: Observer> Stepper<'s, O> {
         &self.spec
     }
 
-    /// Simulates the steps up to (not including) `upto`, all held by the window `inputs`, with
-    /// the forecast built on it.
-    pub fn advance(&mut self, inputs: &Inputs, forecast: &dyn Forecast, upto: usize) -> Result<()> {
+    /// Simulates the steps up to (not including) `upto`, all held by the window `inputs` and
+    /// the plant's `series` derived from it, with the forecast built on it.
+    pub fn advance(
+        &mut self,
+        inputs: &Inputs,
+        series: &PlantSeries,
+        forecast: &dyn Forecast,
+        upto: usize,
+    ) -> Result<()> {
         let started = Instant::now();
         let faults = &self.spec.faults;
         let upto = upto.min(self.spec.n_steps);
@@ -337,14 +346,15 @@ impl<'s, O: Observer> Stepper<'s, O> {
                 components = decision.set_points.components();
                 within = bounds.within_bounds(&components);
             }
-            let out = plant.step(k, inputs, &components);
+            let out = plant.step(k, inputs, series, &components);
+            let pv = series.pv.as_ref().map(|p| (p, series.at(k)));
             let row = Row {
                 k,
                 t_s: inputs.t_s(k),
                 demand_kw: inputs.demand_kw[i],
                 weather: inputs.weather(i),
-                poa_w_m2: inputs.pv.as_ref().map_or(0.0, |p| p.poa_w_m2[i]),
-                aoi_deg: inputs.pv.as_ref().map_or(0.0, |p| p.aoi_deg[i]),
+                poa_w_m2: pv.map_or(0.0, |(p, j)| p.poa_w_m2[j]),
+                aoi_deg: pv.map_or(0.0, |(p, j)| p.aoi_deg[j]),
                 plant: out,
                 decided,
                 decision,

@@ -54,11 +54,15 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
             .map(|g| {
                 let first = sweep.scenario_for(g[0])?;
                 // Long runs stream their inputs run by run (flat memory per worker); short ones
-                // share the group's inputs, built once.
+                // share the group's inputs and the plant's series derived from them, built once
+                // (the axes vary seeds and supervisor keys only, so the plant is the group's).
                 let inputs = if workbench::streams_inputs(&first) {
                     None
                 } else {
-                    Some(build_inputs(&first)?)
+                    let x = build_inputs(&first)?;
+                    let tables = crate::plant::PlantTables::read(&first)?;
+                    let s = crate::plant::PlantSeries::build(&first, &tables, &x)?;
+                    Some((x, s))
                 };
                 let mut out = Vec::with_capacity(g.len());
                 for r in g {
@@ -71,7 +75,7 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
                         None => TraceSink::None,
                     };
                     let res = match &inputs {
-                        Some(x) => workbench::run_entry(&sc, x, entry, &sink)?,
+                        Some((x, s)) => workbench::run_entry_on(&sc, x, s, entry, &sink)?,
                         None => workbench::run_entries(
                             &sc,
                             &[entry],

@@ -109,10 +109,13 @@ pub fn decide(
     // up to the observation's time plus its look-ahead, streamed (so one decision late in a
     // year-long scenario needs neither a year of inputs in memory nor, for feedback, its time).
     let tables = PlantTables::read(sc)?;
-    let mut stream = crate::scenario::InputStream::with_tables(sc, &tables)?;
+    let mut stream = crate::scenario::InputStream::new(sc)?;
     let mut window = stream.window();
     stream.fill(&mut window, 1);
-    let plant = crate::plant::Plant::with_tables(sc, &window, &tables)?;
+    let mut derive = SeriesStream::new(sc, &tables)?;
+    let mut plant_series = derive.window();
+    derive.fill(&window, &mut plant_series);
+    let plant = crate::plant::Plant::with_tables(sc, &window, &plant_series, &tables)?;
     let ctx = sim::RunSpec::new(sc, &window, entry).context(plant.info());
     let n = sc.n_steps;
     let k_obs = crate::num::floor_index(obs.t_s / sc.dt_s(), n.saturating_sub(1));
@@ -132,10 +135,12 @@ pub fn decide(
         while window.end() < target {
             let next = (window.end() + seg).min(target);
             stream.fill(&mut window, next);
+            derive.fill(&window, &mut plant_series);
             window.drop_before(next.min(k_obs));
+            plant_series.drop_to(window.k0);
         }
     }
-    let forecast = ForecastBuilder::new(sc, entry, &tables).build(sc, &window)?;
+    let forecast = ForecastBuilder::new(sc, entry, &tables).build(sc, &window, &plant_series)?;
     sup.reset(&ctx, forecast.as_ref())?;
     if let Some(s) = state {
         sup.load_state_json(s)?;

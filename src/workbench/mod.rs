@@ -10,7 +10,7 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::files;
 use crate::forecast::ForecastBuilder;
 use crate::metrics::{self, Metrics, MetricsAccumulator};
-use crate::plant::PlantTables;
+use crate::plant::{PlantSeries, PlantTables, SeriesStream};
 use crate::scenario::{Inputs, Scenario, SupervisorEntry, build_inputs};
 use crate::sim::{self, CsvTraceWriter, Observer, RunOutcome, TraceBuffer};
 use crate::supervisor;
@@ -71,8 +71,35 @@ pub fn run_entry_with_series(
     series: bool,
 ) -> Result<RunResult> {
     let tables = PlantTables::read(sc)?;
-    let mut live = LiveRun::new(sc, &tables, entry, sink, series, &supervisor::build)?;
-    live.advance(sc, &tables, inputs, inputs.n)?;
+    let plant_series = PlantSeries::build(sc, &tables, inputs)?;
+    run_prepared(sc, &tables, inputs, &plant_series, entry, sink, series)
+}
+
+/// [`run_entry`] on the plant's series already derived from `inputs` (runs sharing the inputs
+/// and the plant — a sweep's runs of one seed — derive them once).
+pub fn run_entry_on(
+    sc: &Scenario,
+    inputs: &Inputs,
+    plant_series: &PlantSeries,
+    entry: &SupervisorEntry,
+    sink: &TraceSink,
+) -> Result<RunResult> {
+    let tables = PlantTables::read(sc)?;
+    run_prepared(sc, &tables, inputs, plant_series, entry, sink, false)
+}
+
+/// One entry's run on the whole inputs, everything read and derived.
+fn run_prepared(
+    sc: &Scenario,
+    tables: &PlantTables,
+    inputs: &Inputs,
+    plant_series: &PlantSeries,
+    entry: &SupervisorEntry,
+    sink: &TraceSink,
+    series: bool,
+) -> Result<RunResult> {
+    let mut live = LiveRun::new(sc, tables, entry, sink, series, &supervisor::build)?;
+    live.advance(sc, tables, inputs, plant_series, inputs.n)?;
     live.finish()
 }
 
@@ -210,12 +237,13 @@ impl<'e> LiveRun<'e> {
         sc: &Scenario,
         tables: &PlantTables,
         inputs: &Inputs,
+        plant_series: &PlantSeries,
         upto: usize,
     ) -> Result<()> {
-        let forecast = self.forecasts.build(sc, inputs)?;
+        let forecast = self.forecasts.build(sc, inputs, plant_series)?;
         let stepper = match self.phase.take() {
             Some(Phase::Ready(sup, sinks)) => {
-                let plant = crate::plant::Plant::with_tables(sc, inputs, tables)?;
+                let plant = crate::plant::Plant::with_tables(sc, inputs, plant_series, tables)?;
                 let spec = sim::RunSpec::new(sc, inputs, self.entry);
                 self.phase
                     .insert(Phase::Running(Box::new(sim::Stepper::start(
@@ -230,7 +258,7 @@ impl<'e> LiveRun<'e> {
             None => return Err(Error::internal("a run advanced after it failed")),
         };
         match stepper {
-            Phase::Running(s) => s.advance(inputs, forecast.as_ref(), upto),
+            Phase::Running(s) => s.advance(inputs, plant_series, forecast.as_ref(), upto),
             Phase::Ready(..) => Err(Error::internal("a run advanced before it started")),
         }
     }
@@ -368,19 +396,24 @@ pub fn run_entries_with(
         .filter(|(_, l)| l.is_none())
         .map(|(r, _)| r.entry.name.clone())
         .collect();
-    let mut stream = crate::scenario::InputStream::with_tables(sc, &tables)?;
+    let mut stream = crate::scenario::InputStream::new(sc)?;
     let mut window = stream.window();
+    // The plant's weather-only series follow the window, derived once for every supervisor.
+    let mut derive = SeriesStream::new(sc, &tables)?;
+    let mut plant_series = derive.window();
     let mut k = 0;
     while k < n || runs.iter().any(|r| !r.started()) {
         let k2 = (k + segment).min(n);
         stream.fill(&mut window, k2.saturating_add(ahead));
+        derive.fill(&window, &mut plant_series);
         for r in runs.iter_mut() {
             let entry = r.entry;
-            r.advance(sc, &tables, &window, k2)
+            r.advance(sc, &tables, &window, &plant_series, k2)
                 .map_err(|x| locate_entry(x, sc, entry))?;
             check_misses(&window, &r.entry.name)?;
         }
         window.drop_before(k2);
+        plant_series.drop_to(window.k0);
         k = k2;
     }
     let mut results = runs
@@ -462,7 +495,12 @@ pub fn exercise(text: &str, path: &Path) {
     let Ok(inputs) = build_inputs(&sc) else {
         return;
     };
-    if crate::plant::Plant::new(&sc, &inputs).is_err() {
+    let Ok(plant_series) =
+        PlantTables::read(&sc).and_then(|t| PlantSeries::build(&sc, &t, &inputs))
+    else {
+        return;
+    };
+    if crate::plant::Plant::new(&sc, &inputs, &plant_series).is_err() {
         return;
     }
     for e in &sc.spec.supervisor {

@@ -63,6 +63,7 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
     crate::budget::check(&est, crate::budget::Caps::of(sc), &sc.path)
         .map_err(|e| crate::scenario::locate(e, &sc.text, &sc.path))?;
     let inputs = build_inputs(sc)?;
+    let plant_series = PlantSeries::build(sc, &PlantTables::read(sc)?, &inputs)?;
     let mut rows = Vec::new();
     let summarize = |name: &str, label: String, ms: &[Metrics]| StudyRow {
         supervisor: name.to_string(),
@@ -78,7 +79,7 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
     };
     for e in &sc.spec.supervisor {
         if !crate::supervisor::registry::reads_forecasts(e) {
-            let r = run_entry(sc, &inputs, e, &TraceSink::None)?;
+            let r = run_entry_on(sc, &inputs, &plant_series, e, &TraceSink::None)?;
             rows.push(summarize(&e.name, "none".into(), &[r.metrics]));
             continue;
         }
@@ -106,7 +107,9 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
             for f in specs {
                 let mut entry = e.clone();
                 entry.forecast = Some(f);
-                ms.push(run_entry(sc, &inputs, &entry, &TraceSink::None)?.metrics);
+                ms.push(
+                    run_entry_on(sc, &inputs, &plant_series, &entry, &TraceSink::None)?.metrics,
+                );
             }
             rows.push(summarize(&e.name, label, &ms));
         }

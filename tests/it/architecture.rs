@@ -206,3 +206,23 @@ fn the_configuration_is_a_leaf() {
         "src/window reads {window:?}"
     );
 }
+
+#[test]
+fn the_inputs_are_weather_and_demand_the_plant_derives_its_own_series() {
+    // The scenario's input generation reads no plant model: the PV chain and the wake factors
+    // are the plant's (`plant::exogenous`), derived from the weather the inputs hold.
+    let (files, _) = graphs();
+    let src = root().join("src");
+    let mut seen = 0;
+    for (file, deps) in &files {
+        if file.starts_with(src.join("scenario/inputs")) || file == &src.join("window.rs") {
+            seen += 1;
+            let plant: Vec<&PathBuf> = deps
+                .iter()
+                .filter(|d| d.starts_with(src.join("plant")))
+                .collect();
+            assert!(plant.is_empty(), "{} reads {plant:?}", file.display());
+        }
+    }
+    assert!(seen >= 3, "the scan found the input files ({seen})");
+}

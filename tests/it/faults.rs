@@ -238,7 +238,8 @@ fn non_finite_measurements_are_contained_at_the_observation_boundary() {
 fn the_sanitizer_holds_the_last_valid_value() {
     let sc = Scenario::load(&scenario("tiny")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let plant = hwb::Plant::new(&sc, &inputs).unwrap();
+    let series = hwb::PlantSeries::of(&sc, &inputs).unwrap();
+    let plant = hwb::Plant::new(&sc, &inputs, &series).unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, &sc.spec.supervisor[0], plant.info());
     let mut s = hwb::sim::Sanitizer::new(&ctx);
     let mut first = hwb::Observation {

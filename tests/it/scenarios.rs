@@ -12,7 +12,8 @@ fn bad_scenario(name: &str) -> std::path::PathBuf {
 fn load_all(p: &std::path::Path) -> hwb::Result<()> {
     let sc = Scenario::load(p)?;
     let inputs = hwb::build_inputs(&sc)?;
-    hwb::Plant::new(&sc, &inputs)?;
+    let series = hwb::PlantSeries::of(&sc, &inputs)?;
+    hwb::Plant::new(&sc, &inputs, &series)?;
     for e in &sc.spec.supervisor {
         hwb::supervisor::build(e, &sc)?;
     }

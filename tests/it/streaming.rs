@@ -183,15 +183,20 @@ fn a_streamed_window_stays_bounded() {
     let sc = Scenario::from_text(&text, &root().join("tests/stream.toml")).unwrap();
     let mut stream = hwb::scenario::InputStream::new(&sc).unwrap();
     let mut w = stream.window();
+    let tables = hwb::plant::PlantTables::read(&sc).unwrap();
+    let mut derive = hwb::plant::SeriesStream::new(&sc, &tables).unwrap();
+    let mut series = derive.window();
     let (seg, ahead) = (1440, 200);
     let mut k = 0;
     let mut most = 0;
     while k < sc.n_steps {
         let k2 = (k + seg).min(sc.n_steps);
         stream.fill(&mut w, k2 + ahead);
+        derive.fill(&w, &mut series);
         most = most.max(w.len());
         assert_eq!(w.k0, k.max(w.k0));
-        let wake = w.wake.as_ref().unwrap();
+        assert_eq!((series.k0, series.len()), (w.k0, w.len()));
+        let wake = series.wake.as_ref().unwrap();
         assert_eq!(wake.index.len(), w.len());
         // Only the evaluations the window's steps use are kept.
         assert!(wake.factors.len() <= w.len() + 1);
@@ -207,6 +212,7 @@ fn a_streamed_window_stays_bounded() {
             assert!(w.misses.take() > 0);
         }
         w.drop_before(k2);
+        series.drop_to(w.k0);
         k = k2;
     }
     assert!(most <= seg + ahead, "window grew to {most} steps");
@@ -277,6 +283,7 @@ fn decide_on_a_window_matches_decide_on_whole_inputs() {
         },
     };
     let inputs = hwb::build_inputs(&sc).unwrap();
+    let series = hwb::PlantSeries::of(&sc, &inputs).unwrap();
     for name in [
         "fo",
         "rule",
@@ -285,7 +292,7 @@ fn decide_on_a_window_matches_decide_on_whole_inputs() {
         "switching_milp",
     ] {
         let entry = sc.supervisor(name).unwrap();
-        let plant = hwb::Plant::new(&sc, &inputs).unwrap();
+        let plant = hwb::Plant::new(&sc, &inputs, &series).unwrap();
         let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
         let f = workbench::build_forecast(&sc, &inputs, entry).unwrap();
         let mut sup = hwb::supervisor::build(entry, &sc).unwrap();

@@ -32,8 +32,6 @@ pub struct InputStream {
     wind: WindGen,
     weather: WeatherGen,
     demand: DemandGen,
-    pv: Option<crate::plant::exogenous::PvChain>,
-    wake: Option<crate::plant::exogenous::WakeStream>,
 }
 
 /// A file's samples, optionally repeated by whole days (`[inputs] repeat_daily`) without
@@ -210,12 +208,6 @@ enum WeatherGen {
 impl InputStream {
     /// Reads the files of `sc`, checks they cover the run, seeds the generators.
     pub fn new(sc: &Scenario) -> Result<Self> {
-        Self::with_tables(sc, &crate::plant::PlantTables::read(sc)?)
-    }
-
-    /// [`InputStream::new`] with the plant's tables already read (the wake factors use the
-    /// turbines' thrust table).
-    pub fn with_tables(sc: &Scenario, tables: &crate::plant::PlantTables) -> Result<Self> {
         let n = sc.n_steps;
         let dt = sc.dt_s();
         let t0 = sc.t0_unix_s;
@@ -386,19 +378,6 @@ impl InputStream {
 
         let demand = demand_gen(sc, t0, t_last, max_gap)?;
 
-        let pv = sc
-            .spec
-            .solar
-            .as_ref()
-            .map(crate::plant::exogenous::PvChain::new);
-        let wake = match &sc.spec.wind {
-            Some(w) => Some(crate::plant::exogenous::WakeStream::new(
-                w,
-                tables.power()?.clone(),
-                dt,
-            )),
-            None => None,
-        };
         Ok(InputStream {
             n,
             dt_s: dt,
@@ -407,8 +386,6 @@ impl InputStream {
             wind,
             weather,
             demand,
-            pv,
-            wake,
         })
     }
 
@@ -416,8 +393,6 @@ impl InputStream {
     pub fn window(&self) -> Inputs {
         let mut x = Inputs::empty(self.n, self.dt_s, self.t0_unix_s);
         x.k0 = self.next;
-        x.pv = self.pv.as_ref().map(|_| Default::default());
-        x.wake = self.wake.as_ref().map(|_| Default::default());
         x
     }
 
@@ -483,11 +458,8 @@ impl InputStream {
             x.air_temp_c.push(w[3]);
             x.array_wind_mps.push(w[4]);
             x.demand_kw.push(d);
-            if let (Some(chain), Some(out)) = (self.pv.as_ref(), x.pv.as_mut()) {
-                chain.push(t_unix, w, pressure, out);
-            }
-            if let (Some(wake), Some(out)) = (self.wake.as_mut(), x.wake.as_mut()) {
-                wake.push(ws, wd, out);
+            if let Some(p) = pressure {
+                x.pressure_mbar.push(p);
             }
         }
         self.next = self.next.max(upto);
