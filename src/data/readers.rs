@@ -269,6 +269,135 @@ pub struct Psm3Meta {
 /// then `Year, Month, Day, Hour, Minute, ..., GHI, DNI, DHI, Temperature, ...` rows in the
 /// file's local standard time (`Time Zone` from the metadata, or `override_offset_h`).
 pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSeries, Psm3Meta)> {
+    let (t, times, meta) = psm_table(path, override_offset_h)?;
+    let s = weather_series(&t, "Year..Minute", times, &WeatherColumns::nsrdb())?;
+    Ok((s, meta))
+}
+
+/// Clear-sky GHI column of an NSRDB year ([`read_nsrdb_year`]), W/m2.
+pub const COL_CLEARSKY_GHI: &str = "clearsky_ghi_w_m2";
+/// Clear-sky DNI column of an NSRDB year, W/m2.
+pub const COL_CLEARSKY_DNI: &str = "clearsky_dni_w_m2";
+/// Clear-sky DHI column of an NSRDB year, W/m2.
+pub const COL_CLEARSKY_DHI: &str = "clearsky_dhi_w_m2";
+
+/// A raw NSRDB year (PSM3 v3 or PSM4 v4 CSV, the same three-line header; PSM4 orders its
+/// columns differently and adds aerosol columns, which are ignored): the weather columns of
+/// [`read_psm3`] (`Wind Speed` as the array wind), NSRDB's own clear-sky GHI/DNI/DHI, and the
+/// wind speed and direction (NSRDB's wind is MERRA-2's at 2 m above ground). Every column is
+/// required, its values checked against its declared range with file, line and column named.
+pub fn read_nsrdb_year(
+    path: &Path,
+    override_offset_h: Option<f64>,
+) -> Result<(TimeSeries, Psm3Meta)> {
+    let (t, times, meta) = psm_table(path, override_offset_h)?;
+    let mut s = weather_series(&t, "Year..Minute", times, &WeatherColumns::nsrdb())?;
+    for required in [COL_ARRAY_WIND, COL_PRESSURE] {
+        if !s.has(required) {
+            let name = if required == COL_ARRAY_WIND {
+                "Wind Speed"
+            } else {
+                "Pressure"
+            };
+            return Err(Error::new(
+                ErrorKind::MissingColumn,
+                format!("an NSRDB year needs the column `{name}`"),
+            )
+            .in_file(path)
+            .at_line(3)
+            .with_field(name));
+        }
+    }
+    let extra = [
+        (COL_CLEARSKY_GHI, "Clearsky GHI", IRRADIANCE_RANGE),
+        (COL_CLEARSKY_DNI, "Clearsky DNI", IRRADIANCE_RANGE),
+        (COL_CLEARSKY_DHI, "Clearsky DHI", IRRADIANCE_RANGE),
+        (COL_WIND_SPEED, "Wind Speed", WIND_SPEED_RANGE),
+        (COL_WIND_DIR, "Wind Direction", WIND_DIR_RANGE),
+    ];
+    let mut data = Vec::new();
+    for (_, name, r) in extra {
+        let c = t.column(name)?;
+        data.push((t.header[c].clone(), t.numbers(c)?, r));
+    }
+    let checked = TimeSeries::new(
+        path,
+        "Year..Minute",
+        s.t_unix_s.clone(),
+        s.lines.clone(),
+        data,
+    )?;
+    for ((col, _, _), (_, v)) in extra.iter().zip(checked.columns) {
+        s.columns.push(((*col).to_string(), v));
+    }
+    Ok((s, meta))
+}
+
+/// An NREL MIDC 1-min export (`DATE (MM/DD/YYYY)`, a clock column named by its zone — `MST`,
+/// UTC-7 — then the measured columns): the GHI column whose header contains `ghi_column`
+/// (`Global PSP`, `Global Horiz`), as [`COL_GHI`]. Night-time thermopile offsets (small
+/// negatives) are clamped to zero as in every irradiance column.
+pub fn read_midc(path: &Path, ghi_column: &str) -> Result<TimeSeries> {
+    let t = CsvTable::read(path, 0)?;
+    let dc = t.column("DATE (MM/DD/YYYY)")?;
+    let (tc, offset_s) = match t.column("MST") {
+        Ok(c) => (c, -7.0 * 3600.0),
+        Err(_) => (t.column("MDT")?, -6.0 * 3600.0),
+    };
+    let mut times = Vec::with_capacity(t.len());
+    for (line, cells) in t.iter() {
+        let bad = |m: String, field: &str| {
+            Error::new(ErrorKind::BadTimestamp, m)
+                .in_file(path)
+                .at_line(line)
+                .with_field(field.to_string())
+        };
+        let date: Vec<&str> = cells.get(dc).trim().split('/').collect();
+        let clock: Vec<&str> = cells.get(tc).trim().split(':').collect();
+        let part = |x: &str, lo: i64, hi: i64, field: &str| -> Result<i64> {
+            match x.parse::<i64>() {
+                Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+                _ => Err(bad(
+                    format!("`{x}` is not a whole number in [{lo}, {hi}]"),
+                    field,
+                )),
+            }
+        };
+        if date.len() != 3 || clock.len() != 2 {
+            return Err(bad(
+                format!(
+                    "expected MM/DD/YYYY and HH:MM, got `{}` `{}`",
+                    cells.get(dc),
+                    cells.get(tc)
+                ),
+                &t.header[dc],
+            ));
+        }
+        let dh = t.header[dc].as_str();
+        let ch = t.header[tc].as_str();
+        let (mo, d, y) = (
+            part(date[0], 1, 12, dh)?,
+            part(date[1], 1, 31, dh)?,
+            part(date[2], 1900, 2200, dh)?,
+        );
+        let (h, mi) = (part(clock[0], 0, 24, ch)?, part(clock[1], 0, 59, ch)?);
+        let ts = crate::time::unix_from_civil(y, mo, d, 0, mi, 0.0, offset_s)
+            .map_err(|m| bad(m, dh))?
+            + h as f64 * 3600.0;
+        times.push(ts);
+    }
+    let gc = t.column_containing(ghi_column)?;
+    let data = vec![(t.header[gc].clone(), t.numbers(gc)?, IRRADIANCE_RANGE)];
+    let mut s = TimeSeries::new(path, "DATE (MM/DD/YYYY), MST", times, t.lines(), data)?;
+    s.columns[0].0 = COL_GHI.to_string();
+    Ok(s)
+}
+
+/// The table, row times and site of a raw NSRDB PSM CSV.
+fn psm_table(
+    path: &Path,
+    override_offset_h: Option<f64>,
+) -> Result<(CsvTable, Vec<f64>, Psm3Meta)> {
     let text = crate::files::read_to_string(path)?;
     let head: String = text.lines().take(2).collect::<Vec<_>>().join("\n");
     let meta_t = CsvTable::parse(&head, path, 0)?;
@@ -335,8 +464,7 @@ pub fn read_psm3(path: &Path, override_offset_h: Option<f64>) -> Result<(TimeSer
             })?;
         times.push(ts);
     }
-    let s = weather_series(&t, "Year..Minute", times, &WeatherColumns::nsrdb())?;
-    Ok((s, meta))
+    Ok((t, times, meta))
 }
 
 /// Which day column of a REG-A file to use.

@@ -326,3 +326,99 @@ fn unreadable_path_is_an_io_error() {
     let e = data::read_wind_hycon(&p).unwrap_err();
     assert_error(&e, K::Io, &p, None, None);
 }
+
+#[test]
+fn nsrdb_years_read_with_their_clear_sky_and_wind() {
+    use data::{COL_CLEARSKY_GHI, COL_WIND_DIR};
+    for (file, year) in [
+        ("solar/test_read_psm3.csv", 2017),
+        ("solar/test_read_psm4.csv", 2023),
+    ] {
+        let (s, meta) = data::read_nsrdb_year(&data_file(file), None).unwrap();
+        assert_eq!(s.t_unix_s.len(), 17_520, "{file}");
+        assert_eq!(s.median_step_s(), 1800.0);
+        assert_eq!((meta.latitude_deg, meta.longitude_deg), (40.53, -108.54));
+        assert_eq!(meta.utc_offset_h, -7.0);
+        // Local standard time: 00:00 on 1 January is 07:00Z.
+        let t0 = if year == 2017 {
+            1_483_254_000.0
+        } else {
+            1_672_556_400.0
+        };
+        assert_eq!(s.t_unix_s[0], t0);
+        let (ghi, cs) = (s.get(COL_GHI).unwrap(), s.get(COL_CLEARSKY_GHI).unwrap());
+        // NSRDB caps its GHI at its clear sky: the clear-sky index of the source is at most 1.
+        assert!(ghi.iter().zip(cs).all(|(g, c)| *g <= *c + 1e-9));
+        assert!(cs.iter().cloned().fold(0.0, f64::max) > 900.0);
+        assert!(s.get(COL_WIND_SPEED).unwrap().iter().all(|v| *v >= 0.0));
+        assert!(
+            s.get(COL_WIND_DIR)
+                .unwrap()
+                .iter()
+                .all(|v| (0.0..=360.0).contains(v))
+        );
+    }
+}
+
+#[test]
+fn malformed_nsrdb_years_name_file_line_and_column() {
+    let dir = super::common::tmp_dir("nsrdb_bad");
+    let good = std::fs::read_to_string(data_file("solar/test_read_psm4.csv")).unwrap();
+    let lines: Vec<&str> = good.lines().collect();
+    // A missing clear-sky column: the header line (3) is named.
+    let p = dir.join("no_clearsky.csv");
+    let renamed = lines[2].replace("Clearsky GHI", "Clearsky GHX");
+    let text = [lines[0], lines[1], renamed.as_str()]
+        .iter()
+        .chain(lines[3..40].iter())
+        .copied()
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&p, text).unwrap();
+    let e = data::read_nsrdb_year(&p, None).unwrap_err();
+    assert_eq!(e.kind, K::MissingColumn, "{e}");
+    assert!(e.to_string().contains("Clearsky GHI"), "{e}");
+    assert_eq!(e.path.as_deref(), Some(p.as_path()));
+    // A clear-sky value out of range on file line 10 (row 7 of the data).
+    let p = dir.join("bad_value.csv");
+    let header: Vec<&str> = lines[2].split(',').collect();
+    let c = header.iter().position(|h| *h == "Clearsky DNI").unwrap();
+    let mut rows: Vec<String> = lines[..40].iter().map(|l| l.to_string()).collect();
+    let mut cells: Vec<String> = rows[9].split(',').map(str::to_string).collect();
+    cells[c] = "99999".into();
+    rows[9] = cells.join(",");
+    std::fs::write(&p, rows.join("\n")).unwrap();
+    let e = data::read_nsrdb_year(&p, None).unwrap_err();
+    assert_error(&e, K::OutOfRange, &p, Some(10), Some("Clearsky DNI"));
+    // A month 13 on line 5.
+    let p = dir.join("bad_month.csv");
+    let mut rows: Vec<String> = lines[..40].iter().map(|l| l.to_string()).collect();
+    rows[4] = rows[4].replacen("2023,1,", "2023,13,", 1);
+    std::fs::write(&p, rows.join("\n")).unwrap();
+    let e = data::read_nsrdb_year(&p, None).unwrap_err();
+    assert_error(&e, K::BadTimestamp, &p, Some(5), Some("Month"));
+}
+
+#[test]
+fn midc_minutes_read_and_malformed_ones_are_located() {
+    let p = data_file("solar/midc_20181014.txt");
+    let s = data::read_midc(&p, "Global PSP").unwrap();
+    assert_eq!(s.t_unix_s.len(), 1_440);
+    assert_eq!(s.median_step_s(), 60.0);
+    // 00:00 MST on 14 October 2018 is 07:00Z.
+    assert_eq!(s.t_unix_s[0], 1_539_500_400.0);
+    let ghi = s.get(COL_GHI).unwrap();
+    assert!(ghi.iter().all(|g| *g >= 0.0), "night offsets clamped");
+    assert!(ghi.iter().cloned().fold(0.0, f64::max) > 500.0);
+
+    let dir = super::common::tmp_dir("midc_bad");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let mut lines: Vec<String> = text.lines().take(30).map(str::to_string).collect();
+    lines[7] = lines[7].replacen("10/14/2018,00:06", "10/14/2018,00:61", 1);
+    let bad_clock = dir.join("clock.txt");
+    std::fs::write(&bad_clock, lines.join("\n")).unwrap();
+    let e = data::read_midc(&bad_clock, "Global PSP").unwrap_err();
+    assert_error(&e, K::BadTimestamp, &bad_clock, Some(8), Some("MST"));
+    let e = data::read_midc(&p, "Direct Normal").unwrap_err();
+    assert_eq!(e.kind, K::MissingColumn, "{e}");
+}
