@@ -21,6 +21,7 @@ pub mod baseline;
 pub mod budget;
 pub mod config;
 pub mod data;
+pub mod downscale;
 pub mod error;
 pub mod files;
 pub mod forecast;

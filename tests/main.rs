@@ -7,6 +7,7 @@ mod it {
     pub mod cli;
     pub mod common;
     pub mod dispatch;
+    pub mod downscale;
     pub mod faults;
     pub mod fo;
     pub mod hostile;

@@ -2,6 +2,7 @@
 //! sun position, array orientation and angle of incidence, and transposition to the plane
 //! of the array. (Astronomy and geometry, not plant state: a controller may compute them.)
 
+pub mod clearsky;
 pub mod geometry;
 pub mod position;
 

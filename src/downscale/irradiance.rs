@@ -1,0 +1,571 @@
+//! The irradiance downscaler (see the module above for the method).
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::rng::Rng;
+use crate::solar::clearsky::{erbs_diffuse_fraction, haurwitz_ghi_w_m2};
+use crate::solar::{Site, position};
+use serde::{Deserialize, Serialize};
+
+/// Largest clear-sky index the generated GHI may reach (cloud enhancement).
+pub const K_MAX: f64 = 1.5;
+/// Spacing of the sun-position evaluations inside an interval, s (linear in between: the
+/// cosine of the zenith is smooth to far below 1e-6 over a minute).
+const SUN_STEP_S: f64 = 60.0;
+/// Below this Haurwitz GHI at a stamp, W/m2, the file's clear sky is not used to scale the
+/// shape (sunrise and sunset: the ratio of two small numbers).
+const SCALE_MIN_W_M2: f64 = 20.0;
+/// Iterations of the mean correction under the bounds.
+const CORRECTION_ITERS: usize = 60;
+
+/// The variability class of a 30-min interval, from the file's own clear-sky indices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Class {
+    /// Index near 1 and steady.
+    Clear,
+    /// Everything else: clouds passing.
+    Broken,
+    /// Index low and steady.
+    Overcast,
+}
+
+impl Class {
+    /// The class of an interval of index `k` between neighbours `prev` and `next`: clear when
+    /// `k ≥ 0.9` and overcast when `k < 0.4`, each only if neither neighbour differs by 0.05
+    /// or more; broken otherwise.
+    pub fn of(prev: f64, k: f64, next: f64) -> Class {
+        let steady = (k - prev).abs() < 0.05 && (next - k).abs() < 0.05;
+        if steady && k >= 0.9 {
+            Class::Clear
+        } else if steady && k < 0.4 {
+            Class::Overcast
+        } else {
+            Class::Broken
+        }
+    }
+}
+
+/// The variability process of one class: `x = amplitude (u − sunny_fraction) + n`, with `u`
+/// the sunny/shaded telegraph (dwell times exponential with means `sunny_dwell_s`,
+/// `shaded_dwell_s`) smoothed with time constant `edge_s`, and `n` an Ornstein–Uhlenbeck
+/// texture of standard deviation `texture_sd` and time constant `texture_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassParams {
+    /// Index swing between sunny and shaded.
+    pub amplitude: f64,
+    /// Mean sunny dwell, s.
+    pub sunny_dwell_s: f64,
+    /// Mean shaded dwell, s.
+    pub shaded_dwell_s: f64,
+    /// Time constant of a cloud edge, s.
+    pub edge_s: f64,
+    /// Standard deviation of the texture (index units).
+    pub texture_sd: f64,
+    /// Time constant of the texture, s.
+    pub texture_s: f64,
+}
+
+impl ClassParams {
+    /// Long-run share of time sunny (what keeps the telegraph's mean at zero).
+    pub fn sunny_fraction(&self) -> f64 {
+        self.sunny_dwell_s / (self.sunny_dwell_s + self.shaded_dwell_s)
+    }
+}
+
+/// The variability process of each class.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IrradianceParams {
+    /// Clear intervals.
+    pub clear: ClassParams,
+    /// Broken-cloud intervals.
+    pub broken: ClassParams,
+    /// Overcast intervals.
+    pub overcast: ClassParams,
+}
+
+impl Default for IrradianceParams {
+    /// Starting values (not yet fitted): a calm clear sky, broken clouds of minutes with
+    /// 10-s edges, a grey overcast.
+    fn default() -> Self {
+        IrradianceParams {
+            clear: ClassParams {
+                amplitude: 0.0,
+                sunny_dwell_s: 600.0,
+                shaded_dwell_s: 600.0,
+                edge_s: 10.0,
+                texture_sd: 0.01,
+                texture_s: 120.0,
+            },
+            broken: ClassParams {
+                amplitude: 0.5,
+                sunny_dwell_s: 300.0,
+                shaded_dwell_s: 200.0,
+                edge_s: 10.0,
+                texture_sd: 0.03,
+                texture_s: 60.0,
+            },
+            overcast: ClassParams {
+                amplitude: 0.1,
+                sunny_dwell_s: 120.0,
+                shaded_dwell_s: 600.0,
+                edge_s: 30.0,
+                texture_sd: 0.04,
+                texture_s: 120.0,
+            },
+        }
+    }
+}
+
+impl IrradianceParams {
+    /// The process of class `c`.
+    pub fn of(&self, c: Class) -> &ClassParams {
+        match c {
+            Class::Clear => &self.clear,
+            Class::Broken => &self.broken,
+            Class::Overcast => &self.overcast,
+        }
+    }
+}
+
+/// The 30-min irradiance of a file: stamps (interval centres, Unix s, uniformly spaced) and
+/// GHI, DHI and NSRDB's clear-sky GHI, W/m2, with the air temperature for the refraction of
+/// the sun position, deg C.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NsrdbIrradiance {
+    /// Interval centres, Unix s.
+    pub t_unix_s: Vec<f64>,
+    /// GHI, W/m2.
+    pub ghi_w_m2: Vec<f64>,
+    /// DHI, W/m2.
+    pub dhi_w_m2: Vec<f64>,
+    /// The file's clear-sky GHI, W/m2.
+    pub clearsky_ghi_w_m2: Vec<f64>,
+    /// Air temperature, deg C.
+    pub air_temp_c: Vec<f64>,
+}
+
+impl NsrdbIrradiance {
+    /// The spacing of the stamps, s (an error unless uniform and at least two).
+    pub fn interval_s(&self) -> Result<f64> {
+        let t = &self.t_unix_s;
+        if t.len() < 2 {
+            return Err(Error::invalid(
+                "time",
+                "a downscaled year needs at least two intervals",
+            ));
+        }
+        let d = t[1] - t[0];
+        if let Some(i) = (1..t.len()).find(|&i| ((t[i] - t[i - 1]) - d).abs() > 1e-6) {
+            return Err(Error::new(
+                ErrorKind::InvalidValue,
+                format!(
+                    "stamps must be uniformly spaced ({d} s), but interval {i} is {} s",
+                    t[i] - t[i - 1]
+                ),
+            ));
+        }
+        Ok(d)
+    }
+
+    /// The irradiance columns of an NSRDB year ([`crate::data::read_nsrdb_year`]).
+    pub fn from_series(s: &crate::data::TimeSeries) -> Result<Self> {
+        use crate::data::{COL_AIR_TEMP, COL_CLEARSKY_GHI, COL_DHI, COL_GHI};
+        Ok(NsrdbIrradiance {
+            t_unix_s: s.t_unix_s.clone(),
+            ghi_w_m2: s.get(COL_GHI)?.to_vec(),
+            dhi_w_m2: s.get(COL_DHI)?.to_vec(),
+            clearsky_ghi_w_m2: s.get(COL_CLEARSKY_GHI)?.to_vec(),
+            air_temp_c: s.get(COL_AIR_TEMP)?.to_vec(),
+        })
+    }
+
+    /// The clear-sky index of interval `j` (0 where the file's clear sky is 0).
+    fn index(&self, j: usize) -> f64 {
+        let cs = self.clearsky_ghi_w_m2[j];
+        if cs > 0.0 {
+            (self.ghi_w_m2[j] / cs).clamp(0.0, K_MAX)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// One generated step: GHI, DNI, DHI and the clear-sky GHI it was bounded by, W/m2.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Irradiance {
+    /// Global horizontal, W/m2.
+    pub ghi_w_m2: f64,
+    /// Direct normal, W/m2.
+    pub dni_w_m2: f64,
+    /// Diffuse horizontal, W/m2.
+    pub dhi_w_m2: f64,
+    /// Clear-sky GHI at the step, W/m2.
+    pub clearsky_ghi_w_m2: f64,
+    /// Extraterrestrial normal irradiance, W/m2.
+    pub extraterrestrial_w_m2: f64,
+}
+
+/// The process state carried from step to step (and interval to interval).
+#[derive(Debug, Clone, Copy)]
+struct State {
+    sunny: bool,
+    u: f64,
+    texture: f64,
+}
+
+/// The downscaled irradiance of a file on the grid `t0 + k dt`, generated an interval at a
+/// time as the steps are asked for in order (memory: one interval's steps).
+pub struct IrradianceDownscaler {
+    src: NsrdbIrradiance,
+    site: Site,
+    params: IrradianceParams,
+    interval_s: f64,
+    t0_unix_s: f64,
+    dt_s: f64,
+    rng: Rng,
+    state: State,
+    /// Interval of the block held, its first run step and its steps.
+    block_j: Option<usize>,
+    block_k0: usize,
+    block: Vec<Irradiance>,
+    /// Intervals whose mean needed the fallback (no feasible correction under the bounds).
+    pub fallbacks: usize,
+}
+
+impl IrradianceDownscaler {
+    /// The downscaler of `src` at `site` on the grid `t0_unix_s + k dt_s`, seeded by `rng`.
+    pub fn new(
+        src: NsrdbIrradiance,
+        site: Site,
+        params: IrradianceParams,
+        t0_unix_s: f64,
+        dt_s: f64,
+        rng: Rng,
+    ) -> Result<Self> {
+        let interval_s = src.interval_s()?;
+        if !(dt_s > 0.0 && dt_s <= interval_s) {
+            return Err(Error::invalid(
+                "time.dt_s",
+                format!(
+                    "the plant step ({dt_s} s) must be positive and at most the weather file's \
+                     interval ({interval_s} s)"
+                ),
+            ));
+        }
+        Ok(IrradianceDownscaler {
+            src,
+            site,
+            params,
+            interval_s,
+            t0_unix_s,
+            dt_s,
+            rng,
+            state: State {
+                sunny: true,
+                u: 1.0,
+                texture: 0.0,
+            },
+            block_j: None,
+            block_k0: 0,
+            block: Vec::new(),
+            fallbacks: 0,
+        })
+    }
+
+    /// The first and last run steps the file covers (steps whose interval is in the file).
+    pub fn covered_steps(&self) -> (f64, f64) {
+        let n = self.src.t_unix_s.len();
+        let start = self.src.t_unix_s[0] - self.interval_s / 2.0;
+        let end = self.src.t_unix_s[n - 1] + self.interval_s / 2.0;
+        (start, end)
+    }
+
+    /// Position of run step `k` in units of intervals from the file's first interval start.
+    fn interval_x(&self, k: usize) -> f64 {
+        let t = self.t0_unix_s + k as f64 * self.dt_s;
+        (t - (self.src.t_unix_s[0] - self.interval_s / 2.0)) / self.interval_s
+    }
+
+    /// The interval of run step `k` (`None` outside the file).
+    fn interval_of(&self, k: usize) -> Option<usize> {
+        let x = self.interval_x(k);
+        let n = self.src.t_unix_s.len();
+        (x >= 0.0 && x < n as f64).then(|| crate::num::floor_index(x, n - 1))
+    }
+
+    /// The irradiance of run step `k`; steps are asked for in nondecreasing order (an earlier
+    /// interval than the one held is regenerated only by a new downscaler).
+    pub fn at(&mut self, k: usize) -> Result<Irradiance> {
+        let j = self.interval_of(k).ok_or_else(|| {
+            Error::invalid(
+                "time",
+                format!(
+                    "step {k} (Unix {} s) lies outside the weather year",
+                    self.t0_unix_s + k as f64 * self.dt_s
+                ),
+            )
+        })?;
+        if self.block_j != Some(j) {
+            if self.block_j.is_some_and(|b| j < b) {
+                return Err(Error::internal("the downscaler was asked to go back"));
+            }
+            self.generate(j);
+        }
+        self.block
+            .get(k - self.block_k0)
+            .copied()
+            .ok_or_else(|| Error::internal("a step outside its interval's block"))
+    }
+
+    /// The run steps of interval `j`: those [`Self::interval_of`] places in it (their time in
+    /// `[c_j − T/2, c_j + T/2)`), found from an estimate and settled by the same rounding.
+    fn steps_of(&self, j: usize) -> (usize, usize) {
+        let cap = usize::MAX / 4;
+        let first_at = |jj: usize| {
+            let start = self.src.t_unix_s[0] - self.interval_s / 2.0 + jj as f64 * self.interval_s;
+            let guess = crate::num::floor_index(((start - self.t0_unix_s) / self.dt_s).ceil(), cap);
+            let mut k = guess.saturating_sub(2);
+            while self.interval_x(k) < jj as f64 {
+                k += 1;
+            }
+            k
+        };
+        (first_at(j), first_at(j + 1))
+    }
+
+    /// Cosine of the apparent zenith and the extraterrestrial irradiance at Unix `t`.
+    fn sun(&self, t: f64, temp_c: f64) -> (f64, f64) {
+        let p = position::sun_position(t, &self.site, temp_c);
+        (
+            p.apparent_zenith_deg.to_radians().cos(),
+            position::extraterrestrial_w_m2(p.distance_au),
+        )
+    }
+
+    /// The clear-sky scale at interval `j`'s stamp (file clear sky over Haurwitz).
+    fn scale(&self, j: usize) -> f64 {
+        let (cz, _) = self.sun(self.src.t_unix_s[j], self.src.air_temp_c[j]);
+        let h = haurwitz_ghi_w_m2(cz);
+        if h >= SCALE_MIN_W_M2 {
+            (self.src.clearsky_ghi_w_m2[j] / h).clamp(0.5, 1.5)
+        } else {
+            1.0
+        }
+    }
+
+    /// Generates interval `j`'s steps into the block.
+    fn generate(&mut self, j: usize) {
+        let (k0, k1) = self.steps_of(j);
+        let m = k1.saturating_sub(k0);
+        let n = self.src.t_unix_s.len();
+        let c = self.src.t_unix_s[j];
+        let temp = self.src.air_temp_c[j];
+        let (prev, next) = (j.saturating_sub(1), (j + 1).min(n - 1));
+        let k_of = |i: usize| self.src.index(i);
+        let class_at = |i: usize| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            *self.params.of(Class::of(k_of(a), k_of(i), k_of(b)))
+        };
+        let p = class_at(j);
+        // The swing and its centre move linearly between stamps like the base index, so a
+        // change of class leaves no step at the boundary.
+        let (pp, pn) = (class_at(prev), class_at(next));
+        let (s_prev, s_j, s_next) = (self.scale(prev), self.scale(j), self.scale(next));
+        // Sun positions every SUN_STEP_S over the interval, linear in between.
+        let start = c - self.interval_s / 2.0;
+        let n_sun = crate::num::floor_index((self.interval_s / SUN_STEP_S).ceil(), 1 << 20) + 1;
+        let suns: Vec<(f64, f64)> = (0..=n_sun)
+            .map(|q| self.sun(start + q as f64 * SUN_STEP_S, temp))
+            .collect();
+        let sun_at = |t: f64| {
+            let x = ((t - start) / SUN_STEP_S).clamp(0.0, n_sun as f64);
+            let q = crate::num::floor_index(x, n_sun - 1);
+            let w = x - q as f64;
+            (
+                suns[q].0 + (suns[q + 1].0 - suns[q].0) * w,
+                suns[q].1 + (suns[q + 1].1 - suns[q].1) * w,
+            )
+        };
+        let lerp = |a: f64, b: f64, w: f64| a + (b - a) * w;
+        let (a_edge, phi) = (
+            1.0 - (-self.dt_s / p.edge_s.max(1e-9)).exp(),
+            (-self.dt_s / p.texture_s.max(1e-9)).exp(),
+        );
+        let tex_kick = p.texture_sd * (1.0 - phi * phi).sqrt();
+        let mut cs = Vec::with_capacity(m);
+        let mut cosz = Vec::with_capacity(m);
+        let mut e0 = Vec::with_capacity(m);
+        let mut ghi = Vec::with_capacity(m);
+        for k in k0..k1 {
+            let t = self.t0_unix_s + k as f64 * self.dt_s;
+            let (cz, ext) = sun_at(t);
+            // Scale and base index linear between the stamps around t.
+            let (s, kb, amp, centre) = if t < c {
+                let w = 1.0 - (c - t) / self.interval_s;
+                (
+                    lerp(s_prev, s_j, w),
+                    lerp(k_of(prev), k_of(j), w),
+                    lerp(pp.amplitude, p.amplitude, w),
+                    lerp(pp.sunny_fraction(), p.sunny_fraction(), w),
+                )
+            } else {
+                let w = (t - c) / self.interval_s;
+                (
+                    lerp(s_j, s_next, w),
+                    lerp(k_of(j), k_of(next), w),
+                    lerp(p.amplitude, pn.amplitude, w),
+                    lerp(p.sunny_fraction(), pn.sunny_fraction(), w),
+                )
+            };
+            let clear = s * haurwitz_ghi_w_m2(cz);
+            // The process, one plant step.
+            let st = &mut self.state;
+            let dwell = if st.sunny {
+                p.sunny_dwell_s
+            } else {
+                p.shaded_dwell_s
+            };
+            if self.rng.uniform() < 1.0 - (-self.dt_s / dwell.max(1e-9)).exp() {
+                st.sunny = !st.sunny;
+            }
+            let target = if st.sunny { 1.0 } else { 0.0 };
+            st.u += (target - st.u) * a_edge;
+            st.texture = phi * st.texture + tex_kick * self.rng.normal();
+            let x = amp * (st.u - centre) + st.texture;
+            ghi.push((clear * (kb + x)).clamp(0.0, K_MAX * clear));
+            cs.push(clear);
+            cosz.push(cz);
+            e0.push(ext);
+        }
+        if !correct_mean(&mut ghi, &cs, self.src.ghi_w_m2[j], |_, c| (0.0, K_MAX * c)) {
+            // No feasible correction under the bounds (twilight: the file has light where the
+            // shape has almost none): the interval's mean spread on the shape, and the clear
+            // sky reported raised to it.
+            self.fallbacks += 1;
+            spread(&mut ghi, &cs, self.src.ghi_w_m2[j]);
+            for (c, g) in cs.iter_mut().zip(&ghi) {
+                *c = c.max(*g);
+            }
+        }
+        // Beam and diffuse: Erbs's fraction, corrected to the interval's DHI, DNI by closure.
+        let mut dhi: Vec<f64> = (0..m)
+            .map(|i| {
+                let e0h = e0[i] * cosz[i];
+                if cosz[i] <= 0.05 || e0h <= 0.0 {
+                    ghi[i]
+                } else {
+                    ghi[i] * erbs_diffuse_fraction((ghi[i] / e0h).min(1.0))
+                }
+            })
+            .collect();
+        let target_dhi = self.src.dhi_w_m2[j].min(self.src.ghi_w_m2[j]);
+        if !correct_mean(&mut dhi, &ghi, target_dhi, |_, g| (0.0, g)) {
+            spread(&mut dhi, &ghi, target_dhi);
+            for (d, g) in dhi.iter_mut().zip(&ghi) {
+                *d = d.min(*g);
+            }
+        }
+        self.block.clear();
+        for i in 0..m {
+            let (g, mut d) = (ghi[i], dhi[i]);
+            let mut b = if cosz[i] > 0.05 {
+                ((g - d) / cosz[i]).max(0.0)
+            } else {
+                0.0
+            };
+            if b > e0[i] {
+                b = e0[i];
+                d = g - b * cosz[i];
+            }
+            if cosz[i] <= 0.05 {
+                d = g;
+            }
+            self.block.push(Irradiance {
+                ghi_w_m2: g,
+                dni_w_m2: b,
+                dhi_w_m2: d,
+                clearsky_ghi_w_m2: cs[i],
+                extraterrestrial_w_m2: e0[i],
+            });
+        }
+        self.block_j = Some(j);
+        self.block_k0 = k0;
+    }
+}
+
+/// Corrects `v` (bounded per element by `bounds(v_i, ref_i)`) so that its mean is `target`,
+/// adding `δ ref_i w_i` with `w` a `sin²` window over the block (zero at both ends), iterated
+/// as the bounds clip; then, if needed, with a flat window. `false` when no correction under
+/// the bounds reaches the target to 1e-9 relative.
+fn correct_mean(
+    v: &mut [f64],
+    reference: &[f64],
+    target: f64,
+    bounds: impl Fn(f64, f64) -> (f64, f64),
+) -> bool {
+    let m = v.len();
+    if m == 0 {
+        return true;
+    }
+    let tol = 1e-9 * target.abs().max(1e-6);
+    let limits: Vec<(f64, f64)> = v
+        .iter()
+        .zip(reference)
+        .map(|(x, r)| bounds(*x, *r))
+        .collect();
+    for flat in [false, true] {
+        for _ in 0..CORRECTION_ITERS {
+            let mean = v.iter().sum::<f64>() / m as f64;
+            let err = target - mean;
+            if err.abs() <= tol {
+                return true;
+            }
+            // Weights of the elements that can still move in the direction needed.
+            let w: Vec<f64> = (0..m)
+                .map(|i| {
+                    let win = if flat {
+                        1.0
+                    } else {
+                        let x = std::f64::consts::PI * (i as f64 + 0.5) / m as f64;
+                        x.sin().powi(2)
+                    };
+                    let room = if err > 0.0 {
+                        limits[i].1 - v[i]
+                    } else {
+                        v[i] - limits[i].0
+                    };
+                    if room > 0.0 {
+                        win * reference[i].max(0.0)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let sw = w.iter().sum::<f64>() / m as f64;
+            if sw <= 0.0 {
+                break;
+            }
+            let delta = err / sw;
+            for i in 0..m {
+                v[i] = (v[i] + delta * w[i]).clamp(limits[i].0, limits[i].1);
+            }
+        }
+    }
+    let mean = v.iter().sum::<f64>() / m as f64;
+    (target - mean).abs() <= tol
+}
+
+/// Sets `v` to `target` spread in proportion to `shape` (uniformly where the shape is zero).
+fn spread(v: &mut [f64], shape: &[f64], target: f64) {
+    let m = v.len().max(1) as f64;
+    let total: f64 = shape.iter().map(|s| s.max(0.0)).sum();
+    for (x, s) in v.iter_mut().zip(shape) {
+        *x = if total > 0.0 {
+            target * m * s.max(0.0) / total
+        } else {
+            target
+        };
+    }
+}

@@ -1,0 +1,181 @@
+//! The downscaled NSRDB irradiance: interval means kept, physical bounds, determinism, no
+//! steps at interval boundaries, and more variability where the file says clouds pass.
+
+use super::common::root;
+use hwb::data;
+use hwb::downscale::{Class, IrradianceDownscaler, IrradianceParams, NsrdbIrradiance};
+use hwb::rng::Rng;
+use hwb::solar::Site;
+
+fn year(file: &str) -> (NsrdbIrradiance, Site) {
+    let (s, meta) =
+        data::read_nsrdb_year(&root().join("scenarios/data/solar").join(file), None).unwrap();
+    let site = Site {
+        latitude_deg: meta.latitude_deg,
+        longitude_deg: meta.longitude_deg,
+        elevation_m: meta.elevation_m,
+    };
+    (NsrdbIrradiance::from_series(&s).unwrap(), site)
+}
+
+/// Days of the year (0-based) spread over the seasons and sky types.
+const DAYS: [usize; 6] = [19, 99, 171, 200, 249, 330];
+
+/// Generates whole days at `dt_s`, returning per day the steps' (t, irradiance).
+fn days(
+    src: &NsrdbIrradiance,
+    site: Site,
+    dt_s: f64,
+    seed: u64,
+) -> Vec<Vec<(f64, hwb::downscale::irradiance::Irradiance)>> {
+    // The run starts at the first interval's start (local midnight minus 15 min).
+    let t0 = src.t_unix_s[0] - 900.0;
+    let mut d = IrradianceDownscaler::new(
+        src.clone(),
+        site,
+        IrradianceParams::default(),
+        t0,
+        dt_s,
+        Rng::substream(seed, "weather.irradiance"),
+    )
+    .unwrap();
+    let per_day = (86_400.0 / dt_s).round() as usize;
+    DAYS.iter()
+        .map(|&day| {
+            let k0 = ((day as f64 * 86_400.0) / dt_s).round() as usize;
+            (k0..k0 + per_day)
+                .map(|k| (t0 + k as f64 * dt_s, d.at(k).unwrap()))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn interval_means_equal_the_file_and_bounds_hold() {
+    for file in ["test_read_psm3.csv", "test_read_psm4.csv"] {
+        let (src, site) = year(file);
+        // 1 s, a step that does not divide the interval, and 1 min.
+        for dt in [1.0, 7.0, 60.0] {
+            let out = days(&src, site, dt, 5);
+            let mut worst: f64 = 0.0;
+            let mut checked = 0;
+            for day in &out {
+                // Group steps by interval.
+                let mut groups: std::collections::BTreeMap<usize, (f64, usize)> =
+                    Default::default();
+                for (t, x) in day {
+                    let j = ((t - (src.t_unix_s[0] - 900.0)) / 1800.0).floor() as usize;
+                    let g = groups.entry(j).or_default();
+                    g.0 += x.ghi_w_m2;
+                    g.1 += 1;
+                    assert!(x.ghi_w_m2 >= 0.0 && x.dni_w_m2 >= 0.0 && x.dhi_w_m2 >= 0.0);
+                    assert!(x.ghi_w_m2 <= 1.5 * x.clearsky_ghi_w_m2 + 1e-9, "{x:?}");
+                    assert!(x.dhi_w_m2 <= x.ghi_w_m2 + 1e-9, "{x:?}");
+                    assert!(x.dni_w_m2 <= x.extraterrestrial_w_m2 + 1e-9, "{x:?}");
+                }
+                for (j, (sum, n)) in groups {
+                    // Whole intervals only (a day's first and last may be cut).
+                    if (n as f64 - 1800.0 / dt).abs() > 1.0 {
+                        continue;
+                    }
+                    let mean = sum / n as f64;
+                    let target = src.ghi_w_m2[j];
+                    let rel = (mean - target).abs() / target.max(1.0);
+                    worst = worst.max(rel);
+                    checked += 1;
+                }
+            }
+            assert!(checked > 250, "{file} dt {dt}: {checked} intervals");
+            assert!(
+                worst <= 1e-6,
+                "{file} dt {dt}: worst relative mean error {worst}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_bits_and_another_seed_other_clouds() {
+    let (src, site) = year("test_read_psm3.csv");
+    let bits = |seed| -> Vec<u64> {
+        days(&src, site, 10.0, seed)
+            .iter()
+            .flatten()
+            .map(|(_, x)| x.ghi_w_m2.to_bits() ^ x.dni_w_m2.to_bits().rotate_left(1))
+            .collect()
+    };
+    let (a, b, c) = (bits(1), bits(1), bits(2));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn no_step_at_interval_boundaries_and_clouds_where_the_file_has_them() {
+    let (src, site) = year("test_read_psm3.csv");
+    let out = days(&src, site, 1.0, 3);
+    let origin = src.t_unix_s[0] - 900.0;
+    let index = |j: usize| {
+        if src.clearsky_ghi_w_m2[j] > 0.0 {
+            src.ghi_w_m2[j] / src.clearsky_ghi_w_m2[j]
+        } else {
+            0.0
+        }
+    };
+    let mut within: Vec<f64> = Vec::new();
+    let mut boundary: f64 = 0.0;
+    // 1-min ramps of the clear-sky index by class.
+    let mut ramps: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
+    for day in &out {
+        for w in day.windows(2) {
+            let (j0, j1) = (
+                ((w[0].0 - origin) / 1800.0).floor() as usize,
+                ((w[1].0 - origin) / 1800.0).floor() as usize,
+            );
+            let d = (w[1].1.ghi_w_m2 - w[0].1.ghi_w_m2).abs();
+            if j0 == j1 {
+                within.push(d);
+            } else {
+                boundary = boundary.max(d);
+            }
+        }
+        for m in (60..day.len()).step_by(60) {
+            let (a, b) = (&day[m - 60].1, &day[m].1);
+            if a.clearsky_ghi_w_m2 < 300.0 {
+                continue;
+            }
+            let j = ((day[m].0 - origin) / 1800.0).floor() as usize;
+            let class = Class::of(index(j - 1), index(j), index(j + 1));
+            let name = match class {
+                Class::Clear => "clear",
+                Class::Broken => "broken",
+                Class::Overcast => "overcast",
+            };
+            ramps
+                .entry(name)
+                .or_default()
+                .push((b.ghi_w_m2 / b.clearsky_ghi_w_m2 - a.ghi_w_m2 / a.clearsky_ghi_w_m2).abs());
+        }
+    }
+    // A boundary step is one step among the others: no larger than the largest within an
+    // interval (a cloud edge), and the boundaries' typical change like the intervals'.
+    within.sort_by(f64::total_cmp);
+    let most = *within.last().unwrap();
+    assert!(
+        boundary <= most,
+        "largest 1-s change at an interval boundary {boundary} W/m2 vs {most} within"
+    );
+    let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (clear, broken) = (&ramps["clear"], &ramps["broken"]);
+    assert!(
+        clear.len() > 100 && broken.len() > 100,
+        "{} {}",
+        clear.len(),
+        broken.len()
+    );
+    assert!(
+        mean(broken) > 5.0 * mean(clear),
+        "1-min index ramps: broken {} clear {}",
+        mean(broken),
+        mean(clear)
+    );
+}
