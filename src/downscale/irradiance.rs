@@ -149,24 +149,7 @@ pub struct NsrdbIrradiance {
 impl NsrdbIrradiance {
     /// The spacing of the stamps, s (an error unless uniform and at least two).
     pub fn interval_s(&self) -> Result<f64> {
-        let t = &self.t_unix_s;
-        if t.len() < 2 {
-            return Err(Error::invalid(
-                "time",
-                "a downscaled year needs at least two intervals",
-            ));
-        }
-        let d = t[1] - t[0];
-        if let Some(i) = (1..t.len()).find(|&i| ((t[i] - t[i - 1]) - d).abs() > 1e-6) {
-            return Err(Error::new(
-                ErrorKind::InvalidValue,
-                format!(
-                    "stamps must be uniformly spaced ({d} s), but interval {i} is {} s",
-                    t[i] - t[i - 1]
-                ),
-            ));
-        }
-        Ok(d)
+        uniform_spacing(&self.t_unix_s)
     }
 
     /// The irradiance columns of an NSRDB year ([`crate::data::read_nsrdb_year`]).
@@ -495,11 +478,32 @@ impl IrradianceDownscaler {
     }
 }
 
+/// The spacing of stamps `t`, s (an error unless there are two or more, uniformly spaced).
+pub fn uniform_spacing(t: &[f64]) -> Result<f64> {
+    if t.len() < 2 {
+        return Err(Error::invalid(
+            "time",
+            "a downscaled year needs at least two intervals",
+        ));
+    }
+    let d = t[1] - t[0];
+    if let Some(i) = (1..t.len()).find(|&i| ((t[i] - t[i - 1]) - d).abs() > 1e-6) {
+        return Err(Error::new(
+            ErrorKind::InvalidValue,
+            format!(
+                "stamps must be uniformly spaced ({d} s), but interval {i} is {} s",
+                t[i] - t[i - 1]
+            ),
+        ));
+    }
+    Ok(d)
+}
+
 /// Corrects `v` (bounded per element by `bounds(v_i, ref_i)`) so that its mean is `target`,
 /// adding `δ ref_i w_i` with `w` a `sin²` window over the block (zero at both ends), iterated
 /// as the bounds clip; then, if needed, with a flat window. `false` when no correction under
 /// the bounds reaches the target to 1e-9 relative.
-fn correct_mean(
+pub(crate) fn correct_mean(
     v: &mut [f64],
     reference: &[f64],
     target: f64,

@@ -28,5 +28,7 @@
 //! centred mean.
 
 pub mod irradiance;
+pub mod wind;
 
 pub use irradiance::{Class, ClassParams, IrradianceDownscaler, IrradianceParams, NsrdbIrradiance};
+pub use wind::{NsrdbWind, WindDownscaler, WindParams};

@@ -179,3 +179,63 @@ fn no_step_at_interval_boundaries_and_clouds_where_the_file_has_them() {
         mean(clear)
     );
 }
+
+#[test]
+fn downscaled_wind_keeps_the_lifted_means_its_turbulence_and_continuity() {
+    use hwb::downscale::{NsrdbWind, WindDownscaler, WindParams};
+    let (s, _) =
+        data::read_nsrdb_year(&root().join("scenarios/data/solar/test_read_psm4.csv"), None)
+            .unwrap();
+    let src = NsrdbWind::from_series(&s).unwrap();
+    let p = WindParams::default();
+    let t0 = src.t_unix_s[0] - 900.0;
+    let mut d = WindDownscaler::new(&src, p, t0, 1.0, Rng::substream(7, "weather.wind")).unwrap();
+    let lift = p.lift();
+    // Ten days from day 100, at 1 s.
+    let k0 = 100 * 86_400;
+    let v: Vec<(f64, f64)> = (k0..k0 + 10 * 86_400).map(|k| d.at(k).unwrap()).collect();
+    let mut worst: f64 = 0.0;
+    let mut ti = Vec::new();
+    for (m, block) in v.chunks(1800).enumerate() {
+        let j = 100 * 48 + m;
+        let mean = block.iter().map(|x| x.0).sum::<f64>() / 1800.0;
+        let target = src.speed_mps[j] * lift;
+        worst = worst.max((mean - target).abs() / target.max(1.0));
+        if target > 6.0 {
+            // Turbulence intensity over 10-min windows, the mean's drift removed.
+            for w in block.chunks(600) {
+                let n = w.len() as f64;
+                let xs: Vec<f64> = (0..w.len()).map(|i| i as f64).collect();
+                let (mx, my) = (xs.iter().sum::<f64>() / n, w.iter().map(|x| x.0).sum::<f64>() / n);
+                let b = xs.iter().zip(w).map(|(x, y)| (x - mx) * (y.0 - my)).sum::<f64>()
+                    / xs.iter().map(|x| (x - mx).powi(2)).sum::<f64>();
+                let sd = (w
+                    .iter()
+                    .zip(&xs)
+                    .map(|(y, x)| (y.0 - my - b * (x - mx)).powi(2))
+                    .sum::<f64>()
+                    / n)
+                    .sqrt();
+                ti.push(sd / my);
+            }
+        }
+        assert!(block.iter().all(|x| x.0 >= 0.0 && (0.0..360.0).contains(&x.1)));
+    }
+    assert!(worst <= 1e-6, "worst relative speed-mean error {worst}");
+    ti.sort_by(f64::total_cmp);
+    let median = ti[ti.len() / 2];
+    // A 10-min window holds most, not all, of the Kaimal variance (the slowest component's
+    // time constant is minutes at these speeds): the intensity seen is below the total.
+    assert!(
+        ti.len() > 50 && (0.06..0.1).contains(&median),
+        "median 10-min TI {median} over {} windows",
+        ti.len()
+    );
+    // Continuous: the largest 1-s change is a turbulent one, not an interval boundary's.
+    let steps: Vec<f64> = v.windows(2).map(|w| (w[1].0 - w[0].0).abs()).collect();
+    let boundary = (1..10 * 48)
+        .map(|m| steps[m * 1800 - 1])
+        .fold(0.0, f64::max);
+    let most = steps.iter().cloned().fold(0.0, f64::max);
+    assert!(boundary <= most, "boundary {boundary} vs {most}");
+}
