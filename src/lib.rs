@@ -31,6 +31,7 @@ pub mod limits;
 pub mod metrics;
 pub mod num;
 pub mod plant;
+pub mod progress;
 pub mod qp;
 pub mod report;
 pub mod rng;

@@ -315,6 +315,11 @@ fn out_dir(out: &Path, parts: &[&str]) -> Result<PathBuf> {
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     hwb::supervisor::dispatch::lp::set_verbose(cli.verbose);
     hwb::budget::set_allow_large(cli.allow_large);
+    // `run`, `compare` and `check` of more than a few simulated days show their progress.
+    hwb::progress::set_run_progress(matches!(
+        cli.cmd,
+        Cmd::Run { .. } | Cmd::Compare { .. } | Cmd::Check { .. }
+    ));
     match cli.cmd {
         Cmd::Run {
             scenario,

@@ -67,6 +67,120 @@ pub enum WindInput {
         /// Direction, deg.
         direction_deg: f64,
     },
+    /// The wind of a raw NSRDB year (PSM3 or PSM4 at 30 min), lifted to the hub height of
+    /// `[wind]` and made turbulent (Kaimal) with a seeded direction meander.
+    NsrdbYear {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Override of the file's `Time Zone`, h east of UTC.
+        utc_offset_override_h: Option<f64>,
+        /// Height of the file's wind speed, m (NSRDB: 2 m).
+        #[serde(default = "two")]
+        measurement_height_m: f64,
+        /// Power-law shear exponent to the hub.
+        #[serde(default = "default_alpha_wind")]
+        shear_exponent: f64,
+        /// Turbulence intensity at the hub.
+        #[serde(default = "default_ti_wind")]
+        turbulence_intensity: f64,
+        /// Standard deviation of the direction meander, deg.
+        #[serde(default = "default_meander_sd")]
+        meander_sd_deg: f64,
+        /// Time constant of the meander, s.
+        #[serde(default = "default_meander_s")]
+        meander_s: f64,
+        /// Offset of the turbulence's seed stream from `time.seed`.
+        #[serde(default)]
+        seed_offset: u64,
+    },
+}
+
+fn two() -> f64 {
+    2.0
+}
+fn default_alpha_wind() -> f64 {
+    0.143
+}
+fn default_ti_wind() -> f64 {
+    0.1
+}
+fn default_meander_sd() -> f64 {
+    5.0
+}
+fn default_meander_s() -> f64 {
+    300.0
+}
+
+/// The variability process of one class of 30-min interval (`crate::downscale`):
+/// `x = amplitude (u − sunny share) + n`, `u` the sunny/shaded telegraph (exponential dwell
+/// times) smoothed with time constant `edge_s`, `n` an Ornstein–Uhlenbeck texture.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassParams {
+    /// Index swing between sunny and shaded.
+    pub amplitude: f64,
+    /// Mean sunny dwell, s.
+    pub sunny_dwell_s: f64,
+    /// Mean shaded dwell, s.
+    pub shaded_dwell_s: f64,
+    /// Time constant of a cloud edge, s.
+    pub edge_s: f64,
+    /// Standard deviation of the texture (index units).
+    pub texture_sd: f64,
+    /// Time constant of the texture, s.
+    pub texture_s: f64,
+}
+
+impl ClassParams {
+    /// Long-run share of time sunny (what keeps the telegraph's mean at zero).
+    pub fn sunny_fraction(&self) -> f64 {
+        self.sunny_dwell_s / (self.sunny_dwell_s + self.shaded_dwell_s)
+    }
+}
+
+/// The variability process of each class (`[inputs.solar.nsrdb_year.variability]`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IrradianceParams {
+    /// Clear intervals.
+    pub clear: ClassParams,
+    /// Broken-cloud intervals.
+    pub broken: ClassParams,
+    /// Overcast intervals.
+    pub overcast: ClassParams,
+}
+
+impl Default for IrradianceParams {
+    /// Starting values (not yet fitted to measurements): a calm clear sky, broken clouds of
+    /// minutes with 10-s edges, a grey overcast.
+    fn default() -> Self {
+        IrradianceParams {
+            clear: ClassParams {
+                amplitude: 0.0,
+                sunny_dwell_s: 600.0,
+                shaded_dwell_s: 600.0,
+                edge_s: 10.0,
+                texture_sd: 0.01,
+                texture_s: 120.0,
+            },
+            broken: ClassParams {
+                amplitude: 0.5,
+                sunny_dwell_s: 300.0,
+                shaded_dwell_s: 200.0,
+                edge_s: 10.0,
+                texture_sd: 0.03,
+                texture_s: 60.0,
+            },
+            overcast: ClassParams {
+                amplitude: 0.1,
+                sunny_dwell_s: 120.0,
+                shaded_dwell_s: 600.0,
+                edge_s: 30.0,
+                texture_sd: 0.04,
+                texture_s: 120.0,
+            },
+        }
+    }
 }
 
 fn default_perturb() -> f64 {
@@ -95,6 +209,20 @@ pub enum SolarInput {
         utc_offset_override_h: Option<f64>,
         /// Shift the file so its first sample falls at this instant (ISO-8601).
         anchor_utc: Option<String>,
+    },
+    /// A raw NSRDB year (PSM3 or PSM4 at 30 min) downscaled to the plant step with seeded,
+    /// class-dependent variability (`crate::downscale`); the run's `[time]` picks the days.
+    NsrdbYear {
+        /// File path, relative to the scenario.
+        path: PathBuf,
+        /// Override of the file's `Time Zone`, h east of UTC.
+        utc_offset_override_h: Option<f64>,
+        /// Offset of the variability's seed stream from `time.seed`.
+        #[serde(default)]
+        seed_offset: u64,
+        /// The variability process of each class of interval.
+        #[serde(default)]
+        variability: IrradianceParams,
     },
     /// Raw NSRDB PSM3 CSV (two metadata lines, then the header).
     Psm3 {
@@ -201,6 +329,9 @@ pub enum DemandSpec {
         /// Optional piecewise-linear base `[[t_s, kW], ...]` (s after start) replacing `base_kw`.
         #[serde(default)]
         base_profile_kw: Vec<[f64; 2]>,
+        /// Period of `base_profile_kw`, s: the profile repeats (time after start modulo the
+        /// period; a daily profile over a year is 86400). Absent: held at its last value.
+        profile_period_s: Option<f64>,
         /// Mean of the signal's targets in [-1, 1]; default drawn from the seed in [-0.25, 0.25]
         /// so the signal does not integrate to zero.
         bias: Option<f64>,

@@ -45,78 +45,7 @@ impl Class {
     }
 }
 
-/// The variability process of one class: `x = amplitude (u − sunny_fraction) + n`, with `u`
-/// the sunny/shaded telegraph (dwell times exponential with means `sunny_dwell_s`,
-/// `shaded_dwell_s`) smoothed with time constant `edge_s`, and `n` an Ornstein–Uhlenbeck
-/// texture of standard deviation `texture_sd` and time constant `texture_s`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ClassParams {
-    /// Index swing between sunny and shaded.
-    pub amplitude: f64,
-    /// Mean sunny dwell, s.
-    pub sunny_dwell_s: f64,
-    /// Mean shaded dwell, s.
-    pub shaded_dwell_s: f64,
-    /// Time constant of a cloud edge, s.
-    pub edge_s: f64,
-    /// Standard deviation of the texture (index units).
-    pub texture_sd: f64,
-    /// Time constant of the texture, s.
-    pub texture_s: f64,
-}
-
-impl ClassParams {
-    /// Long-run share of time sunny (what keeps the telegraph's mean at zero).
-    pub fn sunny_fraction(&self) -> f64 {
-        self.sunny_dwell_s / (self.sunny_dwell_s + self.shaded_dwell_s)
-    }
-}
-
-/// The variability process of each class.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IrradianceParams {
-    /// Clear intervals.
-    pub clear: ClassParams,
-    /// Broken-cloud intervals.
-    pub broken: ClassParams,
-    /// Overcast intervals.
-    pub overcast: ClassParams,
-}
-
-impl Default for IrradianceParams {
-    /// Starting values (not yet fitted): a calm clear sky, broken clouds of minutes with
-    /// 10-s edges, a grey overcast.
-    fn default() -> Self {
-        IrradianceParams {
-            clear: ClassParams {
-                amplitude: 0.0,
-                sunny_dwell_s: 600.0,
-                shaded_dwell_s: 600.0,
-                edge_s: 10.0,
-                texture_sd: 0.01,
-                texture_s: 120.0,
-            },
-            broken: ClassParams {
-                amplitude: 0.5,
-                sunny_dwell_s: 300.0,
-                shaded_dwell_s: 200.0,
-                edge_s: 10.0,
-                texture_sd: 0.03,
-                texture_s: 60.0,
-            },
-            overcast: ClassParams {
-                amplitude: 0.1,
-                sunny_dwell_s: 120.0,
-                shaded_dwell_s: 600.0,
-                edge_s: 30.0,
-                texture_sd: 0.04,
-                texture_s: 120.0,
-            },
-        }
-    }
-}
+pub use crate::config::{ClassParams, IrradianceParams};
 
 impl IrradianceParams {
     /// The process of class `c`.

@@ -31,8 +31,8 @@ pub use tables::{
     AIR_TEMP, CLI, COLUMNS, DEMAND, IRRADIANCE, PRESSURE, REGULATION_SIGNAL, WIND_DIR, WIND_SPEED,
 };
 use tables::{
-    BATTERY, FO_COMMON, OBSERVATION, PLANNER_MODELS, PVWATTS, SCENARIO_OWN, STATE, SWEEP, WAKE,
-    WEIGHTS, WIND_SYSTEM_OWN,
+    BATTERY, FO_COMMON, OBSERVATION, PLANNER_MODELS, PVWATTS, SCENARIO_OWN, STATE, SWEEP,
+    VARIABILITY_CLASS, WAKE, WEIGHTS, WIND_SYSTEM_OWN,
 };
 
 /// Largest power anywhere in the workbench, kW (10 GW: beyond the largest plants built).
@@ -172,6 +172,10 @@ fn table(kind: Doc) -> Vec<Limit> {
             let mut v = SCENARIO_OWN.to_vec();
             v.extend(leak("battery.", BATTERY));
             v.extend(leak("wind.wake.", WAKE));
+            for class in ["clear", "broken", "overcast"] {
+                let prefix = format!("inputs.solar.nsrdb_year.variability.{class}.");
+                v.extend(leak(&prefix, VARIABILITY_CLASS));
+            }
             v.extend(leak("supervisor[].fo.", FO_COMMON));
             v.extend(leak("supervisor[].fo_switching.", FO_COMMON));
             v.extend(leak("supervisor[].dispatch.", WEIGHTS));

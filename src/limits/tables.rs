@@ -109,6 +109,30 @@ pub(super) const SCENARIO_OWN: &[Limit] = &[
     c("inputs.solar.srrl.utc_offset_override_h", -14.0, 14.0, "h"),
     c("inputs.solar.psm3.utc_offset_override_h", -14.0, 14.0, "h"),
     c(
+        "inputs.solar.nsrdb_year.utc_offset_override_h",
+        -14.0,
+        14.0,
+        "h",
+    ),
+    c("inputs.solar.nsrdb_year.seed_offset", 0.0, SEED_MAX, "-"),
+    c(
+        "inputs.wind.nsrdb_year.utc_offset_override_h",
+        -14.0,
+        14.0,
+        "h",
+    ),
+    o(
+        "inputs.wind.nsrdb_year.measurement_height_m",
+        0.0,
+        300.0,
+        "m",
+    ),
+    c("inputs.wind.nsrdb_year.shear_exponent", 0.0, 1.0, "-"),
+    c("inputs.wind.nsrdb_year.turbulence_intensity", 0.0, 1.0, "-"),
+    c("inputs.wind.nsrdb_year.meander_sd_deg", 0.0, 90.0, "deg"),
+    o("inputs.wind.nsrdb_year.meander_s", 0.0, 86_400.0, "s"),
+    c("inputs.wind.nsrdb_year.seed_offset", 0.0, SEED_MAX, "-"),
+    c(
         "inputs.solar.weather_csv.utc_offset_override_h",
         -14.0,
         14.0,
@@ -136,6 +160,7 @@ pub(super) const SCENARIO_OWN: &[Limit] = &[
         "s",
     ),
     c("demand.rega.base_profile_kw[][1]", 0.0, POWER_MAX_KW, "kW"),
+    o("demand.rega.profile_period_s", 0.0, TIME_MAX_S, "s"),
     c("demand.rega.bias", -1.0, 1.0, "-"),
     c("demand.rega.hold_s[]", 1.0, TIME_MAX_S, "s"),
     c("demand.rega.full_swing_s", 1.0, TIME_MAX_S, "s"),
@@ -404,4 +429,15 @@ pub const COLUMNS: &[Limit] = &[
     c("air_density_kg_m3", 0.5, 1.5, "kg/m3"),
     c("battery_request_dt_s", 1e-3, 86_400.0, "s"),
     c("battery_request_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
+];
+
+/// The variability process of one class of interval, shared by the three classes of
+/// `[inputs.solar.nsrdb_year.variability]`.
+pub(super) const VARIABILITY_CLASS: &[Limit] = &[
+    c("amplitude", 0.0, 1.5, "-"),
+    o("sunny_dwell_s", 0.0, 86_400.0, "s"),
+    o("shaded_dwell_s", 0.0, 86_400.0, "s"),
+    o("edge_s", 0.0, 3_600.0, "s"),
+    c("texture_sd", 0.0, 1.0, "-"),
+    o("texture_s", 0.0, 86_400.0, "s"),
 ];

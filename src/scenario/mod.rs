@@ -224,7 +224,7 @@ fn validate_wind_input(s: &ScenarioSpec) -> Result<()> {
                 ));
             }
         }
-        Some(WindInput::Constant { .. }) | None => {}
+        Some(WindInput::Constant { .. }) | Some(WindInput::NsrdbYear { .. }) | None => {}
     }
     Ok(())
 }
@@ -238,7 +238,7 @@ fn validate_solar_input(s: &ScenarioSpec) -> Result<()> {
                 parse_instant("inputs.solar.anchor_utc", a)?;
             }
         }
-        Some(SolarInput::Constant { .. }) | None => {}
+        Some(SolarInput::Constant { .. }) | Some(SolarInput::NsrdbYear { .. }) | None => {}
     }
     Ok(())
 }
@@ -253,6 +253,7 @@ fn validate_demand(d: &DemandSpec, duration_s: f64) -> Result<()> {
         }
         DemandSpec::Rega {
             base_profile_kw,
+            profile_period_s,
             hold_s,
             ..
         } => {
@@ -270,15 +271,25 @@ fn validate_demand(d: &DemandSpec, duration_s: f64) -> Result<()> {
                     ));
                 }
             }
+            // A repeating profile covers one period; a held one the whole run.
+            let span = profile_period_s.unwrap_or(duration_s);
             if let (Some(first), Some(last)) = (base_profile_kw.first(), base_profile_kw.last())
-                && (first[0] > 0.0 || last[0] < duration_s)
+                && (first[0] > 0.0 || last[0] < span)
             {
                 return Err(Error::invalid(
                     "demand.rega.base_profile_kw",
                     format!(
-                        "must cover 0 to {duration_s} s, covers {} to {}",
+                        "must cover 0 to {span} s, covers {} to {}",
                         first[0], last[0]
                     ),
+                ));
+            }
+            if let (Some(p), Some(last)) = (profile_period_s, base_profile_kw.last())
+                && last[0] > *p
+            {
+                return Err(Error::invalid(
+                    "demand.rega.base_profile_kw",
+                    format!("ends at {} s, after its period of {p} s", last[0]),
                 ));
             }
         }

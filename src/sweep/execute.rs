@@ -43,7 +43,8 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
         });
         groups[g].push(r);
     }
-    let progress = Progress::new(selected.len(), opt.progress);
+    let progress =
+        crate::progress::Progress::new(selected.len() as u64, "sweep", "runs", opt.progress);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opt.jobs)
         .build()
@@ -89,7 +90,7 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
                         run: (*r).clone(),
                         metrics: res.metrics,
                     });
-                    progress.tick();
+                    progress.inc(1);
                 }
                 Ok(out)
             })
@@ -102,63 +103,6 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
     }
     all.sort_by_key(|r| r.run.id);
     Ok(all)
-}
-
-/// Progress on stderr: a bar with rate and ETA on a terminal, plain lines otherwise.
-struct Progress {
-    bar: Option<indicatif::ProgressBar>,
-    total: usize,
-    done: std::sync::atomic::AtomicUsize,
-    started: std::time::Instant,
-    plain: bool,
-}
-
-impl Progress {
-    fn new(total: usize, on: bool) -> Self {
-        use std::io::IsTerminal;
-        let tty = std::io::stderr().is_terminal();
-        let bar = (on && tty).then(|| {
-            let b = indicatif::ProgressBar::new(total as u64);
-            if let Ok(style) = indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}",
-            ) {
-                b.set_style(style);
-            }
-            b
-        });
-        Progress {
-            bar,
-            total,
-            done: Default::default(),
-            started: std::time::Instant::now(),
-            plain: on && !tty,
-        }
-    }
-
-    fn tick(&self) {
-        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        if let Some(b) = &self.bar {
-            b.inc(1);
-        } else if self.plain {
-            let step = (self.total / 20).max(1);
-            if k % step == 0 || k == self.total {
-                let el = self.started.elapsed().as_secs_f64();
-                let rate = k as f64 / el.max(1e-9);
-                let eta = (self.total - k) as f64 / rate.max(1e-9);
-                eprintln!(
-                    "sweep: {k}/{} runs ({:.0} %), {rate:.1} runs/s, ETA {eta:.0} s",
-                    self.total,
-                    100.0 * k as f64 / self.total.max(1) as f64
-                );
-            }
-        }
-    }
-
-    fn finish(&self) {
-        if let Some(b) = &self.bar {
-            b.finish_and_clear();
-        }
-    }
 }
 
 /// Parses `i/n` (0 <= i < n).

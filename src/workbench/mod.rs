@@ -284,6 +284,9 @@ impl<'e> LiveRun<'e> {
 
 pub use crate::scenario::STREAM_SEGMENT_S;
 
+/// Simulated days beyond which `run`, `compare` and `check` show progress.
+pub const LONG_RUN_DAYS: f64 = 3.0;
+
 /// How a run of several supervisors holds its inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputMode {
@@ -401,6 +404,16 @@ pub fn run_entries_with(
     // The plant's weather-only series follow the window, derived once for every supervisor.
     let mut derive = SeriesStream::new(sc, &tables)?;
     let mut plant_series = derive.window();
+    // A run of more than a few simulated days shows its progress (when the CLI asks).
+    let days = n as f64 * sc.dt_s() / 86_400.0;
+    let show = crate::progress::run_progress() && days > LONG_RUN_DAYS;
+    let progress = crate::progress::Progress::new(
+        (crate::num::floor_index(days.ceil(), 1 << 40) as u64).max(1),
+        &format!("{} ({} supervisors)", sc.name, runs.len()),
+        "days",
+        show,
+    );
+    let mut shown_days = 0u64;
     let mut k = 0;
     while k < n || runs.iter().any(|r| !r.started()) {
         let k2 = (k + segment).min(n);
@@ -415,7 +428,13 @@ pub fn run_entries_with(
         window.drop_before(k2);
         plant_series.drop_to(window.k0);
         k = k2;
+        let d = crate::num::floor_index(k as f64 * sc.dt_s() / 86_400.0, 1 << 40) as u64;
+        if d > shown_days {
+            progress.inc(d - shown_days);
+            shown_days = d;
+        }
     }
+    progress.finish();
     let mut results = runs
         .into_iter()
         .map(LiveRun::finish)

@@ -183,9 +183,11 @@ fn no_step_at_interval_boundaries_and_clouds_where_the_file_has_them() {
 #[test]
 fn downscaled_wind_keeps_the_lifted_means_its_turbulence_and_continuity() {
     use hwb::downscale::{NsrdbWind, WindDownscaler, WindParams};
-    let (s, _) =
-        data::read_nsrdb_year(&root().join("scenarios/data/solar/test_read_psm4.csv"), None)
-            .unwrap();
+    let (s, _) = data::read_nsrdb_year(
+        &root().join("scenarios/data/solar/test_read_psm4.csv"),
+        None,
+    )
+    .unwrap();
     let src = NsrdbWind::from_series(&s).unwrap();
     let p = WindParams::default();
     let t0 = src.t_unix_s[0] - 900.0;
@@ -206,8 +208,15 @@ fn downscaled_wind_keeps_the_lifted_means_its_turbulence_and_continuity() {
             for w in block.chunks(600) {
                 let n = w.len() as f64;
                 let xs: Vec<f64> = (0..w.len()).map(|i| i as f64).collect();
-                let (mx, my) = (xs.iter().sum::<f64>() / n, w.iter().map(|x| x.0).sum::<f64>() / n);
-                let b = xs.iter().zip(w).map(|(x, y)| (x - mx) * (y.0 - my)).sum::<f64>()
+                let (mx, my) = (
+                    xs.iter().sum::<f64>() / n,
+                    w.iter().map(|x| x.0).sum::<f64>() / n,
+                );
+                let b = xs
+                    .iter()
+                    .zip(w)
+                    .map(|(x, y)| (x - mx) * (y.0 - my))
+                    .sum::<f64>()
                     / xs.iter().map(|x| (x - mx).powi(2)).sum::<f64>();
                 let sd = (w
                     .iter()
@@ -219,7 +228,11 @@ fn downscaled_wind_keeps_the_lifted_means_its_turbulence_and_continuity() {
                 ti.push(sd / my);
             }
         }
-        assert!(block.iter().all(|x| x.0 >= 0.0 && (0.0..360.0).contains(&x.1)));
+        assert!(
+            block
+                .iter()
+                .all(|x| x.0 >= 0.0 && (0.0..360.0).contains(&x.1))
+        );
     }
     assert!(worst <= 1e-6, "worst relative speed-mean error {worst}");
     ti.sort_by(f64::total_cmp);
@@ -238,4 +251,41 @@ fn downscaled_wind_keeps_the_lifted_means_its_turbulence_and_continuity() {
         .fold(0.0, f64::max);
     let most = steps.iter().cloned().fold(0.0, f64::max);
     assert!(boundary <= most, "boundary {boundary} vs {most}");
+}
+
+/// `year_2017` cut to `days` days from its start (with an extra FO entry when `fo`).
+fn year_days(days: f64, fo: bool) -> hwb::Scenario {
+    let path = root().join("scenarios/long/year_2017.toml");
+    let mut text = std::fs::read_to_string(&path).unwrap().replace(
+        "duration_s = 31536000.0",
+        &format!("duration_s = {}", days * 86_400.0),
+    );
+    if fo {
+        text.push_str(
+            "\n[[supervisor]]\nname = \"fo\"\n[supervisor.fo]\nmode = \"discharging\"\neta = 0.95\nbeta = 0.5\nqr = 0.3\nqb = 30.0\n",
+        );
+    }
+    hwb::Scenario::from_text(&text, &path).unwrap()
+}
+
+#[test]
+fn a_downscaled_year_streams_to_the_same_bits() {
+    // The first two days of the shipped year (window edges inside interval blocks), streamed in odd
+    // segments against the whole run: the downscalers' state carries across windows.
+    let sc = year_days(2.0, true);
+    super::streaming::assert_stream_matches(&sc, 7777);
+}
+
+#[test]
+fn a_run_outside_the_year_is_refused_with_its_key_and_line() {
+    let path = root().join("scenarios/long/year_2017.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("2017-01-01T06:45:00Z", "2017-01-01T06:30:00Z");
+    let e = hwb::Scenario::from_text(&text, &path)
+        .and_then(|sc| hwb::build_inputs(&sc).map(|_| ()))
+        .unwrap_err();
+    assert_eq!(e.kind, hwb::ErrorKind::Coverage, "{e}");
+    assert_eq!(e.field.as_deref(), Some("time.start_utc"), "{e}");
+    assert_eq!(e.line, Some(10), "{e}");
 }

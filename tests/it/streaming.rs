@@ -27,7 +27,7 @@ fn comparable(r: &RunResult) -> (Vec<hwb::sim::Row>, serde_json::Value) {
     (rows, m)
 }
 
-fn assert_stream_matches(sc: &Scenario, segment_steps: usize) {
+pub fn assert_stream_matches(sc: &Scenario, segment_steps: usize) {
     let entries: Vec<_> = sc.spec.supervisor.iter().collect();
     let sinks = vec![TraceSink::Memory; entries.len()];
     let whole = workbench::run_entries(sc, &entries, &sinks, false, InputMode::Whole).unwrap();

@@ -24,6 +24,7 @@ pub(super) enum DemandGen {
         j: usize,
         total: usize,
         profile: (Vec<f64>, Vec<f64>),
+        period: Option<f64>,
         base_kw: f64,
         band_kw: f64,
     },
@@ -131,6 +132,7 @@ impl DemandGen {
                 j,
                 total,
                 profile,
+                period,
                 base_kw,
                 band_kw,
             } => {
@@ -148,7 +150,8 @@ impl DemandGen {
                 let base = if pt.is_empty() {
                     *base_kw
                 } else {
-                    interp_table(pt, pv, t, pv[0], pv[pv.len() - 1])
+                    let tp = period.map_or(t, |p| t.rem_euclid(p));
+                    interp_table(pt, pv, tp, pv[0], pv[pv.len() - 1])
                 };
                 (base + *band_kw * sig).max(0.0)
             }
@@ -198,6 +201,7 @@ pub(super) fn demand_gen(
             base_kw,
             band_kw,
             base_profile_kw,
+            profile_period_s,
             bias,
             hold_s,
             full_swing_s,
@@ -221,6 +225,7 @@ pub(super) fn demand_gen(
                     base_profile_kw.iter().map(|p| p[0]).collect(),
                     base_profile_kw.iter().map(|p| p[1]).collect(),
                 ),
+                period: *profile_period_s,
                 base_kw: *base_kw,
                 band_kw: *band_kw,
             }

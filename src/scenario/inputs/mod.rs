@@ -193,6 +193,8 @@ enum WindGen {
         dir: usize,
         unwrapped: Vec<f64>,
     },
+    /// An NSRDB year's wind, downscaled (turbulence and meander) at each step.
+    Downscaled(Box<crate::downscale::WindDownscaler>),
 }
 
 enum WeatherGen {
@@ -202,6 +204,9 @@ enum WeatherGen {
         cols: [usize; 4],
         array_wind: Option<usize>,
         pressure: Option<usize>,
+        /// The irradiance downscaled from the file's 30-min values (NSRDB years): it replaces
+        /// the interpolated GHI, DNI and DHI.
+        irradiance: Option<Box<crate::downscale::IrradianceDownscaler>>,
     },
 }
 
@@ -216,7 +221,37 @@ impl InputStream {
         let max_gap = sc.spec.inputs.max_gap_s;
         let repeat = sc.spec.inputs.repeat_daily;
         let locate = |e: Error| super::locate(e, &sc.text, &sc.path);
-        let file = |s: TimeSeries| -> Result<FileColumns> {
+        // A file of samples must hold the run between its first and last; an NSRDB year's
+        // values are the means of the intervals centred on its stamps (`crate::downscale`), so
+        // it covers half an interval beyond each end.
+        let file = |s: TimeSeries, centred: bool| -> Result<FileColumns> {
+            if centred {
+                let half = crate::downscale::irradiance::uniform_spacing(&s.t_unix_s)
+                    .map_err(|e| e.in_file(&s.path))?
+                    / 2.0;
+                let (first, last) = (
+                    s.t_unix_s[0] - half,
+                    s.t_unix_s[s.t_unix_s.len() - 1] + half,
+                );
+                if t0 < first || t_last >= last {
+                    return Err(locate(Error::new(
+                        crate::error::ErrorKind::Coverage,
+                        format!(
+                            "the run ({} to {}) is not inside the year's intervals ({} to {}) of {}",
+                            crate::time::format_utc(t0),
+                            crate::time::format_utc(t_last),
+                            crate::time::format_utc(first),
+                            crate::time::format_utc(last),
+                            s.path.display()
+                        ),
+                    )
+                    .with_field("time.start_utc")));
+                }
+                return Ok(FileColumns {
+                    samples: Samples::new(s, false),
+                    cursor: Default::default(),
+                });
+            }
             let samples = Samples::new(s, repeat);
             samples.check(t0, t_last, max_gap)?;
             Ok(FileColumns {
@@ -225,7 +260,7 @@ impl InputStream {
             })
         };
         let wind_file = |s: TimeSeries| -> Result<WindGen> {
-            let f = file(s)?;
+            let f = file(s, false)?;
             let speed = f.samples.column(data::COL_WIND_SPEED)?;
             let dir = f.samples.column(data::COL_WIND_DIR)?;
             let unwrapped = crate::interp::unwrap_deg(&f.samples.s.columns[dir].1);
@@ -272,6 +307,34 @@ impl InputStream {
                 .map_err(locate)?;
                 wind_file(s)?
             }
+            Some(WindInput::NsrdbYear {
+                path,
+                utc_offset_override_h,
+                measurement_height_m,
+                shear_exponent,
+                turbulence_intensity,
+                meander_sd_deg,
+                meander_s,
+                seed_offset,
+            }) => {
+                let (s, _) = data::read_nsrdb_year(&sc.resolve(path), *utc_offset_override_h)?;
+                // The run must lie in the file's intervals.
+                file(s.clone(), true)?;
+                let params = crate::downscale::WindParams {
+                    measurement_height_m: *measurement_height_m,
+                    hub_height_m: sc.spec.wind.as_ref().map_or(90.0, |w| w.hub_height_m),
+                    shear_exponent: *shear_exponent,
+                    turbulence_intensity: *turbulence_intensity,
+                    meander_sd_deg: *meander_sd_deg,
+                    meander_s: *meander_s,
+                };
+                let rng = Rng::substream(seed.wrapping_add(*seed_offset), "weather.wind");
+                let src = crate::downscale::NsrdbWind::from_series(&s)?;
+                WindGen::Downscaled(Box::new(
+                    crate::downscale::WindDownscaler::new(&src, params, t0, dt, rng)
+                        .map_err(locate)?,
+                ))
+            }
             Some(WindInput::WhocCsv { path, anchor_utc }) => {
                 let a = match anchor_utc {
                     Some(a) => {
@@ -284,36 +347,40 @@ impl InputStream {
         };
 
         // A weather file: moved to its anchor, then resampled as the run goes.
-        let solar_file =
-            |mut s: TimeSeries, anchor_utc: &Option<String>, field: &str| -> Result<WeatherGen> {
-                anchor(&mut s, anchor_utc.as_deref(), field).map_err(locate)?;
-                let f = file(s)?;
-                let cols = [
-                    f.samples.column(COL_GHI)?,
-                    f.samples.column(COL_DNI)?,
-                    f.samples.column(COL_DHI)?,
-                    f.samples.column(COL_AIR_TEMP)?,
-                ];
-                // Without a wind column the array sees 1 m/s (documented default of the cell
-                // temperature).
-                let array_wind = if f.samples.s.has(data::COL_ARRAY_WIND) {
-                    Some(f.samples.column(data::COL_ARRAY_WIND)?)
-                } else {
-                    None
-                };
-                // A per-row pressure, where the file has one, feeds the PV chain's sun position.
-                let pressure = if f.samples.s.has(data::COL_PRESSURE) {
-                    Some(f.samples.column(data::COL_PRESSURE)?)
-                } else {
-                    None
-                };
-                Ok(WeatherGen::File {
-                    f,
-                    cols,
-                    array_wind,
-                    pressure,
-                })
+        let solar_file = |mut s: TimeSeries,
+                          anchor_utc: &Option<String>,
+                          field: &str,
+                          centred: bool|
+         -> Result<WeatherGen> {
+            anchor(&mut s, anchor_utc.as_deref(), field).map_err(locate)?;
+            let f = file(s, centred)?;
+            let cols = [
+                f.samples.column(COL_GHI)?,
+                f.samples.column(COL_DNI)?,
+                f.samples.column(COL_DHI)?,
+                f.samples.column(COL_AIR_TEMP)?,
+            ];
+            // Without a wind column the array sees 1 m/s (documented default of the cell
+            // temperature).
+            let array_wind = if f.samples.s.has(data::COL_ARRAY_WIND) {
+                Some(f.samples.column(data::COL_ARRAY_WIND)?)
+            } else {
+                None
             };
+            // A per-row pressure, where the file has one, feeds the PV chain's sun position.
+            let pressure = if f.samples.s.has(data::COL_PRESSURE) {
+                Some(f.samples.column(data::COL_PRESSURE)?)
+            } else {
+                None
+            };
+            Ok(WeatherGen::File {
+                f,
+                cols,
+                array_wind,
+                pressure,
+                irradiance: None,
+            })
+        };
         let weather = match &sc.spec.inputs.solar {
             None => WeatherGen::Constant([0.0, 0.0, 0.0, 20.0, 1.0]),
             Some(SolarInput::Constant {
@@ -339,7 +406,36 @@ impl InputStream {
                     &data::WeatherColumns::srrl(),
                     *utc_offset_override_h,
                 )?;
-                solar_file(s, anchor_utc, "inputs.solar.srrl.anchor_utc")?
+                solar_file(s, anchor_utc, "inputs.solar.srrl.anchor_utc", false)?
+            }
+            Some(SolarInput::NsrdbYear {
+                path,
+                utc_offset_override_h,
+                seed_offset,
+                variability,
+            }) => {
+                let (s, meta) = data::read_nsrdb_year(&sc.resolve(path), *utc_offset_override_h)?;
+                let src = crate::downscale::NsrdbIrradiance::from_series(&s)?;
+                let site = crate::solar::Site {
+                    latitude_deg: meta.latitude_deg,
+                    longitude_deg: meta.longitude_deg,
+                    elevation_m: meta.elevation_m,
+                };
+                let rng = Rng::substream(seed.wrapping_add(*seed_offset), "weather.irradiance");
+                let d = crate::downscale::IrradianceDownscaler::new(
+                    src,
+                    site,
+                    *variability,
+                    t0,
+                    dt,
+                    rng,
+                )
+                .map_err(locate)?;
+                let mut g = solar_file(s, &None, "inputs.solar.nsrdb_year", true)?;
+                if let WeatherGen::File { irradiance, .. } = &mut g {
+                    *irradiance = Some(Box::new(d));
+                }
+                g
             }
             Some(SolarInput::Psm3 {
                 path,
@@ -347,7 +443,7 @@ impl InputStream {
                 anchor_utc,
             }) => {
                 let (s, _) = data::read_psm3(&sc.resolve(path), *utc_offset_override_h)?;
-                solar_file(s, anchor_utc, "inputs.solar.psm3.anchor_utc")?
+                solar_file(s, anchor_utc, "inputs.solar.psm3.anchor_utc", false)?
             }
             Some(SolarInput::WeatherCsv {
                 path,
@@ -372,7 +468,7 @@ impl InputStream {
                     pressure: pressure_column.clone(),
                 };
                 let s = data::read_weather_csv(&sc.resolve(path), &cols, *utc_offset_override_h)?;
-                solar_file(s, anchor_utc, "inputs.solar.weather_csv.anchor_utc")?
+                solar_file(s, anchor_utc, "inputs.solar.weather_csv.anchor_utc", false)?
             }
         };
 
@@ -426,6 +522,9 @@ impl InputStream {
                         f.angle(&cols[*dir].1, unwrapped, at),
                     )
                 }
+                // Inside the file by the check at construction, so never an error; a calm
+                // would be the harmless answer if it were.
+                WindGen::Downscaled(d) => d.at(k).unwrap_or((0.0, 270.0)),
             };
             let (w, pressure) = match &mut self.weather {
                 WeatherGen::Constant(c) => (*c, None),
@@ -434,19 +533,23 @@ impl InputStream {
                     cols,
                     array_wind,
                     pressure,
+                    irradiance,
                 } => {
                     let at = f.seek(t_unix);
                     let c = &f.samples.s.columns;
-                    (
-                        [
-                            f.value(&c[cols[0]].1, at),
-                            f.value(&c[cols[1]].1, at),
-                            f.value(&c[cols[2]].1, at),
-                            f.value(&c[cols[3]].1, at),
-                            array_wind.map_or(1.0, |a| f.value(&c[a].1, at)),
-                        ],
-                        pressure.map(|p| f.value(&c[p].1, at)),
-                    )
+                    let mut w = [
+                        f.value(&c[cols[0]].1, at),
+                        f.value(&c[cols[1]].1, at),
+                        f.value(&c[cols[2]].1, at),
+                        f.value(&c[cols[3]].1, at),
+                        array_wind.map_or(1.0, |a| f.value(&c[a].1, at)),
+                    ];
+                    if let Some(d) = irradiance {
+                        // Inside the file by the check at construction (a dark sky otherwise).
+                        let x = d.at(k).unwrap_or_default();
+                        (w[0], w[1], w[2]) = (x.ghi_w_m2, x.dni_w_m2, x.dhi_w_m2);
+                    }
+                    (w, pressure.map(|p| f.value(&c[p].1, at)))
                 }
             };
             let d = self.demand.next(t, t_unix);
