@@ -171,6 +171,16 @@ enum Cmd {
     },
     /// Print the declared range of every numeric input (Markdown), as the README lists them.
     Ranges,
+    /// Validate the downscaled irradiance on the measured SRRL days (leave one day out): KS
+    /// distance of 1-min ramps, index variance, and the figures under OUT/downscale/.
+    DownscaleCheck {
+        /// Directory of the measured files.
+        #[arg(long, default_value = "scenarios/data/solar")]
+        data: PathBuf,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+    },
     /// Re-run scenarios and compare against their baselines; non-zero exit on any change.
     Check {
         /// Scenario files or names (default: every scenario in scenarios/).
@@ -601,6 +611,46 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         }
         Cmd::Ranges => {
             out!("{}", hwb::limits::markdown());
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::DownscaleCheck { data, out } => {
+            let dir = out_dir(&out, &["downscale"])?;
+            let days = hwb::downscale::fit::srrl_days(&data)?;
+            let r = hwb::downscale::fit::leave_one_day_out(&days, 1.0, 5)?;
+            let mut rows = Vec::new();
+            for (f, v) in &r {
+                outln!(
+                    "{}: KS of 1-min ramps {:.3} ({} measured, {} generated), index variance measured {:.4} generated {:.4}; fitted on {:?} windows (clear, broken, overcast)",
+                    v.label,
+                    v.ks_1min,
+                    v.measured_ramps.len(),
+                    v.generated_ramps.len(),
+                    v.measured_index_var,
+                    v.generated_index_var,
+                    f.windows
+                );
+                rows.push(serde_json::json!({
+                    "test_day": v.label,
+                    "ks_1min_ramps": v.ks_1min,
+                    "measured_index_variance": v.measured_index_var,
+                    "generated_index_variance": v.generated_index_var,
+                    "fitted_windows": f.windows,
+                    "fitted_params": f.params,
+                }));
+            }
+            let vals: Vec<_> = r.iter().map(|(_, v)| v.clone()).collect();
+            let a = hwb::report::figures::ramp_validation(&dir.join("ramps_1min.png"), &vals)?;
+            let b = hwb::report::figures::downscaled_day(&dir.join("day.png"), &vals[0])?;
+            let json =
+                serde_json::to_string_pretty(&serde_json::json!({ "leave_one_day_out": rows }))
+                    .map_err(|e| hwb::Error::internal(e.to_string()))?;
+            files::write_atomic(&dir.join("validation.json"), json.as_bytes())?;
+            outln!(
+                "wrote {}, {}, {}",
+                a.display(),
+                b.display(),
+                dir.join("validation.json").display()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Check {

@@ -112,20 +112,26 @@ fn default_meander_s() -> f64 {
 }
 
 /// The variability process of one class of 30-min interval (`crate::downscale`):
-/// `x = amplitude (u − sunny share) + n`, `u` the sunny/shaded telegraph (exponential dwell
-/// times) smoothed with time constant `edge_s`, `n` an Ornstein–Uhlenbeck texture.
+/// `k = (k_base + amplitude (u − sunny share)) (1 + n)`, `u` the sunny/shaded telegraph
+/// (exponential dwell times) smoothed with time constant `edge_s`, `n` a relative
+/// Ornstein–Uhlenbeck texture.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ClassParams {
     /// Index swing between sunny and shaded.
     pub amplitude: f64,
+    /// Swing added per unit of the interval's 30-min jump (the mean absolute change of the
+    /// file's index to its two neighbours): a day whose half hours differ more has larger
+    /// clouds passing.
+    #[serde(default)]
+    pub amplitude_per_jump: f64,
     /// Mean sunny dwell, s.
     pub sunny_dwell_s: f64,
     /// Mean shaded dwell, s.
     pub shaded_dwell_s: f64,
     /// Time constant of a cloud edge, s.
     pub edge_s: f64,
-    /// Standard deviation of the texture (index units).
+    /// Standard deviation of the texture, relative to the index.
     pub texture_sd: f64,
     /// Time constant of the texture, s.
     pub texture_s: f64,
@@ -150,13 +156,14 @@ pub struct IrradianceParams {
     pub overcast: ClassParams,
 }
 
-impl Default for IrradianceParams {
-    /// Starting values (not yet fitted to measurements): a calm clear sky, broken clouds of
-    /// minutes with 10-s edges, a grey overcast.
-    fn default() -> Self {
+impl IrradianceParams {
+    /// Starting values before any fit: a calm clear sky, broken clouds of minutes with 10-s
+    /// edges, a grey overcast (what a class without measured windows keeps).
+    pub fn unfitted() -> Self {
         IrradianceParams {
             clear: ClassParams {
                 amplitude: 0.0,
+                amplitude_per_jump: 0.0,
                 sunny_dwell_s: 600.0,
                 shaded_dwell_s: 600.0,
                 edge_s: 10.0,
@@ -165,6 +172,7 @@ impl Default for IrradianceParams {
             },
             broken: ClassParams {
                 amplitude: 0.5,
+                amplitude_per_jump: 0.0,
                 sunny_dwell_s: 300.0,
                 shaded_dwell_s: 200.0,
                 edge_s: 10.0,
@@ -173,12 +181,32 @@ impl Default for IrradianceParams {
             },
             overcast: ClassParams {
                 amplitude: 0.1,
+                amplitude_per_jump: 0.0,
                 sunny_dwell_s: 120.0,
                 shaded_dwell_s: 600.0,
                 edge_s: 30.0,
                 texture_sd: 0.04,
                 texture_s: 120.0,
             },
+        }
+    }
+}
+
+impl Default for IrradianceParams {
+    /// The fit on the two measured SRRL days (`crate::downscale::fit`); the clear and overcast
+    /// classes had no measured window and keep [`Self::unfitted`]'s values.
+    fn default() -> Self {
+        IrradianceParams {
+            broken: ClassParams {
+                amplitude: 0.2503562032831922,
+                amplitude_per_jump: 0.7685524530709601,
+                sunny_dwell_s: 217.89473684210526,
+                shaded_dwell_s: 298.3783783783784,
+                edge_s: 10.0,
+                texture_sd: 0.06341656151897994,
+                texture_s: 96.27559130987291,
+            },
+            ..Self::unfitted()
         }
     }
 }

@@ -276,9 +276,13 @@ impl IrradianceDownscaler {
         let temp = self.src.air_temp_c[j];
         let (prev, next) = (j.saturating_sub(1), (j + 1).min(n - 1));
         let k_of = |i: usize| self.src.index(i);
+        // Each interval's process, its swing grown with the file's jump around it.
         let class_at = |i: usize| {
             let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            *self.params.of(Class::of(k_of(a), k_of(i), k_of(b)))
+            let mut p = *self.params.of(Class::of(k_of(a), k_of(i), k_of(b)));
+            let jump = ((k_of(i) - k_of(a)).abs() + (k_of(b) - k_of(i)).abs()) / 2.0;
+            p.amplitude = (p.amplitude + p.amplitude_per_jump * jump).min(K_MAX);
+            p
         };
         let p = class_at(j);
         // The swing and its centre move linearly between stamps like the base index, so a
@@ -345,8 +349,14 @@ impl IrradianceDownscaler {
             let target = if st.sunny { 1.0 } else { 0.0 };
             st.u += (target - st.u) * a_edge;
             st.texture = phi * st.texture + tex_kick * self.rng.normal();
-            let x = amp * (st.u - centre) + st.texture;
-            ghi.push((clear * (kb + x)).clamp(0.0, K_MAX * clear));
+            // A shadow leaves at least the diffuse light (30 % of the base index) and a sunny
+            // spell at most the enhancement bound: the swing shrinks under a dim or bright base.
+            let amp = amp
+                .min(0.7 * kb / centre.max(0.05))
+                .min((K_MAX - kb).max(0.0) / (1.0 - centre).max(0.05));
+            // The texture is relative (a dim sky flickers less in absolute terms).
+            let k = (kb + amp * (st.u - centre)) * (1.0 + st.texture);
+            ghi.push((clear * k).clamp(0.0, K_MAX * clear));
             cs.push(clear);
             cosz.push(cz);
             e0.push(ext);
@@ -429,8 +439,8 @@ pub fn uniform_spacing(t: &[f64]) -> Result<f64> {
 }
 
 /// Corrects `v` (bounded per element by `bounds(v_i, ref_i)`) so that its mean is `target`,
-/// adding `δ ref_i w_i` with `w` a `sin²` window over the block (zero at both ends), iterated
-/// as the bounds clip; then, if needed, with a flat window. `false` when no correction under
+/// adding `δ ref_i w_i` (raising) or `δ v_i w_i` (lowering) with `w` a `sin²` window over the
+/// block (zero at both ends), iterated as the bounds clip; then, if needed, with a flat window. `false` when no correction under
 /// the bounds reaches the target to 1e-9 relative.
 pub(crate) fn correct_mean(
     v: &mut [f64],
@@ -469,8 +479,11 @@ pub(crate) fn correct_mean(
                     } else {
                         v[i] - limits[i].0
                     };
+                    // Up in proportion to the reference (the clear sky), down in proportion to
+                    // the value itself: lowering never flattens a dim stretch to zero.
+                    let scale = if err > 0.0 { reference[i] } else { v[i] };
                     if room > 0.0 {
-                        win * reference[i].max(0.0)
+                        win * scale.max(0.0)
                     } else {
                         0.0
                     }

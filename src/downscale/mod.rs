@@ -27,6 +27,7 @@
 //! estimates at the stamp (the file's zenith angle is the stamp's), the best estimate of that
 //! centred mean.
 
+pub mod fit;
 pub mod irradiance;
 pub mod wind;
 

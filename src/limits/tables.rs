@@ -435,6 +435,7 @@ pub const COLUMNS: &[Limit] = &[
 /// `[inputs.solar.nsrdb_year.variability]`.
 pub(super) const VARIABILITY_CLASS: &[Limit] = &[
     c("amplitude", 0.0, 1.5, "-"),
+    c("amplitude_per_jump", 0.0, 20.0, "-"),
     o("sunny_dwell_s", 0.0, 86_400.0, "s"),
     o("shaded_dwell_s", 0.0, 86_400.0, "s"),
     o("edge_s", 0.0, 3_600.0, "s"),

@@ -289,3 +289,57 @@ fn a_run_outside_the_year_is_refused_with_its_key_and_line() {
     assert_eq!(e.field.as_deref(), Some("time.start_utc"), "{e}");
     assert_eq!(e.line, Some(10), "{e}");
 }
+
+fn srrl_days() -> Vec<hwb::downscale::fit::Measured> {
+    hwb::downscale::fit::srrl_days(&root().join("scenarios/data/solar")).unwrap()
+}
+
+#[test]
+fn the_fitted_variability_reproduces_measured_ramps_out_of_sample() {
+    // Leave one day out: fitted on one SRRL day, generated from the other's 30-min means and
+    // compared with its measured minutes (1-s generation averaged to minutes, five seeds).
+    let days = srrl_days();
+    let r = hwb::downscale::fit::leave_one_day_out(&days, 1.0, 5).unwrap();
+    for (f, v) in &r {
+        println!(
+            "test on {}: KS {:.3} (windows {:?}), index variance measured {:.4} generated {:.4}",
+            v.label, v.ks_1min, f.windows, v.measured_index_var, v.generated_index_var
+        );
+    }
+    // Fitted on the MIDC day, the SRRL 2024 afternoon's 1-min ramps meet the KS target of 0.1
+    // (0.064 measured here) and its index variance is within a factor 1.67 (0.72 of the
+    // measured: the generated day is calmer within its half hours).
+    let (_, on_2024) = &r[0];
+    assert!(on_2024.ks_1min <= 0.1, "KS {}", on_2024.ks_1min);
+    let ratio = on_2024.generated_index_var / on_2024.measured_index_var;
+    assert!((0.6..1.67).contains(&ratio), "variance ratio {ratio}");
+    // The other way round the target is not met (README): a calmer day than the one fitted.
+    let (_, on_2018) = &r[1];
+    assert!(on_2018.generated_index_var > on_2018.measured_index_var);
+}
+
+#[test]
+fn the_shipped_variability_is_the_fit_on_both_measured_days() {
+    // The defaults of `[inputs.solar.nsrdb_year.variability]` are what `fit` gives on the two
+    // SRRL days pooled (no hand-tuned value); their out-of-sample check is the test above.
+    let f = hwb::downscale::fit::fit(&srrl_days(), &IrradianceParams::unfitted()).unwrap();
+    println!("pooled fit: windows {:?} {:?}", f.windows, f.params);
+    let d = IrradianceParams::default();
+    for (a, b) in [
+        (f.params.broken, d.broken),
+        (f.params.clear, d.clear),
+        (f.params.overcast, d.overcast),
+    ] {
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * x.abs().max(1.0);
+        assert!(
+            close(a.amplitude, b.amplitude)
+                && close(a.amplitude_per_jump, b.amplitude_per_jump)
+                && close(a.sunny_dwell_s, b.sunny_dwell_s)
+                && close(a.shaded_dwell_s, b.shaded_dwell_s)
+                && close(a.texture_sd, b.texture_sd)
+                && close(a.texture_s, b.texture_s)
+                && a.edge_s == b.edge_s,
+            "fitted {a:?} vs shipped {b:?}"
+        );
+    }
+}

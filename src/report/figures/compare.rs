@@ -95,7 +95,7 @@ pub fn compare_error(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result
 
 /// Points of the empirical CDF of sorted `v` (2 000 quantiles and the extremes: exact at the
 /// resolution drawn), values below `floor` drawn at `floor`, shares in %.
-fn cdf_points(v: &[f64], floor: f64) -> Vec<(f64, f64)> {
+pub(super) fn cdf_points(v: &[f64], floor: f64) -> Vec<(f64, f64)> {
     let n = v.len();
     if n == 0 {
         return Vec::new();
@@ -110,7 +110,7 @@ fn cdf_points(v: &[f64], floor: f64) -> Vec<(f64, f64)> {
 }
 
 /// A distribution chart: log x from `floor` to `top`, share in % on y, one CDF per supervisor.
-fn cdf_chart(
+pub(super) fn cdf_chart(
     path: &Path,
     title: &str,
     legend: &[(String, RGBColor, Mark)],

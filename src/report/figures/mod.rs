@@ -16,8 +16,10 @@ use std::path::{Path, PathBuf};
 
 mod compare;
 mod plant;
+mod weather;
 pub use compare::*;
 pub use plant::*;
+pub use weather::*;
 
 /// What the figures need to know about the scenario.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,0 +1,428 @@
+//! Fitting the variability process to measured high-resolution irradiance, and checking the
+//! fitted process against measurements it was not fitted on.
+//!
+//! The measurements reachable here are 1-min GHI (NREL SRRL, Golden CO: the Hercules
+//! 2024-06-24 afternoon and the MIDC 2018-10-14 day). The Hercules "1-s" SRRL file is those
+//! 1-min values linearly interpolated (its second differences vanish except every 60 s), so no
+//! sub-minute statistic can be fitted or validated from it; the cloud-edge time constant stays
+//! the declared default and is reported as not fitted.
+//!
+//! Method: the clear-sky index of each minute against Haurwitz at the site; 30-min windows
+//! centred on the half hours, classed from their mean index and their neighbours'
+//! ([`super::Class::of`], the same rule the generator applies to the NSRDB file); per class,
+//! the index's swing in a window (q90 − q10), the dwell above and below the window's mid level,
+//! and the residual texture (relative standard deviation and lag-1 time constant within
+//! dwells).
+
+use super::irradiance::{
+    Class, ClassParams, IrradianceDownscaler, IrradianceParams, NsrdbIrradiance,
+};
+use crate::error::{Error, Result};
+use crate::rng::Rng;
+use crate::solar::clearsky::haurwitz_ghi_w_m2;
+use crate::solar::{Site, position};
+
+/// Smallest clear-sky GHI of a minute used in fits and ramps, W/m2 (low sun: the index is the
+/// ratio of small numbers).
+pub const MIN_CLEAR_W_M2: f64 = 150.0;
+
+/// A measured day: Unix times of the minutes (uniform) and their GHI, W/m2, at `site`.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// What it is (for reports).
+    pub label: String,
+    /// Unix s.
+    pub t_unix_s: Vec<f64>,
+    /// GHI, W/m2.
+    pub ghi_w_m2: Vec<f64>,
+    /// The site.
+    pub site: Site,
+}
+
+impl Measured {
+    /// Haurwitz clear-sky GHI of each sample, W/m2.
+    pub fn clear_sky(&self) -> Vec<f64> {
+        self.t_unix_s
+            .iter()
+            .map(|t| {
+                let p = position::sun_position(*t, &self.site, 15.0);
+                haurwitz_ghi_w_m2(p.apparent_zenith_deg.to_radians().cos())
+            })
+            .collect()
+    }
+
+    /// The sample spacing, s.
+    pub fn step_s(&self) -> Result<f64> {
+        super::irradiance::uniform_spacing(&self.t_unix_s)
+    }
+
+    /// The 30-min centred means of the day as a file the downscaler reads (GHI, a clear sky of
+    /// Haurwitz's means, DHI half the GHI — only GHI is compared), for whole windows with the
+    /// sun up throughout.
+    pub fn as_half_hours(&self) -> Result<NsrdbIrradiance> {
+        let dt = self.step_s()?;
+        let per = crate::num::floor_index((1800.0 / dt).round(), 1 << 20).max(1);
+        let cs = self.clear_sky();
+        // Windows aligned on the half hours: the first sample at hh:45 or hh:15.
+        let first = (0..self.t_unix_s.len())
+            .find(|&i| (self.t_unix_s[i] - 900.0).rem_euclid(1800.0) < dt / 2.0)
+            .ok_or_else(|| Error::invalid("time", "no half-hour window in the measurements"))?;
+        let mut out = NsrdbIrradiance {
+            t_unix_s: Vec::new(),
+            ghi_w_m2: Vec::new(),
+            dhi_w_m2: Vec::new(),
+            clearsky_ghi_w_m2: Vec::new(),
+            air_temp_c: Vec::new(),
+        };
+        let mut i = first;
+        while i + per <= self.t_unix_s.len() {
+            let g = self.ghi_w_m2[i..i + per].iter().sum::<f64>() / per as f64;
+            let c = cs[i..i + per].iter().sum::<f64>() / per as f64;
+            out.t_unix_s.push(self.t_unix_s[i] + 900.0);
+            out.ghi_w_m2.push(g);
+            out.dhi_w_m2.push(g / 2.0);
+            out.clearsky_ghi_w_m2.push(c.max(g));
+            out.air_temp_c.push(15.0);
+            i += per;
+        }
+        Ok(out)
+    }
+}
+
+/// Per-class statistics gathered from measured windows.
+#[derive(Debug, Clone, Default)]
+struct Gathered {
+    windows: usize,
+    swing: Vec<f64>,
+    jump: Vec<f64>,
+    above_runs_s: Vec<f64>,
+    below_runs_s: Vec<f64>,
+    residual_sd: Vec<f64>,
+    residual_rho: Vec<f64>,
+}
+
+/// What a fit found: the parameters and, per class, how many 30-min windows informed them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    /// The fitted parameters (classes without windows keep `start`'s).
+    pub params: IrradianceParams,
+    /// Windows of each class (clear, broken, overcast).
+    pub windows: [usize; 3],
+}
+
+/// Fits the variability of each class to measured days, starting from `start` (kept where a
+/// class has no window, and for the edge time constant, which 1-min data cannot resolve).
+pub fn fit(days: &[Measured], start: &IrradianceParams) -> Result<Fit> {
+    let mut g: [Gathered; 3] = Default::default();
+    for day in days {
+        let dt = day.step_s()?;
+        let half = day.as_half_hours()?;
+        let cs = day.clear_sky();
+        let idx = |j: usize| half.ghi_w_m2[j] / half.clearsky_ghi_w_m2[j].max(1e-9);
+        for j in 1..half.t_unix_s.len().saturating_sub(1) {
+            let start_t = half.t_unix_s[j] - 900.0;
+            let i0 = day
+                .t_unix_s
+                .iter()
+                .position(|t| (t - start_t).abs() < dt / 2.0);
+            let Some(i0) = i0 else { continue };
+            let per = crate::num::floor_index((1800.0 / dt).round(), 1 << 20);
+            if i0 + per > day.t_unix_s.len() || cs[i0..i0 + per].iter().any(|c| *c < MIN_CLEAR_W_M2)
+            {
+                continue;
+            }
+            let k: Vec<f64> = (i0..i0 + per).map(|i| day.ghi_w_m2[i] / cs[i]).collect();
+            let class = Class::of(idx(j - 1), idx(j), idx(j + 1));
+            let slot = &mut g[class as usize];
+            slot.windows += 1;
+            let mut sorted = k.clone();
+            sorted.sort_by(f64::total_cmp);
+            let (q10, q90) = (sorted[per / 10], sorted[per * 9 / 10]);
+            slot.swing.push(q90 - q10);
+            slot.jump
+                .push(((idx(j) - idx(j - 1)).abs() + (idx(j + 1) - idx(j)).abs()) / 2.0);
+            // Dwell runs above / below the mid level, and the texture within them.
+            let mid = (q10 + q90) / 2.0;
+            let mut run_start = 0;
+            for i in 1..=per {
+                if i == per || (k[i] > mid) != (k[run_start] > mid) {
+                    let len = (i - run_start) as f64 * dt;
+                    // Runs cut by the window's edges are not dwells.
+                    if run_start > 0 && i < per {
+                        if k[run_start] > mid {
+                            slot.above_runs_s.push(len);
+                        } else {
+                            slot.below_runs_s.push(len);
+                        }
+                    }
+                    let run = &k[run_start..i];
+                    if run.len() >= 4 {
+                        let m = run.iter().sum::<f64>() / run.len() as f64;
+                        // Relative to the run's level, as the generator applies it.
+                        let r: Vec<f64> = run.iter().map(|v| (v - m) / m.max(0.05)).collect();
+                        let var = r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64;
+                        slot.residual_sd.push(var.sqrt());
+                        if var > 0.0 {
+                            let c1 = r.windows(2).map(|w| w[0] * w[1]).sum::<f64>()
+                                / (r.len() - 1) as f64;
+                            slot.residual_rho.push((c1 / var).clamp(1e-3, 0.999));
+                        }
+                    }
+                    run_start = i;
+                }
+            }
+        }
+    }
+    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    let median = |v: &[f64]| {
+        (!v.is_empty()).then(|| {
+            let mut s = v.to_vec();
+            s.sort_by(f64::total_cmp);
+            s[s.len() / 2]
+        })
+    };
+    let step = days.first().map_or(Ok(60.0), Measured::step_s)?;
+    let fitted = |slot: &Gathered, base: &ClassParams| -> ClassParams {
+        if slot.windows == 0 {
+            return *base;
+        }
+        let rho = median(&slot.residual_rho);
+        // swing = amplitude + amplitude_per_jump * jump, least squares, both non-negative.
+        let (a, c) = line_fit(&slot.jump, &slot.swing).unwrap_or((base.amplitude, 0.0));
+        ClassParams {
+            amplitude: a.clamp(0.0, 1.5),
+            amplitude_per_jump: c.clamp(0.0, 20.0),
+            sunny_dwell_s: mean(&slot.above_runs_s).unwrap_or(base.sunny_dwell_s),
+            shaded_dwell_s: mean(&slot.below_runs_s).unwrap_or(base.shaded_dwell_s),
+            edge_s: base.edge_s,
+            texture_sd: median(&slot.residual_sd)
+                .unwrap_or(base.texture_sd)
+                .clamp(0.0, 1.0),
+            texture_s: rho.map_or(base.texture_s, |r| (-step / r.ln()).clamp(step, 3600.0)),
+        }
+    };
+    Ok(Fit {
+        params: IrradianceParams {
+            clear: fitted(&g[0], &start.clear),
+            broken: fitted(&g[1], &start.broken),
+            overcast: fitted(&g[2], &start.overcast),
+        },
+        windows: [g[0].windows, g[1].windows, g[2].windows],
+    })
+}
+
+/// The two-sample Kolmogorov–Smirnov distance: the largest gap between the empirical CDFs.
+pub fn ks_distance(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return 1.0;
+    }
+    let (mut a, mut b) = (a.to_vec(), b.to_vec());
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut d): (usize, usize, f64) = (0, 0, 0.0);
+    while i < a.len() && j < b.len() {
+        let x = a[i].min(b[j]);
+        while i < a.len() && a[i] <= x {
+            i += 1;
+        }
+        while j < b.len() && b[j] <= x {
+            j += 1;
+        }
+        d = d.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
+    }
+    d
+}
+
+/// Measured against generated: the day's 1-min ramps |ΔGHI| (W/m2 per min, minutes with the
+/// clear sky above [`MIN_CLEAR_W_M2`]) and the variance of the clear-sky index per 30-min
+/// window, with the generated series averaged to the measurement's minutes.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    /// The measured day.
+    pub label: String,
+    /// Measured 1-min ramps, W/m2.
+    pub measured_ramps: Vec<f64>,
+    /// Generated 1-min ramps, W/m2 (all seeds).
+    pub generated_ramps: Vec<f64>,
+    /// KS distance of the two.
+    pub ks_1min: f64,
+    /// Mean variance of the index per window, measured.
+    pub measured_index_var: f64,
+    /// The same, generated.
+    pub generated_index_var: f64,
+    /// The measured GHI and one generated realisation at the measurement's times, W/m2.
+    pub day: (Vec<f64>, Vec<f64>, Vec<f64>),
+}
+
+/// Generates `day` from its own 30-min means with `params` (at `dt_s`, `seeds` realisations)
+/// and compares the 1-min statistics with the measurement.
+pub fn validate(
+    day: &Measured,
+    params: &IrradianceParams,
+    dt_s: f64,
+    seeds: u64,
+) -> Result<Validation> {
+    let half = day.as_half_hours()?;
+    let step = day.step_s()?;
+    let cs = day.clear_sky();
+    // The measured minutes inside the half hours the generator covers.
+    let (t_first, t_last) = (
+        half.t_unix_s[0] - 900.0,
+        half.t_unix_s[half.t_unix_s.len() - 1] + 900.0,
+    );
+    let inside: Vec<usize> = (0..day.t_unix_s.len())
+        .filter(|&i| day.t_unix_s[i] >= t_first && day.t_unix_s[i] + step <= t_last)
+        .collect();
+    let measured: Vec<f64> = inside.iter().map(|&i| day.ghi_w_m2[i]).collect();
+    let cs_in: Vec<f64> = inside.iter().map(|&i| cs[i]).collect();
+    let mut generated_ramps = Vec::new();
+    let mut gen_var = 0.0;
+    let mut first_realisation = Vec::new();
+    for seed in 0..seeds {
+        let mut d = IrradianceDownscaler::new(
+            half.clone(),
+            day.site,
+            *params,
+            t_first,
+            dt_s,
+            Rng::substream(seed, "weather.validation"),
+        )?;
+        let sub = crate::num::floor_index((step / dt_s).round(), 1 << 20).max(1);
+        let mut g = Vec::with_capacity(inside.len());
+        for &i in &inside {
+            // The minute's mean, as the measurement is.
+            let k0 = crate::num::floor_index(
+                ((day.t_unix_s[i] - t_first) / dt_s).round(),
+                usize::MAX / 4,
+            );
+            let mut s = 0.0;
+            for k in k0..k0 + sub {
+                s += d.at(k)?.ghi_w_m2;
+            }
+            g.push(s / sub as f64);
+        }
+        let r: Vec<f64> = (1..g.len())
+            .filter(|&i| cs_in[i] >= MIN_CLEAR_W_M2 && cs_in[i - 1] >= MIN_CLEAR_W_M2)
+            .map(|i| (g[i] - g[i - 1]).abs())
+            .collect();
+        generated_ramps.extend(r);
+        gen_var += index_var_of(&g, &cs_in, step);
+        if seed == 0 {
+            first_realisation = g;
+        }
+    }
+    let measured_ramps: Vec<f64> = (1..measured.len())
+        .filter(|&i| cs_in[i] >= MIN_CLEAR_W_M2 && cs_in[i - 1] >= MIN_CLEAR_W_M2)
+        .map(|i| (measured[i] - measured[i - 1]).abs())
+        .collect();
+    Ok(Validation {
+        label: day.label.clone(),
+        ks_1min: ks_distance(&measured_ramps, &generated_ramps),
+        measured_index_var: index_var_of(&measured, &cs_in, step),
+        generated_index_var: gen_var / seeds.max(1) as f64,
+        measured_ramps,
+        generated_ramps,
+        day: (
+            inside.iter().map(|&i| day.t_unix_s[i]).collect(),
+            measured,
+            first_realisation,
+        ),
+    })
+}
+
+/// Mean variance of the clear-sky index over 30-min blocks of `g` (clear sky `cs`, spacing
+/// `step` s), blocks with a low sun left out.
+fn index_var_of(g: &[f64], cs: &[f64], step: f64) -> f64 {
+    let per = crate::num::floor_index((1800.0 / step).round(), 1 << 20).max(1);
+    let v: Vec<f64> = g
+        .chunks(per)
+        .zip(cs.chunks(per))
+        .filter(|(_, c)| c.len() == per && c.iter().all(|x| *x >= MIN_CLEAR_W_M2))
+        .map(|(gw, cw)| {
+            let k: Vec<f64> = gw.iter().zip(cw).map(|(a, b)| a / b).collect();
+            let m = k.iter().sum::<f64>() / k.len() as f64;
+            k.iter().map(|x| (x - m).powi(2)).sum::<f64>() / k.len() as f64
+        })
+        .collect();
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+/// Least-squares `y = a + c x` with `a, c ≥ 0` (a negative intercept is refitted through the
+/// origin, a negative slope as the mean); `None` without data.
+fn line_fit(x: &[f64], y: &[f64]) -> Option<(f64, f64)> {
+    let n = x.len().min(y.len());
+    if n == 0 {
+        return None;
+    }
+    let nf = n as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / nf, y.iter().sum::<f64>() / nf);
+    let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    if n < 3 || sxx <= 0.0 {
+        return Some((my, 0.0));
+    }
+    let c = sxy / sxx;
+    let a = my - c * mx;
+    if c < 0.0 {
+        return Some((my, 0.0));
+    }
+    if a < 0.0 {
+        let sx2: f64 = x.iter().map(|v| v * v).sum();
+        let sxy0: f64 = x.iter().zip(y).map(|(a, b)| a * b).sum();
+        return Some((0.0, if sx2 > 0.0 { sxy0 / sx2 } else { 0.0 }));
+    }
+    Some((a, c))
+}
+
+/// The measured SRRL minutes shipped in `dir` (`scenarios/data/solar`): the Hercules
+/// 2024-06-24 afternoon (read as MST) and the MIDC 2018-10-14 day.
+pub fn srrl_days(dir: &std::path::Path) -> Result<Vec<Measured>> {
+    use crate::data::{self, COL_GHI};
+    let site = Site {
+        latitude_deg: 39.742,
+        longitude_deg: -105.18,
+        elevation_m: 1829.0,
+    };
+    let f = data::read_weather_csv(
+        &dir.join("Flatirons_solar_data_sunset_1min.csv"),
+        &data::WeatherColumns::srrl(),
+        Some(-7.0),
+    )?;
+    let m = data::read_midc(&dir.join("midc_20181014.txt"), "Global PSP")?;
+    Ok(vec![
+        Measured {
+            label: "SRRL 2024-06-24".into(),
+            t_unix_s: f.t_unix_s.clone(),
+            ghi_w_m2: f.get(COL_GHI)?.to_vec(),
+            site,
+        },
+        Measured {
+            label: "MIDC SRRL 2018-10-14".into(),
+            t_unix_s: m.t_unix_s.clone(),
+            ghi_w_m2: m.get(COL_GHI)?.to_vec(),
+            site,
+        },
+    ])
+}
+
+/// Leave-one-day-out: for each day, the fit on the others (from [`IrradianceParams::unfitted`])
+/// and its validation on that day at `dt_s` over `seeds` realisations.
+pub fn leave_one_day_out(
+    days: &[Measured],
+    dt_s: f64,
+    seeds: u64,
+) -> Result<Vec<(Fit, Validation)>> {
+    (0..days.len())
+        .map(|test| {
+            let train: Vec<Measured> = days
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != test)
+                .map(|(_, d)| d.clone())
+                .collect();
+            let f = fit(&train, &IrradianceParams::unfitted())?;
+            let v = validate(&days[test], &f.params, dt_s, seeds)?;
+            Ok((f, v))
+        })
+        .collect()
+}
