@@ -291,6 +291,28 @@ pub fn read_nsrdb_year(
     override_offset_h: Option<f64>,
 ) -> Result<(TimeSeries, Psm3Meta)> {
     let (t, times, meta) = psm_table(path, override_offset_h)?;
+    // A year is downscaled interval by interval: its stamps must be evenly spaced.
+    if times.len() < 2 {
+        return Err(Error::new(
+            ErrorKind::InvalidValue,
+            "an NSRDB year needs at least two rows",
+        )
+        .in_file(path)
+        .with_field("Year..Minute"));
+    }
+    let step = times[1] - times[0];
+    if let Some(i) = (2..times.len()).find(|&i| (times[i] - times[i - 1] - step).abs() > 1e-6) {
+        return Err(Error::new(
+            ErrorKind::Gap,
+            format!(
+                "rows must be evenly spaced ({step} s, as the first two), but this one is {} s after the previous",
+                times[i] - times[i - 1]
+            ),
+        )
+        .in_file(path)
+        .at_line(t.line(i))
+        .with_field("Year..Minute"));
+    }
     let mut s = weather_series(&t, "Year..Minute", times, &WeatherColumns::nsrdb())?;
     for required in [COL_ARRAY_WIND, COL_PRESSURE] {
         if !s.has(required) {

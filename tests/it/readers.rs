@@ -390,6 +390,13 @@ fn malformed_nsrdb_years_name_file_line_and_column() {
     std::fs::write(&p, rows.join("\n")).unwrap();
     let e = data::read_nsrdb_year(&p, None).unwrap_err();
     assert_error(&e, K::OutOfRange, &p, Some(10), Some("Clearsky DNI"));
+    // A missing row (line 12 dropped): the row after the gap, now on line 12, is named.
+    let p = dir.join("gap.csv");
+    let mut rows: Vec<String> = lines[..40].iter().map(|l| l.to_string()).collect();
+    rows.remove(11);
+    std::fs::write(&p, rows.join("\n")).unwrap();
+    let e = data::read_nsrdb_year(&p, None).unwrap_err();
+    assert_error(&e, K::Gap, &p, Some(12), Some("Year..Minute"));
     // A month 13 on line 5.
     let p = dir.join("bad_month.csv");
     let mut rows: Vec<String> = lines[..40].iter().map(|l| l.to_string()).collect();
