@@ -618,3 +618,179 @@ mod tests {
         );
     }
 }
+
+/// One month of a BSRN station-to-archive file's basic measurements (logical record LR0100):
+/// 1-min means of GHI, DNI and DHI, W/m2, with missing minutes (`-999`) as NaN.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BsrnMonth {
+    /// Latitude, deg north.
+    pub latitude_deg: f64,
+    /// Longitude, deg east.
+    pub longitude_deg: f64,
+    /// Elevation, m.
+    pub elevation_m: f64,
+    /// Start of each minute, Unix s (UTC).
+    pub t_unix_s: Vec<f64>,
+    /// GHI, W/m2 (NaN where missing).
+    pub ghi_w_m2: Vec<f64>,
+    /// DNI, W/m2 (NaN where missing).
+    pub dni_w_m2: Vec<f64>,
+    /// DHI, W/m2 (NaN where missing).
+    pub dhi_w_m2: Vec<f64>,
+}
+
+/// Reads a BSRN station-to-archive file (as pvlib's `read_bsrn` does): the month and year from
+/// record U0001, the station's position from U0004 (latitude + 90, longitude + 180, elevation),
+/// and the LR0100 minutes after `*U0100`, two lines per minute (`day minute GHI std min max
+/// DNI std min max` / `DHI std min max LWD std min max T RH p`). Errors name file, line, field.
+pub fn read_bsrn_lr0100(path: &Path) -> Result<BsrnMonth> {
+    let text = crate::files::read_to_string(path)?;
+    let lines: Vec<&str> = text.lines().collect();
+    let bad = |line: usize, field: &str, m: String| {
+        Error::new(ErrorKind::InvalidValue, m)
+            .in_file(path)
+            .at_line(line + 1)
+            .with_field(field.to_string())
+    };
+    let numbers = |line: usize, field: &str| -> Result<Vec<f64>> {
+        lines[line]
+            .split_whitespace()
+            .map(|c| super::parse_number(c, path, line + 1, field))
+            .collect()
+    };
+    let find = |tag: &str| -> Result<usize> {
+        lines
+            .iter()
+            .position(|l| l.trim_end() == tag)
+            .ok_or_else(|| {
+                Error::new(ErrorKind::MissingColumn, format!("no record `{tag}`"))
+                    .in_file(path)
+                    .with_field(tag.to_string())
+            })
+    };
+    let u1 = find("*U0001")?;
+    let head = numbers((u1 + 1).min(lines.len() - 1), "U0001")?;
+    if head.len() < 3 {
+        return Err(bad(u1 + 1, "U0001", "expected `station month year`".into()));
+    }
+    let (month, year) = (head[1], head[2]);
+    if month.fract() != 0.0
+        || !(1.0..=12.0).contains(&month)
+        || year.fract() != 0.0
+        || !(1900.0..=2200.0).contains(&year)
+    {
+        return Err(bad(
+            u1 + 1,
+            "U0001",
+            format!("month {month} / year {year} out of range"),
+        ));
+    }
+    let month0 = crate::time::unix_from_civil(
+        crate::num::saturating_i64(year),
+        crate::num::saturating_i64(month),
+        1,
+        0,
+        0,
+        0.0,
+        0.0,
+    )
+    .map_err(|m| bad(u1 + 1, "U0001", m))?;
+    let u4 = find("*U0004")?;
+    // The position line: the first after U0004 with three or more numbers and a latitude code.
+    let pos = (u4 + 1..(u4 + 8).min(lines.len()))
+        .find_map(|i| {
+            let v: Vec<f64> = lines[i]
+                .split_whitespace()
+                .filter_map(|c| c.parse().ok())
+                .collect();
+            (v.len() >= 3
+                && (0.0..=180.0).contains(&v[0])
+                && (0.0..=360.0).contains(&v[1])
+                && lines[i].contains('.'))
+            .then_some(v)
+        })
+        .ok_or_else(|| bad(u4, "U0004", "no station position line".into()))?;
+    let (lat, lon, elev) = (pos[0] - 90.0, pos[1] - 180.0, pos[2]);
+    if !(-500.0..=9000.0).contains(&elev) {
+        return Err(bad(u4, "U0004", format!("elevation {elev} m out of range")));
+    }
+    let start = find("*U0100")? + 1;
+    let mut out = BsrnMonth {
+        latitude_deg: lat,
+        longitude_deg: lon,
+        elevation_m: elev,
+        t_unix_s: Vec::new(),
+        ghi_w_m2: Vec::new(),
+        dni_w_m2: Vec::new(),
+        dhi_w_m2: Vec::new(),
+    };
+    let value = |v: f64, line: usize, field: &str| -> Result<f64> {
+        if v <= -999.0 {
+            return Ok(f64::NAN);
+        }
+        let r = IRRADIANCE_RANGE;
+        if v < r.clamp_below.unwrap_or(r.min) || v > r.max {
+            return Err(Error::new(
+                ErrorKind::OutOfRange,
+                format!("must lie in [{}, {}] W/m2, got {v}", r.min, r.max),
+            )
+            .in_file(path)
+            .at_line(line + 1)
+            .with_field(field.to_string()));
+        }
+        Ok(v.max(0.0))
+    };
+    let mut i = start;
+    while i < lines.len() && !lines[i].starts_with('*') {
+        if lines[i].trim().is_empty() {
+            i += 1;
+            continue;
+        }
+        if i + 1 >= lines.len() {
+            return Err(bad(i, "LR0100", "a minute's second line is missing".into()));
+        }
+        let a = numbers(i, "LR0100")?;
+        let b = numbers(i + 1, "LR0100")?;
+        if a.len() < 10 || b.len() < 4 {
+            return Err(bad(
+                i,
+                "LR0100",
+                format!(
+                    "expected 10 and 11 numbers, got {} and {}",
+                    a.len(),
+                    b.len()
+                ),
+            ));
+        }
+        let (day, minute) = (a[0], a[1]);
+        if day.fract() != 0.0
+            || !(1.0..=31.0).contains(&day)
+            || minute.fract() != 0.0
+            || !(0.0..=1439.0).contains(&minute)
+        {
+            return Err(bad(
+                i,
+                "day, minute",
+                format!("day {day} minute {minute} out of range"),
+            ));
+        }
+        let t = month0 + (day - 1.0) * 86_400.0 + minute * 60.0;
+        if out.t_unix_s.last().is_some_and(|&p| t <= p) {
+            return Err(
+                Error::new(ErrorKind::TimeNotIncreasing, "minutes must increase")
+                    .in_file(path)
+                    .at_line(i + 1)
+                    .with_field("day, minute"),
+            );
+        }
+        out.t_unix_s.push(t);
+        out.ghi_w_m2.push(value(a[2], i, "GHI")?);
+        out.dni_w_m2.push(value(a[6], i, "DNI")?);
+        out.dhi_w_m2.push(value(b[0], i + 1, "DHI")?);
+        i += 2;
+    }
+    if out.t_unix_s.is_empty() {
+        return Err(bad(start - 1, "LR0100", "no minutes".into()));
+    }
+    Ok(out)
+}

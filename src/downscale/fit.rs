@@ -426,3 +426,71 @@ pub fn leave_one_day_out(
         })
         .collect()
 }
+
+/// The days of a BSRN month (`bsrn-lr0100-pay0616.dat`, Payerne, June 2016) whose GHI is
+/// complete while the sun is up, each as a measured day of 1-min means.
+pub fn bsrn_days(path: &std::path::Path) -> Result<Vec<Measured>> {
+    let m = crate::data::read_bsrn_lr0100(path)?;
+    let site = Site {
+        latitude_deg: m.latitude_deg,
+        longitude_deg: m.longitude_deg,
+        elevation_m: m.elevation_m,
+    };
+    let mut out = Vec::new();
+    for (d, chunk) in m.t_unix_s.chunks(1440).enumerate() {
+        let i0 = d * 1440;
+        let ghi = &m.ghi_w_m2[i0..i0 + chunk.len()];
+        let day = Measured {
+            label: format!(
+                "BSRN Payerne {}",
+                crate::time::format_utc(chunk[0]).get(..10).unwrap_or("")
+            ),
+            t_unix_s: chunk.to_vec(),
+            ghi_w_m2: ghi.to_vec(),
+            site,
+        };
+        let cs = day.clear_sky();
+        if chunk.len() == 1440 && ghi.iter().zip(&cs).all(|(g, c)| g.is_finite() || *c <= 0.0) {
+            // Night minutes without data are dark.
+            let mut day = day;
+            day.ghi_w_m2.iter_mut().for_each(|g| {
+                if !g.is_finite() {
+                    *g = 0.0;
+                }
+            });
+            out.push(day);
+        }
+    }
+    Ok(out)
+}
+
+/// [`validate`] over several days, their ramps pooled and their index variances averaged.
+pub fn validate_days(
+    days: &[Measured],
+    params: &IrradianceParams,
+    dt_s: f64,
+    seeds: u64,
+) -> Result<Validation> {
+    let mut all: Option<Validation> = None;
+    let mut n = 0.0;
+    for d in days {
+        let v = validate(d, params, dt_s, seeds)?;
+        n += 1.0;
+        all = Some(match all {
+            None => v,
+            Some(mut a) => {
+                a.measured_ramps.extend(v.measured_ramps);
+                a.generated_ramps.extend(v.generated_ramps);
+                a.measured_index_var += v.measured_index_var;
+                a.generated_index_var += v.generated_index_var;
+                a
+            }
+        });
+    }
+    let mut v = all.ok_or_else(|| Error::invalid("days", "no day to validate on"))?;
+    v.measured_index_var /= n;
+    v.generated_index_var /= n;
+    v.ks_1min = ks_distance(&v.measured_ramps, &v.generated_ramps);
+    v.label = format!("{} days from {}", days.len(), days[0].label);
+    Ok(v)
+}

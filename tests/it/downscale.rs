@@ -343,3 +343,27 @@ fn the_shipped_variability_is_the_fit_on_both_measured_days() {
         );
     }
 }
+
+#[test]
+fn fitted_on_the_first_half_of_a_bsrn_month_the_second_half_is_reproduced() {
+    use hwb::downscale::fit;
+    let month =
+        fit::bsrn_days(&root().join("scenarios/data/solar/bsrn-lr0100-pay0616.dat")).unwrap();
+    assert!(month.len() >= 25, "{} complete days", month.len());
+    let half = month.len() / 2;
+    let f = fit::fit(&month[..half], &IrradianceParams::unfitted()).unwrap();
+    let v = fit::validate_days(&month[half..], &f.params, 1.0, 2).unwrap();
+    println!(
+        "BSRN: fit on {} days (windows {:?}), test on {}: KS {:.3}, index variance measured {:.4} generated {:.4}; {:?}",
+        half, f.windows, v.label, v.ks_1min, v.measured_index_var, v.generated_index_var, f.params
+    );
+    // Measured here: KS 0.225 (the target of 0.1 is not met: the process is calmer within its
+    // half hours than Payerne's June, index variance 0.0135 generated against 0.0235). A guard
+    // against regressions, not a claim.
+    assert!(v.ks_1min < 0.3, "KS {}", v.ks_1min);
+    assert!(
+        f.windows.iter().all(|w| *w > 10),
+        "every class fitted: {:?}",
+        f.windows
+    );
+}

@@ -429,3 +429,40 @@ fn midc_minutes_read_and_malformed_ones_are_located() {
     let e = data::read_midc(&p, "Direct Normal").unwrap_err();
     assert_eq!(e.kind, K::MissingColumn, "{e}");
 }
+
+#[test]
+fn bsrn_months_read_and_malformed_ones_are_located() {
+    let p = data_file("solar/bsrn-lr0100-pay0616.dat");
+    let m = data::read_bsrn_lr0100(&p).unwrap();
+    assert_eq!(m.t_unix_s.len(), 30 * 1440);
+    // Payerne: 46.815 N 6.944 E, 491 m; June 2016 from 00:00Z on the 1st.
+    assert!((m.latitude_deg - 46.815).abs() < 1e-9 && (m.longitude_deg - 6.944).abs() < 1e-9);
+    assert_eq!(m.elevation_m, 491.0);
+    assert_eq!(m.t_unix_s[0], 1_464_739_200.0);
+    assert!(
+        m.ghi_w_m2
+            .iter()
+            .filter(|g| g.is_finite())
+            .all(|g| *g >= 0.0)
+    );
+    assert!(
+        m.ghi_w_m2
+            .iter()
+            .cloned()
+            .filter(|g| g.is_finite())
+            .fold(0.0, f64::max)
+            > 800.0
+    );
+
+    let dir = super::common::tmp_dir("bsrn_bad");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let start = text.lines().position(|l| l == "*U0100").unwrap();
+    let mut lines: Vec<String> = text.lines().take(start + 41).map(str::to_string).collect();
+    // A GHI of 5000 W/m2 on the 11th minute's first line.
+    let l = start + 1 + 20;
+    lines[l] = lines[l].replacen("      0   ", "   5000   ", 1);
+    let bad = dir.join("ghi.dat");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let e = data::read_bsrn_lr0100(&bad).unwrap_err();
+    assert_error(&e, K::OutOfRange, &bad, Some(l + 1), Some("GHI"));
+}
