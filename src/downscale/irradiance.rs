@@ -194,17 +194,19 @@ impl IrradianceDownscaler {
         (start, end)
     }
 
-    /// Position of run step `k` in units of intervals from the file's first interval start.
-    fn interval_x(&self, k: usize) -> f64 {
-        let t = self.t0_unix_s + k as f64 * self.dt_s;
-        (t - (self.src.t_unix_s[0] - self.interval_s / 2.0)) / self.interval_s
+    /// The grid of the run against the file's intervals.
+    fn grid(&self) -> super::Grid {
+        super::Grid {
+            first_centre_s: self.src.t_unix_s[0],
+            interval_s: self.interval_s,
+            t0_unix_s: self.t0_unix_s,
+            dt_s: self.dt_s,
+        }
     }
 
     /// The interval of run step `k` (`None` outside the file).
     fn interval_of(&self, k: usize) -> Option<usize> {
-        let x = self.interval_x(k);
-        let n = self.src.t_unix_s.len();
-        (x >= 0.0 && x < n as f64).then(|| crate::num::floor_index(x, n - 1))
+        self.grid().interval_of(k, self.src.t_unix_s.len())
     }
 
     /// The irradiance of run step `k`; steps are asked for in nondecreasing order (an earlier
@@ -231,22 +233,6 @@ impl IrradianceDownscaler {
             .ok_or_else(|| Error::internal("a step outside its interval's block"))
     }
 
-    /// The run steps of interval `j`: those [`Self::interval_of`] places in it (their time in
-    /// `[c_j − T/2, c_j + T/2)`), found from an estimate and settled by the same rounding.
-    fn steps_of(&self, j: usize) -> (usize, usize) {
-        let cap = usize::MAX / 4;
-        let first_at = |jj: usize| {
-            let start = self.src.t_unix_s[0] - self.interval_s / 2.0 + jj as f64 * self.interval_s;
-            let guess = crate::num::floor_index(((start - self.t0_unix_s) / self.dt_s).ceil(), cap);
-            let mut k = guess.saturating_sub(2);
-            while self.interval_x(k) < jj as f64 {
-                k += 1;
-            }
-            k
-        };
-        (first_at(j), first_at(j + 1))
-    }
-
     /// Cosine of the apparent zenith and the extraterrestrial irradiance at Unix `t`.
     fn sun(&self, t: f64, temp_c: f64) -> (f64, f64) {
         let p = position::sun_position(t, &self.site, temp_c);
@@ -269,7 +255,7 @@ impl IrradianceDownscaler {
 
     /// Generates interval `j`'s steps into the block.
     fn generate(&mut self, j: usize) {
-        let (k0, k1) = self.steps_of(j);
+        let (k0, k1) = self.grid().steps_of(j);
         let m = k1.saturating_sub(k0);
         let n = self.src.t_unix_s.len();
         let c = self.src.t_unix_s[j];

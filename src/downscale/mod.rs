@@ -33,3 +33,52 @@ pub mod wind;
 
 pub use irradiance::{Class, ClassParams, IrradianceDownscaler, IrradianceParams, NsrdbIrradiance};
 pub use wind::{NsrdbWind, WindDownscaler, WindParams};
+
+/// The plant-step grid `t0 + k dt` against a file's intervals of `interval_s` centred on
+/// uniformly spaced stamps from `first_centre_s`: which interval holds a step, and which
+/// steps an interval holds — one rounding for both, so they always agree.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Grid {
+    /// First stamp (interval centre), Unix s.
+    pub first_centre_s: f64,
+    /// Interval length, s.
+    pub interval_s: f64,
+    /// Run start, Unix s.
+    pub t0_unix_s: f64,
+    /// Plant step, s.
+    pub dt_s: f64,
+}
+
+impl Grid {
+    /// Position of run step `k` in intervals from the first interval's start.
+    pub fn x(&self, k: usize) -> f64 {
+        let t = self.t0_unix_s + k as f64 * self.dt_s;
+        (t - (self.first_centre_s - self.interval_s / 2.0)) / self.interval_s
+    }
+
+    /// The interval of step `k` among `n` (`None` outside them).
+    pub fn interval_of(&self, k: usize, n: usize) -> Option<usize> {
+        let x = self.x(k);
+        (x >= 0.0 && x < n as f64).then(|| crate::num::floor_index(x, n.saturating_sub(1)))
+    }
+
+    /// The steps of interval `j`: `first(j) .. first(j + 1)`.
+    pub fn steps_of(&self, j: usize) -> (usize, usize) {
+        (self.first(j), self.first(j + 1))
+    }
+
+    /// The first step at or after interval `j`'s start, found from an estimate and settled by
+    /// [`Self::x`] itself.
+    fn first(&self, j: usize) -> usize {
+        let start = self.first_centre_s - self.interval_s / 2.0 + j as f64 * self.interval_s;
+        let guess = crate::num::floor_index(
+            ((start - self.t0_unix_s) / self.dt_s).ceil(),
+            usize::MAX / 4,
+        );
+        let mut k = guess.saturating_sub(2);
+        while self.x(k) < j as f64 {
+            k += 1;
+        }
+        k
+    }
+}

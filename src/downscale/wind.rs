@@ -141,22 +141,23 @@ impl WindDownscaler {
         })
     }
 
-    fn interval_x(&self, k: usize) -> f64 {
-        let t = self.t0_unix_s + k as f64 * self.dt_s;
-        (t - (self.t_unix_s[0] - self.interval_s / 2.0)) / self.interval_s
+    fn grid(&self) -> super::Grid {
+        super::Grid {
+            first_centre_s: self.t_unix_s[0],
+            interval_s: self.interval_s,
+            t0_unix_s: self.t0_unix_s,
+            dt_s: self.dt_s,
+        }
     }
 
     /// Hub-height speed, m/s, and direction, deg in [0, 360), at run step `k` (steps in order).
     pub fn at(&mut self, k: usize) -> Result<(f64, f64)> {
-        let n = self.t_unix_s.len();
-        let x = self.interval_x(k);
-        if !(x >= 0.0 && x < n as f64) {
-            return Err(Error::invalid(
-                "time",
-                format!("step {k} lies outside the weather year"),
-            ));
-        }
-        let j = crate::num::floor_index(x, n - 1);
+        let j = self
+            .grid()
+            .interval_of(k, self.t_unix_s.len())
+            .ok_or_else(|| {
+                Error::invalid("time", format!("step {k} lies outside the weather year"))
+            })?;
         if self.block_j != Some(j) {
             if self.block_j.is_some_and(|b| j < b) {
                 return Err(Error::internal("the wind downscaler was asked to go back"));
@@ -170,17 +171,7 @@ impl WindDownscaler {
     }
 
     fn generate(&mut self, j: usize) {
-        let cap = usize::MAX / 4;
-        let first_at = |jj: usize| {
-            let start = self.t_unix_s[0] - self.interval_s / 2.0 + jj as f64 * self.interval_s;
-            let guess = crate::num::floor_index(((start - self.t0_unix_s) / self.dt_s).ceil(), cap);
-            let mut k = guess.saturating_sub(2);
-            while self.interval_x(k) < jj as f64 {
-                k += 1;
-            }
-            k
-        };
-        let (k0, k1) = (first_at(j), first_at(j + 1));
+        let (k0, k1) = self.grid().steps_of(j);
         let n = self.t_unix_s.len();
         let (prev, next) = (j.saturating_sub(1), (j + 1).min(n - 1));
         let c = self.t_unix_s[j];
