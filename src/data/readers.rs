@@ -301,6 +301,15 @@ pub fn read_nsrdb_year(
         .with_field("Year..Minute"));
     }
     let step = times[1] - times[0];
+    if !(300.0..=3600.0).contains(&step) {
+        return Err(Error::new(
+            ErrorKind::OutOfRange,
+            format!("an NSRDB year's rows are 5 to 60 min apart, these {step} s"),
+        )
+        .in_file(path)
+        .at_line(t.line(1))
+        .with_field("Year..Minute"));
+    }
     if let Some(i) = (2..times.len()).find(|&i| (times[i] - times[i - 1] - step).abs() > 1e-6) {
         return Err(Error::new(
             ErrorKind::Gap,

@@ -51,9 +51,20 @@ impl Measured {
             .collect()
     }
 
-    /// The sample spacing, s.
+    /// The sample spacing, s (uniform, at most a minute: the statistics are of minutes).
     pub fn step_s(&self) -> Result<f64> {
-        super::irradiance::uniform_spacing(&self.t_unix_s)
+        let dt = super::irradiance::uniform_spacing(&self.t_unix_s)
+            .map_err(|e| Error::invalid("time", format!("{}: {}", self.label, e.message)))?;
+        if dt > 60.0 {
+            return Err(Error::invalid(
+                "time",
+                format!(
+                    "{}: samples {dt} s apart; the fit needs at most 60 s",
+                    self.label
+                ),
+            ));
+        }
+        Ok(dt)
     }
 
     /// The 30-min centred means of the day as a file the downscaler reads (GHI, a clear sky of
@@ -73,6 +84,7 @@ impl Measured {
             dhi_w_m2: Vec::new(),
             clearsky_ghi_w_m2: Vec::new(),
             air_temp_c: Vec::new(),
+            source: None,
         };
         let mut i = first;
         while i + per <= self.t_unix_s.len() {
@@ -84,6 +96,15 @@ impl Measured {
             out.clearsky_ghi_w_m2.push(c.max(g));
             out.air_temp_c.push(15.0);
             i += per;
+        }
+        if out.t_unix_s.len() < 2 {
+            return Err(Error::invalid(
+                "time",
+                format!(
+                    "{}: fewer than two whole half hours of measurements",
+                    self.label
+                ),
+            ));
         }
         Ok(out)
     }
@@ -126,7 +147,7 @@ pub fn fit(days: &[Measured], start: &IrradianceParams) -> Result<Fit> {
                 .iter()
                 .position(|t| (t - start_t).abs() < dt / 2.0);
             let Some(i0) = i0 else { continue };
-            let per = crate::num::floor_index((1800.0 / dt).round(), 1 << 20);
+            let per = crate::num::floor_index((1800.0 / dt).round(), 1 << 20).max(10);
             if i0 + per > day.t_unix_s.len() || cs[i0..i0 + per].iter().any(|c| *c < MIN_CLEAR_W_M2)
             {
                 continue;

@@ -73,6 +73,8 @@ pub struct NsrdbIrradiance {
     pub clearsky_ghi_w_m2: Vec<f64>,
     /// Air temperature, deg C.
     pub air_temp_c: Vec<f64>,
+    /// The file and the line of each interval (for errors; empty when built in code).
+    pub source: Option<(std::path::PathBuf, Vec<usize>)>,
 }
 
 impl NsrdbIrradiance {
@@ -90,7 +92,49 @@ impl NsrdbIrradiance {
             dhi_w_m2: s.get(COL_DHI)?.to_vec(),
             clearsky_ghi_w_m2: s.get(COL_CLEARSKY_GHI)?.to_vec(),
             air_temp_c: s.get(COL_AIR_TEMP)?.to_vec(),
+            source: Some((s.path.clone(), s.lines.clone())),
         })
+    }
+
+    /// Refuses a file whose GHI exceeds what the top of the atmosphere gives its interval at
+    /// `site` (a wrong time zone, a wrong site, or a bad row): the error names its line.
+    pub fn check_against_sun(&self, site: &Site) -> Result<()> {
+        let interval_s = self.interval_s()?;
+        const SUB: usize = 6;
+        for j in 0..self.t_unix_s.len() {
+            if self.ghi_w_m2[j] <= 20.0 {
+                continue;
+            }
+            let toa: f64 = (0..SUB)
+                .map(|q| {
+                    let t = self.t_unix_s[j] + ((q as f64 + 0.5) / SUB as f64 - 0.5) * interval_s;
+                    let p = position::sun_position(t, site, self.air_temp_c[j]);
+                    let cz = p.apparent_zenith_deg.to_radians().cos().max(0.0);
+                    position::extraterrestrial_w_m2(p.distance_au) * cz
+                })
+                .sum::<f64>()
+                / SUB as f64;
+            // Twilight diffuse and refraction leave a little light below a set sun.
+            if self.ghi_w_m2[j] > 1.1 * toa + 20.0 {
+                let mut e = Error::new(
+                    ErrorKind::OutOfRange,
+                    format!(
+                        "GHI {} W/m2 exceeds the {:.0} W/m2 the top of the atmosphere gives this \
+                         interval at {:.2} N {:.2} E: is the time zone or the site wrong?",
+                        self.ghi_w_m2[j], toa, site.latitude_deg, site.longitude_deg
+                    ),
+                )
+                .with_field("GHI");
+                if let Some((path, lines)) = &self.source {
+                    e = e.in_file(path);
+                    if let Some(l) = lines.get(j) {
+                        e = e.at_line(*l);
+                    }
+                }
+                return Err(e);
+            }
+        }
+        Ok(())
     }
 
     /// The clear-sky index of interval `j` (0 where the file's clear sky is 0).
@@ -144,6 +188,8 @@ pub struct IrradianceDownscaler {
     block: Vec<Irradiance>,
     /// Intervals whose mean needed the fallback (no feasible correction under the bounds).
     pub fallbacks: usize,
+    /// One past the last run step (a block never holds steps beyond it).
+    end_step: usize,
 }
 
 impl IrradianceDownscaler {
@@ -157,6 +203,7 @@ impl IrradianceDownscaler {
         rng: Rng,
     ) -> Result<Self> {
         let interval_s = src.interval_s()?;
+        src.check_against_sun(&site)?;
         if !(dt_s > 0.0 && dt_s <= interval_s) {
             return Err(Error::invalid(
                 "time.dt_s",
@@ -183,7 +230,15 @@ impl IrradianceDownscaler {
             block_k0: 0,
             block: Vec::new(),
             fallbacks: 0,
+            end_step: usize::MAX,
         })
+    }
+
+    /// Limits the blocks to a run of `n_steps` (an interval longer than the run holds only
+    /// the run's steps).
+    pub fn for_run(mut self, n_steps: usize) -> Self {
+        self.end_step = n_steps;
+        self
     }
 
     /// The first and last run steps the file covers (steps whose interval is in the file).
@@ -256,6 +311,7 @@ impl IrradianceDownscaler {
     /// Generates interval `j`'s steps into the block.
     fn generate(&mut self, j: usize) {
         let (k0, k1) = self.grid().steps_of(j);
+        let k1 = k1.min(self.end_step.max(k0));
         let m = k1.saturating_sub(k0);
         let n = self.src.t_unix_s.len();
         let c = self.src.t_unix_s[j];
@@ -347,12 +403,19 @@ impl IrradianceDownscaler {
             cosz.push(cz);
             e0.push(ext);
         }
-        if !correct_mean(&mut ghi, &cs, self.src.ghi_w_m2[j], |_, c| (0.0, K_MAX * c)) {
+        // Bounds: the enhancement limit and the top of the atmosphere.
+        let caps: Vec<f64> = (0..m)
+            .map(|i| (K_MAX * cs[i]).min(e0[i] * cosz[i].max(0.0)))
+            .collect();
+        for (g, c) in ghi.iter_mut().zip(&caps) {
+            *g = g.min(*c);
+        }
+        if !correct_mean(&mut ghi, &caps, self.src.ghi_w_m2[j], |_, c| (0.0, c)) {
             // No feasible correction under the bounds (twilight: the file has light where the
             // shape has almost none): the interval's mean spread on the shape, and the clear
             // sky reported raised to it.
             self.fallbacks += 1;
-            spread(&mut ghi, &cs, self.src.ghi_w_m2[j]);
+            spread(&mut ghi, &caps, self.src.ghi_w_m2[j]);
             for (c, g) in cs.iter_mut().zip(&ghi) {
                 *c = c.max(*g);
             }

@@ -105,6 +105,7 @@ pub struct WindDownscaler {
     block_j: Option<usize>,
     block_k0: usize,
     block: Vec<(f64, f64)>,
+    end_step: usize,
 }
 
 impl WindDownscaler {
@@ -124,6 +125,22 @@ impl WindDownscaler {
             ));
         }
         let lift = params.lift();
+        let most = crate::limits::WIND_SPEED.hi;
+        if let Some(j) = src
+            .speed_mps
+            .iter()
+            .position(|v| !(v * lift).is_finite() || v * lift > most)
+        {
+            return Err(Error::new(
+                crate::error::ErrorKind::OutOfRange,
+                format!(
+                    "the hub-height speed {} m/s (the file's {} m/s lifted by {lift:.3}) of interval {j} exceeds {most} m/s",
+                    src.speed_mps[j] * lift,
+                    src.speed_mps[j]
+                ),
+            )
+            .with_field("inputs.wind.nsrdb_year.shear_exponent"));
+        }
         Ok(WindDownscaler {
             t_unix_s: src.t_unix_s.clone(),
             speed: src.speed_mps.iter().map(|v| v * lift).collect(),
@@ -138,7 +155,14 @@ impl WindDownscaler {
             block_j: None,
             block_k0: 0,
             block: Vec::new(),
+            end_step: usize::MAX,
         })
+    }
+
+    /// Limits the blocks to a run of `n_steps`.
+    pub fn for_run(mut self, n_steps: usize) -> Self {
+        self.end_step = n_steps;
+        self
     }
 
     fn grid(&self) -> super::Grid {
@@ -172,6 +196,7 @@ impl WindDownscaler {
 
     fn generate(&mut self, j: usize) {
         let (k0, k1) = self.grid().steps_of(j);
+        let k1 = k1.min(self.end_step.max(k0));
         let n = self.t_unix_s.len();
         let (prev, next) = (j.saturating_sub(1), (j + 1).min(n - 1));
         let c = self.t_unix_s[j];
@@ -220,8 +245,8 @@ impl WindDownscaler {
             // Only a calm interval can fail (every step at 0): then it is calm.
             speed.iter_mut().for_each(|v| *v = self.speed[j].max(0.0));
         }
-        let (lo, hi) = (f64::MIN, f64::MAX);
-        correct_mean(&mut dir, &ones, self.dir[j], |_, _| (lo, hi));
+        // Direction: an additive sin² correction (angles have no bounds to respect).
+        shift_mean(&mut dir, self.dir[j]);
         self.block = speed
             .into_iter()
             .zip(dir)
@@ -229,5 +254,27 @@ impl WindDownscaler {
             .collect();
         self.block_j = Some(j);
         self.block_k0 = k0;
+    }
+}
+
+/// Adds `δ w_i` (`w` a `sin²` window, zero at both ends) so that the mean of `v` is `target`.
+fn shift_mean(v: &mut [f64], target: f64) {
+    let m = v.len();
+    if m == 0 {
+        return;
+    }
+    let w: Vec<f64> = (0..m)
+        .map(|i| {
+            (std::f64::consts::PI * (i as f64 + 0.5) / m as f64)
+                .sin()
+                .powi(2)
+        })
+        .collect();
+    let sw: f64 = w.iter().sum();
+    let err = target * m as f64 - v.iter().sum::<f64>();
+    if sw > 0.0 {
+        for (x, wi) in v.iter_mut().zip(&w) {
+            *x += err * wi / sw;
+        }
     }
 }

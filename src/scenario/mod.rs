@@ -271,6 +271,12 @@ fn validate_demand(d: &DemandSpec, duration_s: f64) -> Result<()> {
                     ));
                 }
             }
+            if profile_period_s.is_some() && base_profile_kw.is_empty() {
+                return Err(Error::invalid(
+                    "demand.rega.profile_period_s",
+                    "repeats `base_profile_kw`, which is not given",
+                ));
+            }
             // A repeating profile covers one period; a held one the whole run.
             let span = profile_period_s.unwrap_or(duration_s);
             if let (Some(first), Some(last)) = (base_profile_kw.first(), base_profile_kw.last())

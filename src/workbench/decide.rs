@@ -111,7 +111,7 @@ pub fn decide(
     let tables = PlantTables::read(sc)?;
     let mut stream = crate::scenario::InputStream::new(sc)?;
     let mut window = stream.window();
-    stream.fill(&mut window, 1);
+    stream.fill(&mut window, 1)?;
     let mut derive = SeriesStream::new(sc, &tables)?;
     let mut plant_series = derive.window();
     derive.fill(&window, &mut plant_series);
@@ -134,7 +134,7 @@ pub fn decide(
         let seg = segment_steps(sc);
         while window.end() < target {
             let next = (window.end() + seg).min(target);
-            stream.fill(&mut window, next);
+            stream.fill(&mut window, next)?;
             derive.fill(&window, &mut plant_series);
             window.drop_before(next.min(k_obs));
             plant_series.drop_to(window.k0);

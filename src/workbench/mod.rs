@@ -417,7 +417,7 @@ pub fn run_entries_with(
     let mut k = 0;
     while k < n || runs.iter().any(|r| !r.started()) {
         let k2 = (k + segment).min(n);
-        stream.fill(&mut window, k2.saturating_add(ahead));
+        stream.fill(&mut window, k2.saturating_add(ahead))?;
         derive.fill(&window, &mut plant_series);
         for r in runs.iter_mut() {
             let entry = r.entry;

@@ -367,3 +367,84 @@ fn fitted_on_the_first_half_of_a_bsrn_month_the_second_half_is_reproduced() {
         f.windows
     );
 }
+
+/// The error of `year_2017` with `from` replaced by `to` (loaded and its inputs built).
+fn year_error(from: &str, to: &str) -> hwb::Error {
+    let path = root().join("scenarios/long/year_2017.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("duration_s = 31536000.0", "duration_s = 86400.0")
+        .replace(from, to);
+    assert!(text.contains(to), "edit {from} -> {to} applied");
+    hwb::Scenario::from_text(&text, &path)
+        .and_then(|sc| hwb::build_inputs(&sc).map(|_| ()))
+        .unwrap_err()
+}
+
+#[test]
+fn hostile_weather_years_are_refused_not_run() {
+    // A time zone of the wrong sign puts daylight at night: refused at the file's first
+    // such row, not run as a day without sun.
+    let e = year_error(
+        "[inputs.solar.nsrdb_year]\npath = \"../data/solar/test_read_psm3.csv\"",
+        "[inputs.solar.nsrdb_year]\npath = \"../data/solar/test_read_psm3.csv\"\nutc_offset_override_h = 7.0",
+    );
+    assert_eq!(e.field.as_deref(), Some("GHI"), "{e}");
+    assert!(
+        e.line.is_some()
+            && e.path
+                .as_ref()
+                .is_some_and(|p| p.ends_with("test_read_psm3.csv")),
+        "{e}"
+    );
+    // A lift beyond any real wind.
+    let e = year_error("shear_exponent = 0.143", "shear_exponent = 1.0");
+    assert_eq!(
+        e.field.as_deref(),
+        Some("inputs.wind.nsrdb_year.shear_exponent"),
+        "{e}"
+    );
+    // A farm elsewhere than the weather.
+    let e = year_error("latitude_deg = 40.53", "latitude_deg = -40.53");
+    assert_eq!(e.field.as_deref(), Some("solar.latitude_deg"), "{e}");
+    assert!(e.line.is_some(), "{e}");
+    // A period without a profile.
+    let path = root().join("scenarios/long/year_2017.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let i = text.find("base_profile_kw = [").unwrap();
+    let j = text[i..].find("]\n\n").unwrap() + i + 2;
+    let cut = format!("{}{}", &text[..i], &text[j..]);
+    let e = hwb::Scenario::from_text(&cut, &path).unwrap_err();
+    assert_eq!(
+        e.field.as_deref(),
+        Some("demand.rega.profile_period_s"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_weather_file_of_rows_a_century_apart_is_refused_and_short_measurements_are_errors() {
+    let dir = super::common::tmp_dir("nsrdb_century");
+    let good =
+        std::fs::read_to_string(root().join("scenarios/data/solar/test_read_psm3.csv")).unwrap();
+    let lines: Vec<&str> = good.lines().collect();
+    let second = lines[4].replacen("2017,", "2117,", 1);
+    let p = dir.join("century.csv");
+    std::fs::write(
+        &p,
+        [lines[0], lines[1], lines[2], lines[3], second.as_str()].join("\n"),
+    )
+    .unwrap();
+    let e = data::read_nsrdb_year(&p, None).unwrap_err();
+    assert_eq!(
+        (e.kind, e.line),
+        (hwb::ErrorKind::OutOfRange, Some(5)),
+        "{e}"
+    );
+    // A measured stretch shorter than two half hours: an error, not a panic.
+    let mut d = srrl_days().remove(1);
+    d.t_unix_s.truncate(20);
+    d.ghi_w_m2.truncate(20);
+    assert!(hwb::downscale::fit::validate(&d, &IrradianceParams::default(), 1.0, 1).is_err());
+    assert!(hwb::downscale::fit::fit(&[d], &IrradianceParams::default()).is_err());
+}

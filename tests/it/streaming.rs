@@ -191,7 +191,7 @@ fn a_streamed_window_stays_bounded() {
     let mut most = 0;
     while k < sc.n_steps {
         let k2 = (k + seg).min(sc.n_steps);
-        stream.fill(&mut w, k2 + ahead);
+        stream.fill(&mut w, k2 + ahead).unwrap();
         derive.fill(&w, &mut series);
         most = most.max(w.len());
         assert_eq!(w.k0, k.max(w.k0));

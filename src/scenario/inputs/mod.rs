@@ -17,7 +17,7 @@ use wind::SyntheticWind;
 pub fn build_inputs(sc: &Scenario) -> Result<Inputs> {
     let mut stream = InputStream::new(sc)?;
     let mut x = stream.window();
-    stream.fill(&mut x, sc.n_steps);
+    stream.fill(&mut x, sc.n_steps)?;
     Ok(x)
 }
 
@@ -332,7 +332,8 @@ impl InputStream {
                 let src = crate::downscale::NsrdbWind::from_series(&s)?;
                 WindGen::Downscaled(Box::new(
                     crate::downscale::WindDownscaler::new(&src, params, t0, dt, rng)
-                        .map_err(locate)?,
+                        .map_err(locate)?
+                        .for_run(n),
                 ))
             }
             Some(WindInput::WhocCsv { path, anchor_utc }) => {
@@ -421,6 +422,23 @@ impl InputStream {
                     longitude_deg: meta.longitude_deg,
                     elevation_m: meta.elevation_m,
                 };
+                // The PV chain models the farm of `[solar]`: the file must describe its site.
+                if let Some(farm) = &sc.spec.solar
+                    && ((farm.latitude_deg - site.latitude_deg).abs() > 0.5
+                        || (farm.longitude_deg - site.longitude_deg).abs() > 0.5)
+                {
+                    return Err(locate(Error::invalid(
+                        "solar.latitude_deg",
+                        format!(
+                            "the solar farm ({}, {}) is not at the weather year's site ({}, {}) of {}",
+                            farm.latitude_deg,
+                            farm.longitude_deg,
+                            site.latitude_deg,
+                            site.longitude_deg,
+                            path.display()
+                        ),
+                    )));
+                }
                 let rng = Rng::substream(seed.wrapping_add(*seed_offset), "weather.irradiance");
                 let d = crate::downscale::IrradianceDownscaler::new(
                     src,
@@ -430,7 +448,8 @@ impl InputStream {
                     dt,
                     rng,
                 )
-                .map_err(locate)?;
+                .map_err(locate)?
+                .for_run(n);
                 let mut g = solar_file(s, &None, "inputs.solar.nsrdb_year", true)?;
                 if let WeatherGen::File { irradiance, .. } = &mut g {
                     *irradiance = Some(Box::new(d));
@@ -499,7 +518,7 @@ impl InputStream {
 
     /// Appends the steps up to (not including) run step `upto` (at most the run's end) to `x`,
     /// which must end where the stream stands.
-    pub fn fill(&mut self, x: &mut Inputs, upto: usize) {
+    pub fn fill(&mut self, x: &mut Inputs, upto: usize) -> Result<()> {
         debug_assert_eq!(x.end(), self.next, "window and stream out of step");
         let upto = upto.min(self.n);
         let (dt, t0) = (self.dt_s, self.t0_unix_s);
@@ -522,9 +541,9 @@ impl InputStream {
                         f.angle(&cols[*dir].1, unwrapped, at),
                     )
                 }
-                // Inside the file by the check at construction, so never an error; a calm
-                // would be the harmless answer if it were.
-                WindGen::Downscaled(d) => d.at(k).unwrap_or((0.0, 270.0)),
+                // Inside the file by the check at construction; an error is a broken
+                // invariant, reported as such.
+                WindGen::Downscaled(d) => d.at(k)?,
             };
             let (w, pressure) = match &mut self.weather {
                 WeatherGen::Constant(c) => (*c, None),
@@ -545,8 +564,7 @@ impl InputStream {
                         array_wind.map_or(1.0, |a| f.value(&c[a].1, at)),
                     ];
                     if let Some(d) = irradiance {
-                        // Inside the file by the check at construction (a dark sky otherwise).
-                        let x = d.at(k).unwrap_or_default();
+                        let x = d.at(k)?;
                         (w[0], w[1], w[2]) = (x.ghi_w_m2, x.dni_w_m2, x.dhi_w_m2);
                     }
                     (w, pressure.map(|p| f.value(&c[p].1, at)))
@@ -566,6 +584,7 @@ impl InputStream {
             }
         }
         self.next = self.next.max(upto);
+        Ok(())
     }
 }
 
