@@ -358,7 +358,7 @@ fn fitted_on_the_first_half_of_a_bsrn_month_the_second_half_is_reproduced() {
         half, f.windows, v.label, v.ks_1min, v.measured_index_var, v.generated_index_var, f.params
     );
     // Measured here: KS 0.225 (the target of 0.1 is not met: the process is calmer within its
-    // half hours than Payerne's June, index variance 0.0135 generated against 0.0235). A guard
+    // half hours than Payerne's June, index variance 0.0132 generated against 0.0235). A guard
     // against regressions, not a claim.
     assert!(v.ks_1min < 0.3, "KS {}", v.ks_1min);
     assert!(
