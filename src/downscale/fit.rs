@@ -83,6 +83,7 @@ impl Measured {
             ghi_w_m2: Vec::new(),
             dhi_w_m2: Vec::new(),
             clearsky_ghi_w_m2: Vec::new(),
+            clearsky_dni_w_m2: Vec::new(),
             air_temp_c: Vec::new(),
             source: None,
         };
@@ -94,6 +95,9 @@ impl Measured {
             out.ghi_w_m2.push(g);
             out.dhi_w_m2.push(g / 2.0);
             out.clearsky_ghi_w_m2.push(c.max(g));
+            // Only GHI is compared: the beam is left unbounded but by the atmosphere's top.
+            out.clearsky_dni_w_m2
+                .push(crate::solar::position::extraterrestrial_w_m2(0.983));
             out.air_temp_c.push(15.0);
             i += per;
         }

@@ -71,6 +71,8 @@ pub struct NsrdbIrradiance {
     pub dhi_w_m2: Vec<f64>,
     /// The file's clear-sky GHI, W/m2.
     pub clearsky_ghi_w_m2: Vec<f64>,
+    /// The file's clear-sky DNI, W/m2 (the beam never exceeds it: enhancement is diffuse).
+    pub clearsky_dni_w_m2: Vec<f64>,
     /// Air temperature, deg C.
     pub air_temp_c: Vec<f64>,
     /// The file and the line of each interval (for errors; empty when built in code).
@@ -85,12 +87,13 @@ impl NsrdbIrradiance {
 
     /// The irradiance columns of an NSRDB year ([`crate::data::read_nsrdb_year`]).
     pub fn from_series(s: &crate::data::TimeSeries) -> Result<Self> {
-        use crate::data::{COL_AIR_TEMP, COL_CLEARSKY_GHI, COL_DHI, COL_GHI};
+        use crate::data::{COL_AIR_TEMP, COL_CLEARSKY_DNI, COL_CLEARSKY_GHI, COL_DHI, COL_GHI};
         Ok(NsrdbIrradiance {
             t_unix_s: s.t_unix_s.clone(),
             ghi_w_m2: s.get(COL_GHI)?.to_vec(),
             dhi_w_m2: s.get(COL_DHI)?.to_vec(),
             clearsky_ghi_w_m2: s.get(COL_CLEARSKY_GHI)?.to_vec(),
+            clearsky_dni_w_m2: s.get(COL_CLEARSKY_DNI)?.to_vec(),
             air_temp_c: s.get(COL_AIR_TEMP)?.to_vec(),
             source: Some((s.path.clone(), s.lines.clone())),
         })
@@ -410,7 +413,7 @@ impl IrradianceDownscaler {
         for (g, c) in ghi.iter_mut().zip(&caps) {
             *g = g.min(*c);
         }
-        if !correct_mean(&mut ghi, &caps, self.src.ghi_w_m2[j], |_, c| (0.0, c)) {
+        if !correct_mean(&mut ghi, &caps, self.src.ghi_w_m2[j], |i| (0.0, caps[i])) {
             // No feasible correction under the bounds (twilight: the file has light where the
             // shape has almost none): the interval's mean spread on the shape, and the clear
             // sky reported raised to it.
@@ -421,21 +424,47 @@ impl IrradianceDownscaler {
             }
         }
         // Beam and diffuse: Erbs's fraction, corrected to the interval's DHI, DNI by closure.
-        let mut dhi: Vec<f64> = (0..m)
+        // The beam is at most the file's clear-sky DNI (linear between stamps): what the sky
+        // gives beyond it (cloud enhancement) is diffuse, so DHI has that floor.
+        let lo: Vec<f64> = (0..m)
             .map(|i| {
-                let e0h = e0[i] * cosz[i];
-                if cosz[i] <= 0.05 || e0h <= 0.0 {
+                let t = self.t0_unix_s + (k0 + i) as f64 * self.dt_s;
+                let cs_dni = if t < c {
+                    lerp(
+                        self.src.clearsky_dni_w_m2[prev],
+                        self.src.clearsky_dni_w_m2[j],
+                        1.0 - (c - t) / self.interval_s,
+                    )
+                } else {
+                    lerp(
+                        self.src.clearsky_dni_w_m2[j],
+                        self.src.clearsky_dni_w_m2[next],
+                        (t - c) / self.interval_s,
+                    )
+                };
+                if cosz[i] <= 0.05 {
                     ghi[i]
                 } else {
-                    ghi[i] * erbs_diffuse_fraction((ghi[i] / e0h).min(1.0))
+                    (ghi[i] - cs_dni.min(e0[i]) * cosz[i]).clamp(0.0, ghi[i])
                 }
             })
             .collect();
+        let mut dhi: Vec<f64> = (0..m)
+            .map(|i| {
+                let e0h = e0[i] * cosz[i];
+                let d = if cosz[i] <= 0.05 || e0h <= 0.0 {
+                    ghi[i]
+                } else {
+                    ghi[i] * erbs_diffuse_fraction((ghi[i] / e0h).min(1.0))
+                };
+                d.clamp(lo[i], ghi[i])
+            })
+            .collect();
         let target_dhi = self.src.dhi_w_m2[j].min(self.src.ghi_w_m2[j]);
-        if !correct_mean(&mut dhi, &ghi, target_dhi, |_, g| (0.0, g)) {
+        if !correct_mean(&mut dhi, &ghi, target_dhi, |i| (lo[i], ghi[i])) {
             spread(&mut dhi, &ghi, target_dhi);
-            for (d, g) in dhi.iter_mut().zip(&ghi) {
-                *d = d.min(*g);
+            for i in 0..m {
+                dhi[i] = dhi[i].clamp(lo[i], ghi[i]);
             }
         }
         self.block.clear();
@@ -487,7 +516,7 @@ pub fn uniform_spacing(t: &[f64]) -> Result<f64> {
     Ok(d)
 }
 
-/// Corrects `v` (bounded per element by `bounds(v_i, ref_i)`) so that its mean is `target`,
+/// Corrects `v` (element `i` bounded by `bounds(i)`) so that its mean is `target`,
 /// adding `δ ref_i w_i` (raising) or `δ v_i w_i` (lowering) with `w` a `sin²` window over the
 /// block (zero at both ends), iterated as the bounds clip; then, if needed, with a flat window. `false` when no correction under
 /// the bounds reaches the target to 1e-9 relative.
@@ -495,18 +524,14 @@ pub(crate) fn correct_mean(
     v: &mut [f64],
     reference: &[f64],
     target: f64,
-    bounds: impl Fn(f64, f64) -> (f64, f64),
+    bounds: impl Fn(usize) -> (f64, f64),
 ) -> bool {
     let m = v.len();
     if m == 0 {
         return true;
     }
     let tol = 1e-9 * target.abs().max(1e-6);
-    let limits: Vec<(f64, f64)> = v
-        .iter()
-        .zip(reference)
-        .map(|(x, r)| bounds(*x, *r))
-        .collect();
+    let limits: Vec<(f64, f64)> = (0..m).map(bounds).collect();
     for flat in [false, true] {
         for _ in 0..CORRECTION_ITERS {
             let mean = v.iter().sum::<f64>() / m as f64;

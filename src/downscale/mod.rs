@@ -16,11 +16,11 @@
 //! - **Means and bounds**: each interval is generated as a block and corrected so that the mean
 //!   of its steps equals the file's value (to 1e-9 relative) with a correction shaped as
 //!   `sin²` over the interval (zero at both ends: no step at the boundary), iterated with the
-//!   bounds `0 ≤ GHI ≤ 1.5 GHI_clear`.
+//!   bounds `0 ≤ GHI ≤ min(1.5 GHI_clear, top of atmosphere)`.
 //! - **Beam and diffuse**: Erbs's diffuse fraction of the generated GHI, corrected to the
-//!   interval's mean DHI the same way (`0 ≤ DHI ≤ GHI`), and DNI by closure
-//!   `DNI = (GHI − DHI) / cos z`, at most the extraterrestrial irradiance (the diffuse part
-//!   takes the rest where that bound binds).
+//!   interval's mean DHI the same way, within `GHI − DNI_clear cos z ≤ DHI ≤ GHI` (the beam is
+//!   at most the file's clear-sky beam: enhancement is diffuse; where that floor binds the DHI
+//!   mean gives way), and DNI by closure `DNI = (GHI − DHI) / cos z`.
 //!
 //! An interval's value is taken as the mean over the interval *centred* on its stamp
 //! (`[t_j − 15 min, t_j + 15 min)`): NSRDB's 30-min values are instantaneous satellite

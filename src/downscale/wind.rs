@@ -241,7 +241,7 @@ impl WindDownscaler {
         }
         let ones = vec![1.0; speed.len()];
         let cap_speed = crate::limits::WIND_SPEED.hi;
-        if !correct_mean(&mut speed, &ones, self.speed[j], |_, _| (0.0, cap_speed)) {
+        if !correct_mean(&mut speed, &ones, self.speed[j], |_| (0.0, cap_speed)) {
             // Only a calm interval can fail (every step at 0): then it is calm.
             speed.iter_mut().for_each(|v| *v = self.speed[j].max(0.0));
         }

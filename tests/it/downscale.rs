@@ -59,7 +59,10 @@ fn interval_means_equal_the_file_and_bounds_hold() {
             let out = days(&src, site, dt, 5);
             let mut worst: f64 = 0.0;
             let mut checked = 0;
+            let mut dhi_worst: f64 = 0.0;
+            let mut dhi_off = 0;
             for day in &out {
+                let mut dhi_sums: std::collections::BTreeMap<usize, f64> = Default::default();
                 // Group steps by interval.
                 let mut groups: std::collections::BTreeMap<usize, (f64, usize)> =
                     Default::default();
@@ -68,6 +71,15 @@ fn interval_means_equal_the_file_and_bounds_hold() {
                     let g = groups.entry(j).or_default();
                     g.0 += x.ghi_w_m2;
                     g.1 += 1;
+                    *dhi_sums.entry(j).or_default() += x.dhi_w_m2;
+                    // The beam never exceeds the file's clear-sky beam around the interval.
+                    let cs_dni = (j.saturating_sub(1)..=j + 1)
+                        .filter_map(|i| src.clearsky_dni_w_m2.get(i))
+                        .fold(0.0, |a: f64, b| a.max(*b));
+                    assert!(
+                        x.dni_w_m2 <= cs_dni + 1e-6,
+                        "{x:?} vs clear-sky DNI {cs_dni}"
+                    );
                     assert!(x.ghi_w_m2 >= 0.0 && x.dni_w_m2 >= 0.0 && x.dhi_w_m2 >= 0.0);
                     assert!(x.ghi_w_m2 <= 1.5 * x.clearsky_ghi_w_m2 + 1e-9, "{x:?}");
                     assert!(x.dhi_w_m2 <= x.ghi_w_m2 + 1e-9, "{x:?}");
@@ -83,12 +95,25 @@ fn interval_means_equal_the_file_and_bounds_hold() {
                     let rel = (mean - target).abs() / target.max(1.0);
                     worst = worst.max(rel);
                     checked += 1;
+                    let dhi_target = src.dhi_w_m2[j].min(target);
+                    let dhi_mean = dhi_sums[&j] / n as f64;
+                    let e = (dhi_mean - dhi_target).abs() / dhi_target.max(1.0);
+                    dhi_worst = dhi_worst.max(e);
+                    dhi_off += usize::from(e > 0.05);
                 }
             }
             assert!(checked > 250, "{file} dt {dt}: {checked} intervals");
             assert!(
                 worst <= 1e-6,
                 "{file} dt {dt}: worst relative mean error {worst}"
+            );
+            // The diffuse mean gives way where the beam bound binds (enhancement is diffuse).
+            println!(
+                "{file} dt {dt}: DHI means off by more than 5 % in {dhi_off} of {checked} intervals (worst {dhi_worst:.3})"
+            );
+            assert!(
+                dhi_off * 5 <= checked,
+                "{dhi_off} of {checked} DHI means off"
             );
         }
     }
