@@ -326,20 +326,13 @@ pub fn validate(
             }
             g.push(s / sub as f64);
         }
-        let r: Vec<f64> = (1..g.len())
-            .filter(|&i| cs_in[i] >= MIN_CLEAR_W_M2 && cs_in[i - 1] >= MIN_CLEAR_W_M2)
-            .map(|i| (g[i] - g[i - 1]).abs())
-            .collect();
-        generated_ramps.extend(r);
+        generated_ramps.extend(minute_ramps(&g, &cs_in));
         gen_var += index_var_of(&g, &cs_in, step);
         if seed == 0 {
             first_realisation = g;
         }
     }
-    let measured_ramps: Vec<f64> = (1..measured.len())
-        .filter(|&i| cs_in[i] >= MIN_CLEAR_W_M2 && cs_in[i - 1] >= MIN_CLEAR_W_M2)
-        .map(|i| (measured[i] - measured[i - 1]).abs())
-        .collect();
+    let measured_ramps = minute_ramps(&measured, &cs_in);
     Ok(Validation {
         label: day.label.clone(),
         ks_1min: ks_distance(&measured_ramps, &generated_ramps),
@@ -353,6 +346,15 @@ pub fn validate(
             first_realisation,
         ),
     })
+}
+
+/// |ΔGHI| between successive samples of `g` where the clear sky `cs` is at least
+/// [`MIN_CLEAR_W_M2`] at both.
+fn minute_ramps(g: &[f64], cs: &[f64]) -> Vec<f64> {
+    (1..g.len())
+        .filter(|&i| cs[i] >= MIN_CLEAR_W_M2 && cs[i - 1] >= MIN_CLEAR_W_M2)
+        .map(|i| (g[i] - g[i - 1]).abs())
+        .collect()
 }
 
 /// Mean variance of the clear-sky index over 30-min blocks of `g` (clear sky `cs`, spacing

@@ -363,23 +363,18 @@ impl IrradianceDownscaler {
             let t = self.t0_unix_s + k as f64 * self.dt_s;
             let (cz, ext) = sun_at(t);
             // Scale and base index linear between the stamps around t.
-            let (s, kb, amp, centre) = if t < c {
-                let w = 1.0 - (c - t) / self.interval_s;
-                (
-                    lerp(s_prev, s_j, w),
-                    lerp(k_of(prev), k_of(j), w),
-                    lerp(pp.amplitude, p.amplitude, w),
-                    lerp(pp.sunny_fraction(), p.sunny_fraction(), w),
-                )
-            } else {
-                let w = (t - c) / self.interval_s;
-                (
-                    lerp(s_j, s_next, w),
-                    lerp(k_of(j), k_of(next), w),
-                    lerp(p.amplitude, pn.amplitude, w),
-                    lerp(p.sunny_fraction(), pn.sunny_fraction(), w),
-                )
+            // A quantity given at the three stamps around t, linear between them.
+            let around = |a: f64, b: f64, cc: f64| {
+                if t < c {
+                    lerp(a, b, 1.0 - (c - t) / self.interval_s)
+                } else {
+                    lerp(b, cc, (t - c) / self.interval_s)
+                }
             };
+            let s = around(s_prev, s_j, s_next);
+            let kb = around(k_of(prev), k_of(j), k_of(next));
+            let amp = around(pp.amplitude, p.amplitude, pn.amplitude);
+            let centre = around(pp.sunny_fraction(), p.sunny_fraction(), pn.sunny_fraction());
             let clear = s * haurwitz_ghi_w_m2(cz);
             // The process, one plant step.
             let st = &mut self.state;
@@ -429,18 +424,11 @@ impl IrradianceDownscaler {
         let lo: Vec<f64> = (0..m)
             .map(|i| {
                 let t = self.t0_unix_s + (k0 + i) as f64 * self.dt_s;
+                let d = &self.src.clearsky_dni_w_m2;
                 let cs_dni = if t < c {
-                    lerp(
-                        self.src.clearsky_dni_w_m2[prev],
-                        self.src.clearsky_dni_w_m2[j],
-                        1.0 - (c - t) / self.interval_s,
-                    )
+                    lerp(d[prev], d[j], 1.0 - (c - t) / self.interval_s)
                 } else {
-                    lerp(
-                        self.src.clearsky_dni_w_m2[j],
-                        self.src.clearsky_dni_w_m2[next],
-                        (t - c) / self.interval_s,
-                    )
+                    lerp(d[j], d[next], (t - c) / self.interval_s)
                 };
                 if cosz[i] <= 0.05 {
                     ghi[i]

@@ -128,13 +128,7 @@ impl SeriesStream {
         for k in self.next..inputs.end() {
             let i = inputs.at(k);
             if let (Some(chain), Some(pv)) = (self.pv.as_ref(), out.pv.as_mut()) {
-                let w = [
-                    inputs.ghi_w_m2[i],
-                    inputs.dni_w_m2[i],
-                    inputs.dhi_w_m2[i],
-                    inputs.air_temp_c[i],
-                    inputs.array_wind_mps[i],
-                ];
+                let w = pv_weather(inputs, i);
                 let t_unix_s = inputs.t0_unix_s + k as f64 * inputs.dt_s;
                 chain.push(t_unix_s, w, inputs.pressure_mbar.get(i).copied(), pv);
             }
@@ -295,16 +289,25 @@ pub fn pv_series(spec: &SolarSpec, inputs: &Inputs) -> PvSeries {
     let mut out = PvSeries::default();
     for i in 0..inputs.len() {
         let k = inputs.k0 + i;
-        let w = [
-            inputs.ghi_w_m2[i],
-            inputs.dni_w_m2[i],
-            inputs.dhi_w_m2[i],
-            inputs.air_temp_c[i],
-            inputs.array_wind_mps[i],
-        ];
-        chain.push(inputs.t0_unix_s + inputs.t_s(k), w, None, &mut out);
+        chain.push(
+            inputs.t0_unix_s + inputs.t_s(k),
+            pv_weather(inputs, i),
+            None,
+            &mut out,
+        );
     }
     out
+}
+
+/// What the PV chain reads at window position `i`: GHI, DNI, DHI, air temperature, array wind.
+fn pv_weather(inputs: &Inputs, i: usize) -> [f64; 5] {
+    [
+        inputs.ghi_w_m2[i],
+        inputs.dni_w_m2[i],
+        inputs.dhi_w_m2[i],
+        inputs.air_temp_c[i],
+        inputs.array_wind_mps[i],
+    ]
 }
 
 /// A wake farm for a scenario's wind farm (its layout, or the default row).
