@@ -38,6 +38,7 @@ pub mod rng;
 pub mod scenario;
 pub mod sim;
 pub mod solar;
+pub mod stats;
 pub mod supervisor;
 pub mod sweep;
 pub mod time;

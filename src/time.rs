@@ -181,6 +181,91 @@ pub fn day_of_year(unix_s: f64) -> f64 {
     }
 }
 
+/// Most days a day set may name (a century: each is a run).
+pub const MAX_DAYS: usize = 36_600;
+
+/// A calendar day, as `YYYY-MM-DD`.
+fn parse_date(text: &str) -> Result<Date, String> {
+    let t = text.trim();
+    let bad = |why: String| format!("cannot read {t:?} as a day YYYY-MM-DD: {why}");
+    if t.len() != 10 {
+        return Err(bad("not 10 characters".into()));
+    }
+    let d: Date = t.parse().map_err(|e: jiff::Error| bad(e.to_string()))?;
+    if d.year() < MIN_YEAR || d.year() > MAX_YEAR {
+        return Err(bad(format!("year outside {MIN_YEAR}..{MAX_YEAR}")));
+    }
+    Ok(d)
+}
+
+/// Expands a day set: each item is a day (`2017-06-21`), an inclusive range
+/// (`2017-06-01..2017-06-30`) or a whole year (`2017`). Days are returned in the order given;
+/// a day named twice, a reversed range, or more than [`MAX_DAYS`] days in all is an error
+/// (`Err((item index, message))`), counted before anything is listed.
+pub fn expand_days(items: &[String]) -> Result<Vec<Date>, (usize, String)> {
+    let mut spans: Vec<(Date, Date)> = Vec::with_capacity(items.len().min(MAX_DAYS));
+    let mut total: i64 = 0;
+    for (i, item) in items.iter().enumerate() {
+        let t = item.trim();
+        let (a, b) = if let Some((x, y)) = t.split_once("..") {
+            (parse_date(x), parse_date(y))
+        } else if t.len() == 4 && t.bytes().all(|c| c.is_ascii_digit()) {
+            let y: i16 = t.parse().map_err(|_| (i, format!("{t:?} is not a year")))?;
+            if !(MIN_YEAR..=MAX_YEAR).contains(&y) {
+                return Err((i, format!("year {y} outside {MIN_YEAR}..{MAX_YEAR}")));
+            }
+            (
+                Date::new(y, 1, 1).map_err(|e| e.to_string()),
+                Date::new(y, 12, 31).map_err(|e| e.to_string()),
+            )
+        } else {
+            (parse_date(t), parse_date(t))
+        };
+        let (a, b) = (a.map_err(|e| (i, e))?, b.map_err(|e| (i, e))?);
+        if b < a {
+            return Err((i, format!("the range {t:?} ends before it starts")));
+        }
+        let n = i64::from((b - a).get_days()) + 1;
+        total = total.saturating_add(n);
+        if total > i64::try_from(MAX_DAYS).unwrap_or(i64::MAX) {
+            return Err((i, format!("more than {MAX_DAYS} days in all")));
+        }
+        spans.push((a, b));
+    }
+    let mut days: Vec<Date> = Vec::new();
+    for (a, b) in spans {
+        let mut d = a;
+        loop {
+            days.push(d);
+            if d >= b {
+                break;
+            }
+            d = d.tomorrow().map_err(|e| (items.len(), e.to_string()))?;
+        }
+    }
+    let mut sorted = days.clone();
+    sorted.sort();
+    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+        let i = items
+            .iter()
+            .position(|it| it.contains(&w[0].to_string()))
+            .unwrap_or(0);
+        return Err((i, format!("the day {} is named more than once", w[0])));
+    }
+    Ok(days)
+}
+
+/// Unix seconds of `day` at the UTC clock time of `reference_unix_s` (a day run starts at the
+/// base scenario's time of day).
+pub fn day_at_clock_of(day: Date, reference_unix_s: f64) -> Result<f64, String> {
+    if !reference_unix_s.is_finite() {
+        return Err(format!("{reference_unix_s} s is not a time"));
+    }
+    // Unix time has no leap seconds: the UTC clock is the remainder of a day.
+    let midnight = unix_of_civil(day.to_datetime(Time::midnight()), 0.0)?;
+    Ok(midnight + reference_unix_s.rem_euclid(86_400.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -251,6 +336,36 @@ mod tests {
         assert!(unix_from_civil(2017, 6, 31, 0, 0, 0.0, 0.0).is_err());
         assert!(unix_from_civil(2017, 6, 1, 24, 0, 0.0, 0.0).is_err());
         assert!(unix_from_civil(2017, 6, 1, 0, 0, 0.0, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn day_sets_expand_and_refuse_what_they_must() {
+        let d = |v: &[&str]| expand_days(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+        let days = d(&["2017-06-21", "2017-02-27..2017-03-01", "2016"]).unwrap();
+        assert_eq!(days.len(), 1 + 3 + 366);
+        assert_eq!(days[0].to_string(), "2017-06-21");
+        assert_eq!(days[2].to_string(), "2017-02-28");
+        assert_eq!(days[3].to_string(), "2017-03-01");
+        assert_eq!(days[4 + 59].to_string(), "2016-02-29");
+        for (bad, item) in [
+            (vec!["2017-06-21", "2017-06-20..2017-06-22"], 0),
+            (vec!["2017-06-30..2017-06-01"], 0),
+            (vec!["2017-02-29"], 0),
+            (vec!["2017-06-21", "17-06-21"], 1),
+            (vec!["1700"], 0),
+            (vec!["1800-01-01..2200-12-31"], 0),
+            (vec!["2017-06-2é"], 0),
+            (vec![""], 0),
+        ] {
+            let e = d(&bad).unwrap_err();
+            assert_eq!(e.0, item, "{bad:?}: {e:?}");
+        }
+        let noon = unix_from_civil(2017, 1, 1, 6, 45, 0.0, 0.0).unwrap();
+        let d0 = Date::new(2017, 6, 21).unwrap();
+        assert_eq!(
+            day_at_clock_of(d0, noon).unwrap(),
+            unix_from_civil(2017, 6, 21, 6, 45, 0.0, 0.0).unwrap()
+        );
     }
 
     #[test]

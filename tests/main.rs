@@ -23,6 +23,7 @@ mod it {
     pub mod scenarios;
     pub mod settings;
     pub mod setup;
+    pub mod stats;
     pub mod streaming;
     pub mod sweep;
 }

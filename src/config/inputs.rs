@@ -135,6 +135,15 @@ pub struct ClassParams {
     pub texture_sd: f64,
     /// Time constant of the texture, s.
     pub texture_s: f64,
+    /// Standard deviation of the log of an interval's variability level: each interval's
+    /// swing and texture are scaled by a seeded lognormal factor of mean 1 (measured half
+    /// hours of one class and jump range from calm to stormy; 0 = every one alike).
+    #[serde(default)]
+    pub spread: f64,
+    /// Standard deviation of the log of an interval's texture level (the same draw as the
+    /// swing's: a calm half hour is calm in both); `texture_sd` is the median interval's.
+    #[serde(default)]
+    pub texture_spread: f64,
 }
 
 impl ClassParams {
@@ -169,6 +178,8 @@ impl IrradianceParams {
                 edge_s: 10.0,
                 texture_sd: 0.01,
                 texture_s: 120.0,
+                spread: 0.0,
+                texture_spread: 0.0,
             },
             broken: ClassParams {
                 amplitude: 0.5,
@@ -178,6 +189,8 @@ impl IrradianceParams {
                 edge_s: 10.0,
                 texture_sd: 0.03,
                 texture_s: 60.0,
+                spread: 0.0,
+                texture_spread: 0.0,
             },
             overcast: ClassParams {
                 amplitude: 0.1,
@@ -187,26 +200,53 @@ impl IrradianceParams {
                 edge_s: 30.0,
                 texture_sd: 0.04,
                 texture_s: 120.0,
+                spread: 0.0,
+                texture_spread: 0.0,
             },
         }
     }
 }
 
 impl Default for IrradianceParams {
-    /// The fit on the two measured SRRL days (`crate::downscale::fit`); the clear and overcast
-    /// classes had no measured window and keep [`Self::unfitted`]'s values.
+    /// The fit on every measured day pooled (`crate::downscale::fit::all_measured_days`: the
+    /// BSRN Payerne month and the two SRRL days; 113 clear, 569 broken and 49 overcast
+    /// windows). The edge time constants are the starting values (1-min data cannot resolve
+    /// them).
     fn default() -> Self {
         IrradianceParams {
-            broken: ClassParams {
-                amplitude: 0.2503562032831922,
-                amplitude_per_jump: 0.7685524530709601,
-                sunny_dwell_s: 217.89473684210526,
-                shaded_dwell_s: 298.3783783783784,
+            clear: ClassParams {
+                amplitude: 0.01668497811366842,
+                amplitude_per_jump: 3.7492874061266237,
+                sunny_dwell_s: 477.8181818181818,
+                shaded_dwell_s: 374.2105263157895,
                 edge_s: 10.0,
-                texture_sd: 0.06341656151897994,
-                texture_s: 96.27559130987291,
+                texture_sd: 0.0019433795064302112,
+                texture_s: 120.0,
+                spread: 1.1560781987907591,
+                texture_spread: 1.634379617776992,
             },
-            ..Self::unfitted()
+            broken: ClassParams {
+                amplitude: 0.12601596126681036,
+                amplitude_per_jump: 0.9004006861655361,
+                sunny_dwell_s: 442.0,
+                shaded_dwell_s: 461.40495867768595,
+                edge_s: 10.0,
+                texture_sd: 0.03589769320629274,
+                texture_s: 120.0,
+                spread: 0.926734437193123,
+                texture_spread: 1.1998454348900465,
+            },
+            overcast: ClassParams {
+                amplitude: 0.02576362227232079,
+                amplitude_per_jump: 1.9011286148567874,
+                sunny_dwell_s: 740.0,
+                shaded_dwell_s: 562.5,
+                edge_s: 30.0,
+                texture_sd: 0.0252829482184189,
+                texture_s: 120.0,
+                spread: 0.910059805125117,
+                texture_spread: 1.6274684164262387,
+            },
         }
     }
 }

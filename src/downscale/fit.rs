@@ -1,18 +1,26 @@
 //! Fitting the variability process to measured high-resolution irradiance, and checking the
 //! fitted process against measurements it was not fitted on.
 //!
-//! The measurements reachable here are 1-min GHI (NREL SRRL, Golden CO: the Hercules
-//! 2024-06-24 afternoon and the MIDC 2018-10-14 day). The Hercules "1-s" SRRL file is those
-//! 1-min values linearly interpolated (its second differences vanish except every 60 s), so no
-//! sub-minute statistic can be fitted or validated from it; the cloud-edge time constant stays
-//! the declared default and is reported as not fitted.
+//! The measurements reachable here are 1-min GHI: the BSRN Payerne month (June 2016, whole
+//! W/m2) and NREL SRRL, Golden CO (the Hercules 2024-06-24 afternoon and the MIDC 2018-10-14
+//! day). The Hercules "1-s" SRRL file is those 1-min values linearly interpolated (its second
+//! differences vanish except every 60 s), so no sub-minute statistic can be fitted or
+//! validated from it; the cloud-edge time constant stays the declared default and is reported
+//! as not fitted.
 //!
 //! Method: the clear-sky index of each minute against Haurwitz at the site; 30-min windows
 //! centred on the half hours, classed from their mean index and their neighbours'
-//! ([`super::Class::of`], the same rule the generator applies to the NSRDB file); per class,
-//! the index's swing in a window (q90 − q10), the dwell above and below the window's mid level,
-//! and the residual texture (relative standard deviation and lag-1 time constant within
-//! dwells).
+//! ([`super::Class::of`], the same rule the generator applies to the NSRDB file); per class:
+//! - the swing of a window, twice the index's standard deviation in it (what a half-sunny
+//!   telegraph needs for the window's variance), as a line in the window's 30-min jump, with
+//!   the log spread of the windows about that line;
+//! - the dwells: runs above and below the window's mid level, with a hysteresis of a quarter
+//!   of its 5–95 % range, so wiggles are not counted as cloud edges;
+//! - the texture: the robust (median absolute deviation) variance of the index's increments
+//!   relative to its level, away from the edges, at one and five samples, giving an
+//!   Ornstein–Uhlenbeck level and time constant (at most 120 s: slower variation is the base
+//!   index's and the telegraph's); `texture_sd` is the median window's, `texture_spread` the
+//!   log spread of the windows' levels.
 
 use super::irradiance::{
     Class, ClassParams, IrradianceDownscaler, IrradianceParams, NsrdbIrradiance,
@@ -37,6 +45,10 @@ pub struct Measured {
     pub ghi_w_m2: Vec<f64>,
     /// The site.
     pub site: Site,
+    /// The resolution the file records GHI at, W/m2 (BSRN: whole W/m2), if coarser than
+    /// its decimals suggest: generated minutes are rounded to it before they are compared,
+    /// as the instrument's record would be.
+    pub resolution_w_m2: Option<f64>,
 }
 
 impl Measured {
@@ -122,8 +134,76 @@ struct Gathered {
     jump: Vec<f64>,
     above_runs_s: Vec<f64>,
     below_runs_s: Vec<f64>,
-    residual_sd: Vec<f64>,
-    residual_rho: Vec<f64>,
+    /// Robust variance of the relative index increments at lag 1 and at [`TEXTURE_LAG`].
+    texture_var_1: Vec<f64>,
+    texture_var_l: Vec<f64>,
+}
+
+/// The longer lag (in samples) of the texture's increments: two lags give its level and time
+/// constant.
+const TEXTURE_LAG: usize = 5;
+/// The swing of a window is between its `SWING_Q`-th and `(100 - SWING_Q)`-th percentiles (a
+/// wide pair: a window mostly sunny with a few shadows still has their depth).
+const SWING_Q: usize = 5;
+/// Longest time constant of the texture, s (slower variation is the base index's and the
+/// telegraph's, and a slow texture would move the interval's mean).
+const TEXTURE_MAX_S: f64 = 120.0;
+
+/// The standard deviation of `ln(v^power)` over the positive values of `v` (0 with fewer than
+/// three).
+fn log_sd(v: &[f64], power: f64) -> f64 {
+    let l: Vec<f64> = v
+        .iter()
+        .filter(|x| **x > 0.0)
+        .map(|x| power * x.ln())
+        .collect();
+    if l.len() < 3 {
+        return 0.0;
+    }
+    let m = l.iter().sum::<f64>() / l.len() as f64;
+    (l.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (l.len() - 1) as f64).sqrt()
+}
+
+/// The median absolute deviation from the median (0 when empty).
+fn median_abs_deviation(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let med = |x: &mut Vec<f64>| {
+        x.sort_by(f64::total_cmp);
+        x[x.len() / 2]
+    };
+    let mut a = v.to_vec();
+    let m = med(&mut a);
+    let mut d: Vec<f64> = v.iter().map(|x| (x - m).abs()).collect();
+    med(&mut d)
+}
+
+/// The Ornstein–Uhlenbeck process (standard deviation, time constant in s) whose increments
+/// over `dt` and `lag × dt` have variances `v1` and `vl` (`None` without variability).
+fn ou_from_increments(v1: f64, vl: f64, dt: f64, lag: usize) -> Option<(f64, f64)> {
+    if !(v1 > 0.0 && vl.is_finite()) {
+        return None;
+    }
+    let l = lag as f64;
+    // Var(lag) / Var(1) = (1 - e^{-l a}) / (1 - e^{-a}), a = dt / tau: l at a -> 0 (a random
+    // walk), 1 at a -> inf (white); bisection on a in log space.
+    let ratio = (vl / v1).clamp(1.0 + 1e-9, l - 1e-9);
+    let f = |a: f64| (1.0 - (-l * a).exp()) / (1.0 - (-a).exp());
+    let (mut lo, mut hi) = (1e-6f64.ln(), 50f64.ln());
+    for _ in 0..100 {
+        let mid = (lo + hi) / 2.0;
+        if f(mid.exp()) > ratio {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // Slower than TEXTURE_MAX_S is the base index's and the telegraph's share of the variance
+    // (the texture's level is then set by the short increments alone).
+    let a = ((lo + hi) / 2.0).exp().max(dt / TEXTURE_MAX_S);
+    let sd = (v1 / (2.0 * (1.0 - (-a).exp()))).sqrt();
+    Some((sd, dt / a))
 }
 
 /// What a fit found: the parameters and, per class, how many 30-min windows informed them.
@@ -162,39 +242,69 @@ pub fn fit(days: &[Measured], start: &IrradianceParams) -> Result<Fit> {
             slot.windows += 1;
             let mut sorted = k.clone();
             sorted.sort_by(f64::total_cmp);
-            let (q10, q90) = (sorted[per / 10], sorted[per * 9 / 10]);
-            slot.swing.push(q90 - q10);
+            let (q10, q90) = (
+                sorted[per * SWING_Q / 100],
+                sorted[per * (100 - SWING_Q) / 100],
+            );
+            // The swing whose telegraph (about half sunny) has the window's variance: twice its
+            // standard deviation (the percentiles below only place the dwells' threshold).
+            let km = k.iter().sum::<f64>() / per as f64;
+            let sd = (k.iter().map(|v| (v - km).powi(2)).sum::<f64>() / per as f64).sqrt();
+            slot.swing.push(2.0 * sd);
             slot.jump
                 .push(((idx(j) - idx(j - 1)).abs() + (idx(j + 1) - idx(j)).abs()) / 2.0);
-            // Dwell runs above / below the mid level, and the texture within them.
+            // Dwells: runs above / below the mid level, with a hysteresis of a quarter of the
+            // swing so that the texture's wiggles across the mid level are not counted as
+            // cloud edges.
             let mid = (q10 + q90) / 2.0;
+            let band = (q90 - q10) / 4.0;
+            let mut above = k[0] > mid;
             let mut run_start = 0;
-            for i in 1..=per {
-                if i == per || (k[i] > mid) != (k[run_start] > mid) {
-                    let len = (i - run_start) as f64 * dt;
+            // Samples next to an edge (its increments belong to the telegraph, not the texture).
+            let mut near_edge = vec![false; per];
+            for (i, v) in k.iter().enumerate().skip(1) {
+                let flip = if above {
+                    *v < mid - band
+                } else {
+                    *v > mid + band
+                };
+                if flip {
+                    for e in near_edge
+                        .iter_mut()
+                        .take((i + 2).min(per))
+                        .skip(i.saturating_sub(2))
+                    {
+                        *e = true;
+                    }
                     // Runs cut by the window's edges are not dwells.
-                    if run_start > 0 && i < per {
-                        if k[run_start] > mid {
+                    if run_start > 0 {
+                        let len = (i - run_start) as f64 * dt;
+                        if above {
                             slot.above_runs_s.push(len);
                         } else {
                             slot.below_runs_s.push(len);
                         }
                     }
-                    let run = &k[run_start..i];
-                    if run.len() >= 4 {
-                        let m = run.iter().sum::<f64>() / run.len() as f64;
-                        // Relative to the run's level, as the generator applies it.
-                        let r: Vec<f64> = run.iter().map(|v| (v - m) / m.max(0.05)).collect();
-                        let var = r.iter().map(|v| v * v).sum::<f64>() / r.len() as f64;
-                        slot.residual_sd.push(var.sqrt());
-                        if var > 0.0 {
-                            let c1 = r.windows(2).map(|w| w[0] * w[1]).sum::<f64>()
-                                / (r.len() - 1) as f64;
-                            slot.residual_rho.push((c1 / var).clamp(1e-3, 0.999));
-                        }
-                    }
+                    above = !above;
                     run_start = i;
                 }
+            }
+            // The texture from robust increments of the index relative to its level, away from
+            // the edges (and the median absolute deviation ignores what edges remain).
+            let level = (k.iter().sum::<f64>() / per as f64).max(0.05);
+            for (lag, out) in [
+                (1, &mut slot.texture_var_1),
+                (TEXTURE_LAG, &mut slot.texture_var_l),
+            ] {
+                let inc: Vec<f64> = (lag..per)
+                    .filter(|&i| !near_edge[i - lag..=i].iter().any(|e| *e))
+                    .map(|i| (k[i] - k[i - lag]) / level)
+                    .collect();
+                if inc.len() < 4 {
+                    continue;
+                }
+                let sd = 1.4826 * median_abs_deviation(&inc);
+                out.push(sd * sd);
             }
         }
     }
@@ -211,19 +321,37 @@ pub fn fit(days: &[Measured], start: &IrradianceParams) -> Result<Fit> {
         if slot.windows == 0 {
             return *base;
         }
-        let rho = median(&slot.residual_rho);
+        let texture = ou_from_increments(
+            median(&slot.texture_var_1).unwrap_or(0.0),
+            median(&slot.texture_var_l).unwrap_or(0.0),
+            step,
+            TEXTURE_LAG,
+        );
         // swing = amplitude + amplitude_per_jump * jump, least squares, both non-negative.
         let (a, c) = line_fit(&slot.jump, &slot.swing).unwrap_or((base.amplitude, 0.0));
+        // The spread of the windows about that line, in logs (a swing below 0.01 counted as
+        // 0.01: a calm window is calm, not infinitely so).
+        let ratios: Vec<f64> = slot
+            .swing
+            .iter()
+            .zip(&slot.jump)
+            .map(|(s, j)| s.max(0.01) / (a + c * j).max(0.01))
+            .collect();
+        let spread = if ratios.len() >= 3 {
+            log_sd(&ratios, 1.0)
+        } else {
+            base.spread
+        };
         ClassParams {
             amplitude: a.clamp(0.0, 1.5),
             amplitude_per_jump: c.clamp(0.0, 20.0),
             sunny_dwell_s: mean(&slot.above_runs_s).unwrap_or(base.sunny_dwell_s),
             shaded_dwell_s: mean(&slot.below_runs_s).unwrap_or(base.shaded_dwell_s),
             edge_s: base.edge_s,
-            texture_sd: median(&slot.residual_sd)
-                .unwrap_or(base.texture_sd)
-                .clamp(0.0, 1.0),
-            texture_s: rho.map_or(base.texture_s, |r| (-step / r.ln()).clamp(step, 3600.0)),
+            texture_sd: texture.map_or(0.0, |t| t.0).clamp(0.0, 1.0),
+            texture_s: texture.map_or(base.texture_s, |t| t.1.clamp(step, 3600.0)),
+            spread: spread.clamp(0.0, 3.0),
+            texture_spread: log_sd(&slot.texture_var_1, 0.5).clamp(0.0, 3.0),
         }
     };
     Ok(Fit {
@@ -326,6 +454,9 @@ pub fn validate(
             }
             g.push(s / sub as f64);
         }
+        if let Some(r) = day.resolution_w_m2.filter(|r| *r > 0.0) {
+            g.iter_mut().for_each(|x| *x = (*x / r).round() * r);
+        }
         generated_ramps.extend(minute_ramps(&g, &cs_in));
         gen_var += index_var_of(&g, &cs_in, step);
         if seed == 0 {
@@ -422,12 +553,14 @@ pub fn srrl_days(dir: &std::path::Path) -> Result<Vec<Measured>> {
             t_unix_s: f.t_unix_s.clone(),
             ghi_w_m2: f.get(COL_GHI)?.to_vec(),
             site,
+            resolution_w_m2: None,
         },
         Measured {
             label: "MIDC SRRL 2018-10-14".into(),
             t_unix_s: m.t_unix_s.clone(),
             ghi_w_m2: m.get(COL_GHI)?.to_vec(),
             site,
+            resolution_w_m2: None,
         },
     ])
 }
@@ -475,6 +608,8 @@ pub fn bsrn_days(path: &std::path::Path) -> Result<Vec<Measured>> {
             t_unix_s: chunk.to_vec(),
             ghi_w_m2: ghi.to_vec(),
             site,
+            // LR0100 records whole W/m2.
+            resolution_w_m2: Some(1.0),
         };
         let cs = day.clear_sky();
         if chunk.len() == 1440 && ghi.iter().zip(&cs).all(|(g, c)| g.is_finite() || *c <= 0.0) {
@@ -520,4 +655,96 @@ pub fn validate_days(
     v.ks_1min = ks_distance(&v.measured_ramps, &v.generated_ramps);
     v.label = format!("{} days from {}", days.len(), days[0].label);
     Ok(v)
+}
+
+/// The measured days the shipped variability is fitted on: the complete days of the BSRN
+/// Payerne month and the two SRRL days, from `dir` (`scenarios/data/solar`).
+pub fn all_measured_days(dir: &std::path::Path) -> Result<Vec<Measured>> {
+    let mut days = bsrn_days(&dir.join(BSRN_FILE))?;
+    days.extend(srrl_days(dir)?);
+    Ok(days)
+}
+
+/// The BSRN month shipped in `scenarios/data/solar`.
+pub const BSRN_FILE: &str = "bsrn-lr0100-pay0616.dat";
+
+/// One out-of-sample check: what the process was fitted on, what it was tested on, the fit and
+/// the comparison.
+#[derive(Debug, Clone)]
+pub struct Check {
+    /// The training days.
+    pub fitted_on: String,
+    /// The test days.
+    pub tested_on: String,
+    /// The fit (on the training days only).
+    pub fit: Fit,
+    /// The comparison on the test days.
+    pub validation: Validation,
+}
+
+/// The out-of-sample checks of the variability fit, each fitted from
+/// [`IrradianceParams::unfitted`] on its training days only and generated at `dt_s` over
+/// `seeds` realisations: the BSRN month split in halves (each way), the whole month tested on
+/// the two SRRL days (another site and climate), and the SRRL days leave-one-out.
+pub fn checks(dir: &std::path::Path, dt_s: f64, seeds: u64) -> Result<Vec<Check>> {
+    let month = bsrn_days(&dir.join(BSRN_FILE))?;
+    let srrl = srrl_days(dir)?;
+    if month.len() < 4 {
+        return Err(Error::invalid(
+            "data",
+            format!(
+                "{BSRN_FILE}: {} complete days; at least 4 needed",
+                month.len()
+            ),
+        ));
+    }
+    let span = |d: &[Measured]| {
+        let date = |m: &Measured| {
+            crate::time::format_utc(m.t_unix_s[0])
+                .get(..10)
+                .unwrap_or("")
+                .to_string()
+        };
+        format!(
+            "BSRN Payerne {}..{} ({} days)",
+            date(&d[0]),
+            date(&d[d.len() - 1]),
+            d.len()
+        )
+    };
+    let half = month.len() / 2;
+    let (a, b) = month.split_at(half);
+    let mut out = Vec::new();
+    for (train, test) in [(a, b), (b, a)] {
+        let fit = fit(train, &IrradianceParams::unfitted())?;
+        let validation = validate_days(test, &fit.params, dt_s, seeds)?;
+        out.push(Check {
+            fitted_on: span(train),
+            tested_on: span(test),
+            fit,
+            validation,
+        });
+    }
+    let whole = fit(&month, &IrradianceParams::unfitted())?;
+    for day in &srrl {
+        out.push(Check {
+            fitted_on: span(&month),
+            tested_on: day.label.clone(),
+            fit: whole.clone(),
+            validation: validate(day, &whole.params, dt_s, seeds)?,
+        });
+    }
+    for (fit, validation) in leave_one_day_out(&srrl, dt_s, seeds)? {
+        let other = srrl
+            .iter()
+            .find(|d| d.label != validation.label)
+            .map_or(String::new(), |d| d.label.clone());
+        out.push(Check {
+            fitted_on: other,
+            tested_on: validation.label.clone(),
+            fit,
+            validation,
+        });
+    }
+    Ok(out)
 }

@@ -14,6 +14,9 @@ const SUN_STEP_S: f64 = 60.0;
 /// Below this Haurwitz GHI at a stamp, W/m2, the file's clear sky is not used to scale the
 /// shape (sunrise and sunset: the ratio of two small numbers).
 const SCALE_MIN_W_M2: f64 = 20.0;
+/// Most telegraph dwells planned in one interval (a dwell mean far below the step would
+/// otherwise plan millions).
+const MAX_FLIPS: usize = 100_000;
 /// Iterations of the mean correction under the bounds.
 const CORRECTION_ITERS: usize = 60;
 
@@ -184,6 +187,9 @@ pub struct IrradianceDownscaler {
     t0_unix_s: f64,
     dt_s: f64,
     rng: Rng,
+    /// Key of the per-interval variability levels: interval `j`'s level depends only on it and
+    /// `j`, so a day's levels do not depend on where the run starts.
+    level_key: u64,
     state: State,
     /// Interval of the block held, its first run step and its steps.
     block_j: Option<usize>,
@@ -203,8 +209,9 @@ impl IrradianceDownscaler {
         params: IrradianceParams,
         t0_unix_s: f64,
         dt_s: f64,
-        rng: Rng,
+        mut rng: Rng,
     ) -> Result<Self> {
+        let level_key = rng.next_u64();
         let interval_s = src.interval_s()?;
         src.check_against_sun(&site)?;
         if !(dt_s > 0.0 && dt_s <= interval_s) {
@@ -224,6 +231,7 @@ impl IrradianceDownscaler {
             t0_unix_s,
             dt_s,
             rng,
+            level_key,
             state: State {
                 sunny: true,
                 u: 1.0,
@@ -311,6 +319,14 @@ impl IrradianceDownscaler {
         }
     }
 
+    /// Interval `i`'s variability draw (standard normal), from the level key and `i` alone: the
+    /// interval's swing is scaled by a lognormal of mean 1 (`spread`), its texture by one of
+    /// median 1 (`texture_spread`), both from this draw.
+    fn level_draw(&self, i: usize) -> f64 {
+        let i = u64::try_from(i).unwrap_or(u64::MAX);
+        Rng::new(self.level_key ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15)).normal()
+    }
+
     /// Generates interval `j`'s steps into the block.
     fn generate(&mut self, j: usize) {
         let (k0, k1) = self.grid().steps_of(j);
@@ -326,7 +342,10 @@ impl IrradianceDownscaler {
             let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
             let mut p = *self.params.of(Class::of(k_of(a), k_of(i), k_of(b)));
             let jump = ((k_of(i) - k_of(a)).abs() + (k_of(b) - k_of(i)).abs()) / 2.0;
-            p.amplitude = (p.amplitude + p.amplitude_per_jump * jump).min(K_MAX);
+            let z = self.level_draw(i);
+            let level = (p.spread * z - p.spread * p.spread / 2.0).exp();
+            p.amplitude = ((p.amplitude + p.amplitude_per_jump * jump) * level).min(K_MAX);
+            p.texture_sd = (p.texture_sd * (p.texture_spread * z).exp()).min(1.0);
             p
         };
         let p = class_at(j);
@@ -359,6 +378,12 @@ impl IrradianceDownscaler {
         let mut cosz = Vec::with_capacity(m);
         let mut e0 = Vec::with_capacity(m);
         let mut ghi = Vec::with_capacity(m);
+        // The telegraph's flips over the interval, planned from exponential dwells and then
+        // stretched so that its sunny time is exactly the class's share: the interval's mean
+        // then needs only a small correction, whose smooth bump would otherwise add
+        // minute-scale ramps that measured skies do not have.
+        let flips = plan_flips(&mut self.rng, self.state.sunny, &p, m as f64 * self.dt_s);
+        let mut next_flip = 0;
         for k in k0..k1 {
             let t = self.t0_unix_s + k as f64 * self.dt_s;
             let (cz, ext) = sun_at(t);
@@ -378,13 +403,10 @@ impl IrradianceDownscaler {
             let clear = s * haurwitz_ghi_w_m2(cz);
             // The process, one plant step.
             let st = &mut self.state;
-            let dwell = if st.sunny {
-                p.sunny_dwell_s
-            } else {
-                p.shaded_dwell_s
-            };
-            if self.rng.uniform() < 1.0 - (-self.dt_s / dwell.max(1e-9)).exp() {
+            let elapsed = (k - k0) as f64 * self.dt_s;
+            while next_flip < flips.len() && flips[next_flip] <= elapsed {
                 st.sunny = !st.sunny;
+                next_flip += 1;
             }
             let target = if st.sunny { 1.0 } else { 0.0 };
             st.u += (target - st.u) * a_edge;
@@ -481,6 +503,48 @@ impl IrradianceDownscaler {
         self.block_j = Some(j);
         self.block_k0 = k0;
     }
+}
+
+/// The flip times (s after the interval's first step) of the telegraph over `span_s`, from
+/// its current state: dwells drawn from exponentials of the class's means, then sunny and
+/// shaded dwells each scaled so that the sunny time is `sunny_fraction × span` (when the
+/// span holds both; a single dwell longer than the span is left as drawn).
+fn plan_flips(rng: &mut Rng, sunny_now: bool, p: &ClassParams, span_s: f64) -> Vec<f64> {
+    let mut segments: Vec<(bool, f64)> = Vec::new();
+    let (mut t, mut sunny) = (0.0, sunny_now);
+    while t < span_s && segments.len() < MAX_FLIPS {
+        let mean = if sunny {
+            p.sunny_dwell_s
+        } else {
+            p.shaded_dwell_s
+        };
+        let d = -mean.max(1e-9) * (1.0 - rng.uniform()).ln();
+        let d = d.min(span_s - t);
+        segments.push((sunny, d));
+        t += d;
+        sunny = !sunny;
+    }
+    let total = |s: bool| {
+        segments
+            .iter()
+            .filter(|x| x.0 == s)
+            .map(|x| x.1)
+            .sum::<f64>()
+    };
+    let (sun, shade) = (total(true), total(false));
+    let share = p.sunny_fraction();
+    let (fs, fh) = if sun > 0.0 && shade > 0.0 {
+        (share * span_s / sun, (1.0 - share) * span_s / shade)
+    } else {
+        (1.0, 1.0)
+    };
+    let mut flips = Vec::with_capacity(segments.len());
+    let mut at = 0.0;
+    for (s, d) in &segments[..segments.len().saturating_sub(1)] {
+        at += d * if *s { fs } else { fh };
+        flips.push(at);
+    }
+    flips
 }
 
 /// The spacing of stamps `t`, s (an error unless there are two or more, uniformly spaced).

@@ -441,4 +441,6 @@ pub(super) const VARIABILITY_CLASS: &[Limit] = &[
     o("edge_s", 0.0, 3_600.0, "s"),
     c("texture_sd", 0.0, 1.0, "-"),
     o("texture_s", 0.0, 86_400.0, "s"),
+    c("spread", 0.0, 3.0, "-"),
+    c("texture_spread", 0.0, 3.0, "-"),
 ];

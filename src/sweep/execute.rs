@@ -34,9 +34,10 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
         .collect();
     // Runs sharing their inputs (seeds) are grouped, so a worker builds the inputs once.
     let mut groups: Vec<Vec<&RunSpec>> = Vec::new();
-    let mut key_of: std::collections::BTreeMap<(u64, Option<u64>), usize> = Default::default();
+    let mut key_of: std::collections::BTreeMap<(Option<&str>, u64, Option<u64>), usize> =
+        Default::default();
     for r in &selected {
-        let k = (r.seed, r.demand_seed);
+        let k = (r.day.as_deref(), r.seed, r.demand_seed);
         let g = *key_of.entry(k).or_insert_with(|| {
             groups.push(Vec::new());
             groups.len() - 1
@@ -56,7 +57,7 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
                 let first = sweep.scenario_for(g[0])?;
                 // Long runs stream their inputs run by run (flat memory per worker); short ones
                 // share the group's inputs and the plant's series derived from them, built once
-                // (the axes vary seeds and supervisor keys only, so the plant is the group's).
+                // (the axes vary days, seeds and supervisor keys only, so the plant is the group's).
                 let inputs = if workbench::streams_inputs(&first) {
                     None
                 } else {

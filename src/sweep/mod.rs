@@ -71,6 +71,41 @@ impl SeedList {
     }
 }
 
+/// Days: one item or a list, each a day `2017-06-21`, a range `2017-06-01..2017-06-30` or a
+/// year `2017` ([`crate::time::expand_days`]).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum DayList {
+    /// One item.
+    One(String),
+    /// Several.
+    Many(Vec<String>),
+}
+
+impl DayList {
+    /// The items.
+    pub fn items(&self) -> Vec<String> {
+        match self {
+            DayList::One(s) => vec![s.clone()],
+            DayList::Many(v) => v.clone(),
+        }
+    }
+
+    /// The days, in order; errors name `field[i]`.
+    pub fn expand(&self, field: &str) -> Result<Vec<String>> {
+        let items = self.items();
+        crate::time::expand_days(&items)
+            .map(|d| d.iter().map(ToString::to_string).collect())
+            .map_err(|(i, m)| {
+                let f = match self {
+                    DayList::One(_) => field.to_string(),
+                    DayList::Many(_) => format!("{field}[{i}]"),
+                };
+                Error::invalid(&f, m)
+            })
+    }
+}
+
 /// A parameter grid axis.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -87,6 +122,9 @@ pub struct ParamAxis {
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Axes {
+    /// Days of the weather (each run starts on its day at the base's UTC time of day and lasts
+    /// the base's duration; default: the base's own start).
+    pub day: Option<DayList>,
     /// Master seeds (default: the scenario's own).
     pub seed: Option<SeedList>,
     /// Demand `seed_offset`s.
@@ -123,6 +161,8 @@ pub struct RunSpec {
     pub id: usize,
     /// Supervisor.
     pub supervisor: String,
+    /// The day (`YYYY-MM-DD`; `None`: the base's start).
+    pub day: Option<String>,
     /// Master seed.
     pub seed: u64,
     /// Demand seed offset (`None`: the scenario's).
@@ -154,6 +194,8 @@ pub struct Sweep {
     pub runs: Vec<RunSpec>,
     /// Runs of the whole sweep, every shard together.
     pub total_runs: usize,
+    /// The days of the day axis, in order (empty without one).
+    pub days: Vec<String>,
     /// Hash of the sweep file and base scenario (shards must agree).
     pub hash: u64,
 }
@@ -218,12 +260,27 @@ impl Sweep {
             })?;
         }
         let a = &spec.axes;
+        let days = match &a.day {
+            Some(d) => d.expand("axes.day").map_err(located)?,
+            None => Vec::new(),
+        };
+        // Each day must make a valid run start (the weather's coverage is checked per run).
+        for (i, d) in days.iter().enumerate() {
+            start_of_day(base.t0_unix_s, d)
+                .map_err(|m| located(Error::invalid("axes.day", format!("day {i} ({d}): {m}"))))?;
+        }
+        let n_days = if a.day.is_some() {
+            days.len() as f64
+        } else {
+            1.0
+        };
         // Counts first: nothing is listed until the expansion is known to fit the budget.
         let n_seeds = a.seed.as_ref().map_or(1.0, SeedList::count);
         let n_dseeds = a.demand_seed.as_ref().map_or(1.0, SeedList::count);
         let n_fseeds = a.forecast_seed.as_ref().map_or(1.0, SeedList::count);
         let n_spreads = a.forecast_spread.as_ref().map_or(1.0, |v| v.len() as f64);
         for (field, n) in [
+            ("axes.day", n_days),
             ("axes.seed", n_seeds),
             ("axes.demand_seed", n_dseeds),
             ("axes.forecast_seed", n_fseeds),
@@ -263,7 +320,8 @@ impl Sweep {
         let count = |x: f64, field: &str| -> Result<usize> {
             crate::num::round_usize(field, x, MAX_SWEEP_RUNS).map_err(located)
         };
-        let (ns, nd) = (
+        let (nday, ns, nd) = (
+            count(n_days, "axes.day")?,
             count(n_seeds, "axes.seed")?,
             count(n_dseeds, "axes.demand_seed")?,
         );
@@ -286,7 +344,7 @@ impl Sweep {
             } else {
                 (1, 1)
             };
-            total += n_seeds * n_dseeds * nf as f64 * nx as f64 * n_points;
+            total += n_days * n_seeds * n_dseeds * nf as f64 * nx as f64 * n_points;
             if n_points > MAX_GRID_POINTS as f64 && !crate::budget::allow_large() {
                 return Err(bad(
                     "axes.param",
@@ -300,7 +358,7 @@ impl Sweep {
             blocks.push(Block {
                 supervisor: s.clone(),
                 planner,
-                dims: [ns, nd, nf, nx, 0],
+                dims: [nday, ns, nd, nf, nx, 0],
                 axes,
                 points: Vec::new(),
                 offset: 0,
@@ -310,9 +368,24 @@ impl Sweep {
         let in_shard = (total / shards).ceil();
         let mut estimate = crate::budget::Estimate::default();
         estimate.runs = in_shard;
-        estimate.runs_keys = "axes.seed, axes.demand_seed, axes.forecast_seed, \
-                              axes.forecast_spread, axes.param (their product)"
-            .into();
+        // The axes the file gives (the refusal points at the first).
+        let present: Vec<&str> = [
+            ("axes.day", a.day.is_some()),
+            ("axes.seed", a.seed.is_some()),
+            ("axes.demand_seed", a.demand_seed.is_some()),
+            ("axes.forecast_seed", a.forecast_seed.is_some()),
+            ("axes.forecast_spread", a.forecast_spread.is_some()),
+            ("axes.param", !a.param.is_empty()),
+        ]
+        .iter()
+        .filter(|(_, p)| *p)
+        .map(|(k, _)| *k)
+        .collect();
+        estimate.runs_keys = if present.is_empty() {
+            "supervisors".into()
+        } else {
+            format!("{} (their product)", present.join(", "))
+        };
         // The run count, the runs' start-up and the checking of every point first (nothing is
         // listed or probed yet), then every parameter point applied, checked and costed as it
         // will run.
@@ -355,6 +428,7 @@ impl Sweep {
                 let probe = RunSpec {
                     id: 0,
                     supervisor: p.supervisor.clone(),
+                    day: None,
                     seed: base.spec.time.seed,
                     demand_seed: None,
                     forecast_seed: None,
@@ -386,9 +460,9 @@ impl Sweep {
         for blk in blocks.iter_mut() {
             blk.offset = offset;
             blk.points = grid_points(&blk.axes);
-            blk.dims[4] = blk.points.len();
+            blk.dims[5] = blk.points.len();
             offset += blk.dims.iter().product::<usize>();
-            let per_point = (blk.dims[..4].iter().product::<usize>() as f64 / shards).ceil();
+            let per_point = (blk.dims[..5].iter().product::<usize>() as f64 / shards).ceil();
             let j = a
                 .param
                 .iter()
@@ -398,6 +472,7 @@ impl Sweep {
                 let probe = RunSpec {
                     id: 0,
                     supervisor: blk.supervisor.clone(),
+                    day: days.first().cloned(),
                     seed: base.spec.time.seed,
                     demand_seed: first_seed(&a.demand_seed),
                     forecast_seed: None,
@@ -458,7 +533,7 @@ impl Sweep {
         let mut runs = Vec::new();
         let mut id = first;
         while id < total {
-            runs.push(decode(id, &blocks, a, base.spec.time.seed));
+            runs.push(decode(id, &blocks, a, &days, base.spec.time.seed));
             id = id.saturating_add(step);
         }
         let hash = fnv(
@@ -474,6 +549,7 @@ impl Sweep {
             base,
             runs,
             total_runs: total,
+            days,
             hash,
         })
     }
@@ -505,6 +581,15 @@ fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) ->
         .and_then(|t| t.as_table_mut())
         .ok_or_else(|| in_sweep("base", "no [time] table".into()))?;
     time.insert("seed".into(), int("axes.seed", run.seed)?);
+    if let Some(day) = &run.day {
+        let start = time.get("start_utc").and_then(|x| x.as_str()).unwrap_or("");
+        let t0 = crate::config::parse_instant("time.start_utc", start)?;
+        let t = start_of_day(t0, day).map_err(|m| in_sweep("axes.day", m))?;
+        time.insert(
+            "start_utc".into(),
+            toml::Value::String(crate::time::format_utc(t)),
+        );
+    }
     if let Some(d) = run.demand_seed {
         let rega = v
             .get_mut("demand")
@@ -627,12 +712,18 @@ pub const MAX_SWEEP_RUNS: usize = 1 << 53;
 /// Most parameter points per supervisor: each is applied and checked before the sweep starts.
 pub const MAX_GRID_POINTS: usize = 10_000;
 
-/// The runs of one supervisor: `dims` are the counts of seeds, demand seeds, forecast seeds,
-/// spreads and parameter points (innermost), starting at run `offset`.
+/// The start (Unix s) of a run on `day` (`YYYY-MM-DD`): that day at the base's UTC start clock.
+fn start_of_day(base_start_unix_s: f64, day: &str) -> std::result::Result<f64, String> {
+    let d: jiff::civil::Date = day.parse().map_err(|e: jiff::Error| e.to_string())?;
+    crate::time::day_at_clock_of(d, base_start_unix_s)
+}
+
+/// The runs of one supervisor: `dims` are the counts of days, seeds, demand seeds, forecast
+/// seeds, spreads and parameter points (innermost), starting at run `offset`.
 struct Block {
     supervisor: String,
     planner: bool,
-    dims: [usize; 5],
+    dims: [usize; 6],
     axes: Vec<ParamAxis>,
     points: Vec<Vec<(String, f64)>>,
     offset: usize,
@@ -658,13 +749,13 @@ fn grid_points(axes: &[ParamAxis]) -> Vec<Vec<(String, f64)>> {
 
 /// The run numbered `id` (below the sweep's total): its block, then the mixed-radix digits of
 /// its place in the block; `base_seed` without a seed axis.
-fn decode(id: usize, blocks: &[Block], a: &Axes, base_seed: u64) -> RunSpec {
+fn decode(id: usize, blocks: &[Block], a: &Axes, days: &[String], base_seed: u64) -> RunSpec {
     let blk = blocks
         .iter()
         .rev()
         .find(|b| b.offset <= id)
         .unwrap_or(&blocks[0]);
-    let [_, nd, nf, nx, np] = blk.dims.map(|d| d.max(1));
+    let [_, ns, nd, nf, nx, np] = blk.dims.map(|d| d.max(1));
     let mut r = id - blk.offset;
     let pt = r % np;
     r /= np;
@@ -673,10 +764,13 @@ fn decode(id: usize, blocks: &[Block], a: &Axes, base_seed: u64) -> RunSpec {
     let f = r % nf;
     r /= nf;
     let d = r % nd;
-    let seed = r / nd;
+    r /= nd;
+    let seed = r % ns;
+    let day = r / ns;
     RunSpec {
         id,
         supervisor: blk.supervisor.clone(),
+        day: days.get(day).cloned(),
         seed: a.seed.as_ref().map_or(base_seed, |l| l.nth(seed)),
         demand_seed: a.demand_seed.as_ref().map(|l| l.nth(d)),
         forecast_seed: None,

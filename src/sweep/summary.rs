@@ -62,6 +62,7 @@ pub fn header(sweep: &Sweep) -> Vec<String> {
     let mut h: Vec<String> = [
         "id",
         "supervisor",
+        "day",
         "seed",
         "demand_seed",
         "forecast_seed",
@@ -85,6 +86,7 @@ pub fn run_cells(sweep: &Sweep, run: &crate::sweep::RunSpec) -> Vec<String> {
     let mut cells = vec![
         run.id.to_string(),
         run.supervisor.clone(),
+        run.day.clone().unwrap_or_default(),
         run.seed.to_string(),
         opt(run.demand_seed),
         opt(run.forecast_seed),

@@ -252,3 +252,98 @@ fn the_cli_prints_plain_progress_off_a_terminal_and_keeps_traces_when_asked() {
     let traces = std::fs::read_dir(out.join("small/traces")).unwrap().count();
     assert_eq!(traces, 15);
 }
+
+/// A one-day base on the NSRDB 2017 year (60-s steps, rule only) and a sweep over days.
+fn day_sweep(dir: &Path, days: &str) -> PathBuf {
+    let base = std::fs::read_to_string(root().join("scenarios/long/year_2017.toml"))
+        .unwrap()
+        .replace("duration_s = 31536000.0", "duration_s = 86400.0")
+        .replace("dt_s = 1.0", "dt_s = 60.0")
+        .replace("supervisory_period_s = 1.0", "supervisory_period_s = 60.0")
+        .replace(
+            "../data/",
+            &format!("{}/", root().join("scenarios/data").display()),
+        );
+    let bp = dir.join("day_base.toml");
+    std::fs::write(&bp, base).unwrap();
+    let text = format!(
+        "base = {:?}\n\n[axes]\nday = {days}\nseed = [1, 2]\n",
+        bp.display().to_string()
+    );
+    let p = dir.join("days.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_day_axis_runs_each_day_of_the_weather_year_and_shards_to_the_same_bytes() {
+    let dir = tmp_dir("sweep_days");
+    let s = Sweep::load(&day_sweep(
+        &dir,
+        r#"["2017-06-21", "2017-03-01..2017-03-02", "2017-12-31"]"#,
+    ))
+    .unwrap();
+    assert_eq!(
+        s.days,
+        ["2017-06-21", "2017-03-01", "2017-03-02", "2017-12-31"]
+    );
+    assert_eq!(s.total_runs, 8, "4 days x 2 seeds x 1 supervisor");
+    // Each run starts on its day at the base's clock (06:45 UTC, 23:45 local the day before).
+    let sc = s.scenario_for(&s.runs[2]).unwrap();
+    assert_eq!(s.runs[2].day.as_deref(), Some("2017-03-01"));
+    assert_eq!(sc.spec.time.start_utc, "2017-03-01T06:45:00Z");
+    let (one, two) = (dir.join("jobs1"), dir.join("jobs2"));
+    run_into(&s, &one, 1, None);
+    run_into(&s, &two, 2, None);
+    let runs = String::from_utf8(read(one.join("runs.csv"))).unwrap();
+    assert_eq!(runs, String::from_utf8(read(two.join("runs.csv"))).unwrap());
+    let (a, b) = (dir.join("s0"), dir.join("s1"));
+    run_into(&s, &a, 2, Some((0, 3)));
+    run_into(&s, &b, 1, Some((1, 3)));
+    let c = dir.join("s2");
+    run_into(&s, &c, 1, Some((2, 3)));
+    let merged = dir.join("merged");
+    hwb::sweep::merge(&merged, &s, &[c, a, b]).unwrap();
+    assert_eq!(
+        runs,
+        String::from_utf8(read(merged.join("runs.csv"))).unwrap()
+    );
+    // The day column, and days whose weather differs give different results (June against
+    // March: the demand profile is the same, the sun is not).
+    let lines: Vec<&str> = runs.lines().collect();
+    assert!(
+        lines[0].starts_with("id,supervisor,day,seed,"),
+        "{}",
+        lines[0]
+    );
+    let rmse_col = lines[0]
+        .split(',')
+        .position(|c| c == "curtailment_mwh")
+        .unwrap();
+    let cell = |i: usize, c: usize| lines[i].split(',').nth(c).unwrap().to_string();
+    assert_eq!(cell(1, 2), "2017-06-21");
+    assert_ne!(cell(1, rmse_col), cell(3, rmse_col));
+}
+
+#[test]
+fn day_axes_are_checked_before_anything_runs() {
+    let dir = tmp_dir("sweep_days_bad");
+    for (days, field) in [
+        (r#"["2017-06-21", "2017-02-30"]"#, "axes.day[1]"),
+        (r#"["2017-06-21", "2017-06-20..2017-06-22"]"#, "axes.day[0]"),
+        (r#""1800-01-01..2200-12-31""#, "axes.day"),
+        (r#"["2017-07-01..2017-06-01"]"#, "axes.day[0]"),
+    ] {
+        let e = Sweep::load(&day_sweep(&dir, days)).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(field), "{days}: {e}");
+        assert!(e.line.is_some(), "{days}: {e}");
+    }
+    // A day the weather year does not cover is refused when its run builds its inputs, naming
+    // the run and the time.
+    let s = Sweep::load(&day_sweep(&dir, r#"["2018-02-01"]"#)).unwrap();
+    let e = hwb::sweep::execute(&s, &SweepOptions::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("start_utc") || e.to_string().contains("outside"),
+        "{e}"
+    );
+}

@@ -5,12 +5,15 @@ use super::*;
 use crate::downscale::fit::Validation;
 
 /// Colours of the measured and generated curves of each validation day.
-const PAIRS: [(RGBColor, RGBColor); 2] = [
+const PAIRS: [(RGBColor, RGBColor); 4] = [
     (RGBColor(20, 20, 20), RGBColor(200, 30, 30)),
     (RGBColor(30, 90, 200), RGBColor(240, 150, 20)),
+    (RGBColor(20, 130, 60), RGBColor(150, 60, 200)),
+    (RGBColor(110, 110, 110), RGBColor(0, 170, 190)),
 ];
 
-/// Distribution of 1-min |ΔGHI|, measured and generated, for each out-of-sample day.
+/// Distribution of 1-min |ΔGHI|, measured and generated, for the first four out-of-sample
+/// checks (each fitted on other days).
 pub fn ramp_validation(path: &Path, all: &[Validation]) -> Result<PathBuf> {
     let floor = 0.1;
     let mut legend = Vec::new();
@@ -40,7 +43,7 @@ pub fn ramp_validation(path: &Path, all: &[Validation]) -> Result<PathBuf> {
     }
     cdf_chart(
         path,
-        "Downscaled irradiance — 1-min ramps, measured vs generated (fitted on the other day)",
+        "Downscaled irradiance — 1-min ramps, measured vs generated (each fitted on other days)",
         &legend,
         (floor, top * 1.5),
         (
