@@ -18,6 +18,7 @@
 //! - [`baseline`]: blessed metrics that regression tests hold runs to.
 
 pub mod baseline;
+pub mod benchmark;
 pub mod budget;
 pub mod config;
 pub mod data;

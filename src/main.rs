@@ -164,6 +164,42 @@ enum Cmd {
         #[arg(long, default_value = "reports")]
         out: PathBuf,
     },
+    /// Run a benchmark (file format in the README): every supervisor on every test day x seed,
+    /// in parallel; runs.csv, the paired report and figures under <out>/<name>/ (a shard:
+    /// <out>/<name>/shard_<i>_of_<n>/).
+    Benchmark {
+        /// The benchmark file.
+        file: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Run only shard `i/n` (0 <= i < n): the runs with id % n == i.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// No progress output on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge shard outputs of a benchmark into the same files as an unsharded run.
+    BenchmarkMerge {
+        /// The benchmark file.
+        file: PathBuf,
+        /// Shard directories (each with runs.csv and sweep.json).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output root directory.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+    },
+    /// Fit the planners' model factors on a benchmark's training days only and write them to
+    /// its calibration file.
+    Calibrate {
+        /// The benchmark file.
+        file: PathBuf,
+    },
     /// Evaluate one plant component standalone from files (formats in the README).
     Plant {
         #[command(subcommand)]
@@ -458,6 +494,79 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 results.len() as f64 / run_s.max(1e-9),
                 t.elapsed().as_secs_f64(),
                 dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Benchmark {
+            file,
+            jobs,
+            shard,
+            out,
+            quiet,
+        } => {
+            let t = Instant::now();
+            cli_range("--jobs", jobs as f64)?;
+            let jobs = hwb::budget::check_jobs(jobs)?;
+            let shard = shard.as_deref().map(hwb::sweep::parse_shard).transpose()?;
+            let bench = hwb::benchmark::Benchmark::load(&file, shard)?;
+            let dir = match shard {
+                Some((i, n)) => out_dir(&out, &[&bench.name, &format!("shard_{i}_of_{n}")])?,
+                None => out_dir(&out, &[&bench.name])?,
+            };
+            let opt = hwb::sweep::SweepOptions {
+                jobs,
+                shard,
+                keep_traces: None,
+                progress: !quiet,
+            };
+            let results = hwb::sweep::execute(&bench.sweep, &opt)?;
+            let run_s = t.elapsed().as_secs_f64();
+            let lines = hwb::sweep::summary::rows_text(&bench.sweep, &results);
+            hwb::benchmark::write_outputs(&dir, &bench, &lines, shard)?;
+            if shard.is_none() {
+                out!("{}", files::read_to_string(&dir.join("summary.md"))?);
+            }
+            outln!(
+                "benchmark {}: {} of {} runs ({} test days) on {jobs} threads in {run_s:.2} s ({:.1} runs/s); total {:.2} s; wrote {}",
+                bench.name,
+                results.len(),
+                bench.sweep.total_runs,
+                bench.test.len(),
+                results.len() as f64 / run_s.max(1e-9),
+                t.elapsed().as_secs_f64(),
+                dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::BenchmarkMerge { file, shards, out } => {
+            let bench = hwb::benchmark::Benchmark::load(&file, None)?;
+            let dir = out_dir(&out, &[&bench.name])?;
+            hwb::benchmark::merge(&dir, &bench, &shards)?;
+            out!("{}", files::read_to_string(&dir.join("summary.md"))?);
+            outln!(
+                "merged {} shards ({} runs) into {}",
+                shards.len(),
+                bench.sweep.total_runs,
+                dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Calibrate { file } => {
+            let t = Instant::now();
+            let (path, c) = hwb::benchmark::calibrate::calibrate(&file)?;
+            for (k, v) in &c.factors {
+                let ev = c.evidence.get(k).copied().unwrap_or([f64::NAN; 2]);
+                outln!(
+                    "{k} = {v:.4} (measured {:.1} MWh, model at 1 {:.1} MWh)",
+                    ev[0],
+                    ev[1]
+                );
+            }
+            outln!(
+                "fitted on {} training days in {:.2} s; wrote {}",
+                c.fitted_on.len(),
+                t.elapsed().as_secs_f64(),
+                path.display()
             );
             Ok(ExitCode::SUCCESS)
         }

@@ -4,6 +4,7 @@ mod it {
     pub mod accounting;
     pub mod architecture;
     pub mod battery_reference;
+    pub mod benchmark;
     pub mod cli;
     pub mod common;
     pub mod dispatch;

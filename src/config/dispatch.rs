@@ -44,6 +44,11 @@ pub struct DispatchParams {
     /// Albedo of the planner's solar model.
     #[serde(default = "crate::config::models::default_albedo")]
     pub albedo: f64,
+    /// Real-time trim: follow the plan with a feedback correction every supervisory step —
+    /// the battery (within its power and SOC limits) and curtailable generation absorb the
+    /// deviation from the measured demand, and the SOC is steered back toward the plan's with
+    /// this time constant, s. Absent: the plan is played open loop.
+    pub trim_soc_s: Option<f64>,
 }
 
 fn default_period() -> f64 {

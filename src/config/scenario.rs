@@ -138,6 +138,10 @@ pub struct TimeSpec {
     /// Master seed of every random input of the run (wind, demand, forecast error).
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// Warm-up, s: the metrics start after it (the plant and supervisor run from the start;
+    /// figures shade it). Default 0.
+    #[serde(default)]
+    pub warmup_s: f64,
 }
 
 fn default_seed() -> u64 {

@@ -31,8 +31,8 @@ pub use tables::{
     AIR_TEMP, CLI, COLUMNS, DEMAND, IRRADIANCE, PRESSURE, REGULATION_SIGNAL, WIND_DIR, WIND_SPEED,
 };
 use tables::{
-    BATTERY, FO_COMMON, OBSERVATION, PLANNER_MODELS, PVWATTS, SCENARIO_OWN, STATE, SWEEP,
-    VARIABILITY_CLASS, WAKE, WEIGHTS, WIND_SYSTEM_OWN,
+    BATTERY, BENCHMARK, CALIBRATION, FO_COMMON, OBSERVATION, PLANNER_MODELS, PVWATTS, SCENARIO_OWN,
+    STATE, SWEEP, VARIABILITY_CLASS, WAKE, WEIGHTS, WIND_SYSTEM_OWN,
 };
 
 /// Largest power anywhere in the workbench, kW (10 GW: beyond the largest plants built).
@@ -185,6 +185,8 @@ fn table(kind: Doc) -> Vec<Limit> {
             v
         }
         Doc::Sweep => SWEEP.to_vec(),
+        Doc::Benchmark => BENCHMARK.to_vec(),
+        Doc::Calibration => CALIBRATION.to_vec(),
         Doc::PvWatts => PVWATTS.to_vec(),
         Doc::WindSystem => {
             let mut v = WIND_SYSTEM_OWN.to_vec();
@@ -204,6 +206,10 @@ pub enum Doc {
     Scenario,
     /// A sweep file.
     Sweep,
+    /// A benchmark file.
+    Benchmark,
+    /// A calibration file.
+    Calibration,
     /// `hwb plant solar`'s system file.
     PvWatts,
     /// `hwb plant wind`'s system file.
@@ -218,9 +224,11 @@ pub enum Doc {
 
 impl Doc {
     /// Every kind, in the order the documentation lists them.
-    pub const ALL: [Doc; 7] = [
+    pub const ALL: [Doc; 9] = [
         Doc::Scenario,
         Doc::Sweep,
+        Doc::Benchmark,
+        Doc::Calibration,
         Doc::WindSystem,
         Doc::PvWatts,
         Doc::Battery,
@@ -233,6 +241,8 @@ impl Doc {
         match self {
             Doc::Scenario => "scenario files",
             Doc::Sweep => "sweep files",
+            Doc::Benchmark => "benchmark files",
+            Doc::Calibration => "calibration files (`hwb calibrate`)",
             Doc::PvWatts => "`hwb plant solar` system files",
             Doc::WindSystem => "`hwb plant wind` system files",
             Doc::Battery => "`hwb plant battery` system files",
@@ -244,7 +254,7 @@ impl Doc {
     /// The declared limits of this kind.
     pub fn limits(self) -> &'static [Limit] {
         use std::sync::OnceLock;
-        static TABLES: [OnceLock<Vec<Limit>>; 7] = [const { OnceLock::new() }; 7];
+        static TABLES: [OnceLock<Vec<Limit>>; 9] = [const { OnceLock::new() }; 9];
         let i = Doc::ALL.iter().position(|d| *d == self).unwrap_or(0);
         TABLES[i].get_or_init(|| table(self))
     }

@@ -71,6 +71,7 @@ pub(super) const SCENARIO_OWN: &[Limit] = &[
     c("time.dt_s", 1e-3, 3600.0, "s"),
     c("time.supervisory_period_s", 1e-3, 86_400.0, "s"),
     c("time.seed", 0.0, SEED_MAX, "-"),
+    c("time.warmup_s", 0.0, TIME_MAX_S, "s"),
     c("wind.n_turbines", 1.0, 1000.0, "-"),
     o("wind.rotor_diameter_m", 0.0, 400.0, "m"),
     o("wind.hub_height_m", 0.0, 500.0, "m"),
@@ -276,6 +277,7 @@ pub(super) const SCENARIO_OWN: &[Limit] = &[
     o("supervisor[].dispatch.period_s", 0.0, 86_400.0, "s"),
     o("supervisor[].dispatch.replan_every_s", 0.0, TIME_MAX_S, "s"),
     o("supervisor[].dispatch.horizon_s", 0.0, TIME_MAX_S, "s"),
+    o("supervisor[].dispatch.trim_soc_s", 0.0, 1e7, "s"),
     c("supervisor[].dispatch.terminal_soc", 0.0, 1.0, "-"),
     c("supervisor[].dispatch.samples_per_period", 1.0, 1000.0, "-"),
     o("supervisor[].dispatch.time_limit_s", 0.0, 3600.0, "s"),
@@ -316,6 +318,25 @@ pub(super) const SWEEP: &[Limit] = &[
     // A parameter value's own range is that of the scenario key it sets, checked when the
     // sweep is loaded; this bound only keeps the number finite.
     c("axes.param[].values[]", -1e15, 1e15, "-"),
+    c("model_factors.wind_efficiency", 0.01, 1.0, "-"),
+    c("model_factors.solar_derate", 0.01, 1.0, "-"),
+];
+
+/// Keys of a benchmark file.
+pub(super) const BENCHMARK: &[Limit] = &[
+    c("seeds[]", 0.0, SEED_MAX, "-"),
+    c("seeds.from", 0.0, SEED_MAX, "-"),
+    c("seeds.to", 0.0, SEED_MAX, "-"),
+    c("bootstrap_resamples", 2000.0, 1e7, "-"),
+    c("confidence", 0.5, 0.999, "-"),
+];
+
+/// Keys of a calibration file (`hwb calibrate`'s output).
+pub(super) const CALIBRATION: &[Limit] = &[
+    c("factors.wind_efficiency", 0.01, 1.0, "-"),
+    c("factors.solar_derate", 0.01, 1.0, "-"),
+    c("evidence.wind_efficiency[]", 0.0, 1e12, "MWh"),
+    c("evidence.solar_derate[]", 0.0, 1e12, "MWh"),
 ];
 
 /// Keys of `hwb plant solar`'s system file (PVWatts' names).

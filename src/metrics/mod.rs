@@ -180,6 +180,9 @@ pub struct MetricsAccumulator {
     last_mode: Option<crate::supervisor::BatteryMode>,
     mode_switches: u64,
     bad_measurements: u64,
+    /// Steps seen, and the warm-up steps not scored.
+    seen: u64,
+    warmup_steps: u64,
 }
 
 /// Decision compute times in log-spaced buckets from 1 ns to about 20 min — 64 per octave, read
@@ -328,6 +331,7 @@ impl Observer for MetricsAccumulator {
     fn on_start(&mut self, info: &RunInfo) -> Result<()> {
         *self = MetricsAccumulator::new();
         self.dt_s = info.dt_s;
+        self.warmup_steps = u64::try_from(info.warmup_steps).unwrap_or(u64::MAX);
         if let Some(b) = &info.plant.battery {
             self.has_battery = true;
             self.energy_kwh = b.energy_kwh;
@@ -338,6 +342,17 @@ impl Observer for MetricsAccumulator {
     }
 
     fn on_step(&mut self, r: &Row, _plant: &Plant) -> Result<()> {
+        self.seen += 1;
+        if self.seen <= self.warmup_steps {
+            // Warm-up: not scored, but the mode is followed so that a switch is counted only
+            // when it happens after it.
+            if r.decided
+                && let Some(m) = r.decision.diagnostics.mode
+            {
+                self.last_mode = Some(m);
+            }
+            return Ok(());
+        }
         let dt = self.dt_s;
         let p = &r.plant;
         let e = r.error_kw();

@@ -76,6 +76,8 @@ pub struct TimeAxis {
     pub end: f64,
     /// Tick labels to ask for (every 2 h on a day, every 2–5 min on the paper cases).
     pub ticks: usize,
+    /// The warm-up at the start, in units (shaded; 0 without).
+    pub warmup: f64,
 }
 
 impl TimeAxis {
@@ -98,7 +100,14 @@ impl TimeAxis {
             label: format!("time since {origin} ({unit})"),
             end: duration_s / unit_s,
             ticks: 13,
+            warmup: 0.0,
         }
+    }
+
+    /// The axis with a warm-up of `warmup_s` shaded.
+    pub fn with_warmup(mut self, warmup_s: f64) -> Self {
+        self.warmup = warmup_s / self.unit_s;
+        self
     }
 }
 

@@ -94,6 +94,15 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
     let t = &s.time;
     let t0 = parse_instant("time.start_utc", &t.start_utc)?;
     let n_steps = require_multiple("time.duration_s", t.duration_s, t.dt_s)?;
+    if t.warmup_s >= t.duration_s {
+        return Err(Error::invalid(
+            "time.warmup_s",
+            format!(
+                "a warm-up of {} s leaves nothing of the {} s run to score",
+                t.warmup_s, t.duration_s
+            ),
+        ));
+    }
     if s.measurement_fault.len() > MAX_FAULTS {
         return Err(Error::invalid(
             "measurement_fault",

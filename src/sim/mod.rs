@@ -79,6 +79,8 @@ pub struct RunInfo {
     pub plant: PlantInfo,
     /// Number of turbines (0 without wind).
     pub n_turbines: usize,
+    /// Steps of warm-up the metrics skip (`[time] warmup_s`, rounded up to whole steps).
+    pub warmup_steps: usize,
 }
 
 /// Receives every step of a run (trace writers, metric accumulators, figure data).
@@ -153,6 +155,8 @@ pub struct RunSpec {
     pub period_steps: usize,
     /// Measurement faults (`[[measurement_fault]]`).
     pub faults: Vec<crate::scenario::MeasurementFault>,
+    /// Steps of warm-up the metrics skip.
+    pub warmup_steps: usize,
 }
 
 impl RunSpec {
@@ -166,6 +170,10 @@ impl RunSpec {
             t0_unix_s: inputs.t0_unix_s,
             period_steps: sc.period_steps(entry),
             faults: sc.spec.measurement_fault.clone(),
+            warmup_steps: crate::num::floor_index(
+                (sc.spec.time.warmup_s / inputs.dt_s - 1e-9).ceil().max(0.0),
+                inputs.n,
+            ),
         }
     }
 
@@ -195,6 +203,7 @@ impl RunSpec {
             period_s: self.period_s(),
             plant: plant.clone(),
             n_turbines: plant.wind.as_ref().map_or(0, |w| w.n_turbines),
+            warmup_steps: self.warmup_steps,
         }
     }
 }

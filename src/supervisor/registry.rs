@@ -106,6 +106,47 @@ pub struct Kind {
     pub parse: fn(&SupervisorEntry) -> Result<Box<dyn KindParams>>,
     /// A valid table body for tests (`mode = "charging"` …).
     pub example: &'static str,
+    /// Where the kind's forecast-to-power model factors live, as (dotted key relative to the
+    /// kind table, factor) — what `hwb calibrate` fits and a benchmark sets.
+    pub model_factors: &'static [(&'static str, &'static str)],
+}
+
+/// The model factors a planner or selector multiplies its forecast-to-power models by: the
+/// wake-free wind model's farm efficiency and the PV model's derate.
+pub const MODEL_FACTORS: [&str; 2] = ["wind_efficiency", "solar_derate"];
+
+/// Sets `factors` (a subset of [`MODEL_FACTORS`]) in a `[[supervisor]]` entry's kind table
+/// wherever its kind has them; an entry of an unknown kind is left alone (its own validation
+/// names it).
+pub fn set_model_factors(
+    entry: &mut toml::Table,
+    factors: &std::collections::BTreeMap<String, f64>,
+) -> std::result::Result<(), String> {
+    if factors.is_empty() {
+        return Ok(());
+    }
+    for kind in KINDS {
+        let Some(table) = entry.get_mut(kind.name).and_then(|t| t.as_table_mut()) else {
+            continue;
+        };
+        for (key, factor) in kind.model_factors {
+            let Some(v) = factors.get(*factor) else {
+                continue;
+            };
+            let mut cur: &mut toml::Table = table;
+            let mut parts: Vec<&str> = key.split('.').collect();
+            let leaf = parts.pop().unwrap_or_default();
+            for p in parts {
+                cur = cur
+                    .entry(p)
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                    .as_table_mut()
+                    .ok_or_else(|| format!("`{}.{p}` is not a table", kind.name))?;
+            }
+            cur.insert(leaf.into(), toml::Value::Float(*v));
+        }
+    }
+    Ok(())
 }
 
 /// Reads the kind table of `e` as `T`.
@@ -122,30 +163,47 @@ pub static KINDS: &[Kind] = &[
         reads_forecasts: false,
         parse: parse::<crate::config::RuleParams>,
         example: "",
+        model_factors: &[],
     },
     Kind {
         name: "fo",
         reads_forecasts: false,
         parse: parse::<crate::config::FoParams>,
         example: "mode = \"charging\"\nqr = 0.3\nqb = 10.0\n",
+        model_factors: &[
+            ("wind_efficiency", "wind_efficiency"),
+            ("solar_derate", "solar_derate"),
+        ],
     },
     Kind {
         name: "dispatch",
         reads_forecasts: true,
         parse: parse::<crate::config::DispatchParams>,
         example: "period_s = 60.0\n",
+        model_factors: &[
+            ("wind_efficiency", "wind_efficiency"),
+            ("solar_derate", "solar_derate"),
+        ],
     },
     Kind {
         name: "hold",
         reads_forecasts: false,
         parse: parse::<hold::HoldParams>,
         example: "",
+        model_factors: &[],
     },
     Kind {
         name: "fo_switching",
         reads_forecasts: true,
         parse: parse::<crate::config::FoSwitchingParams>,
         example: "qr = 0.3\nqb_charging = 10.0\nqb_discharging = 10.0\n",
+        model_factors: &[
+            ("wind_efficiency", "wind_efficiency"),
+            ("solar_derate", "solar_derate"),
+            ("milp.wind_efficiency", "wind_efficiency"),
+            ("milp.solar_derate", "solar_derate"),
+            ("hysteresis.wind_efficiency", "wind_efficiency"),
+        ],
     },
 ];
 

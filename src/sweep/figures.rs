@@ -71,6 +71,7 @@ pub fn draw(dir: &Path, sweep: &Sweep, header: &[String], rows: &[Row]) -> Resul
             desc,
             &boxes,
             &legend,
+            "box p25–p75, line median, whiskers p5–p95, dot mean",
         )?);
     }
     // Heat maps for supervisors swept over exactly two parameters.

@@ -152,6 +152,15 @@ pub struct SweepSpec {
     /// The axes.
     #[serde(default)]
     pub axes: Axes,
+    /// The weather year of each day's year (`"2017" = "file.csv"`, relative to the sweep
+    /// file): a day's run reads its `[inputs.*.nsrdb_year]` from its year's file.
+    #[serde(default)]
+    pub weather: std::collections::BTreeMap<String, PathBuf>,
+    /// Model factors set in every supervisor whose kind has them (`wind_efficiency`,
+    /// `solar_derate`: what a planner multiplies its forecast-to-power models by), e.g. from
+    /// `hwb calibrate`.
+    #[serde(default)]
+    pub model_factors: std::collections::BTreeMap<String, f64>,
 }
 
 /// One run of a sweep.
@@ -186,6 +195,8 @@ pub struct Sweep {
     pub spec: SweepSpec,
     /// The base scenario's text and path.
     pub base_text: String,
+    /// The weather files by year, resolved against the sweep file.
+    pub weather: std::collections::BTreeMap<String, PathBuf>,
     /// The base scenario file.
     pub base_path: PathBuf,
     /// The base scenario as loaded.
@@ -224,6 +235,14 @@ impl Sweep {
     /// axis value are checked before any run is listed.
     pub fn load_shard(path: &Path, shard: Option<(usize, usize)>) -> Result<Sweep> {
         let text = crate::files::read_document(path)?;
+        Self::from_text(&text, path, shard)
+    }
+
+    /// [`Self::load_shard`] of a sweep file's `text`, read from (or made for) `path`: relative
+    /// paths resolve against its directory and errors name it. A benchmark builds its runs
+    /// through here.
+    pub fn from_text(text: &str, path: &Path, shard: Option<(usize, usize)>) -> Result<Sweep> {
+        let text = text.to_string();
         let located = |e: Error| crate::scenario::locate(e, &text, path);
         let doc: toml::Table =
             toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
@@ -259,6 +278,43 @@ impl Sweep {
                 )
             })?;
         }
+        let weather: std::collections::BTreeMap<String, PathBuf> = spec
+            .weather
+            .iter()
+            .map(|(y, p)| (y.clone(), dir.join(p)))
+            .collect();
+        for (y, p) in &weather {
+            if y.len() != 4 || !y.bytes().all(|c| c.is_ascii_digit()) {
+                return Err(bad(
+                    &format!("weather.{y}"),
+                    "a key must be a year (YYYY)".into(),
+                ));
+            }
+            if !p.is_file() {
+                return Err(bad(
+                    &format!("weather.{y}"),
+                    format!("no file {}", p.display()),
+                ));
+            }
+        }
+        for k in spec.model_factors.keys() {
+            if !crate::supervisor::registry::MODEL_FACTORS.contains(&k.as_str()) {
+                return Err(bad(
+                    &format!("model_factors.{k}"),
+                    format!(
+                        "not a model factor; expected one of {:?}",
+                        crate::supervisor::registry::MODEL_FACTORS
+                    ),
+                ));
+            }
+        }
+        let ctx = Applied {
+            base_text: &base_text,
+            base_path: &base_path,
+            sweep_path: path,
+            weather: &weather,
+            model_factors: &spec.model_factors,
+        };
         let a = &spec.axes;
         let days = match &a.day {
             Some(d) => d.expand("axes.day").map_err(located)?,
@@ -268,6 +324,17 @@ impl Sweep {
         for (i, d) in days.iter().enumerate() {
             start_of_day(base.t0_unix_s, d)
                 .map_err(|m| located(Error::invalid("axes.day", format!("day {i} ({d}): {m}"))))?;
+        }
+        if !weather.is_empty()
+            && let Some((i, d)) = days
+                .iter()
+                .enumerate()
+                .find(|(_, d)| !weather.contains_key(d.get(..4).unwrap_or("")))
+        {
+            return Err(bad(
+                "axes.day",
+                format!("day {i} ({d}): no weather file for its year in [weather]"),
+            ));
         }
         let n_days = if a.day.is_some() {
             days.len() as f64
@@ -435,7 +502,7 @@ impl Sweep {
                     forecast_spread: None,
                     params: vec![(p.key.clone(), *v)],
                 };
-                apply(&base_text, &base_path, path, &probe).map_err(|e| {
+                apply(&ctx, &probe).map_err(|e| {
                     located(
                         Error::new(
                             e.kind,
@@ -480,7 +547,7 @@ impl Sweep {
                     params: pt.clone(),
                 }
                 .with_forecast(blk, a, 0, 0);
-                let sc = apply(&base_text, &base_path, path, &probe).map_err(|e| {
+                let sc = apply(&ctx, &probe).map_err(|e| {
                     let what: Vec<String> = pt
                         .iter()
                         .map(|(k, v)| format!("{k} = {}", crate::error::short(*v)))
@@ -550,6 +617,7 @@ impl Sweep {
             runs,
             total_runs: total,
             days,
+            weather: weather.clone(),
             hash,
         })
     }
@@ -557,7 +625,14 @@ impl Sweep {
     /// The scenario of one run: the base with its seeds, forecast and parameters applied and only
     /// its supervisor kept.
     pub fn scenario_for(&self, run: &RunSpec) -> Result<Scenario> {
-        apply(&self.base_text, &self.base_path, &self.path, run).map_err(|e| {
+        let ctx = Applied {
+            base_text: &self.base_text,
+            base_path: &self.base_path,
+            sweep_path: &self.path,
+            weather: &self.weather,
+            model_factors: &self.spec.model_factors,
+        };
+        apply(&ctx, run).map_err(|e| {
             let mut e = e;
             e.message = format!("run {} ({}): {}", run.id, run.supervisor, e.message);
             e
@@ -567,7 +642,20 @@ impl Sweep {
 
 /// The base scenario (`base_text`, read from `base_path`) with one run's seeds, forecast and
 /// parameters applied and only its supervisor kept; structural problems name `sweep_path`.
-fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) -> Result<Scenario> {
+/// What [`apply`] applies runs to: the base, the sweep file (for errors), the weather files by
+/// year and the model factors.
+struct Applied<'a> {
+    base_text: &'a str,
+    base_path: &'a Path,
+    sweep_path: &'a Path,
+    weather: &'a std::collections::BTreeMap<String, PathBuf>,
+    model_factors: &'a std::collections::BTreeMap<String, f64>,
+}
+
+/// The base scenario with one run's day, seeds, forecast, model factors and parameters applied
+/// and only its supervisor kept; structural problems name the sweep file.
+fn apply(ctx: &Applied, run: &RunSpec) -> Result<Scenario> {
+    let (base_text, base_path, sweep_path) = (ctx.base_text, ctx.base_path, ctx.sweep_path);
     let mut v: toml::Table = toml::from_str(base_text)
         .map_err(|e| Error::new(ErrorKind::TomlSyntax, e.to_string()).in_file(base_path))?;
     let in_sweep = |field: &str, msg: String| Error::invalid(field, msg).in_file(sweep_path);
@@ -589,6 +677,31 @@ fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) ->
             "start_utc".into(),
             toml::Value::String(crate::time::format_utc(t)),
         );
+        if let Some(file) = ctx.weather.get(day.get(..4).unwrap_or("")) {
+            // Every nsrdb_year input reads the day's year.
+            let mut set = 0;
+            if let Some(inputs) = v.get_mut("inputs").and_then(|t| t.as_table_mut()) {
+                for side in ["solar", "wind"] {
+                    if let Some(t) = inputs
+                        .get_mut(side)
+                        .and_then(|s| s.get_mut("nsrdb_year"))
+                        .and_then(|t| t.as_table_mut())
+                    {
+                        t.insert(
+                            "path".into(),
+                            toml::Value::String(file.display().to_string()),
+                        );
+                        set += 1;
+                    }
+                }
+            }
+            if set == 0 {
+                return Err(in_sweep(
+                    "weather",
+                    "the base scenario has no [inputs.*.nsrdb_year] to read the year's file".into(),
+                ));
+            }
+        }
     }
     if let Some(d) = run.demand_seed {
         let rega = v
@@ -610,6 +723,8 @@ fn apply(base_text: &str, base_path: &Path, sweep_path: &Path, run: &RunSpec) ->
     let t = entry
         .as_table_mut()
         .ok_or_else(|| in_sweep("supervisors", "not a table".into()))?;
+    crate::supervisor::registry::set_model_factors(t, ctx.model_factors)
+        .map_err(|m| in_sweep("model_factors", m))?;
     if run.forecast_spread.is_some() || run.forecast_seed.is_some() {
         let mut noisy = toml::Table::new();
         noisy.insert(
@@ -663,24 +778,9 @@ pub fn write_outputs(
     lines: &[String],
     shard: Option<(usize, usize)>,
 ) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
-    let h = summary::header(sweep);
-    let text = format!(
-        "{}\n{}",
-        h.join(","),
-        lines.iter().map(|l| format!("{l}\n")).collect::<String>()
-    );
-    crate::files::write_atomic(&dir.join("runs.csv"), text.as_bytes())?;
-    let meta = summary::SweepMeta {
-        name: sweep.name.clone(),
-        hash: format!("{:016x}", sweep.hash),
-        total_runs: sweep.total_runs,
-        shard,
-    };
-    let json = serde_json::to_string_pretty(&meta).map_err(|e| Error::internal(e.to_string()))?;
-    crate::files::write_atomic(&dir.join("sweep.json"), (json + "\n").as_bytes())?;
-    let mut written = vec![dir.join("runs.csv"), dir.join("sweep.json")];
+    let (text, mut written) = write_runs(dir, sweep, lines, shard)?;
     if shard.is_none() {
+        let h = summary::header(sweep);
         let rows = summary::parse_rows(&text, &dir.join("runs.csv"), &h)?;
         let (csv, md) = summary::summary_text(sweep, &h, &rows);
         let figs = figures::draw(dir, sweep, &h, &rows)?;
@@ -698,6 +798,32 @@ pub fn write_outputs(
         written.extend(figs);
     }
     Ok(written)
+}
+
+/// Writes `runs.csv` and `sweep.json` into `dir`; returns the text of `runs.csv` and the files.
+pub fn write_runs(
+    dir: &Path,
+    sweep: &Sweep,
+    lines: &[String],
+    shard: Option<(usize, usize)>,
+) -> Result<(String, Vec<PathBuf>)> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, &e))?;
+    let h = summary::header(sweep);
+    let text = format!(
+        "{}\n{}",
+        h.join(","),
+        lines.iter().map(|l| format!("{l}\n")).collect::<String>()
+    );
+    crate::files::write_atomic(&dir.join("runs.csv"), text.as_bytes())?;
+    let meta = summary::SweepMeta {
+        name: sweep.name.clone(),
+        hash: format!("{:016x}", sweep.hash),
+        total_runs: sweep.total_runs,
+        shard,
+    };
+    let json = serde_json::to_string_pretty(&meta).map_err(|e| Error::internal(e.to_string()))?;
+    crate::files::write_atomic(&dir.join("sweep.json"), (json + "\n").as_bytes())?;
+    Ok((text, vec![dir.join("runs.csv"), dir.join("sweep.json")]))
 }
 
 /// Merges shard directories of `sweep` into `dir`: the same `runs.csv`, summary and figures as

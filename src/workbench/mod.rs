@@ -586,6 +586,7 @@ pub fn figure_meta(sc: &Scenario) -> crate::report::FigureMeta {
         soc_limits: s.battery.as_ref().map(|b| (b.soc_min, b.soc_max)),
         has_wind: s.wind.is_some(),
         has_solar: s.solar.is_some(),
+        warmup_s: sc.spec.time.warmup_s,
     }
 }
 

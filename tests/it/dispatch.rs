@@ -467,3 +467,61 @@ fn file_forecasts_drive_the_planner_and_bad_files_are_named() {
         super::common::assert_error(&e, kind, &dir.join("fc.csv"), line, Some(field));
     }
 }
+
+#[test]
+fn the_trimmed_dispatch_follows_the_demand_in_closed_loop_within_the_battery_limits() {
+    // paper_discharging's day-ahead plan on a noisy forecast (15 % at 1 h), open loop and
+    // trimmed every step: the trim must track better, keep the SOC within its band, and stay
+    // near the plan's SOC.
+    let text = std::fs::read_to_string(scenario("paper_discharging")).unwrap();
+    let noisy = "[supervisor.dispatch]\nperiod_s = 60.0\ninterpolate = true\n\
+                 [supervisor.forecast.noisy]\nspread_1h = 0.15\n";
+    let text = text.replacen(
+        "[supervisor.dispatch]\nperiod_s = 60.0\ninterpolate = true\n",
+        &format!(
+            "{noisy}\n[[supervisor]]\nname = \"dispatch_trim\"\n{}trim_soc_s = 600.0\n\
+             [supervisor.forecast.noisy]\nspread_1h = 0.15\n",
+            "[supervisor.dispatch]\nperiod_s = 60.0\ninterpolate = true\n"
+        ),
+        1,
+    );
+    let sc = Scenario::from_text(&text, &scenario("paper_discharging")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let run = |name: &str| {
+        workbench::run_entry(
+            &sc,
+            &inputs,
+            sc.supervisor(name).unwrap(),
+            &TraceSink::Memory,
+        )
+        .unwrap()
+    };
+    let (open, trim) = (run("dispatch_da"), run("dispatch_trim"));
+    println!(
+        "open loop RMSE {:.0} kW, trimmed {:.0} kW",
+        open.metrics.rmse_kw, trim.metrics.rmse_kw
+    );
+    // The case has a deficit no supervisor closes (FO's RMSE is 3.8 MW): the trim closes most
+    // of the open loop's gap (4.8 -> 3.8 MW measured here) and does at least as well as the
+    // rule, the other feedback supervisor without optimisation.
+    let rule = run("rule");
+    assert!(
+        trim.metrics.rmse_kw < 0.9 * open.metrics.rmse_kw
+            && trim.metrics.rmse_kw <= rule.metrics.rmse_kw,
+        "trim {} open {} rule {}",
+        trim.metrics.rmse_kw,
+        open.metrics.rmse_kw,
+        rule.metrics.rmse_kw
+    );
+    assert!(trim.metrics.shortfall_mwh < open.metrics.shortfall_mwh);
+    assert_eq!(trim.metrics.soc_violations, 0);
+    assert_eq!(trim.metrics.setpoint_violations, 0);
+    // The SOC stays near the plan's trajectory (the steering), within a few percent.
+    let t = trim.trace.unwrap();
+    let worst = t
+        .rows
+        .iter()
+        .map(|r| (r.plant.soc - r.decision.diagnostics.plan.unwrap().soc).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.05, "SOC off the plan by {worst}");
+}

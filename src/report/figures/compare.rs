@@ -15,7 +15,7 @@ pub type Coloured<'a> = (&'a Series, RGBColor);
 /// Comparison figure 5: every supervisor's plant output over the demand.
 pub fn compare_output(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
     let err = plot_err(path);
-    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     with_png(path, draw::SIZE, |root| {
         let mut legend = vec![("demand".to_string(), component::DEMAND, Mark::Dashed)];
         legend.extend(supervisor_legend(all));
@@ -60,7 +60,7 @@ pub fn compare_output(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Resul
 /// Comparison figure 6: tracking error (plant − demand) over time.
 pub fn compare_error(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Result<PathBuf> {
     let err = plot_err(path);
-    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     with_png(path, draw::SIZE, |root| {
         let plot = frame(
             root,
@@ -376,7 +376,8 @@ fn format_us(v: f64) -> String {
     }
 }
 
-/// One box of a box plot: whiskers at p5 and p95, box p25–p75, median line, mean marker.
+/// One box of a box plot: whiskers at p5 and p95, box p25–p75, median line, mean marker (a sweep's;
+/// other uses say what their quantities are).
 #[derive(Debug, Clone)]
 pub struct BoxStats {
     /// Label (supervisor).
@@ -390,13 +391,15 @@ pub struct BoxStats {
 }
 
 /// A box plot of one metric across supervisors (sweeps).
-/// `legend` names the colours (supervisors); each box's `label` is its axis label.
+/// `legend` names the colours (supervisors); each box's `label` is its axis label;
+/// `legend_note` (the x description) says what the box, line and whiskers are.
 pub fn boxplot(
     path: &Path,
     title: &str,
     y_desc: &str,
     boxes: &[BoxStats],
     legend: &[(String, RGBColor)],
+    legend_note: &str,
 ) -> Result<PathBuf> {
     let err = plot_err(path);
     with_png(path, draw::SIZE, |root| {
@@ -438,7 +441,7 @@ pub fn boxplot(
                     String::new()
                 }
             })
-            .x_desc("box p25–p75, line median, whiskers p5–p95, dot mean")
+            .x_desc(legend_note)
             .y_desc(y_desc)
             .axis_desc_style(font(draw::DESC_PX))
             .label_style(font(draw::TICK_PX))

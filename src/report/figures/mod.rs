@@ -14,9 +14,11 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod benchmark;
 mod compare;
 mod plant;
 mod weather;
+pub use benchmark::*;
 pub use compare::*;
 pub use plant::*;
 pub use weather::*;
@@ -36,6 +38,9 @@ pub struct FigureMeta {
     pub has_wind: bool,
     /// Whether the plant has a solar farm.
     pub has_solar: bool,
+    /// The warm-up the metrics skip, s (shaded; reports from before it have none).
+    #[serde(default)]
+    pub warmup_s: f64,
 }
 
 /// How a legend entry is drawn.
@@ -225,7 +230,26 @@ fn time_chart<'a, 'b>(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(&err)?;
+    shade_warmup(&mut chart, ax, (y0, y1), path)?;
     Ok(chart)
+}
+
+/// Shades the warm-up (not scored) at the start of a time chart.
+fn shade_warmup<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    ax: &TimeAxis,
+    (y0, y1): (f64, f64),
+    path: &Path,
+) -> Result<()> {
+    if ax.warmup > 0.0 {
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(0.0, y0), (ax.warmup.min(ax.end), y1)],
+                RGBColor(215, 215, 215).mix(0.45).filled(),
+            )))
+            .map_err(plot_err(path))?;
+    }
+    Ok(())
 }
 
 /// A time chart with a secondary y axis on the right.
@@ -268,6 +292,7 @@ fn dual_time_chart<'a, 'b>(
         .y_label_formatter(&tick)
         .draw()
         .map_err(&err)?;
+    shade_warmup(&mut chart, ax, (y0, y1), path)?;
     Ok(chart)
 }
 

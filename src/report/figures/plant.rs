@@ -6,7 +6,7 @@ use super::*;
 /// contributions (the paper's "subsystem outputs").
 pub fn outputs(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
     let err = plot_err(path);
-    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     with_png(path, draw::SIZE, |root| {
         let legend = vec![
             ("demand".to_string(), DEMAND_RED, Mark::Dashed),
@@ -68,7 +68,7 @@ pub fn outputs(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
 /// below on their own axes.
 pub fn solar(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
     let err = plot_err(path);
-    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     with_png(path, draw::SIZE, |root| {
         let legend = vec![
             ("available".to_string(), component::SOLAR, Mark::Dashed),
@@ -174,7 +174,7 @@ fn segments(t: &[f32], v: &[f32]) -> Vec<std::ops::Range<usize>> {
 /// Per-supervisor figure 3: wind available vs delivered, wind speed on the right axis.
 pub fn wind(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
     let err = plot_err(path);
-    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     with_png(path, draw::SIZE, |root| {
         let legend = vec![
             ("available".to_string(), component::WIND, Mark::Dashed),
@@ -226,7 +226,7 @@ pub fn wind(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
 /// Per-supervisor figure 4: battery power and SOC, with the SOC limits.
 pub fn battery(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
     let err = plot_err(path);
-    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc);
+    let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     let (lo, hi) = meta.soc_limits.unwrap_or((0.0, 1.0));
     with_png(path, draw::SIZE, |root| {
         let legend = vec![

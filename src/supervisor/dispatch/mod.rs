@@ -9,6 +9,9 @@
 //! a kWh charged stores the round-trip efficiency, a kWh discharged removes one — the accounting
 //! of the plant's battery.
 //!
+//! With `trim_soc_s` the plan is trimmed in real time every supervisory step ([`trim`]): the
+//! feedback rung that separates the value of feedback from the value of FO's optimisation.
+//!
 //! Between period boundaries the schedule is held, or linearly interpolated between period
 //! centres (`interpolate = true`). A generator the plan does not curtail is sent its rating
 //! (`uncap_uncurtailed`, default off), so the plant delivers what the weather gives rather than
@@ -384,6 +387,16 @@ impl Supervisor for Dispatch {
                     (ctx.plant.solar_rating_kw() - sp.solar_to_battery_kw).max(0.0);
             }
         }
+        if let Some(tau) = self.p.trim_soc_s {
+            let ctx = self.ctx.as_ref().expect("reset");
+            let cap = ctx.plant.battery.as_ref().map_or(1.0, |b| b.energy_kwh);
+            // Availability now, from the planner's models of the measured weather.
+            let now = self
+                .models
+                .as_mut()
+                .map_or(avail, |m| m.available_kw(obs.t_s, &obs.weather));
+            sp = trim(&sp, obs, ctx, now, pp.energy_kwh / cap, tau);
+        }
         let charge = pp.wind_to_battery_kw + pp.solar_to_battery_kw;
         let mode = if charge > pp.battery_to_load_kw + 1e-6 {
             BatteryMode::Charging
@@ -458,5 +471,75 @@ impl super::registry::KindParams for DispatchParams {
             lookahead_key: "horizon_s",
             forecast_issues: count,
         }
+    }
+}
+
+/// The real-time trim of plan set points `sp` at observation `obs`, from the measured
+/// deviation of the plant's output from the demand: the battery's command is its measured power
+/// plus that deviation plus a correction steering the SOC toward the plan's `soc_plan` at time
+/// constant `tau_s`, within its power and SOC limits and charging from the plant's own
+/// generation only. What the battery cannot absorb goes to the generation: a surplus is
+/// curtailed from the measured generation; in a deficit the generators are sent what closes it,
+/// at least the plan's set points; both shared by the availability `avail_kw` the planner's
+/// models give from the measured weather.
+fn trim(
+    sp: &SetPoints,
+    obs: &Observation,
+    ctx: &RunContext,
+    avail_kw: (f64, f64),
+    soc_plan: f64,
+    tau_s: f64,
+) -> SetPoints {
+    let demand = obs.demand_kw.max(0.0);
+    let g_meas = (obs.wind_kw + obs.solar_kw).max(0.0);
+    let error = demand - (g_meas + obs.battery_kw);
+    let (dis_max, chg_max, b_soc) = match &ctx.plant.battery {
+        Some(b) => {
+            let period_h = ctx.period_s.max(1e-9) / 3600.0;
+            let room_dis = ((obs.soc - b.soc_min) * b.energy_kwh / period_h).max(0.0);
+            let room_chg = ((b.soc_max - obs.soc) * b.energy_kwh
+                / (period_h * b.roundtrip_efficiency.max(1e-9)))
+            .max(0.0);
+            (
+                b.discharge_rate_kw.min(room_dis),
+                b.charge_rate_kw.min(room_chg),
+                (obs.soc - soc_plan) * b.energy_kwh / (tau_s / 3600.0),
+            )
+        }
+        None => (0.0, 0.0, 0.0),
+    };
+    let b = (obs.battery_kw + error + b_soc).clamp(-chg_max.min(g_meas), dis_max.min(demand));
+    let charge = (-b).max(0.0);
+    // The generation the demand and the charge need, given the battery's discharge.
+    let need = demand - b.max(0.0) + charge;
+    // Wind and solar share the generation and the charge in proportion to their modelled
+    // availability (not to their measured output, which a curtailment would lock).
+    let ok = |x: f64| if x.is_finite() { x.max(0.0) } else { 0.0 };
+    let (fw, fs) = (ok(avail_kw.0), ok(avail_kw.1));
+    let w_share = if fw + fs > 0.0 {
+        fw / (fw + fs)
+    } else if g_meas > 0.0 {
+        obs.wind_kw.max(0.0) / g_meas
+    } else {
+        0.5
+    };
+    let (cw, cs) = (charge * w_share, charge * (1.0 - w_share));
+    let g = need.max(charge);
+    let (mut gw, mut gs) = (g * w_share, g * (1.0 - w_share));
+    if need > g_meas {
+        // A deficit: at least the plan's set points, and a generator whose share exceeds what
+        // the model gives it passes the rest to the other.
+        gw = gw.max(sp.wind_to_load_kw + sp.wind_to_battery_kw);
+        gs = gs.max(sp.solar_to_load_kw + sp.solar_to_battery_kw);
+        let (xw, xs) = ((gw - fw).max(0.0), (gs - fs).max(0.0));
+        gw = (gw + xs).min(ctx.plant.wind_rating_kw());
+        gs = (gs + xw).min(ctx.plant.solar_rating_kw());
+    }
+    SetPoints {
+        wind_to_load_kw: (gw - cw).max(0.0),
+        solar_to_load_kw: (gs - cs).max(0.0),
+        battery_to_load_kw: b.max(0.0),
+        wind_to_battery_kw: cw,
+        solar_to_battery_kw: cs,
     }
 }
