@@ -85,8 +85,11 @@ fn default_samples() -> usize {
     3
 }
 
+/// A safety net only: the deterministic limit is the node cap
+/// (`crate::supervisor::dispatch::lp::MIP_MAX_NODES`); a wall-clock limit that binds makes the
+/// selection depend on the machine's load.
 fn default_time_limit() -> f64 {
-    1.0
+    60.0
 }
 
 fn default_gap() -> f64 {
@@ -128,7 +131,7 @@ pub struct MilpParams {
     /// Relative MIP gap at which the solve stops (default 1e-3).
     #[serde(default = "default_gap")]
     pub mip_gap: f64,
-    /// Solver time limit, s (the selector runs in the loop).
+    /// Solver time limit, s: a safety net (the node cap is the deterministic limit).
     #[serde(default = "default_time_limit")]
     pub time_limit_s: f64,
     /// Farm efficiency applied to the wake-free wind model.

@@ -448,8 +448,10 @@ impl ModeSelector for Milp {
                     self.failures += 1;
                     self.last_error = Some(match other {
                         Ok(_) => format!(
-                            "t = {} s: time limit {} s reached",
-                            obs.t_s, self.p.time_limit_s
+                            "t = {} s: the node limit ({}) or the time limit ({} s) was reached",
+                            obs.t_s,
+                            super::dispatch::lp::MIP_MAX_NODES,
+                            self.p.time_limit_s
                         ),
                         Err(e) => format!("t = {} s: {e}", obs.t_s),
                     });

@@ -20,8 +20,11 @@
 //! in the current mode (the part of its dwell still owed from before the horizon).
 //!
 //! HiGHS runs with one thread ([`HIGHS_THREADS`]) for the whole process: it fixes its thread
-//! count at the first solve, and one thread is deterministic. Its output is silent unless
-//! [`set_verbose`] was called.
+//! count at the first solve, and one thread is deterministic. A MILP also stops at
+//! [`MIP_MAX_NODES`] branch-and-bound nodes: a work limit that gives the same incumbent on any
+//! machine and load, where the wall-clock `time_limit_s` (kept as a safety net) would not — a
+//! benchmark run on a loaded machine once gave the mode selector other results in 4 of 72 runs.
+//! Its output is silent unless [`set_verbose`] was called.
 
 pub use crate::config::Weights;
 use crate::supervisor::BatteryMode;
@@ -33,6 +36,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Threads HiGHS uses, for every solve of the process.
 pub const HIGHS_THREADS: u32 = 1;
+/// Branch-and-bound nodes a MILP solve may explore (the deterministic work limit).
+pub const MIP_MAX_NODES: i32 = 2000;
 
 static VERBOSE: AtomicBool = AtomicBool::new(false);
 
@@ -390,7 +395,9 @@ impl DispatchLp {
                     .set_option("output_flag", verbose)
                     .set_option("random_seed", 1);
                 if mip {
-                    m = m.set_option("mip_rel_gap", self.modes.map_or(1e-6, |s| s.mip_gap));
+                    m = m
+                        .set_option("mip_rel_gap", self.modes.map_or(1e-6, |s| s.mip_gap))
+                        .set_option("mip_max_nodes", MIP_MAX_NODES);
                 }
                 m.set_verbose(verbose);
                 for c in constraints {

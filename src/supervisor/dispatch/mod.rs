@@ -16,7 +16,7 @@
 //! centres (`interpolate = true`). A generator the plan does not curtail is sent its rating
 //! (`uncap_uncurtailed`, default off), so the plant delivers what the weather gives rather than
 //! the forecast's average; a curtailed one is sent the planned power. Diagnostics: `active_constraints` bit 1 = re-planned at this
-//! step, 2 = the solver stopped at its time limit, 4 = at its MIP gap; `mode` = charging or
+//! step, 2 = the solver stopped at its time or node limit, 4 = at its MIP gap; `mode` = charging or
 //! discharging as the period's plan says. Fallback (status `Fallback`, counted): when a solve
 //! fails, the previous plan is kept if there is one; otherwise set points follow the forecast
 //! availability to the load and the battery covers the forecast deficit within its limits.
