@@ -13,7 +13,7 @@
 //! available power does not depend on the set points) and sampled every [`SAMPLE_S`] s.
 //! Nothing of the test days is run or read beyond the weather file's parse.
 
-use super::{Calibration, days_of, read_spec, sweep_text};
+use super::{Calibration, days_of, name_of, read_spec, sweep_text};
 use crate::error::{Error, Result};
 use crate::supervisor::RunContext;
 use crate::supervisor::models::PlannerModels;
@@ -40,11 +40,7 @@ struct Sample {
 pub fn calibrate(path: &Path) -> Result<(PathBuf, Calibration)> {
     let (spec, text) = read_spec(path)?;
     let located = |e: Error| crate::scenario::locate(e, &text, path);
-    let name = spec.name.clone().unwrap_or_else(|| {
-        path.file_stem()
-            .map_or(String::new(), |s| s.to_string_lossy().into_owned())
-    });
-    crate::scenario::require_identifier("name", &name).map_err(located)?;
+    let name = name_of(&spec, path, &text)?;
     let (train, _) = days_of(&spec).map_err(located)?;
     if train.is_empty() {
         return Err(located(Error::invalid("split.train", "no training day")));

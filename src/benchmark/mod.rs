@@ -118,15 +118,42 @@ impl Benchmark {
     pub fn load(path: &Path, shard: Option<(usize, usize)>) -> Result<Benchmark> {
         let (spec, text) = read_spec(path)?;
         let located = |e: Error| crate::scenario::locate(e, &text, path);
-        let name = match &spec.name {
-            Some(n) => n.clone(),
-            None => path
-                .file_stem()
-                .map_or(String::new(), |s| s.to_string_lossy().into_owned()),
-        };
-        crate::scenario::require_identifier("name", &name).map_err(located)?;
+        let name = name_of(&spec, path, &text)?;
         let (train, test) = days_of(&spec).map_err(located)?;
         let bad = |f: &str, m: String| located(Error::invalid(f, m));
+        // A repeated seed or supervisor would count twice in the paired statistics.
+        match &spec.seeds {
+            SeedList::List(v) if v.is_empty() => return Err(bad("seeds", "no seed".into())),
+            SeedList::List(v) => {
+                if let Some(i) = (1..v.len()).find(|&i| v[..i].contains(&v[i])) {
+                    return Err(bad(
+                        &format!("seeds[{i}]"),
+                        format!("seed {} named twice", v[i]),
+                    ));
+                }
+            }
+            SeedList::Range { from, to } if to < from => {
+                return Err(bad("seeds", format!("the range {from}..{to} is reversed")));
+            }
+            SeedList::Range { .. } => {}
+        }
+        // An explicitly empty list is a mistake, not "all" (which is the key left out).
+        if spec.supervisors.is_empty()
+            && toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.contains_key("supervisors"))
+        {
+            return Err(bad(
+                "supervisors",
+                "no supervisor (leave the key out for all)".into(),
+            ));
+        }
+        if let Some(i) = (1..spec.supervisors.len())
+            .find(|&i| spec.supervisors[..i].contains(&spec.supervisors[i]))
+        {
+            return Err(bad(
+                &format!("supervisors[{i}]"),
+                format!("`{}` named twice", spec.supervisors[i]),
+            ));
+        }
         if spec.bootstrap_resamples < MIN_RESAMPLES {
             return Err(bad(
                 "bootstrap_resamples",
@@ -140,6 +167,16 @@ impl Benchmark {
                 let file = dir.join(p);
                 if file.is_file() {
                     let c = read_calibration(&file)?;
+                    if c.benchmark != name {
+                        return Err(bad(
+                            "calibration",
+                            format!(
+                                "{} was fitted for benchmark `{}`, not `{name}`",
+                                file.display(),
+                                c.benchmark
+                            ),
+                        ));
+                    }
                     if let Some(d) = c.fitted_on.iter().find(|d| test.contains(d)) {
                         return Err(bad(
                             "calibration",
@@ -204,16 +241,37 @@ impl Benchmark {
     }
 }
 
-/// Reads and range-checks a benchmark file.
-fn read_spec(path: &Path) -> Result<(BenchmarkSpec, String)> {
+/// Reads a TOML document of kind `doc`: range-checked before it is deserialized, errors
+/// naming the file and line; returns it with its text.
+fn read_checked<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    doc: crate::limits::Doc,
+) -> Result<(T, String)> {
     let text = crate::files::read_document(path)?;
     let located = |e: Error| crate::scenario::locate(e, &text, path);
-    let doc: toml::Table =
+    let table: toml::Table =
         toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
-    crate::limits::check_toml(crate::limits::Doc::Benchmark, &doc).map_err(located)?;
-    let spec: BenchmarkSpec =
+    crate::limits::check_toml(doc, &table).map_err(located)?;
+    let value: T =
         toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
-    Ok((spec, text))
+    Ok((value, text))
+}
+
+/// Reads and range-checks a benchmark file.
+fn read_spec(path: &Path) -> Result<(BenchmarkSpec, String)> {
+    read_checked(path, crate::limits::Doc::Benchmark)
+}
+
+/// The benchmark's name: its `name`, or the file stem; an identifier (errors located in
+/// `text`).
+fn name_of(spec: &BenchmarkSpec, path: &Path, text: &str) -> Result<String> {
+    let name = spec.name.clone().unwrap_or_else(|| {
+        path.file_stem()
+            .map_or(String::new(), |s| s.to_string_lossy().into_owned())
+    });
+    crate::scenario::require_identifier("name", &name)
+        .map_err(|e| crate::scenario::locate(e, text, path))?;
+    Ok(name)
 }
 
 /// The training and test days; a day in both is refused.
@@ -288,13 +346,8 @@ fn sweep_text(
 
 /// Reads a calibration file; errors name the file and line.
 pub fn read_calibration(path: &Path) -> Result<Calibration> {
-    let text = crate::files::read_document(path)?;
+    let (c, text): (Calibration, String) = read_checked(path, crate::limits::Doc::Calibration)?;
     let located = |e: Error| crate::scenario::locate(e, &text, path);
-    let doc: toml::Table =
-        toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
-    crate::limits::check_toml(crate::limits::Doc::Calibration, &doc).map_err(located)?;
-    let c: Calibration =
-        toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
     for k in c.factors.keys() {
         if !crate::supervisor::registry::MODEL_FACTORS.contains(&k.as_str()) {
             return Err(located(Error::invalid(

@@ -138,6 +138,48 @@ fn calibration_reads_only_training_days_and_the_benchmark_refuses_test_day_facto
     assert_eq!(e.field.as_deref(), Some("calibration"), "{e}");
     assert!(e.to_string().contains("test day"), "{e}");
     assert!(e.line.is_some());
+    // Repeated seeds or supervisors, an empty supervisor list, and a calibration made for
+    // another benchmark are refused, each naming its field (found by an adversarial pass).
+    std::fs::write(
+        &cal,
+        read(cal.clone()).replace("\"2023-03-10\"", "\"2017-05-10\""),
+    )
+    .unwrap();
+    let good = read(p.clone());
+    for (edit, field) in [
+        (good.replace("seeds = [1, 2]", "seeds = [1, 1]"), "seeds[1]"),
+        (
+            good.replace("seeds = [1, 2]", "seeds = { from = 5, to = 1 }"),
+            "seeds",
+        ),
+        (
+            good.replace(
+                "reference = \"rule\"",
+                "reference = \"rule\"\nsupervisors = [\"rule\", \"rule\"]",
+            ),
+            "supervisors[1]",
+        ),
+        (
+            good.replace(
+                "reference = \"rule\"",
+                "reference = \"rule\"\nsupervisors = []",
+            ),
+            "supervisors",
+        ),
+    ] {
+        std::fs::write(&p, edit).unwrap();
+        let e = Benchmark::load(&p, None).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(field), "{e}");
+    }
+    std::fs::write(&p, &good).unwrap();
+    std::fs::write(
+        &cal,
+        read(cal.clone()).replace("benchmark = \"small\"", "benchmark = \"other\""),
+    )
+    .unwrap();
+    let e = Benchmark::load(&p, None).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("calibration"), "{e}");
+    assert!(e.to_string().contains("other"), "{e}");
     // A split whose days overlap is refused.
     let overlap = read(p.clone()).replace("\"2023-03-10\"", "\"2017-05-10\"");
     std::fs::write(&p, overlap).unwrap();
