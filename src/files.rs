@@ -91,6 +91,26 @@ fn embedded(path: &Path) -> Option<&'static str> {
 
 /// Reads at most `cap` bytes of text from `path`; an error naming the file when it is longer,
 /// a directory, or not UTF-8.
+/// Why `path` cannot be read as an input file (missing, a directory, a FIFO, socket or
+/// device), or `None` when it is a regular file (or a link to one, or an embedded file): for
+/// the document that names it to report at its own key and line.
+pub fn not_a_file(path: &Path) -> Option<String> {
+    if path.starts_with(BUILTIN_ROOT) {
+        return embedded(path)
+            .is_none()
+            .then(|| format!("no embedded file {}", path.display()));
+    }
+    match std::fs::metadata(path) {
+        Err(_) => Some(format!("no file {}", path.display())),
+        Ok(m) if m.is_dir() => Some(format!("{} is a directory, not a file", path.display())),
+        Ok(m) if !m.is_file() => Some(format!(
+            "{} is not a regular file (a FIFO, socket or device)",
+            path.display()
+        )),
+        Ok(_) => None,
+    }
+}
+
 fn read_capped(path: &Path, cap: u64, raise: &str) -> Result<String> {
     if path.starts_with(BUILTIN_ROOT) {
         return embedded(path)

@@ -637,6 +637,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     Some((p, _)) if e.field.as_deref().is_some_and(|f| f.starts_with("state")) => {
                         e.in_file(p)
                     }
+                    // A missing reference is the observation's.
+                    _ if e.field.as_deref() == Some("demand_kw") => e.in_file(&observation),
                     _ => e,
                 })?;
             outln!("{}", serde_json::to_string_pretty(&out)?);

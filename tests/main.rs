@@ -12,9 +12,12 @@ mod it {
     pub mod faults;
     pub mod fo;
     pub mod hostile;
+    pub mod hycon_generic;
     pub mod invariants;
     pub mod modes;
+    pub mod paper;
     pub mod plant_reference;
+    pub mod poi;
     pub mod qp_equivalence;
     pub mod readers;
     pub mod registry;

@@ -165,7 +165,11 @@ impl Benchmark {
             None => None,
             Some(p) => {
                 let file = dir.join(p);
-                if file.is_file() {
+                let problem = crate::files::not_a_file(&file);
+                if let Some(why) = problem.as_ref().filter(|_| file.exists()) {
+                    return Err(bad("calibration", why.clone()));
+                }
+                if problem.is_none() {
                     let c = read_calibration(&file)?;
                     if c.benchmark != name {
                         return Err(bad(
@@ -215,8 +219,18 @@ impl Benchmark {
             .as_ref()
             .map(|(_, c)| c.factors.clone())
             .unwrap_or_default();
+        if let Some(why) = crate::files::not_a_file(&dir.join(&spec.base)) {
+            return Err(bad("base", why));
+        }
+        for (y, p) in &spec.weather {
+            if let Some(why) = crate::files::not_a_file(&dir.join(p)) {
+                return Err(bad(&format!("weather.{y}"), why));
+            }
+        }
         let sweep_text = sweep_text(&name, &spec, &test, &factors, &dir)?;
-        let sweep = Sweep::from_text(&sweep_text, path, shard)?;
+        let mut sweep = Sweep::from_text(&sweep_text, path, shard)
+            .map_err(|e| in_benchmark_terms(e, path, &text))?;
+        sweep.label = "benchmark";
         if !sweep.spec.supervisors.contains(&spec.reference) && !spec.supervisors.is_empty() {
             return Err(bad(
                 "reference",
@@ -239,6 +253,36 @@ impl Benchmark {
             sweep,
         })
     }
+}
+
+/// An error about the sweep a benchmark generates, said in the benchmark file's keys and
+/// lines (the generated text is never seen by the user); errors about other files (the base
+/// scenario, weather files) pass unchanged.
+fn in_benchmark_terms(mut e: Error, path: &Path, text: &str) -> Error {
+    if e.path.as_deref() != Some(path) {
+        return e;
+    }
+    let field = e.field.take().map(|f| {
+        if let Some(rest) = f.strip_prefix("axes.seed") {
+            format!("seeds{rest}")
+        } else if f.starts_with("axes.day") {
+            "split.test".to_string()
+        } else if f.starts_with("model_factors") {
+            "calibration".to_string()
+        } else {
+            f
+        }
+    });
+    e.field = field;
+    // Messages name keys too (a budget's "keys responsible").
+    e.message = e
+        .message
+        .replace("axes.day", "split.test")
+        .replace("axes.seed", "seeds")
+        .replace("model_factors", "calibration");
+    e.line = None;
+    e.path = None;
+    crate::scenario::locate(e, text, path)
 }
 
 /// Reads a TOML document of kind `doc`: range-checked before it is deserialized, errors

@@ -59,6 +59,9 @@ pub enum WindInput {
         sample_period_s: f64,
         /// Constant wind direction, deg.
         direction_deg: f64,
+        /// Added to the scenario seed for this wind (another draw with all else equal).
+        #[serde(default)]
+        seed_offset: u64,
     },
     /// Constant wind.
     Constant {

@@ -1,4 +1,5 @@
-//! The rule-based supervisor's table (`[supervisor.rule_based]`): hycon's baseline rules.
+//! The rule-based supervisor's table (`[supervisor.rule_based]`): hycon's rules, the 0.6
+//! `Baseline` or the 0.8 `Generic`.
 
 use serde::{Deserialize, Serialize};
 
@@ -11,6 +12,30 @@ pub enum FilterInit {
     Zero,
     /// From the first measurement.
     FirstMeasurement,
+}
+
+/// Which of hycon's hybrid supervisory rules.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RuleVariant {
+    /// hycon 0.6's `HybridSupervisoryControllerBaseline` (filtered measurements, five branches).
+    #[default]
+    Baseline,
+    /// hycon 0.8's `HybridSupervisoryControllerGeneric` driving `WindFarmPowerTrackingController`,
+    /// `SolarPassthroughController` and `BatteryPassthroughController`.
+    Generic,
+}
+
+/// A plant component, for the Generic rule's curtailment order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RuleComponent {
+    /// The wind farm.
+    Wind,
+    /// The solar farm.
+    Solar,
+    /// The battery.
+    Battery,
 }
 
 /// Parameters of the rule-based supervisor.
@@ -29,6 +54,16 @@ pub struct RuleParams {
     /// Filter start.
     #[serde(default)]
     pub filter_init: FilterInit,
+    /// Which rules: `baseline` (hycon 0.6, the default) or `generic` (hycon 0.8).
+    #[serde(default)]
+    pub variant: RuleVariant,
+    /// Generic: the wind farm power-tracking controller's proportional gain (default 1, as
+    /// hycon's).
+    pub proportional_gain: Option<f64>,
+    /// Generic: the order in which components are curtailed when the reference binds, first
+    /// curtailed first; components are brought in along its reverse (default, as hycon's:
+    /// the reverse of wind, solar, battery). Components the plant lacks are skipped.
+    pub curtailment_order: Option<Vec<RuleComponent>>,
 }
 
 fn default_threshold() -> f64 {
@@ -50,6 +85,9 @@ impl Default for RuleParams {
             filter_alpha: default_alpha(),
             saturation_fraction: default_sat(),
             filter_init: FilterInit::Zero,
+            variant: RuleVariant::Baseline,
+            proportional_gain: None,
+            curtailment_order: None,
         }
     }
 }

@@ -25,6 +25,9 @@ pub struct ScenarioSpec {
     pub solar: Option<SolarSpec>,
     /// Battery; absent means no battery.
     pub battery: Option<BatterySpec>,
+    /// The plant as a whole (`[plant]`): its point of interconnection.
+    #[serde(default)]
+    pub plant: PlantSpec,
     /// Weather inputs.
     #[serde(default)]
     pub inputs: InputsSpec,
@@ -43,6 +46,19 @@ pub struct ScenarioSpec {
     /// Overrides of the resource budget's caps ([`crate::budget`]).
     #[serde(default)]
     pub budget: BudgetSpec,
+}
+
+/// The plant as a whole (`[plant]`, Hercules' `plant` section).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// Export limit at the point of interconnection, kW; absent = none (Hercules' -1).
+    pub interconnect_limit_kw: Option<f64>,
+    /// Whether the plant clips its export at the limit (a breaker or plant controller: solar
+    /// then wind are cut, the clipped energy counted as curtailment); default false: the export
+    /// above the limit is only reported.
+    #[serde(default)]
+    pub enforce: bool,
 }
 
 /// The scenario's own caps of the resource budget (`[budget]`); absent keys keep the defaults

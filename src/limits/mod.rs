@@ -352,8 +352,20 @@ pub fn check_string(field: &str, s: &str) -> Result<()> {
     Ok(())
 }
 
+/// Largest integer every f64 holds exactly (2^53): ranges are checked in f64, where 2^53 + 1
+/// would round onto a bound of 2^53 and pass.
+const EXACT_INTEGER_MAX: u64 = 1 << 53;
+
+fn inexact(path: &KeyPath, v: impl std::fmt::Display) -> Error {
+    Error::invalid(
+        &path.real,
+        format!("{v} is beyond ±2^53, where integers are no longer exact (and every range ends)"),
+    )
+}
+
 fn walk_toml(doc: Doc, v: &toml::Value, path: &KeyPath) -> Result<()> {
     match v {
+        toml::Value::Integer(i) if i.unsigned_abs() > EXACT_INTEGER_MAX => Err(inexact(path, i)),
         toml::Value::Integer(i) => check_number(doc, path, *i as f64),
         toml::Value::Float(f) => check_number(doc, path, *f),
         toml::Value::String(s) => check_string(&path.real, s),
@@ -371,6 +383,14 @@ fn walk_toml(doc: Doc, v: &toml::Value, path: &KeyPath) -> Result<()> {
 
 fn walk_json(doc: Doc, v: &serde_json::Value, path: &KeyPath) -> Result<()> {
     match v {
+        serde_json::Value::Number(n)
+            if n.as_i64()
+                .map(i64::unsigned_abs)
+                .or(n.as_u64())
+                .is_some_and(|u| u > EXACT_INTEGER_MAX) =>
+        {
+            Err(inexact(path, n))
+        }
         serde_json::Value::Number(n) => check_number(doc, path, n.as_f64().unwrap_or(f64::NAN)),
         serde_json::Value::String(s) => check_string(&path.real, s),
         serde_json::Value::Array(a) => a

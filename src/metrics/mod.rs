@@ -97,6 +97,17 @@ pub struct Metrics {
     pub pjm_precision: Option<f64>,
     /// Share of scored hours at or above the passing score 0.75.
     pub pjm_pass_share: Option<f64>,
+    /// Energy exported above the interconnect limit, MWh (absent without a limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poi_excess_mwh: Option<f64>,
+    /// Time with the export above the interconnect limit (beyond 1e-6 kW), s (absent without
+    /// a limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poi_violation_s: Option<f64>,
+    /// The base point PJM scored the deviation from: the demand generator's own (REG-A) or
+    /// the hourly mean ([`pjm::BaseKind`]); absent with the score.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pjm_base: Option<pjm::BaseKind>,
 }
 
 impl Metrics {
@@ -130,6 +141,8 @@ impl Metrics {
             ("bad_measurements", self.bad_measurements as f64),
         ];
         for (k, v) in [
+            ("poi_excess_mwh", self.poi_excess_mwh),
+            ("poi_violation_s", self.poi_violation_s),
             ("pjm_score", self.pjm_score),
             ("pjm_accuracy", self.pjm_accuracy),
             ("pjm_delay", self.pjm_delay),
@@ -176,6 +189,11 @@ pub struct MetricsAccumulator {
     degraded: u64,
     compute: TimeHistogram,
     pjm: pjm::PjmBins,
+    regulation_base: Option<crate::scenario::RegulationBase>,
+    /// Whether the plant has an interconnect limit, and the export above it, kW s, and steps.
+    has_limit: bool,
+    poi_excess_kws: f64,
+    poi_violations: u64,
     end_s: f64,
     last_mode: Option<crate::supervisor::BatteryMode>,
     mode_switches: u64,
@@ -323,6 +341,11 @@ impl MetricsAccumulator {
             pjm_delay: pjm.map(|p| p.delay),
             pjm_precision: pjm.map(|p| p.precision),
             pjm_pass_share: pjm.map(|p| p.pass_share),
+            pjm_base: pjm.map(|_| self.pjm.base_kind()),
+            poi_excess_mwh: self.has_limit.then_some(self.poi_excess_kws * to_mwh),
+            poi_violation_s: self
+                .has_limit
+                .then_some(self.poi_violations as f64 * self.dt_s),
         }
     }
 }
@@ -331,6 +354,8 @@ impl Observer for MetricsAccumulator {
     fn on_start(&mut self, info: &RunInfo) -> Result<()> {
         *self = MetricsAccumulator::new();
         self.dt_s = info.dt_s;
+        self.regulation_base = info.regulation_base.clone();
+        self.has_limit = info.plant.interconnect_limit_kw.is_some();
         self.warmup_steps = u64::try_from(info.warmup_steps).unwrap_or(u64::MAX);
         if let Some(b) = &info.plant.battery {
             self.has_battery = true;
@@ -361,7 +386,8 @@ impl Observer for MetricsAccumulator {
         self.sum_abs += e.abs();
         self.max_abs = self.max_abs.max(e.abs());
         self.sum_demand += r.demand_kw;
-        self.pjm.push(r.t_s, r.demand_kw, p.plant_kw);
+        let base = self.regulation_base.as_ref().map(|b| b.at(r.t_s));
+        self.pjm.push(r.t_s, r.demand_kw, p.plant_kw, base);
         self.end_s = r.t_s + dt;
         if e.abs() <= WITHIN_BAND_FRACTION * r.demand_kw.abs() {
             self.within += 1;
@@ -370,6 +396,8 @@ impl Observer for MetricsAccumulator {
         self.surplus_kws += e.max(0.0) * dt;
         self.wind_curt_kws += (p.wind_available_kw - p.wind_kw).max(0.0) * dt;
         self.solar_curt_kws += (p.solar_available_kw - p.solar_kw).max(0.0) * dt;
+        self.poi_excess_kws += p.poi_excess_kw * dt;
+        self.poi_violations += u64::from(p.poi_excess_kw > 1e-6);
         self.plant_kws += p.plant_kw * dt;
         self.wind_kws += p.wind_kw * dt;
         self.solar_kws += p.solar_kw * dt;

@@ -7,9 +7,12 @@
 //!   dropped. Bin averages rather than instantaneous samples, so a step period that does not
 //!   divide 10 s (the paper's 0.03 s) gives no aliasing.
 //! - **Regulation signal**: PJM scores the deviation from a base point that is not itself scored.
-//!   The workbench's demand is a total; its base point is taken as the hourly mean of the demand,
-//!   subtracted from signal and response alike (correlation does not change; precision is
-//!   normalised by the mean |deviation|, the Manual's "hourly average regulation signal").
+//!   The workbench's demand is a total. When its generator has a base (a REG-A signal around
+//!   `base_kw` or a base profile, [`crate::scenario::RegulationBase`]) that base is the base
+//!   point, as for a real regulating resource; otherwise (constant, step, ramp or file demand)
+//!   the base point is taken as the hourly mean of the demand ([`BaseKind`] says which). The
+//!   base is subtracted from signal and response alike; precision is normalised by the hour's
+//!   mean |deviation|, the Manual's "hourly average regulation signal".
 //! - **Windows**: 5 min = 30 samples, aligned with the run's start; hours are consecutive
 //!   blocks of 12 windows from the start. A window is scored only when the data reach 5 min past
 //!   its end (every shift can be tried), so the last 5 min of a run serve only as delayed
@@ -33,6 +36,16 @@ pub const WINDOW_SAMPLES: usize = 30;
 pub const HOUR_SAMPLES: usize = 360;
 /// The passing hourly score.
 pub const PASS_SCORE: f64 = 0.75;
+
+/// Where the base point of the regulation signal came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BaseKind {
+    /// The demand generator's own base (REG-A `base_kw` or base profile).
+    Generator,
+    /// The hourly mean of the demand (the generator has no base).
+    HourlyMean,
+}
 
 /// A run's PJM performance score.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,8 +73,13 @@ pub struct PjmScore {
 pub struct PjmBins {
     signal: Vec<f64>,
     response: Vec<f64>,
+    /// Bin averages of the generator's base (empty when the base is the hourly mean).
+    base: Vec<f64>,
     sum_s: f64,
     sum_r: f64,
+    sum_b: f64,
+    /// Whether the steps carry the generator's base (fixed by the first step).
+    has_base: bool,
     count: usize,
     bin: usize,
     /// Steps per bin, when the bin was complete (the first complete count fixes it).
@@ -124,8 +142,9 @@ impl HourSums {
 }
 
 impl PjmBins {
-    /// Adds one step at time `t_s` after the start (steps in increasing time).
-    pub fn push(&mut self, t_s: f64, signal: f64, response: f64) {
+    /// Adds one step at time `t_s` after the start (steps in increasing time), with the
+    /// generator's base point at that step when it has one (every step of a run alike).
+    pub fn push(&mut self, t_s: f64, signal: f64, response: f64, base: Option<f64>) {
         let b = (t_s / SAMPLE_S + 1e-9).floor().max(0.0) as usize;
         if b != self.bin && self.count > 0 {
             self.close();
@@ -133,48 +152,78 @@ impl PjmBins {
         self.bin = b;
         self.sum_s += signal;
         self.sum_r += response;
+        if let Some(x) = base {
+            self.has_base = true;
+            self.sum_b += x;
+        }
         self.count += 1;
+    }
+
+    /// Where the base point came from.
+    pub fn base_kind(&self) -> BaseKind {
+        if self.has_base {
+            BaseKind::Generator
+        } else {
+            BaseKind::HourlyMean
+        }
     }
 
     fn close(&mut self) {
         let k = self.count as f64;
         self.signal.push(self.sum_s / k);
         self.response.push(self.sum_r / k);
+        if self.has_base {
+            self.base.push(self.sum_b / k);
+        }
         self.full = self.full.max(self.count);
         self.sum_s = 0.0;
         self.sum_r = 0.0;
+        self.sum_b = 0.0;
         self.count = 0;
         // A complete hour and its shift range: score it and let its bins go.
         if self.signal.len() >= HOUR_SAMPLES + WINDOW_SAMPLES {
             let n = self.signal.len();
-            let (h, k) = hour(&self.signal, &self.response, 0, n);
+            let base = self.has_base.then_some(&self.base[..]);
+            let (h, k) = hour(&self.signal, &self.response, base, 0, n);
             self.hours.add(h, k);
             self.signal.drain(..HOUR_SAMPLES);
             self.response.drain(..HOUR_SAMPLES);
+            if self.has_base {
+                self.base.drain(..HOUR_SAMPLES);
+            }
         }
     }
 
     /// The run's score, counting the last bin when `end_s` completes it (`None` below 10 min
     /// of data).
     pub fn score(&self, end_s: f64) -> Option<PjmScore> {
-        let (s, r) = self.samples(end_s);
+        let (s, r, b) = self.samples(end_s);
         let mut sums = self.hours;
         if sums.hours == 0 && s.len().min(r.len()) < 2 * WINDOW_SAMPLES {
             return None;
         }
-        rest(&s, &r, &mut sums);
+        rest(&s, &r, self.has_base.then_some(&b[..]), &mut sums);
         Some(sums.score())
     }
 
-    /// The samples not yet scored, with the last bin when `end_s` completes it.
-    fn samples(&self, end_s: f64) -> (Vec<f64>, Vec<f64>) {
-        let (mut s, mut r) = (self.signal.clone(), self.response.clone());
+    /// The samples not yet scored (signal, response, base), with the last bin when `end_s`
+    /// completes it.
+    fn samples(&self, end_s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (mut s, mut r, mut b) = (
+            self.signal.clone(),
+            self.response.clone(),
+            self.base.clone(),
+        );
         let last_complete = ((self.bin + 1) as f64 * SAMPLE_S) <= end_s + 1e-9;
         if self.count > 0 && last_complete {
-            s.push(self.sum_s / self.count as f64);
-            r.push(self.sum_r / self.count as f64);
+            let k = self.count as f64;
+            s.push(self.sum_s / k);
+            r.push(self.sum_r / k);
+            if self.has_base {
+                b.push(self.sum_b / k);
+            }
         }
-        (s, r)
+        (s, r, b)
     }
 }
 
@@ -202,44 +251,79 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
-/// The score of 10-s samples `signal` and `response` (same length); `None` when the data are
-/// shorter than 10 min (one window and its 5-min shift range).
+/// The score of 10-s samples `signal` and `response` (same length) with the hourly mean as the
+/// base point; `None` when the data are shorter than 10 min (one window and its 5-min shift
+/// range).
 pub fn score(signal: &[f64], response: &[f64]) -> Option<PjmScore> {
+    score_about(signal, response, None)
+}
+
+/// [`score`] with the base point of each sample given (`Some`, the generator's base) or the
+/// hourly mean (`None`).
+pub fn score_about(signal: &[f64], response: &[f64], base: Option<&[f64]>) -> Option<PjmScore> {
     let n = signal.len().min(response.len());
-    if n < 2 * WINDOW_SAMPLES {
+    if n < 2 * WINDOW_SAMPLES || base.is_some_and(|b| b.len() < n) {
         return None;
     }
     let mut sums = HourSums::default();
-    rest(signal, response, &mut sums);
+    rest(signal, response, base, &mut sums);
     Some(sums.score())
 }
 
 /// Scores the hours of `signal`/`response` from the start into `sums` (an incomplete last hour
 /// on the windows it has).
-fn rest(signal: &[f64], response: &[f64], sums: &mut HourSums) {
+fn rest(signal: &[f64], response: &[f64], base: Option<&[f64]>, sums: &mut HourSums) {
     let n = signal.len().min(response.len());
     let mut h0 = 0;
     while h0 + 2 * WINDOW_SAMPLES <= n {
-        let (h, k) = hour(signal, response, h0, n);
+        let (h, k) = hour(signal, response, base, h0, n);
         sums.add(h, k);
         h0 += HOUR_SAMPLES;
     }
 }
 
 /// Mean accuracy, delay and precision of the hour starting at sample `h0` of `n`, and its
-/// windows scored.
-fn hour(signal: &[f64], response: &[f64], h0: usize, n: usize) -> ((f64, f64, f64), usize) {
+/// windows scored; deviations from `base` per sample when given, else from the hour's mean.
+fn hour(
+    signal: &[f64],
+    response: &[f64],
+    base: Option<&[f64]>,
+    h0: usize,
+    n: usize,
+) -> ((f64, f64, f64), usize) {
     let h1 = (h0 + HOUR_SAMPLES).min(n);
-    let base = mean(&signal[h0..h1]);
-    let dev: Vec<f64> = signal[h0..h1].iter().map(|s| s - base).collect();
-    let norm = mean(&dev.iter().map(|d| d.abs()).collect::<Vec<_>>());
+    // A time-varying base is subtracted before correlating (a constant one would not change
+    // the correlation, so the hourly-mean path correlates the totals as they are).
+    let devs = base.map(|b| {
+        let d = |x: &[f64]| -> Vec<f64> { (h0..n).map(|i| x[i] - b[i]).collect() };
+        (d(signal), d(response))
+    });
+    let (sig_all, resp_all, off) = match &devs {
+        Some((s, r)) => (&s[..], &r[..], h0),
+        None => (signal, response, 0),
+    };
+    let norm = match &devs {
+        Some((s, _)) => mean(&s[..h1 - h0].iter().map(|d| d.abs()).collect::<Vec<_>>()),
+        None => {
+            let m = mean(&signal[h0..h1]);
+            mean(
+                &signal[h0..h1]
+                    .iter()
+                    .map(|s| (s - m).abs())
+                    .collect::<Vec<_>>(),
+            )
+        }
+    };
+    // The scale of the totals, for the "no deviation at all" thresholds.
+    let scale = mean(&signal[h0..h1]).abs().max(1.0);
     let (mut acc, mut del, mut pre, mut k) = (0.0, 0.0, 0.0, 0);
     let mut w0 = h0;
     while w0 + WINDOW_SAMPLES <= h1 && w0 + 2 * WINDOW_SAMPLES <= n {
-        let sig = &signal[w0..w0 + WINDOW_SAMPLES];
+        let sig = &sig_all[w0 - off..w0 - off + WINDOW_SAMPLES];
         let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
         for d in 0..=WINDOW_SAMPLES {
-            let a = correlation(sig, &response[w0 + d..w0 + d + WINDOW_SAMPLES]).max(0.0);
+            let r = &resp_all[w0 - off + d..w0 - off + d + WINDOW_SAMPLES];
+            let a = correlation(sig, r).max(0.0);
             let dl = ((d as f64 - WINDOW_SAMPLES as f64) / WINDOW_SAMPLES as f64).abs();
             if a + dl > best.0 + 1e-12 {
                 best = (a + dl, a, dl);
@@ -250,9 +334,9 @@ fn hour(signal: &[f64], response: &[f64], h0: usize, n: usize) -> ((f64, f64, f6
                 .map(|i| (response[i] - signal[i]).abs())
                 .collect::<Vec<_>>(),
         );
-        let p = if norm > 1e-12 * base.abs().max(1.0) {
+        let p = if norm > 1e-12 * scale {
             (1.0 - err / norm).clamp(0.0, 1.0)
-        } else if err <= 1e-9 * base.abs().max(1.0) {
+        } else if err <= 1e-9 * scale {
             1.0
         } else {
             0.0
@@ -328,9 +412,9 @@ mod tests {
         let n = (65.0 / dt) as usize;
         for k in 0..n {
             let t = k as f64 * dt;
-            b.push(t, t, 2.0 * t);
+            b.push(t, t, 2.0 * t, None);
         }
-        let (s, r) = b.samples(n as f64 * dt);
+        let (s, r, _) = b.samples(n as f64 * dt);
         assert_eq!(s.len(), 6, "the partial bin at 60-65 s is dropped");
         for (i, (x, y)) in s.iter().zip(&r).enumerate() {
             let mid = 10.0 * i as f64 + 5.0;
@@ -338,6 +422,59 @@ mod tests {
             assert!((y - 2.0 * x).abs() < 1e-9);
         }
         assert!(score(&s, &r).is_none(), "shorter than 10 min");
+    }
+
+    #[test]
+    fn a_biased_signal_is_scored_about_the_generators_base() {
+        // A whole hour 1 MW above a 50 MW base, answered 0.5 MW above it: about the base the
+        // precision is 1 - 0.5/1 = 0.5; about the hourly mean the signal has no deviation and
+        // the response is off, so precision is 0. Both constant: accuracy 0.
+        let n = HOUR_SAMPLES + WINDOW_SAMPLES;
+        let s = vec![51_000.0; n];
+        let r = vec![50_500.0; n];
+        let base = vec![50_000.0; n];
+        let about_base = score_about(&s, &r, Some(&base)).unwrap();
+        assert!((about_base.precision - 0.5).abs() < 1e-12, "{about_base:?}");
+        assert_eq!(about_base.accuracy, 0.0);
+        let about_mean = score(&s, &r).unwrap();
+        assert_eq!(about_mean.precision, 0.0);
+    }
+
+    #[test]
+    fn a_moving_base_is_removed_before_correlating() {
+        // The base ramps 20 MW over the hour (1.5 MW per window); the regulation itself is
+        // noise of about 0.5 MW. A response that follows the base but not the regulation must
+        // not score the ramp's correlation.
+        let n = HOUR_SAMPLES + WINDOW_SAMPLES;
+        let base: Vec<f64> = (0..n).map(|i| 40_000.0 + 50.0 * i as f64).collect();
+        let reg = signal(n, 5);
+        let s: Vec<f64> = (0..n)
+            .map(|i| base[i] + 0.1 * (reg[i] - 50_000.0))
+            .collect();
+        let follows_base = score_about(&s, &base, Some(&base)).unwrap();
+        assert!(follows_base.accuracy < 0.3, "{follows_base:?}");
+        let exact = score_about(&s, &s, Some(&base)).unwrap();
+        assert!((exact.accuracy - 1.0).abs() < 1e-12 && exact.precision == 1.0);
+        // About the hourly mean the ramp dominates: the same response looks accurate.
+        assert!(score(&s, &base).unwrap().accuracy > 0.5);
+    }
+
+    #[test]
+    fn streamed_hours_about_a_base_score_as_the_batch() {
+        let n = 2 * HOUR_SAMPLES + HOUR_SAMPLES / 3;
+        let s = signal(n, 6);
+        let base: Vec<f64> = (0..n).map(|i| 49_000.0 + 3.0 * i as f64).collect();
+        let resp: Vec<f64> = (0..n)
+            .map(|i| 0.8 * s[i.saturating_sub(4)] + 9000.0)
+            .collect();
+        let mut b = PjmBins::default();
+        for i in 0..n {
+            b.push(i as f64 * SAMPLE_S, s[i], resp[i], Some(base[i]));
+        }
+        assert_eq!(b.base_kind(), BaseKind::Generator);
+        let streamed = b.score(n as f64 * SAMPLE_S).unwrap();
+        assert_eq!(streamed, score_about(&s, &resp, Some(&base)).unwrap());
+        assert_ne!(streamed, score(&s, &resp).unwrap());
     }
 
     #[test]
@@ -350,7 +487,7 @@ mod tests {
             .collect();
         let mut b = PjmBins::default();
         for i in 0..n {
-            b.push(i as f64 * SAMPLE_S, s[i], resp[i]);
+            b.push(i as f64 * SAMPLE_S, s[i], resp[i], None);
         }
         assert!(
             b.signal.len() < HOUR_SAMPLES + WINDOW_SAMPLES,

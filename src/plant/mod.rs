@@ -50,6 +50,8 @@ pub struct PlantStep {
     pub soc: f64,
     /// Plant output = wind + solar + battery, kW.
     pub plant_kw: f64,
+    /// Export above the interconnect limit, kW (after any clipping; 0 without a limit).
+    pub poi_excess_kw: f64,
 }
 
 /// Nameplate facts of the wind farm that an operator (and a supervisor) knows.
@@ -115,6 +117,9 @@ pub struct BatteryInfo {
     pub ramp_up_kw_per_s: f64,
     /// Ramp limit toward charging, kW/s.
     pub ramp_down_kw_per_s: f64,
+    /// Whether the battery may charge from the grid (beyond the plant's own generation).
+    #[serde(default)]
+    pub allow_grid_charging: bool,
 }
 
 /// Ratings and limits of the whole plant.
@@ -126,6 +131,9 @@ pub struct PlantInfo {
     pub solar: Option<SolarInfo>,
     /// Battery, if any.
     pub battery: Option<BatteryInfo>,
+    /// Export limit at the point of interconnection, kW (`[plant] interconnect_limit_kw`).
+    #[serde(default)]
+    pub interconnect_limit_kw: Option<f64>,
 }
 
 impl PlantInfo {
@@ -172,6 +180,8 @@ pub struct Plant {
     info: PlantInfo,
     last: PlantStep,
     density_factor: f64,
+    /// Whether the export is clipped at the interconnect limit (`[plant] enforce`).
+    enforce_limit: bool,
 }
 
 /// The plant's data tables, read from their files once per run and shared by everything that
@@ -218,7 +228,10 @@ impl Plant {
     ) -> Result<Self> {
         let dt = sc.dt_s();
         let s = &sc.spec;
-        let mut info = PlantInfo::default();
+        let mut info = PlantInfo {
+            interconnect_limit_kw: s.plant.interconnect_limit_kw,
+            ..PlantInfo::default()
+        };
         let mut density_factor = 1.0;
         let wind = match &s.wind {
             Some(w) => {
@@ -280,6 +293,7 @@ impl Plant {
                 roundtrip_efficiency: p.roundtrip_efficiency,
                 ramp_up_kw_per_s: p.ramp_up_kw_per_s,
                 ramp_down_kw_per_s: p.ramp_down_kw_per_s,
+                allow_grid_charging: p.allow_grid_charging,
             });
             Battery::new(p)
         });
@@ -290,6 +304,7 @@ impl Plant {
             info,
             last: PlantStep::default(),
             density_factor,
+            enforce_limit: s.plant.enforce,
         };
         plant.last = plant.initial_measurement(series);
         Ok(plant)
@@ -313,6 +328,7 @@ impl Plant {
             battery_reject_kw: 0.0,
             soc,
             plant_kw: wind_kw + solar_kw,
+            poi_excess_kw: 0.0,
         }
     }
 
@@ -364,7 +380,7 @@ impl Plant {
             }
             None => (0.0, 0.0, 0.0),
         };
-        let out = PlantStep {
+        let mut out = PlantStep {
             wind_available_kw,
             wind_kw,
             solar_available_kw,
@@ -373,7 +389,25 @@ impl Plant {
             battery_reject_kw,
             soc,
             plant_kw: wind_kw + solar_kw + battery_kw,
+            poi_excess_kw: 0.0,
         };
+        if let Some(limit) = self.info.interconnect_limit_kw {
+            let mut excess = out.plant_kw - limit;
+            if excess > 0.0 && self.enforce_limit {
+                // The clip at the point of interconnection cuts solar, then wind (the farms'
+                // own states are untouched: it acts after them); a battery discharging above
+                // the limit on its own has already moved its charge, so what is left stays
+                // reported as excess.
+                let cut_solar = excess.min(out.solar_kw);
+                out.solar_kw -= cut_solar;
+                excess -= cut_solar;
+                let cut_wind = excess.min(out.wind_kw);
+                out.wind_kw -= cut_wind;
+                excess -= cut_wind;
+                out.plant_kw = out.wind_kw + out.solar_kw + out.battery_kw;
+            }
+            out.poi_excess_kw = excess.max(0.0);
+        }
         self.last = out;
         out
     }

@@ -23,14 +23,68 @@ use crate::error::{Error, ErrorKind, Result};
 use crate::files;
 use std::path::Path;
 
+/// The scenario's top-level keys that hold one table (`supervisor` and `measurement_fault`
+/// hold arrays of tables, checked with their kinds).
+const TABLE_KEYS: &[&str] = &[
+    "time", "wind", "solar", "battery", "plant", "inputs", "demand", "output", "budget",
+];
+
 /// Name of the built-in default scenario (used when no scenario is given).
 pub const DEFAULT_SCENARIO: &str = "paper_charging";
+
+/// The base point of a regulation-signal demand (`[demand.rega]`, `[demand.rega_file]`): the
+/// demand is `base + band × signal`, and PJM scores the deviation from this base, not from an
+/// hourly mean.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegulationBase {
+    base_kw: f64,
+    profile_t_s: Vec<f64>,
+    profile_kw: Vec<f64>,
+    period_s: Option<f64>,
+}
+
+impl RegulationBase {
+    /// The base at `t_s` after the run's start, kW (the profile when there is one, repeated
+    /// with its period or held at its ends; else the constant base).
+    pub fn at(&self, t_s: f64) -> f64 {
+        let (pt, pv) = (&self.profile_t_s, &self.profile_kw);
+        if pt.is_empty() {
+            return self.base_kw;
+        }
+        let tp = self.period_s.map_or(t_s, |p| t_s.rem_euclid(p));
+        crate::interp::interp_table(pt, pv, tp, pv[0], pv[pv.len() - 1])
+    }
+}
 
 impl Scenario {
     /// Loads a scenario file (or the embedded copy, for `<builtin>/...` paths).
     pub fn load(path: &Path) -> Result<Scenario> {
         let text = files::read_document(path)?;
         Self::from_text(&text, path)
+    }
+
+    /// The regulation base of the demand, when the demand is a regulation signal around one.
+    pub fn regulation_base(&self) -> Option<RegulationBase> {
+        match &self.spec.demand {
+            DemandSpec::Rega {
+                base_kw,
+                base_profile_kw,
+                profile_period_s,
+                ..
+            } => Some(RegulationBase {
+                base_kw: *base_kw,
+                profile_t_s: base_profile_kw.iter().map(|p| p[0]).collect(),
+                profile_kw: base_profile_kw.iter().map(|p| p[1]).collect(),
+                period_s: *profile_period_s,
+            }),
+            DemandSpec::RegaFile { base_kw, .. } => Some(RegulationBase {
+                base_kw: *base_kw,
+                profile_t_s: Vec::new(),
+                profile_kw: Vec::new(),
+                period_s: None,
+            }),
+            _ => None,
+        }
     }
 
     /// The built-in default scenario, independent of the working directory.
@@ -46,6 +100,17 @@ impl Scenario {
         // Ranges first, on the parsed document: a value out of range is refused before the
         // typed scenario (and anything sized from it) exists.
         let doc: toml::Table = toml::from_str(text).map_err(|e| toml_error(&e, text, path))?;
+        // serde would also build these structs from an array (`plant = [-1e9, true]`), which
+        // the range check, walking tables, would not see: only tables are accepted.
+        for key in TABLE_KEYS {
+            if let Some(v) = doc.get(*key)
+                && !v.is_table()
+            {
+                return Err(located(
+                    Error::new(ErrorKind::WrongType, "must be a table").with_field(*key),
+                ));
+            }
+        }
         crate::limits::check_toml(crate::limits::Doc::Scenario, &doc).map_err(located)?;
         let spec: ScenarioSpec = toml::from_str(text).map_err(|e| toml_error(&e, text, path))?;
         let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();

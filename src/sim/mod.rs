@@ -81,6 +81,9 @@ pub struct RunInfo {
     pub n_turbines: usize,
     /// Steps of warm-up the metrics skip (`[time] warmup_s`, rounded up to whole steps).
     pub warmup_steps: usize,
+    /// The demand's regulation base, when it is a regulation signal around one (PJM scores
+    /// the deviation from it).
+    pub regulation_base: Option<crate::scenario::RegulationBase>,
 }
 
 /// Receives every step of a run (trace writers, metric accumulators, figure data).
@@ -157,6 +160,8 @@ pub struct RunSpec {
     pub faults: Vec<crate::scenario::MeasurementFault>,
     /// Steps of warm-up the metrics skip.
     pub warmup_steps: usize,
+    /// The demand's regulation base ([`RunInfo::regulation_base`]).
+    pub regulation_base: Option<crate::scenario::RegulationBase>,
 }
 
 impl RunSpec {
@@ -174,6 +179,7 @@ impl RunSpec {
                 (sc.spec.time.warmup_s / inputs.dt_s - 1e-9).ceil().max(0.0),
                 inputs.n,
             ),
+            regulation_base: sc.regulation_base(),
         }
     }
 
@@ -204,6 +210,7 @@ impl RunSpec {
             plant: plant.clone(),
             n_turbines: plant.wind.as_ref().map_or(0, |w| w.n_turbines),
             warmup_steps: self.warmup_steps,
+            regulation_base: self.regulation_base.clone(),
         }
     }
 }

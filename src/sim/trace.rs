@@ -32,6 +32,7 @@ pub const TRACE_COLUMNS: &[&str] = &[
     "battery_reject_kw",
     "soc",
     "curtailment_kw",
+    "poi_excess_kw",
     "sp_wind_to_load_kw",
     "sp_solar_to_load_kw",
     "sp_battery_to_load_kw",
@@ -77,7 +78,7 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
     let d = &r.decision.diagnostics;
     write!(
         w,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
         r.t_s,
         r.demand_kw,
         p.plant_kw,
@@ -101,6 +102,7 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
         p.battery_reject_kw,
         p.soc,
         r.curtailment_kw(),
+        p.poi_excess_kw,
         sp.wind_to_load_kw,
         sp.solar_to_load_kw,
         sp.battery_to_load_kw,

@@ -99,6 +99,20 @@ impl SetPoints {
         }
     }
 
+    /// [`Self::from_components`] without the cap: a charge beyond the wind and solar set points
+    /// is kept, its remainder drawn from the bus as a negative `P_bdl` — power the battery takes
+    /// from the plant's measured generation beyond those set points or, with grid charging, from
+    /// the grid; the plant's own limits still apply. For rules (hycon's) whose battery reference
+    /// is not bounded by the generators' references.
+    pub fn from_components_uncapped(c: &ComponentSetPoints) -> Self {
+        let mut sp = Self::from_components(c);
+        let bus = c.battery_kw + sp.wind_to_battery_kw + sp.solar_to_battery_kw;
+        if bus < 0.0 {
+            sp.battery_to_load_kw = bus;
+        }
+        sp
+    }
+
     /// True when every entry is finite.
     pub fn is_finite(&self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
@@ -197,12 +211,19 @@ pub struct Decision {
     pub diagnostics: Diagnostics,
 }
 
+/// The demand of an observation that has none: no reference.
+fn no_reference() -> f64 {
+    f64::INFINITY
+}
+
 /// Measurements at a supervisory step: what a plant controller can see.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Observation {
     /// Time, s after the run's start.
     pub t_s: f64,
-    /// Demand (plant power reference), kW.
+    /// Demand (plant power reference), kW; `+∞` when there is none (an observation without
+    /// `demand_kw`: the reference is then the interconnect limit, or unlimited).
+    #[serde(default = "no_reference")]
     pub demand_kw: f64,
     /// Measured wind farm power, kW.
     pub wind_kw: f64,
@@ -237,6 +258,11 @@ pub struct RunContext {
 pub trait Supervisor {
     /// The supervisor's name (from the scenario).
     fn name(&self) -> &str;
+    /// Whether it can run without a reference (no demand and no interconnect limit), as
+    /// hycon's Generic rules do; the others need one.
+    fn runs_without_reference(&self) -> bool {
+        false
+    }
     /// Once per run, before the first step: planners solve their horizon here.
     fn reset(&mut self, ctx: &RunContext, forecast: &dyn Forecast) -> Result<()>;
     /// One supervisory period: measurements in, set points out. `Err` is for broken

@@ -67,6 +67,8 @@ pub struct Hysteresis {
     soc: (f64, f64),
     surplus_kw: Option<f64>,
     last_t_s: f64,
+    /// Export limit at the point of interconnection, kW (infinite without one).
+    limit_kw: f64,
 }
 
 impl Hysteresis {
@@ -78,6 +80,7 @@ impl Hysteresis {
             soc: (0.0, 1.0),
             surplus_kw: None,
             last_t_s: 0.0,
+            limit_kw: f64::INFINITY,
         }
     }
 
@@ -88,7 +91,8 @@ impl Hysteresis {
             .models
             .as_mut()
             .map_or((0.0, 0.0), |m| m.available_kw(obs.t_s, &wx));
-        let raw = w.max(0.0) + s.max(0.0) - obs.demand_kw;
+        // Generation the limit does not let out is surplus too (it can only be stored).
+        let raw = w.max(0.0) + s.max(0.0) - obs.demand_kw.min(self.limit_kw);
         let raw = if raw.is_finite() { raw } else { 0.0 };
         let x = match self.surplus_kw {
             None => raw,
@@ -133,6 +137,7 @@ impl ModeSelector for Hysteresis {
             .map_or((0.0, 1.0), |b| (b.soc_min, b.soc_max));
         self.surplus_kw = None;
         self.last_t_s = 0.0;
+        self.limit_kw = ctx.plant.interconnect_limit_kw.unwrap_or(f64::INFINITY);
         Ok(())
     }
 
@@ -256,6 +261,8 @@ pub struct Milp {
     p: MilpParams,
     models: Option<PlannerModels>,
     battery: Option<crate::plant::BatteryInfo>,
+    /// Export limit at the point of interconnection, kW.
+    limit_kw: Option<f64>,
     end_s: f64,
     /// Modes of the current plan per interval, and when it starts.
     plan: Vec<BatteryMode>,
@@ -279,6 +286,7 @@ impl Milp {
             p,
             models: None,
             battery: None,
+            limit_kw: None,
             end_s: 0.0,
             plan: Vec::new(),
             points: Vec::new(),
@@ -337,6 +345,7 @@ impl Milp {
                 mode_cost: self.p.mode_cost,
                 mip_gap: self.p.mip_gap,
             }),
+            limit_kw: self.limit_kw,
         })
     }
 }
@@ -369,6 +378,7 @@ impl ModeSelector for Milp {
             self.p.wind_efficiency,
         ));
         self.battery = ctx.plant.battery.clone();
+        self.limit_kw = ctx.plant.interconnect_limit_kw;
         self.end_s = ctx.duration_s;
         self.plan.clear();
         self.points.clear();

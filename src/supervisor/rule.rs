@@ -13,7 +13,9 @@
 //!    than `saturation_fraction` of that reference is saturated and keeps its reference; the
 //!    others get `measured - K`.
 //!
-//! Two documented departures, neither changing hycon's logic: references are clipped to the
+//! With `allow_grid_charging` the battery's charge reference is sent uncapped, as hycon 0.6 does
+//! (the plant's limits still apply); without it, the five-way split caps a charge at the wind and
+//! solar set points. Two documented departures, neither changing hycon's logic: references are clipped to the
 //! component ratings before they are sent (the plant saturates them anyway, and the workbench
 //! holds every supervisor to in-bounds set points), while the unclipped values are kept as the
 //! rule's state, so the saturation test of step 4 sees exactly what hycon's sees; and the filter
@@ -21,9 +23,34 @@
 //!
 //! Active-constraint bits in the diagnostics: 1 = curtail branch (step 3), 2 = wind saturated,
 //! 4 = solar saturated, 8 = SOC above threshold.
+//!
+//! **`variant = "generic"`**: hycon 0.8's `HybridSupervisoryControllerGeneric` over a
+//! `WindFarmPowerTrackingController`, a `SolarPassthroughController` and a
+//! `BatteryPassthroughController` (written from its source's behaviour), per period on the raw
+//! measurements (no filter, no state):
+//! 1. the battery's available charging power `A` is its charge rate, or 0 when the SOC is within
+//!    0.01 of its maximum (numpy's `isclose` with `atol = 0.01`, so also `1e-5 × soc_max`);
+//! 2. the reference is `R = min(interconnect limit, demand)`, each absent = unlimited;
+//! 3. components are brought in along the reverse of the curtailment order (default: wind,
+//!    solar, battery), with `E` the measured export of those already brought in: a generator's
+//!    reference is `R + A − E`; the battery's is `R − E`, and without grid charging at least
+//!    minus the measured local generation (wind + solar, plus the battery's own power once it
+//!    has been brought in, as hycon adds it);
+//! 4. the wind farm's set point is `P_w + g (ref − P_w)` (hycon's per-turbine `P_i + (g/n)(ref −
+//!    ΣP)` summed; `g` = `proportional_gain`), solar's and the battery's are their references.
+//!
+//! Where hwb's plant differs from Hercules': hwb's wind farm takes one farm set point, so the
+//! per-turbine split hycon sends (each turbine its own power plus an equal share of the error)
+//! is summed into it and hwb's farm spreads it by its own rule; and set points are clipped to
+//! the ratings (wind `[0, rating]`, solar `[0, AC rating]`, battery `[−charge rate, discharge
+//! rate]`), where hycon passes unbounded references (an unlimited `R` is `+∞`) for the plant to
+//! saturate. hycon's optional wind ramp-rate limit (none by default) and its
+//! `dynamic_interconnect_limit` measurement (which hycon 0.8's Hercules interface never fills)
+//! are not modelled. Bits: 16 = the interconnect limit binds (`R` is the limit), 32 = no
+//! reference (no demand and no limit), 64 = the battery counts as full (`A = 0`).
 
 use super::{Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor};
-pub use crate::config::{FilterInit, RuleParams};
+pub use crate::config::{FilterInit, RuleComponent, RuleParams, RuleVariant};
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use crate::plant::ComponentSetPoints;
@@ -68,6 +95,9 @@ pub struct RuleBased {
     solar_rating_kw: f64,
     charge_rate_kw: f64,
     discharge_rate_kw: f64,
+    soc_max: f64,
+    allow_grid_charging: bool,
+    interconnect_limit_kw: f64,
 }
 
 impl RuleBased {
@@ -84,6 +114,100 @@ impl RuleBased {
             solar_rating_kw: f64::INFINITY,
             charge_rate_kw: 0.0,
             discharge_rate_kw: 0.0,
+            soc_max: 1.0,
+            allow_grid_charging: false,
+            interconnect_limit_kw: f64::INFINITY,
+        }
+    }
+
+    /// One step of hycon 0.8's Generic rules (module docs).
+    fn step_generic(&self, obs: &Observation) -> Decision {
+        let wind_meas = if self.has_wind { obs.wind_kw } else { 0.0 };
+        let solar_meas = if self.has_solar { obs.solar_kw } else { 0.0 };
+        let battery_meas = if self.has_battery {
+            obs.battery_kw
+        } else {
+            0.0
+        };
+        let mut bits = 0;
+        // 1. Available charging: the passthrough asked for the full charge rate returns it.
+        let full = (obs.soc - self.soc_max).abs() <= 0.01 + 1e-5 * self.soc_max.abs();
+        let avail = if self.has_battery && !full {
+            self.charge_rate_kw
+        } else {
+            if self.has_battery {
+                bits |= 64;
+            }
+            0.0
+        };
+        // 2. The reference: a non-finite (absent) demand is no reference.
+        let demand = if obs.demand_kw.is_finite() {
+            obs.demand_kw
+        } else {
+            f64::INFINITY
+        };
+        let r = demand.min(self.interconnect_limit_kw);
+        if self.interconnect_limit_kw <= demand && self.interconnect_limit_kw.is_finite() {
+            bits |= 16;
+        }
+        if !r.is_finite() {
+            bits |= 32;
+        }
+        let r_storage = r + avail;
+        // 3. Bring components in along the reverse of the curtailment order.
+        let order = self.p.curtailment_order.clone().unwrap_or_else(|| {
+            vec![
+                RuleComponent::Battery,
+                RuleComponent::Solar,
+                RuleComponent::Wind,
+            ]
+        });
+        let mut local_kw = wind_meas + solar_meas;
+        let mut export_kw = 0.0;
+        let (mut wind_sp, mut solar_sp, mut battery_sp) = (0.0, 0.0, 0.0);
+        for c in order.iter().rev() {
+            match c {
+                RuleComponent::Wind if self.has_wind => {
+                    let reference = r_storage - export_kw;
+                    let gain = self.p.proportional_gain.unwrap_or(1.0);
+                    wind_sp = wind_meas + gain * (reference - wind_meas);
+                    export_kw += wind_meas;
+                }
+                RuleComponent::Solar if self.has_solar => {
+                    solar_sp = r_storage - export_kw;
+                    export_kw += solar_meas;
+                }
+                RuleComponent::Battery if self.has_battery => {
+                    battery_sp = if self.allow_grid_charging {
+                        r - export_kw
+                    } else {
+                        let sp = (r - export_kw).max(-local_kw);
+                        local_kw += battery_meas;
+                        sp
+                    };
+                    export_kw += battery_meas;
+                }
+                _ => {}
+            }
+        }
+        // The documented rating clip (an unlimited reference sends the ratings).
+        let clip = |v: f64, lo: f64, hi: f64| {
+            if v.is_nan() { 0.0 } else { v.clamp(lo, hi) }
+        };
+        let comps = ComponentSetPoints {
+            wind_kw: clip(wind_sp, 0.0, self.wind_rating_kw),
+            solar_kw: clip(solar_sp, 0.0, self.solar_rating_kw),
+            battery_kw: clip(battery_sp, -self.charge_rate_kw, self.discharge_rate_kw),
+        };
+        Decision {
+            // hycon bounds the battery's charge by the measured local generation (or not at
+            // all with grid charging), not by the generators' set points.
+            set_points: SetPoints::from_components_uncapped(&comps),
+            status: Status::Ok,
+            diagnostics: Diagnostics {
+                active_constraints: bits,
+                ..Diagnostics::default()
+            },
         }
     }
 
@@ -103,6 +227,10 @@ impl Supervisor for RuleBased {
         Some(0.0)
     }
 
+    fn runs_without_reference(&self) -> bool {
+        self.p.variant == RuleVariant::Generic
+    }
+
     fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
         let p = &ctx.plant;
         self.has_wind = p.wind.is_some();
@@ -118,11 +246,17 @@ impl Supervisor for RuleBased {
         self.solar_rating_kw = p.solar_rating_kw();
         self.charge_rate_kw = p.charge_rate_kw();
         self.discharge_rate_kw = p.discharge_rate_kw();
+        self.soc_max = p.battery.as_ref().map_or(1.0, |b| b.soc_max);
+        self.allow_grid_charging = p.battery.as_ref().is_some_and(|b| b.allow_grid_charging);
+        self.interconnect_limit_kw = p.interconnect_limit_kw.unwrap_or(f64::INFINITY);
         self.st = RuleState::default();
         Ok(())
     }
 
     fn step(&mut self, obs: &Observation, _forecast: &dyn Forecast) -> Result<Decision> {
+        if self.p.variant == RuleVariant::Generic {
+            return Ok(self.step_generic(obs));
+        }
         let a = self.p.filter_alpha;
         let wind_meas = if self.has_wind { obs.wind_kw } else { 0.0 };
         let solar_meas = if self.has_solar { obs.solar_kw } else { 0.0 };
@@ -141,7 +275,9 @@ impl Supervisor for RuleBased {
         let wind = (1.0 - a) * prev_wind + a * wind_meas;
         let solar = (1.0 - a) * prev_solar + a * solar_meas;
         let gen_kw = wind + solar;
-        let r = obs.demand_kw;
+        // hycon's Baseline does not know the interconnect limit (hycon 0.7.1 has it only in
+        // its MultiRef supervisor); hwb caps the reference at it so the rules respect it.
+        let r = obs.demand_kw.min(self.interconnect_limit_kw);
         let c = self.charge_rate_kw;
         let battery_ref = if self.has_battery { r - gen_kw } else { 0.0 };
         let high_soc = soc > self.p.soc_threshold;
@@ -193,7 +329,13 @@ impl Supervisor for RuleBased {
             battery_kw: finite(battery_ref).clamp(-self.charge_rate_kw, self.discharge_rate_kw),
         };
         Ok(Decision {
-            set_points: SetPoints::from_components(&comps),
+            // With grid charging hycon 0.6 sends the battery reference uncapped (the plant's
+            // limits still apply); without it the charge is capped at the generators' set points.
+            set_points: if self.allow_grid_charging {
+                SetPoints::from_components_uncapped(&comps)
+            } else {
+                SetPoints::from_components(&comps)
+            },
             status: Status::Ok,
             diagnostics: Diagnostics {
                 active_constraints: bits,
@@ -216,6 +358,51 @@ impl Supervisor for RuleBased {
 impl super::registry::KindParams for RuleParams {
     fn validate(&self, spec: &crate::config::ScenarioSpec) -> Result<()> {
         RuleParams::validate(self)?;
+        let generic_only = |k: &str| {
+            Error::invalid(
+                format!("rule_based.{k}"),
+                "applies to `variant = \"generic\"` only (the baseline rules have no such setting)",
+            )
+        };
+        if self.variant == RuleVariant::Baseline {
+            if self.curtailment_order.is_some() {
+                return Err(generic_only("curtailment_order"));
+            }
+            if self.proportional_gain.is_some() {
+                return Err(generic_only("proportional_gain"));
+            }
+        }
+        if let Some(order) = &self.curtailment_order {
+            let present = [
+                (RuleComponent::Wind, spec.wind.is_some()),
+                (RuleComponent::Solar, spec.solar.is_some()),
+                (RuleComponent::Battery, spec.battery.is_some()),
+            ];
+            for (i, c) in order.iter().enumerate() {
+                if order[..i].contains(c) {
+                    return Err(Error::invalid(
+                        format!("rule_based.curtailment_order[{i}]"),
+                        format!("{c:?} is listed twice"),
+                    ));
+                }
+            }
+            if let Some((i, c)) = order
+                .iter()
+                .enumerate()
+                .find(|(_, c)| present.iter().any(|(p, has)| p == *c && !has))
+            {
+                return Err(Error::invalid(
+                    format!("rule_based.curtailment_order[{i}]"),
+                    format!("the plant has no {c:?}"),
+                ));
+            }
+            if let Some((c, _)) = present.iter().find(|(c, has)| *has && !order.contains(c)) {
+                return Err(Error::invalid(
+                    "rule_based.curtailment_order",
+                    format!("the plant's {c:?} is missing (list every component it has)"),
+                ));
+            }
+        }
         if spec.wind.is_none() && spec.solar.is_none() {
             return Err(Error::new(
                 crate::error::ErrorKind::InvalidValue,
@@ -285,7 +472,9 @@ mod tests {
                     roundtrip_efficiency: 1.0,
                     ramp_up_kw_per_s: f64::INFINITY,
                     ramp_down_kw_per_s: f64::INFINITY,
+                    allow_grid_charging: false,
                 }),
+                interconnect_limit_kw: None,
             },
             t0_unix_s: 0.0,
             duration_s: 10.0,

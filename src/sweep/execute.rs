@@ -45,7 +45,7 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
         groups[g].push(r);
     }
     let progress =
-        crate::progress::Progress::new(selected.len() as u64, "sweep", "runs", opt.progress);
+        crate::progress::Progress::new(selected.len() as u64, sweep.label, "runs", opt.progress);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opt.jobs)
         .build()

@@ -209,6 +209,8 @@ pub struct Sweep {
     pub days: Vec<String>,
     /// Hash of the sweep file and base scenario (shards must agree).
     pub hash: u64,
+    /// What its progress line calls it ("sweep", or "benchmark" for a benchmark's runs).
+    pub label: &'static str,
 }
 
 /// Whether an entry uses forecasts (planners).
@@ -258,6 +260,9 @@ impl Sweep {
         crate::scenario::require_identifier("name", &name).map_err(located)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let base_path = dir.join(&spec.base);
+        if let Some(why) = crate::files::not_a_file(&base_path) {
+            return Err(located(Error::invalid("base", why)));
+        }
         let base_text = crate::files::read_document(&base_path)?;
         let base = Scenario::from_text(&base_text, &base_path)?;
         let bad = |field: &str, msg: String| located(Error::invalid(field, msg));
@@ -290,11 +295,8 @@ impl Sweep {
                     "a key must be a year (YYYY)".into(),
                 ));
             }
-            if !p.is_file() {
-                return Err(bad(
-                    &format!("weather.{y}"),
-                    format!("no file {}", p.display()),
-                ));
+            if let Some(why) = crate::files::not_a_file(p) {
+                return Err(bad(&format!("weather.{y}"), why));
             }
         }
         for k in spec.model_factors.keys() {
@@ -619,6 +621,7 @@ impl Sweep {
             days,
             weather: weather.clone(),
             hash,
+            label: "sweep",
         })
     }
 

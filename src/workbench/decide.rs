@@ -37,9 +37,42 @@ fn locate_json(e: Error, text: &str) -> Error {
 /// ([`crate::limits`]) and `t_s` within the run of `sc`. Errors name the line and field (the
 /// caller adds the file).
 pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor::Observation> {
-    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+    let mut v: serde_json::Value = serde_json::from_str(text).map_err(|e| {
         Error::new(ErrorKind::InvalidValue, format!("not JSON: {e}")).at_line(e.line())
     })?;
+    // Every key must be a field, and every field a number: a typo (`demand_KW`) would
+    // otherwise silently mean "no demand", and serde's type errors carry no line.
+    let known = serde_json::to_value(crate::supervisor::Observation {
+        demand_kw: 0.0,
+        ..Default::default()
+    })
+    .map_err(|e| Error::internal(e.to_string()))?;
+    let known = known.as_object().cloned().unwrap_or_default();
+    let Some(obj) = v.as_object_mut() else {
+        return Err(Error::new(ErrorKind::WrongType, "an observation is a JSON object").at_line(1));
+    };
+    // `"demand_kw": null` is no reference, as the key left out.
+    if obj.get("demand_kw").is_some_and(|d| d.is_null()) {
+        obj.remove("demand_kw");
+    }
+    for (k, x) in obj.iter() {
+        let e = if !known.contains_key(k) {
+            Some(Error::invalid(
+                k.clone(),
+                format!(
+                    "not an observation field; expected {:?}",
+                    known.keys().collect::<Vec<_>>()
+                ),
+            ))
+        } else if !x.is_number() {
+            Some(Error::new(ErrorKind::WrongType, format!("{x} is not a number")).with_field(k))
+        } else {
+            None
+        };
+        if let Some(e) = e {
+            return Err(locate_json(e, text));
+        }
+    }
     crate::limits::check_json(crate::limits::Doc::Observation, &v, "")
         .map_err(|e| locate_json(e, text))?;
     let obs: crate::supervisor::Observation = serde_json::from_value(v)
@@ -82,6 +115,18 @@ pub fn parse_state(sc: &Scenario, name: &str, text: &str) -> Result<serde_json::
                     "a state of a `{kind}` supervisor, but `{name}` is `{}`",
                     entry.kind_name()
                 ),
+            ),
+            text,
+        ));
+    }
+    // A state saved from another supervisor (of the same kind but other settings) is refused.
+    if let Some(saved) = v.get("supervisor").and_then(|s| s.as_str())
+        && saved != name
+    {
+        return Err(locate_json(
+            Error::invalid(
+                "supervisor",
+                format!("a state of supervisor `{saved}`, not of `{name}`"),
             ),
             text,
         ));
@@ -145,7 +190,26 @@ pub fn decide(
     if let Some(s) = state {
         sup.load_state_json(s)?;
     }
-    let d = sup.step(obs, forecast.as_ref())?;
+    // No demand in the observation: the reference is the interconnect limit, as hycon's; with
+    // neither, only a supervisor that runs without a reference can decide.
+    let mut obs = *obs;
+    if !obs.demand_kw.is_finite() && !sup.runs_without_reference() {
+        match sc.spec.plant.interconnect_limit_kw {
+            Some(limit) => obs.demand_kw = limit,
+            None => {
+                return Err(Error::new(
+                    ErrorKind::MissingKey,
+                    format!(
+                        "no demand_kw, and the scenario has no [plant] interconnect_limit_kw: \
+                         `{name}` needs a reference (only the rule-based `variant = \"generic\"` \
+                         runs without one)"
+                    ),
+                )
+                .with_field("demand_kw"));
+            }
+        }
+    }
+    let d = sup.step(&obs, forecast.as_ref())?;
     check_misses(&window, name)?;
     Ok(DecideOutput {
         decision: d,

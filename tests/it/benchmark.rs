@@ -166,10 +166,45 @@ fn calibration_reads_only_training_days_and_the_benchmark_refuses_test_day_facto
             ),
             "supervisors",
         ),
+        // Errors of the runs the benchmark generates are told in the benchmark's own keys
+        // and lines, not the generated sweep's (`axes.day`, `axes.seed`).
+        (
+            good.replace("\"2023-10-10\"]", "\"2023-10-10\", \"2025-01-05\"]"),
+            "split.test",
+        ),
+        (
+            good.replace("seeds = [1, 2]", "seeds = { from = 0, to = 100000000 }"),
+            "split.test",
+        ),
+        // A directory where a file is expected is named at its key.
+        (good.replace("base = \"base.toml\"", "base = \".\""), "base"),
+        (
+            good.replace(
+                "calibration = \"small.calibration.toml\"",
+                "calibration = \".\"",
+            ),
+            "calibration",
+        ),
+        (
+            good.replace(
+                &format!("2023 = {:?}", bad.display().to_string()),
+                "2023 = \".\"",
+            ),
+            "weather.2023",
+        ),
     ] {
-        std::fs::write(&p, edit).unwrap();
+        assert_ne!(edit, good, "the edit for {field} applies");
+        std::fs::write(&p, &edit).unwrap();
         let e = Benchmark::load(&p, None).unwrap_err();
         assert_eq!(e.field.as_deref(), Some(field), "{e}");
+        assert_eq!(e.path.as_deref(), Some(p.as_path()), "{e}");
+        assert!(!e.to_string().contains("axes."), "{e}");
+        let key = field.split('[').next().unwrap().rsplit('.').next().unwrap();
+        let line = edit
+            .lines()
+            .position(|l| l.trim_start().starts_with(key))
+            .map(|i| i + 1);
+        assert_eq!(e.line, line, "{e}");
     }
     std::fs::write(&p, &good).unwrap();
     std::fs::write(

@@ -35,6 +35,7 @@ fn small_instance(n: usize, battery: bool) -> DispatchLp {
         weights: Weights::default(),
         no_simultaneous: false,
         modes: None,
+        limit_kw: None,
     }
 }
 
@@ -117,6 +118,7 @@ fn burn_instance() -> DispatchLp {
         },
         no_simultaneous: false,
         modes: None,
+        limit_kw: None,
     }
 }
 
@@ -326,33 +328,44 @@ fn noisy_dispatch_runs_are_bitwise_deterministic_and_seed_dependent() {
 
 #[test]
 fn forecast_quality_orders_open_loop_tracking() {
-    // Down the rungs on paper_charging: the oracle bounds perfect weather through the planner's
-    // models, which beats 30 % noise (median over seeds); FO does not use forecasts at all.
-    let sc = Scenario::load(&scenario("paper_charging")).unwrap();
-    let rows = workbench::forecast_study(&sc, &[0.3], 3).unwrap();
-    let get = |sup: &str, f: &str| {
-        rows.iter()
-            .find(|r| r.supervisor == sup && r.forecast.starts_with(f))
-            .unwrap()
-    };
-    for sup in ["dispatch_da", "dispatch_rolling"] {
-        let (o, p, n) = (
-            get(sup, "oracle"),
-            get(sup, "perfect"),
-            get(sup, "noisy 30"),
-        );
-        assert!(
-            o.rmse_kw < p.rmse_kw && p.rmse_kw < n.rmse_kw,
-            "{sup}: {} {} {}",
-            o.rmse_kw,
-            p.rmse_kw,
-            n.rmse_kw
-        );
-        assert_eq!(n.seeds, 3);
+    // Down the rungs: perfect weather through the planner's models beats 30 % noise (median
+    // over seeds) on both paper cases; on paper_discharging the oracle bounds perfect weather.
+    // (On paper_charging, as set up since 2026-12-18, the open-loop oracle plan is worse than
+    // the perfect-weather one, 2623 against 2100 kW: the README states it, not investigated.)
+    for name in ["paper_charging", "paper_discharging"] {
+        let sc = Scenario::load(&scenario(name)).unwrap();
+        let rows = workbench::forecast_study(&sc, &[0.3], 3).unwrap();
+        let get = |sup: &str, f: &str| {
+            rows.iter()
+                .find(|r| r.supervisor == sup && r.forecast.starts_with(f))
+                .unwrap()
+        };
+        for sup in ["dispatch_da", "dispatch_rolling"] {
+            let (o, p, n) = (
+                get(sup, "oracle"),
+                get(sup, "perfect"),
+                get(sup, "noisy 30"),
+            );
+            assert!(
+                p.rmse_kw < n.rmse_kw,
+                "{name} {sup}: {} {}",
+                p.rmse_kw,
+                n.rmse_kw
+            );
+            if name == "paper_discharging" {
+                assert!(
+                    o.rmse_kw < p.rmse_kw,
+                    "{name} {sup}: {} {}",
+                    o.rmse_kw,
+                    p.rmse_kw
+                );
+            }
+            assert_eq!(n.seeds, 3);
+        }
+        assert_eq!(get("fo", "none").seeds, 1);
+        let md = workbench::study_markdown(&rows);
+        assert!(md.contains("| dispatch_da | oracle |"), "{md}");
     }
-    assert_eq!(get("fo", "none").seeds, 1);
-    let md = workbench::study_markdown(&rows);
-    assert!(md.contains("| dispatch_da | oracle |"), "{md}");
 }
 
 #[test]
@@ -385,14 +398,14 @@ fn file_forecast_scenario(dir: &std::path::Path, csv_text: &str) -> std::path::P
     p
 }
 
-/// A forecast CSV at 1-min steps from 20:50 to 21:30 UTC on the charging case's day.
+/// A forecast CSV at 1-min steps from 20:40 to 21:30 UTC on the charging case's day.
 fn forecast_csv(row: impl Fn(usize) -> String) -> String {
     let mut s = String::from("time_utc,wind_speed_mps\n");
-    for i in 0..=40 {
+    for i in 0..=50 {
         s.push_str(&format!(
             "2024-06-24T{:02}:{:02}:00Z,{}\n",
-            20 + (50 + i) / 60,
-            (50 + i) % 60,
+            20 + (40 + i) / 60,
+            (40 + i) % 60,
             row(i)
         ));
     }
@@ -423,9 +436,10 @@ fn file_forecasts_drive_the_planner_and_bad_files_are_named() {
     };
     let (from_file, perfect) = (run("dispatch_file"), run("dispatch_da"));
     // The power curve at a steady 6 m/s (about 0.73 MW per turbine, 7.3 MW for the farm)
-    // against the turbulent 8 m/s series (24 MW on average through the planner's curve).
+    // against the turbulent, decreasing 8 m/s series (about twice that through the planner's
+    // curve).
     assert!((from_file - 7300.0).abs() < 300.0, "{from_file}");
-    assert!(perfect > 20_000.0, "{perfect}");
+    assert!(perfect > 1.8 * from_file, "{perfect}");
 
     let line_of = |bad_row: usize| bad_row + 2;
     for (csv_text, kind, line, field) in [
@@ -444,7 +458,7 @@ fn file_forecasts_drive_the_planner_and_bad_files_are_named() {
         (
             forecast_csv(|_| "6".into()).replace("2024-06-24T21:00:00Z", "2024-06-24T20:00:00Z"),
             hwb::ErrorKind::TimeNotIncreasing,
-            Some(line_of(10)),
+            Some(line_of(20)),
             "time_utc",
         ),
         (

@@ -41,6 +41,7 @@ fn alternating(n: usize, flip: usize, modes: ModeSpec) -> DispatchLp {
         },
         no_simultaneous: false,
         modes: Some(modes),
+        limit_kw: None,
     }
 }
 

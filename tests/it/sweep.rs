@@ -338,6 +338,24 @@ fn day_axes_are_checked_before_anything_runs() {
         assert_eq!(e.field.as_deref(), Some(field), "{days}: {e}");
         assert!(e.line.is_some(), "{days}: {e}");
     }
+    // A directory where a file is expected (base, a weather year) is named at its key.
+    let good = std::fs::read_to_string(day_sweep(&dir, r#"["2017-06-21"]"#)).unwrap();
+    let p = dir.join("days.toml");
+    let base_line = good.lines().next().unwrap().to_string();
+    for (text, field, line) in [
+        (good.replace(&base_line, "base = \".\""), "base", 1),
+        (
+            format!("{good}\n[weather]\n2017 = \".\"\n"),
+            "weather.2017",
+            good.lines().count() + 3,
+        ),
+    ] {
+        std::fs::write(&p, text).unwrap();
+        let e = Sweep::load(&p).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(field), "{e}");
+        assert_eq!(e.line, Some(line), "{e}");
+        assert!(e.to_string().contains("directory"), "{e}");
+    }
     // A day the weather year does not cover is refused when its run builds its inputs, naming
     // the run and the time.
     let s = Sweep::load(&day_sweep(&dir, r#"["2018-02-01"]"#)).unwrap();

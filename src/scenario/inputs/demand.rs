@@ -3,7 +3,6 @@
 use super::{FileColumns, Samples, count};
 use crate::data::{self, COL_POWER, COL_SIGNAL, TimeSeries};
 use crate::error::{Error, Result};
-use crate::interp::interp_table;
 use crate::rng::Rng;
 use crate::scenario::{DemandSpec, FileTimeFormat, Scenario, parse_instant};
 
@@ -23,9 +22,7 @@ pub(super) enum DemandGen {
         pair: ((f64, f64), (f64, f64)),
         j: usize,
         total: usize,
-        profile: (Vec<f64>, Vec<f64>),
-        period: Option<f64>,
-        base_kw: f64,
+        base: crate::scenario::RegulationBase,
         band_kw: f64,
     },
     File {
@@ -131,9 +128,7 @@ impl DemandGen {
                 pair,
                 j,
                 total,
-                profile,
-                period,
-                base_kw,
+                base,
                 band_kw,
             } => {
                 // The 2-s signal linearly interpolated as resample_linear would: the last
@@ -146,14 +141,7 @@ impl DemandGen {
                 let (a, b) = *pair;
                 let w = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
                 let sig = a.1 + (b.1 - a.1) * w;
-                let (pt, pv) = profile;
-                let base = if pt.is_empty() {
-                    *base_kw
-                } else {
-                    let tp = period.map_or(t, |p| t.rem_euclid(p));
-                    interp_table(pt, pv, tp, pv[0], pv[pv.len() - 1])
-                };
-                (base + *band_kw * sig).max(0.0)
+                (base.at(t) + *band_kw * sig).max(0.0)
             }
             DemandGen::File { f, col, map } => {
                 let at = f.seek(t_unix);
@@ -198,14 +186,12 @@ pub(super) fn demand_gen(
             end_s,
         } => DemandGen::Ramp(*from_kw, *to_kw, *start_s, *end_s),
         DemandSpec::Rega {
-            base_kw,
             band_kw,
-            base_profile_kw,
-            profile_period_s,
             bias,
             hold_s,
             full_swing_s,
             seed_offset,
+            ..
         } => {
             let mut rng =
                 Rng::substream(sc.spec.time.seed.wrapping_add(*seed_offset), "demand.rega");
@@ -221,12 +207,9 @@ pub(super) fn demand_gen(
                 pair,
                 j: 0,
                 total,
-                profile: (
-                    base_profile_kw.iter().map(|p| p[0]).collect(),
-                    base_profile_kw.iter().map(|p| p[1]).collect(),
-                ),
-                period: *profile_period_s,
-                base_kw: *base_kw,
+                base: sc
+                    .regulation_base()
+                    .ok_or_else(|| Error::internal("a REG-A demand has a regulation base"))?,
                 band_kw: *band_kw,
             }
         }

@@ -284,8 +284,9 @@ impl InputStream {
                 jitter_fraction,
                 sample_period_s,
                 direction_deg,
+                seed_offset,
             }) => {
-                let rng = Rng::substream(seed, "wind.synthetic");
+                let rng = Rng::substream(seed.wrapping_add(*seed_offset), "wind.synthetic");
                 let w = SyntheticWind::new(
                     rng,
                     *mean_mps,

@@ -3,6 +3,7 @@
 //!
 //! Per period `p` (average powers in kW over `dt_h` hours):
 //! `wl + sl + bl + short - surplus = demand`, `wl + wb + wc = wind`, `sl + sb + sc = solar`
+//! (with an interconnect limit: `min(demand, limit)` and `wl + sl + bl <= limit`)
 //! (`wc, sc` curtailment), charge `wb + sb <= charge_max`, discharge `bl <= discharge_max`, and
 //! the battery's energy `E(p+1) = E(p) + dt_h (eta_c (wb + sb) - bl / eta_d)` within
 //! `[E_min, E_max]`, with a soft terminal target `E(P) + deficit >= E_target`. Minimised:
@@ -111,6 +112,9 @@ pub struct DispatchLp {
     pub no_simultaneous: bool,
     /// Battery modes as binaries (the mode selector's MILP); supersedes `no_simultaneous`.
     pub modes: Option<ModeSpec>,
+    /// Export limit at the point of interconnection, kW: `wl + sl + bl <= limit` per period,
+    /// and the demand tracked is `min(demand, limit)`.
+    pub limit_kw: Option<f64>,
 }
 
 /// The mode-selection part of the MILP.
@@ -354,7 +358,11 @@ impl DispatchLp {
         obj += w.terminal_per_kwh * deficit;
         let mut constraints = Vec::with_capacity(self.periods.len() * 6 + 2);
         for (i, (p, v)) in self.periods.iter().zip(&pv).enumerate() {
-            constraints.push((v.wl + v.sl + v.bl + v.short - v.surplus).eq(p.demand_kw));
+            let target = self.limit_kw.map_or(p.demand_kw, |l| p.demand_kw.min(l));
+            constraints.push((v.wl + v.sl + v.bl + v.short - v.surplus).eq(target));
+            if let Some(l) = self.limit_kw {
+                constraints.push((v.wl + v.sl + v.bl).leq(l));
+            }
             constraints.push((v.wl + v.wb + v.wc).eq(p.wind_kw.max(0.0)));
             constraints.push((v.sl + v.sb + v.sc).eq(p.solar_kw.max(0.0)));
             if let Some(bb) = b {

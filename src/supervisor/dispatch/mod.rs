@@ -207,6 +207,10 @@ impl Dispatch {
             weights: self.p.weights,
             no_simultaneous: self.p.no_simultaneous,
             modes: None,
+            limit_kw: self
+                .ctx
+                .as_ref()
+                .and_then(|c| c.plant.interconnect_limit_kw),
         }
     }
 
@@ -490,7 +494,12 @@ fn trim(
     soc_plan: f64,
     tau_s: f64,
 ) -> SetPoints {
-    let demand = obs.demand_kw.max(0.0);
+    // With an interconnect limit the trim closes the gap to min(demand, limit).
+    let demand = ctx
+        .plant
+        .interconnect_limit_kw
+        .map_or(obs.demand_kw, |l| obs.demand_kw.min(l))
+        .max(0.0);
     let g_meas = (obs.wind_kw + obs.solar_kw).max(0.0);
     let error = demand - (g_meas + obs.battery_kw);
     let (dis_max, chg_max, b_soc) = match &ctx.plant.battery {

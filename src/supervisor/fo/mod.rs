@@ -85,6 +85,8 @@ struct Plant {
     wind_max_kw: f64,
     solar_max_kw: f64,
     battery: Option<BatteryLimits>,
+    /// Export limit at the point of interconnection, kW (`[plant] interconnect_limit_kw`).
+    limit_kw: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -232,7 +234,11 @@ impl Fo {
         let (p_wl, p_wb) = split(obs.wind_kw, u[0], u[3]);
         let (p_sl, p_sb) = split(obs.solar_kw, u[1], u[4]);
         let p_bl = obs.battery_kw + p_wb + p_sb;
-        let e = p_wl + p_sl + p_bl - obs.demand_kw;
+        // With an interconnect limit the target is min(demand, limit), and the load paths'
+        // sum is kept below the limit by one more CBF row (below).
+        let limit = self.plant.as_ref().and_then(|p| p.limit_kw);
+        let target = limit.map_or(obs.demand_kw, |l| obs.demand_kw.min(l));
+        let e = p_wl + p_sl + p_bl - target;
         let (qr, qb) = (self.p.qr, self.p.qb);
         let grad = match self.p.mode {
             FoMode::Charging => [qr * e, qr * e, qr * e, -qb, -qb],
@@ -272,6 +278,11 @@ impl Fo {
                 self.qp
                     .push_eq([0.0, 0.0, 0.0, 1.0, 1.0], -beta * (u[3] + u[4]));
             }
+        }
+        if let Some(l) = limit {
+            // h = limit - (u_wl + u_sl + u_bl) >= 0, kept by h' >= -beta h.
+            self.qp
+                .push_le([1.0, 1.0, 1.0, 0.0, 0.0], beta * (l - (u[0] + u[1] + u[2])));
         }
         if let Some(r) = self.p.rate_limits_kw_per_s {
             for (i, &ri) in r.iter().enumerate() {
@@ -379,6 +390,7 @@ impl Supervisor for Fo {
                 charge_kw: b.charge_rate_kw,
                 discharge_kw: b.discharge_rate_kw,
             }),
+            limit_kw: info.interconnect_limit_kw,
         });
         self.u = self.p.u0_kw.unwrap_or([0.0; 5]);
         self.started = false;
