@@ -363,9 +363,14 @@ fn temp_name() -> String {
 }
 
 /// The plant's power demand `P_r(t)`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum DemandSpec {
+    /// No reference (the scenario has no `[demand]`): the plant tracks its interconnect limit,
+    /// or — without one — runs unlimited, as hycon does; the metrics that need a demand are
+    /// omitted.
+    #[default]
+    None,
     /// Constant demand.
     Constant {
         /// Demand, kW.

@@ -62,7 +62,7 @@ pub struct RuleParams {
     pub proportional_gain: Option<f64>,
     /// Generic: the order in which components are curtailed when the reference binds, first
     /// curtailed first; components are brought in along its reverse (default, as hycon's:
-    /// the reverse of wind, solar, battery). Components the plant lacks are skipped.
+    /// the reverse of wind, solar, battery). It lists exactly the components the plant has.
     pub curtailment_order: Option<Vec<RuleComponent>>,
 }
 

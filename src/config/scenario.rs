@@ -31,7 +31,8 @@ pub struct ScenarioSpec {
     /// Weather inputs.
     #[serde(default)]
     pub inputs: InputsSpec,
-    /// The plant's power demand (reference).
+    /// The plant's power demand (reference); absent = none.
+    #[serde(default)]
     pub demand: DemandSpec,
     /// Supervisors to run, each on the same plant, weather and demand.
     #[serde(default)]

@@ -8,6 +8,16 @@ use crate::plant::Plant;
 use crate::sim::{Observer, Row, RunInfo};
 use serde::{Deserialize, Serialize};
 
+/// A tracking metric of a run without a demand: not a number internally, omitted from every
+/// output (JSON, CSV, tables) rather than written as NaN.
+fn no_demand() -> f64 {
+    f64::NAN
+}
+
+fn f64_is_nan(x: &f64) -> bool {
+    x.is_nan()
+}
+
 /// Tolerance band of "time within band": |plant - demand| <= 2 % of demand.
 pub const WITHIN_BAND_FRACTION: f64 = 0.02;
 
@@ -21,24 +31,34 @@ pub struct Metrics {
     /// Simulated time, s.
     pub duration_s: f64,
     /// Mean demand, kW.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub mean_demand_kw: f64,
     /// Root-mean-square tracking error, kW.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub rmse_kw: f64,
     /// Mean absolute tracking error, kW.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub mae_kw: f64,
     /// Largest absolute tracking error, kW.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub max_abs_error_kw: f64,
     /// RMSE as % of mean demand.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub rmse_pct: f64,
     /// MAE as % of mean demand.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub mae_pct: f64,
     /// Max error as % of mean demand.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub max_abs_error_pct: f64,
     /// Share of time with |error| <= 2 % of demand, 0..1.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub within_2pct_share: f64,
     /// Energy demanded but not delivered, MWh.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub shortfall_mwh: f64,
     /// Energy delivered beyond demand, MWh.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub surplus_mwh: f64,
     /// Available but unused wind and solar energy, MWh.
     pub curtailment_mwh: f64,
@@ -47,6 +67,7 @@ pub struct Metrics {
     /// Solar curtailment, MWh.
     pub solar_curtailment_mwh: f64,
     /// Demand energy, MWh.
+    #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub demand_mwh: f64,
     /// Plant output energy, MWh.
     pub plant_mwh: f64,
@@ -140,6 +161,8 @@ impl Metrics {
             ("mode_switches", self.mode_switches as f64),
             ("bad_measurements", self.bad_measurements as f64),
         ];
+        // A run without a demand has no tracking metrics.
+        out.retain(|(_, v)| !v.is_nan());
         for (k, v) in [
             ("poi_excess_mwh", self.poi_excess_mwh),
             ("poi_violation_s", self.poi_violation_s),
@@ -190,6 +213,8 @@ pub struct MetricsAccumulator {
     compute: TimeHistogram,
     pjm: pjm::PjmBins,
     regulation_base: Option<crate::scenario::RegulationBase>,
+    /// Whether the run has a demand (the tracking metrics need one).
+    has_reference: bool,
     /// Whether the plant has an interconnect limit, and the export above it, kW s, and steps.
     has_limit: bool,
     poi_excess_kws: f64,
@@ -295,7 +320,7 @@ impl MetricsAccumulator {
         } else {
             (0.0, 0.0)
         };
-        Metrics {
+        let mut m = Metrics {
             n_steps: self.n,
             n_decisions: self.decisions,
             duration_s: self.n as f64 * self.dt_s,
@@ -346,7 +371,32 @@ impl MetricsAccumulator {
             poi_violation_s: self
                 .has_limit
                 .then_some(self.poi_violations as f64 * self.dt_s),
+        };
+        if !self.has_reference {
+            // No demand: nothing to track, so no tracking metric (omitted from the outputs).
+            for x in [
+                &mut m.mean_demand_kw,
+                &mut m.rmse_kw,
+                &mut m.mae_kw,
+                &mut m.max_abs_error_kw,
+                &mut m.rmse_pct,
+                &mut m.mae_pct,
+                &mut m.max_abs_error_pct,
+                &mut m.within_2pct_share,
+                &mut m.shortfall_mwh,
+                &mut m.surplus_mwh,
+                &mut m.demand_mwh,
+            ] {
+                *x = f64::NAN;
+            }
+            m.pjm_score = None;
+            m.pjm_accuracy = None;
+            m.pjm_delay = None;
+            m.pjm_precision = None;
+            m.pjm_pass_share = None;
+            m.pjm_base = None;
         }
+        m
     }
 }
 
@@ -356,6 +406,7 @@ impl Observer for MetricsAccumulator {
         self.dt_s = info.dt_s;
         self.regulation_base = info.regulation_base.clone();
         self.has_limit = info.plant.interconnect_limit_kw.is_some();
+        self.has_reference = info.has_reference;
         self.warmup_steps = u64::try_from(info.warmup_steps).unwrap_or(u64::MAX);
         if let Some(b) = &info.plant.battery {
             self.has_battery = true;
@@ -501,10 +552,20 @@ pub fn format_table(rows: &[(String, Metrics)]) -> String {
 
 /// Metrics of several supervisors as CSV (one row each, every field).
 pub fn to_csv(rows: &[(String, Metrics)]) -> String {
-    let fields: Vec<String> = match serde_json::to_value(Metrics::default()) {
+    // Every field of the default, then any optional one a row has (the POI metrics).
+    let mut fields: Vec<String> = match serde_json::to_value(Metrics::default()) {
         Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
         _ => Vec::new(),
     };
+    for (_, m) in rows {
+        if let Ok(serde_json::Value::Object(o)) = serde_json::to_value(m) {
+            for k in o.keys() {
+                if !fields.contains(k) {
+                    fields.push(k.clone());
+                }
+            }
+        }
+    }
     let mut out = format!("supervisor,{}\n", fields.join(","));
     for (name, m) in rows {
         let v = serde_json::to_value(m).unwrap_or_default();

@@ -69,7 +69,6 @@ impl Series {
         let col = |name: &str| t.column(name);
         let required = [
             "t_s",
-            "demand_kw",
             "plant_kw",
             "wind_available_kw",
             "wind_kw",
@@ -114,10 +113,11 @@ impl Series {
         s.dni_w_m2 = optional("dni_w_m2")?;
         s.aoi_deg = optional("aoi_deg")?;
         s.compute_us = optional("compute_us")?;
+        // Empty in a run without a reference.
+        s.demand_kw = optional("demand_kw")?;
         let mut it = req.into_iter();
         let mut next = || it.next().unwrap_or_default();
         s.t_s = next();
-        s.demand_kw = next();
         s.plant_kw = next();
         s.wind_available_kw = next();
         s.wind_kw = next();

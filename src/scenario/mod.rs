@@ -113,6 +113,10 @@ impl Scenario {
         }
         crate::limits::check_toml(crate::limits::Doc::Scenario, &doc).map_err(located)?;
         let spec: ScenarioSpec = toml::from_str(text).map_err(|e| toml_error(&e, text, path))?;
+        // Once more on the typed scenario, serialized back (every struct a table): a nested
+        // struct written as an array (`[wind] wake = [...]`) reaches its declared ranges too.
+        crate::limits::check_serialized(crate::limits::Doc::Scenario, &spec, "")
+            .map_err(located)?;
         let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let name = match &spec.name {
             Some(n) => {
@@ -259,6 +263,44 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(p) = e.period_s {
             require_multiple(&f("period_s"), p, t.dt_s)?;
         }
+        // Without a demand and a limit there is no reference: only hycon's Generic rules run.
+        let generic = e.kind_name() == "rule_based"
+            && e.kind_table()
+                .and_then(|k| k.get("variant"))
+                .and_then(|v| v.as_str())
+                == Some("generic");
+        // The Generic rules have no filter, threshold or saturation test: a key of the
+        // baseline's would be silently ignored.
+        if generic && let Some(k) = e.kind_table() {
+            for key in [
+                "soc_threshold",
+                "filter_alpha",
+                "saturation_fraction",
+                "filter_init",
+            ] {
+                if k.contains_key(key) {
+                    return Err(Error::invalid(
+                        f(&format!("rule_based.{key}")),
+                        "applies to the baseline rules only (`variant = \"generic\"` has no \
+                         such setting)",
+                    ));
+                }
+            }
+        }
+        if matches!(s.demand, DemandSpec::None)
+            && s.plant.interconnect_limit_kw.is_none()
+            && !generic
+        {
+            return Err(Error::new(
+                ErrorKind::MissingKey,
+                format!(
+                    "no [demand] and no [plant] interconnect_limit_kw: supervisor `{}` needs a \
+                     reference (only the rule-based `variant = \"generic\"` runs without one)",
+                    e.name
+                ),
+            )
+            .with_field(f("name")));
+        }
         // The kind's own table and its rules: the supervisor registry's.
         crate::supervisor::registry::validate(e, s)
             .map_err(|err| prefix_field(err, &format!("supervisor[{i}]")))?;
@@ -319,7 +361,7 @@ fn validate_solar_input(s: &ScenarioSpec) -> Result<()> {
 
 fn validate_demand(d: &DemandSpec, duration_s: f64) -> Result<()> {
     match d {
-        DemandSpec::Constant { .. } | DemandSpec::Step { .. } => {}
+        DemandSpec::None | DemandSpec::Constant { .. } | DemandSpec::Step { .. } => {}
         DemandSpec::Ramp { start_s, end_s, .. } => {
             if end_s <= start_s {
                 return Err(Error::invalid("demand.ramp.end_s", "must be after start_s"));

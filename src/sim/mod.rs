@@ -84,6 +84,8 @@ pub struct RunInfo {
     /// The demand's regulation base, when it is a regulation signal around one (PJM scores
     /// the deviation from it).
     pub regulation_base: Option<crate::scenario::RegulationBase>,
+    /// Whether the scenario has a demand (without one the tracking metrics are omitted).
+    pub has_reference: bool,
 }
 
 /// Receives every step of a run (trace writers, metric accumulators, figure data).
@@ -162,6 +164,8 @@ pub struct RunSpec {
     pub warmup_steps: usize,
     /// The demand's regulation base ([`RunInfo::regulation_base`]).
     pub regulation_base: Option<crate::scenario::RegulationBase>,
+    /// Whether the scenario has a demand ([`RunInfo::has_reference`]).
+    pub has_reference: bool,
 }
 
 impl RunSpec {
@@ -180,6 +184,7 @@ impl RunSpec {
                 inputs.n,
             ),
             regulation_base: sc.regulation_base(),
+            has_reference: !matches!(sc.spec.demand, crate::scenario::DemandSpec::None),
         }
     }
 
@@ -211,6 +216,7 @@ impl RunSpec {
             n_turbines: plant.wind.as_ref().map_or(0, |w| w.n_turbines),
             warmup_steps: self.warmup_steps,
             regulation_base: self.regulation_base.clone(),
+            has_reference: self.has_reference,
         }
     }
 }
@@ -288,7 +294,10 @@ impl<'s, O: Observer> Stepper<'s, O> {
             plant,
             supervisor,
             observers,
-            sanitizer: Sanitizer::new(&ctx),
+            sanitizer: Sanitizer {
+                no_reference: !spec.has_reference,
+                ..Sanitizer::new(&ctx)
+            },
             ctx,
             spec,
             warnings,
@@ -441,6 +450,8 @@ fn field_mut(obs: &mut Observation, f: crate::scenario::MeasuredField) -> &mut f
 #[derive(Debug, Clone)]
 pub struct Sanitizer {
     last: Observation,
+    /// The run has no demand: its +inf demand is no reference, not a bad sample.
+    no_reference: bool,
 }
 
 impl Sanitizer {
@@ -456,6 +467,7 @@ impl Sanitizer {
                 },
                 ..Default::default()
             },
+            no_reference: false,
         }
     }
 
@@ -477,7 +489,8 @@ impl Sanitizer {
             M::AirTempC,
         ] {
             let v = *field_mut(obs, f);
-            if v.is_finite() {
+            let unlimited = self.no_reference && f == M::DemandKw && v == f64::INFINITY;
+            if v.is_finite() || unlimited {
                 *field_mut(&mut self.last, f) = v;
             } else {
                 *field_mut(obs, f) = *field_mut(&mut self.last, f);

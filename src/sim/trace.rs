@@ -57,6 +57,20 @@ pub const TRACE_COLUMNS: &[&str] = &[
 ];
 
 /// Writes one row's fixed columns as CSV (no newline).
+/// A number as a CSV field, empty when not finite (the +inf demand of a run without a
+/// reference: no demand, no tracking error).
+struct Finite(f64);
+
+impl std::fmt::Display for Finite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0.is_finite() {
+            write!(f, "{}", self.0)
+        } else {
+            Ok(())
+        }
+    }
+}
+
 /// Free text as one CSV field: quoted (RFC 4180) when it holds a comma, quote or line break, so
 /// a reason such as `deficit, battery empty` stays one column.
 struct CsvText<'a>(&'a str);
@@ -80,9 +94,9 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
         w,
         "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
         r.t_s,
-        r.demand_kw,
+        Finite(r.demand_kw),
         p.plant_kw,
-        r.error_kw(),
+        Finite(r.error_kw()),
         r.weather.wind_speed_mps,
         r.weather.wind_dir_deg,
         r.weather.ghi_w_m2,

@@ -244,6 +244,23 @@ fn other_supervisors_need_a_reference_and_generic_settings_are_generic_only() {
             "proportional_gain",
         ),
         (format!("plant = [-1e9, true]\n{text}"), "plant"),
+        // A baseline-only key on the Generic rules.
+        (
+            text.replace(
+                "filter_init = \"first_measurement\"",
+                "variant = \"generic\"\nsoc_threshold = 0.5",
+            ),
+            "soc_threshold",
+        ),
+        // A nested struct as an array reaches its ranges too (the review's example).
+        (
+            text.replacen(
+                "[wind]\n",
+                "[wind]\nwake = [\"gauss\", \"window\", -5.0]\n",
+                1,
+            ),
+            "wind.wake.window_s",
+        ),
     ] {
         let e = Scenario::from_text(&bad, &path).unwrap_err();
         assert!(e.line.is_some(), "{e}");

@@ -2,7 +2,7 @@
 //! demand is taken about the generator's own base.
 
 use super::common::scenario;
-use hwb::metrics::pjm::BaseKind;
+use hwb::metrics::pjm::{BaseKind, PjmBins};
 use hwb::workbench::{self, TraceSink};
 use hwb::{Scenario, build_inputs};
 
@@ -51,6 +51,35 @@ fn pjm_base(sc: &Scenario, sup: &str) -> Option<BaseKind> {
     let r =
         workbench::run_entry(sc, &inputs, sc.supervisor(sup).unwrap(), &TraceSink::None).unwrap();
     r.metrics.pjm_base
+}
+
+#[test]
+fn the_run_scores_pjm_about_the_generators_base() {
+    // Recomputed from the trace: the run's score is the one about the 50 MW base, not the one
+    // about the hourly mean (which the same samples give otherwise).
+    let sc = Scenario::load(&scenario("paper_charging")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let r = workbench::run_entry(
+        &sc,
+        &inputs,
+        sc.supervisor("rule").unwrap(),
+        &TraceSink::Memory,
+    )
+    .unwrap();
+    let rows = &r.trace.as_ref().unwrap().rows;
+    let (mut about_base, mut about_mean) = (PjmBins::default(), PjmBins::default());
+    for x in rows {
+        about_base.push(x.t_s, x.demand_kw, x.plant.plant_kw, Some(50_000.0));
+        about_mean.push(x.t_s, x.demand_kw, x.plant.plant_kw, None);
+    }
+    let end = r.metrics.duration_s;
+    let (b, m) = (
+        about_base.score(end).unwrap(),
+        about_mean.score(end).unwrap(),
+    );
+    assert_eq!(r.metrics.pjm_score, Some(b.score));
+    assert_eq!(r.metrics.pjm_precision, Some(b.precision));
+    assert_ne!(b.precision, m.precision);
 }
 
 #[test]

@@ -173,6 +173,10 @@ pub(super) fn demand_gen(
     let duration = sc.spec.time.duration_s;
     let locate = |e: Error| crate::scenario::locate(e, &sc.text, &sc.path);
     Ok(match &sc.spec.demand {
+        // No reference: the limit, or unlimited (only the Generic rules run then).
+        DemandSpec::None => {
+            DemandGen::Constant(sc.spec.plant.interconnect_limit_kw.unwrap_or(f64::INFINITY))
+        }
         DemandSpec::Constant { power_kw } => DemandGen::Constant(*power_kw),
         DemandSpec::Step {
             before_kw,

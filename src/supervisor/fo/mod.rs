@@ -297,9 +297,9 @@ impl Fo {
         }
     }
 
-    /// Keeps `u` within the plant's ratings. The discrete CBF update can overshoot a bound when
-    /// `dt*eta*beta > 1` (warned at start-up); this clamp, inactive otherwise, makes sure the set
-    /// points never leave the ratings even then. It uses the ratings, not the current
+    /// Keeps `u` within the plant's ratings and its interconnect limit. The discrete CBF update
+    /// can overshoot a bound when `dt*eta*beta > 1` (warned at start-up); this clamp, inactive
+    /// otherwise, makes sure the set points never leave the ratings even then. It uses the ratings, not the current
     /// availability, so a path decaying after a mode change is not cut.
     fn clamp_to_ratings(&mut self) {
         let Some(pl) = self.plant.as_ref() else {
@@ -321,6 +321,17 @@ impl Fo {
         scale(u, 1, 4, pl.solar_max_kw);
         scale(u, 3, 4, charge_max);
         u[2] = u[2].min(discharge_max.max(0.0));
+        // The interconnect limit, likewise: the load paths scaled back onto it (a step that
+        // overshoots its CBF row, or a start above it), so the next row is never infeasible.
+        if let Some(l) = pl.limit_kw {
+            let s = u[0] + u[1] + u[2];
+            if s > l {
+                let f = if s > 0.0 { l.max(0.0) / s } else { 0.0 };
+                for x in &mut u[..3] {
+                    *x *= f;
+                }
+            }
+        }
     }
 
     /// The documented fallback: hold `u`, clipped onto the current static bounds.
@@ -479,6 +490,7 @@ impl Supervisor for Fo {
             Status::Ok
         } else {
             self.u = self.clip(self.u, &bnd);
+            self.clamp_to_ratings();
             Status::Fallback
         };
         Ok(Decision {
