@@ -233,24 +233,20 @@ pub fn expand_days(items: &[String]) -> Result<Vec<Date>, (usize, String)> {
         spans.push((a, b));
     }
     let mut days: Vec<Date> = Vec::new();
-    for (a, b) in spans {
+    // The item that names a day already named is the one at fault (the later one).
+    let mut seen = std::collections::HashSet::new();
+    for (i, (a, b)) in spans.into_iter().enumerate() {
         let mut d = a;
         loop {
+            if !seen.insert(d) {
+                return Err((i, format!("the day {d} is named more than once")));
+            }
             days.push(d);
             if d >= b {
                 break;
             }
             d = d.tomorrow().map_err(|e| (items.len(), e.to_string()))?;
         }
-    }
-    let mut sorted = days.clone();
-    sorted.sort();
-    if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
-        let i = items
-            .iter()
-            .position(|it| it.contains(&w[0].to_string()))
-            .unwrap_or(0);
-        return Err((i, format!("the day {} is named more than once", w[0])));
     }
     Ok(days)
 }
@@ -348,7 +344,7 @@ mod tests {
         assert_eq!(days[3].to_string(), "2017-03-01");
         assert_eq!(days[4 + 59].to_string(), "2016-02-29");
         for (bad, item) in [
-            (vec!["2017-06-21", "2017-06-20..2017-06-22"], 0),
+            (vec!["2017-06-21", "2017-06-20..2017-06-22"], 1),
             (vec!["2017-06-30..2017-06-01"], 0),
             (vec!["2017-02-29"], 0),
             (vec!["2017-06-21", "17-06-21"], 1),

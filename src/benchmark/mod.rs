@@ -231,6 +231,7 @@ impl Benchmark {
         let mut sweep = Sweep::from_text(&sweep_text, path, shard)
             .map_err(|e| in_benchmark_terms(e, path, &text))?;
         sweep.label = "benchmark";
+        sweep.user_text = text.clone();
         if !sweep.spec.supervisors.contains(&spec.reference) && !spec.supervisors.is_empty() {
             return Err(bad(
                 "reference",

@@ -54,46 +54,49 @@ pub fn execute(sweep: &Sweep, opt: &SweepOptions) -> Result<Vec<RunResult>> {
         groups
             .par_iter()
             .map(|g| {
-                let first = sweep.scenario_for(g[0])?;
-                // Long runs stream their inputs run by run (flat memory per worker); short ones
-                // share the group's inputs and the plant's series derived from them, built once
-                // (the axes vary days, seeds and supervisor keys only, so the plant is the group's).
-                let inputs = if workbench::streams_inputs(&first) {
-                    None
-                } else {
-                    let x = build_inputs(&first)?;
-                    let tables = crate::plant::PlantTables::read(&first)?;
-                    let s = crate::plant::PlantSeries::build(&first, &tables, &x)?;
-                    Some((x, s))
+                let group = || -> Result<Vec<RunResult>> {
+                    let first = sweep.scenario_for(g[0])?;
+                    // Long runs stream their inputs run by run (flat memory per worker); short ones
+                    // share the group's inputs and the plant's series derived from them, built once
+                    // (the axes vary days, seeds and supervisor keys only, so the plant is the group's).
+                    let inputs = if workbench::streams_inputs(&first) {
+                        None
+                    } else {
+                        let x = build_inputs(&first)?;
+                        let tables = crate::plant::PlantTables::read(&first)?;
+                        let s = crate::plant::PlantSeries::build(&first, &tables, &x)?;
+                        Some((x, s))
+                    };
+                    let mut out = Vec::with_capacity(g.len());
+                    for r in g {
+                        let sc = sweep.scenario_for(r)?;
+                        let entry = sc.supervisor(&r.supervisor)?;
+                        let sink = match &opt.keep_traces {
+                            Some(d) => TraceSink::File(
+                                d.join(format!("run_{:05}_{}.csv", r.id, r.supervisor)),
+                            ),
+                            None => TraceSink::None,
+                        };
+                        let res = match &inputs {
+                            Some((x, s)) => workbench::run_entry_on(&sc, x, s, entry, &sink)?,
+                            None => workbench::run_entries(
+                                &sc,
+                                &[entry],
+                                std::slice::from_ref(&sink),
+                                false,
+                                workbench::InputMode::Auto,
+                            )?
+                            .remove(0),
+                        };
+                        out.push(RunResult {
+                            run: (*r).clone(),
+                            metrics: res.metrics,
+                        });
+                        progress.inc(1);
+                    }
+                    Ok(out)
                 };
-                let mut out = Vec::with_capacity(g.len());
-                for r in g {
-                    let sc = sweep.scenario_for(r)?;
-                    let entry = sc.supervisor(&r.supervisor)?;
-                    let sink = match &opt.keep_traces {
-                        Some(d) => {
-                            TraceSink::File(d.join(format!("run_{:05}_{}.csv", r.id, r.supervisor)))
-                        }
-                        None => TraceSink::None,
-                    };
-                    let res = match &inputs {
-                        Some((x, s)) => workbench::run_entry_on(&sc, x, s, entry, &sink)?,
-                        None => workbench::run_entries(
-                            &sc,
-                            &[entry],
-                            std::slice::from_ref(&sink),
-                            false,
-                            workbench::InputMode::Auto,
-                        )?
-                        .remove(0),
-                    };
-                    out.push(RunResult {
-                        run: (*r).clone(),
-                        metrics: res.metrics,
-                    });
-                    progress.inc(1);
-                }
-                Ok(out)
+                group().map_err(|e| sweep.run_error(e, g[0]))
             })
             .collect()
     });

@@ -211,6 +211,9 @@ pub struct Sweep {
     pub hash: u64,
     /// What its progress line calls it ("sweep", or "benchmark" for a benchmark's runs).
     pub label: &'static str,
+    /// The text errors about its runs are located in: the sweep file's, or the benchmark
+    /// file's for a benchmark's runs (whose sweep text is generated).
+    pub user_text: String,
 }
 
 /// Whether an entry uses forecasts (planners).
@@ -622,7 +625,36 @@ impl Sweep {
             weather: weather.clone(),
             hash,
             label: "sweep",
+            user_text: text.clone(),
         })
+    }
+
+    /// An error of run `run` said in the user's file: a day run whose weather does not cover
+    /// it is the fault of the weather file of its year (`weather.YYYY`), or of the day itself
+    /// (`axes.day`, a benchmark's `split.test`) when the base's own weather is used — not of the
+    /// base's `time.start_utc`, which the day replaced.
+    pub fn run_error(&self, mut e: Error, run: &RunSpec) -> Error {
+        let Some(day) = run.day.as_deref() else {
+            return e;
+        };
+        if e.field.as_deref() != Some("time.start_utc")
+            || e.path.as_deref() != Some(&self.base_path)
+        {
+            return e;
+        }
+        let year = day.get(..4).unwrap_or(day);
+        let field = if self.weather.contains_key(year) {
+            format!("weather.{year}")
+        } else if self.label == "benchmark" {
+            "split.test".to_string()
+        } else {
+            "axes.day".to_string()
+        };
+        e.message = format!("day {day}: {}", e.message);
+        e.field = Some(field);
+        e.path = None;
+        e.line = None;
+        crate::scenario::locate(e, &self.user_text, &self.path)
     }
 
     /// The scenario of one run: the base with its seeds, forecast and parameters applied and only

@@ -33,6 +33,36 @@ fn locate_json(e: Error, text: &str) -> Error {
     }
 }
 
+/// The first key an object's text names twice (serde_json keeps the last silently), with the
+/// text's own order: `None` when every key is unique or the text is not an object.
+fn duplicate_key(text: &str) -> Option<String> {
+    struct Keys;
+    impl<'de> serde::de::Visitor<'de> for Keys {
+        type Value = Option<String>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an object")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut m: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut seen = std::collections::HashSet::new();
+            let mut dup = None;
+            while let Some(k) = m.next_key::<String>()? {
+                m.next_value::<serde::de::IgnoredAny>()?;
+                if dup.is_none() && !seen.insert(k.clone()) {
+                    dup = Some(k);
+                }
+            }
+            Ok(dup)
+        }
+    }
+    let mut de = serde_json::Deserializer::from_str(text);
+    serde::Deserializer::deserialize_map(&mut de, Keys)
+        .ok()
+        .flatten()
+}
+
 /// Parses `hwb decide`'s observation: JSON, every field within its declared range
 /// ([`crate::limits`]) and `t_s` within the run of `sc`. Errors name the line and field (the
 /// caller adds the file).
@@ -48,6 +78,12 @@ pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor:
     })
     .map_err(|e| Error::internal(e.to_string()))?;
     let known = known.as_object().cloned().unwrap_or_default();
+    if let Some(k) = duplicate_key(text) {
+        return Err(locate_json(
+            Error::invalid(k.clone(), "is given twice (which value is meant?)"),
+            text,
+        ));
+    }
     let Some(obj) = v.as_object_mut() else {
         return Err(Error::new(ErrorKind::WrongType, "an observation is a JSON object").at_line(1));
     };

@@ -314,6 +314,11 @@ fn other_supervisors_need_a_reference_and_generic_settings_are_generic_only() {
         parse_observation(&sc, &null).unwrap().demand_kw,
         f64::INFINITY
     );
+    // A key given twice is refused (serde_json would keep the last silently).
+    let twice = typo.replace("\"demand_KW\": 5.0", "\"soc\": 0.9");
+    let e = parse_observation(&sc, &twice).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("soc"), "{e}");
+    assert!(e.line.is_some(), "{e}");
     let string = typo.replace("\"demand_KW\": 5.0", "\"demand_kw\": \"5\"");
     let e = parse_observation(&sc, &string).unwrap_err();
     assert_eq!(

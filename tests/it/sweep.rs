@@ -330,7 +330,7 @@ fn day_axes_are_checked_before_anything_runs() {
     let dir = tmp_dir("sweep_days_bad");
     for (days, field) in [
         (r#"["2017-06-21", "2017-02-30"]"#, "axes.day[1]"),
-        (r#"["2017-06-21", "2017-06-20..2017-06-22"]"#, "axes.day[0]"),
+        (r#"["2017-06-21", "2017-06-20..2017-06-22"]"#, "axes.day[1]"),
         (r#""1800-01-01..2200-12-31""#, "axes.day"),
         (r#"["2017-07-01..2017-06-01"]"#, "axes.day[0]"),
     ] {
@@ -356,12 +356,30 @@ fn day_axes_are_checked_before_anything_runs() {
         assert_eq!(e.line, Some(line), "{e}");
         assert!(e.to_string().contains("directory"), "{e}");
     }
-    // A day the weather year does not cover is refused when its run builds its inputs, naming
-    // the run and the time.
-    let s = Sweep::load(&day_sweep(&dir, r#"["2018-02-01"]"#)).unwrap();
+    // A day the weather year does not cover is refused when its run builds its inputs, in the
+    // sweep file's terms (not the base's `time.start_utc`, which the day replaced): the day
+    // axis when the base's own weather is used, the year's weather file when one is named.
+    let p = day_sweep(&dir, r#"["2018-02-01"]"#);
+    let s = Sweep::load(&p).unwrap();
     let e = hwb::sweep::execute(&s, &SweepOptions::default()).unwrap_err();
-    assert!(
-        e.to_string().contains("start_utc") || e.to_string().contains("outside"),
+    assert_eq!(
+        (e.field.as_deref(), e.path.as_deref(), e.line),
+        (Some("axes.day"), Some(p.as_path()), Some(4)),
         "{e}"
     );
+    assert!(e.to_string().contains("2018-02-01"), "{e}");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let psm3 = root().join("scenarios/data/solar/test_read_psm3.csv");
+    std::fs::write(
+        &p,
+        format!(
+            "{text}\n[weather]\n2018 = {:?}\n",
+            psm3.display().to_string()
+        ),
+    )
+    .unwrap();
+    let s = Sweep::load(&p).unwrap();
+    let e = hwb::sweep::execute(&s, &SweepOptions::default()).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("weather.2018"), "{e}");
+    assert_eq!(e.line, Some(text.lines().count() + 3), "{e}");
 }
