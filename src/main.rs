@@ -359,6 +359,23 @@ fn out_dir(out: &Path, parts: &[&str]) -> Result<PathBuf> {
     Ok(files::under(out, parts)?)
 }
 
+/// A sweep's or benchmark's `--jobs` (checked) and `--shard i/n` (parsed).
+fn jobs_and_shard(jobs: usize, shard: Option<&str>) -> Result<(usize, Option<(usize, usize)>)> {
+    cli_range("--jobs", jobs as f64)?;
+    let jobs = hwb::budget::check_jobs(jobs)?;
+    let shard = shard.map(hwb::sweep::parse_shard).transpose()?;
+    Ok((jobs, shard))
+}
+
+/// The output directory of a sweep or benchmark `name` under `out`: its shard's own when
+/// sharded.
+fn shard_dir(out: &Path, name: &str, shard: Option<(usize, usize)>) -> Result<PathBuf> {
+    match shard {
+        Some((i, n)) => out_dir(out, &[name, &format!("shard_{i}_of_{n}")]),
+        None => out_dir(out, &[name]),
+    }
+}
+
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     hwb::supervisor::dispatch::lp::set_verbose(cli.verbose);
     hwb::budget::set_allow_large(cli.allow_large);
@@ -460,14 +477,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             quiet,
         } => {
             let t = Instant::now();
-            cli_range("--jobs", jobs as f64)?;
-            let jobs = hwb::budget::check_jobs(jobs)?;
-            let shard = shard.as_deref().map(hwb::sweep::parse_shard).transpose()?;
+            let (jobs, shard) = jobs_and_shard(jobs, shard.as_deref())?;
             let sweep = hwb::sweep::Sweep::load_shard(&file, shard)?;
-            let dir = match shard {
-                Some((i, n)) => out_dir(&out, &[&sweep.name, &format!("shard_{i}_of_{n}")])?,
-                None => out_dir(&out, &[&sweep.name])?,
-            };
+            let dir = shard_dir(&out, &sweep.name, shard)?;
             let traces = keep_traces.then(|| dir.join("traces"));
             if let Some(d) = &traces {
                 std::fs::create_dir_all(d).map_err(|e| hwb::Error::io(d, &e))?;
@@ -505,14 +517,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             quiet,
         } => {
             let t = Instant::now();
-            cli_range("--jobs", jobs as f64)?;
-            let jobs = hwb::budget::check_jobs(jobs)?;
-            let shard = shard.as_deref().map(hwb::sweep::parse_shard).transpose()?;
+            let (jobs, shard) = jobs_and_shard(jobs, shard.as_deref())?;
             let bench = hwb::benchmark::Benchmark::load(&file, shard)?;
-            let dir = match shard {
-                Some((i, n)) => out_dir(&out, &[&bench.name, &format!("shard_{i}_of_{n}")])?,
-                None => out_dir(&out, &[&bench.name])?,
-            };
+            let dir = shard_dir(&out, &bench.name, shard)?;
             let opt = hwb::sweep::SweepOptions {
                 jobs,
                 shard,

@@ -219,14 +219,8 @@ impl Benchmark {
             .as_ref()
             .map(|(_, c)| c.factors.clone())
             .unwrap_or_default();
-        if let Some(why) = crate::files::not_a_file(&dir.join(&spec.base)) {
-            return Err(bad("base", why));
-        }
-        for (y, p) in &spec.weather {
-            if let Some(why) = crate::files::not_a_file(&dir.join(p)) {
-                return Err(bad(&format!("weather.{y}"), why));
-            }
-        }
+        // The base and the weather files are checked by the sweep (named at `base` and
+        // `weather.YYYY`, the same keys here, relocated by `in_benchmark_terms`).
         let sweep_text = sweep_text(&name, &spec, &test, &factors, &dir)?;
         let mut sweep = Sweep::from_text(&sweep_text, path, shard)
             .map_err(|e| in_benchmark_terms(e, path, &text))?;

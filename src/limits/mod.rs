@@ -31,8 +31,8 @@ pub use tables::{
     AIR_TEMP, CLI, COLUMNS, DEMAND, IRRADIANCE, PRESSURE, REGULATION_SIGNAL, WIND_DIR, WIND_SPEED,
 };
 use tables::{
-    BATTERY, BENCHMARK, CALIBRATION, FO_COMMON, OBSERVATION, PLANNER_MODELS, PVWATTS, SCENARIO_OWN,
-    STATE, SWEEP, VARIABILITY_CLASS, WAKE, WEIGHTS, WIND_SYSTEM_OWN,
+    BATTERY, BENCHMARK, CALIBRATION, FO_COMMON, MODEL_FACTORS, OBSERVATION, PLANNER_MODELS,
+    PVWATTS, SCENARIO_OWN, STATE, SWEEP, VARIABILITY_CLASS, WAKE, WEIGHTS, WIND_SYSTEM_OWN,
 };
 
 /// Largest power anywhere in the workbench, kW (10 GW: beyond the largest plants built).
@@ -178,15 +178,24 @@ fn table(kind: Doc) -> Vec<Limit> {
             }
             v.extend(leak("supervisor[].fo.", FO_COMMON));
             v.extend(leak("supervisor[].fo_switching.", FO_COMMON));
-            v.extend(leak("supervisor[].dispatch.", WEIGHTS));
-            v.extend(leak("supervisor[].dispatch.", PLANNER_MODELS));
-            v.extend(leak("supervisor[].fo_switching.milp.", WEIGHTS));
-            v.extend(leak("supervisor[].fo_switching.milp.", PLANNER_MODELS));
+            for planner in ["supervisor[].dispatch.", "supervisor[].fo_switching.milp."] {
+                v.extend(leak(planner, WEIGHTS));
+                v.extend(leak(planner, MODEL_FACTORS));
+                v.extend(leak(planner, PLANNER_MODELS));
+            }
             v
         }
-        Doc::Sweep => SWEEP.to_vec(),
+        Doc::Sweep => {
+            let mut v = SWEEP.to_vec();
+            v.extend(leak("model_factors.", MODEL_FACTORS));
+            v
+        }
         Doc::Benchmark => BENCHMARK.to_vec(),
-        Doc::Calibration => CALIBRATION.to_vec(),
+        Doc::Calibration => {
+            let mut v = leak("factors.", MODEL_FACTORS);
+            v.extend_from_slice(CALIBRATION);
+            v
+        }
         Doc::PvWatts => PVWATTS.to_vec(),
         Doc::WindSystem => {
             let mut v = WIND_SYSTEM_OWN.to_vec();

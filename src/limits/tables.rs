@@ -30,12 +30,15 @@ pub(super) const WEIGHTS: &[Limit] = &[
     c("weights.terminal_per_kwh", 0.0, 1e9, "1/kWh"),
 ];
 
-/// The planners' own models, shared by dispatch and the mode MILP.
-pub(super) const PLANNER_MODELS: &[Limit] = &[
+/// The model factors a planner turns a forecast into power with: set in the planners' tables,
+/// in a sweep's `[model_factors]` and fitted into a calibration file's `factors`.
+pub(super) const MODEL_FACTORS: &[Limit] = &[
     c("wind_efficiency", 0.01, 1.0, "-"),
     c("solar_derate", 0.01, 1.0, "-"),
-    c("albedo", 0.0, 1.0, "-"),
 ];
+
+/// The planners' other model setting, shared by dispatch and the mode MILP.
+pub(super) const PLANNER_MODELS: &[Limit] = &[c("albedo", 0.0, 1.0, "-")];
 
 /// The battery, shared by a scenario's `[battery]` and `hwb plant battery`.
 pub(super) const BATTERY: &[Limit] = &[
@@ -321,8 +324,6 @@ pub(super) const SWEEP: &[Limit] = &[
     // A parameter value's own range is that of the scenario key it sets, checked when the
     // sweep is loaded; this bound only keeps the number finite.
     c("axes.param[].values[]", -1e15, 1e15, "-"),
-    c("model_factors.wind_efficiency", 0.01, 1.0, "-"),
-    c("model_factors.solar_derate", 0.01, 1.0, "-"),
 ];
 
 /// Keys of a benchmark file.
@@ -336,8 +337,6 @@ pub(super) const BENCHMARK: &[Limit] = &[
 
 /// Keys of a calibration file (`hwb calibrate`'s output).
 pub(super) const CALIBRATION: &[Limit] = &[
-    c("factors.wind_efficiency", 0.01, 1.0, "-"),
-    c("factors.solar_derate", 0.01, 1.0, "-"),
     c("evidence.wind_efficiency[]", 0.0, 1e12, "MWh"),
     c("evidence.solar_derate[]", 0.0, 1e12, "MWh"),
 ];

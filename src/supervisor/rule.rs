@@ -67,6 +67,13 @@ impl RuleParams {
     }
 }
 
+/// hycon's default curtailment order: the reverse of its component list (wind, solar, battery).
+const DEFAULT_CURTAILMENT_ORDER: [RuleComponent; 3] = [
+    RuleComponent::Battery,
+    RuleComponent::Solar,
+    RuleComponent::Wind,
+];
+
 /// The rule's state between periods (hycon's attributes).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct RuleState {
@@ -155,13 +162,11 @@ impl RuleBased {
         }
         let r_storage = r + avail;
         // 3. Bring components in along the reverse of the curtailment order.
-        let order = self.p.curtailment_order.clone().unwrap_or_else(|| {
-            vec![
-                RuleComponent::Battery,
-                RuleComponent::Solar,
-                RuleComponent::Wind,
-            ]
-        });
+        let order = self
+            .p
+            .curtailment_order
+            .as_deref()
+            .unwrap_or(&DEFAULT_CURTAILMENT_ORDER);
         let mut local_kw = wind_meas + solar_meas;
         let mut export_kw = 0.0;
         let (mut wind_sp, mut solar_sp, mut battery_sp) = (0.0, 0.0, 0.0);

@@ -52,3 +52,18 @@ pub fn assert_error(
         assert!(text.contains(f), "message names the field: {text}");
     }
 }
+
+/// Runs supervisor `name` of `sc` on `inputs`, its trace kept in memory.
+pub fn run_in_memory(
+    sc: &hwb::Scenario,
+    inputs: &hwb::Inputs,
+    name: &str,
+) -> hwb::workbench::RunResult {
+    hwb::workbench::run_entry(
+        sc,
+        inputs,
+        sc.supervisor(name).unwrap(),
+        &hwb::workbench::TraceSink::Memory,
+    )
+    .unwrap()
+}

@@ -501,15 +501,7 @@ fn the_trimmed_dispatch_follows_the_demand_in_closed_loop_within_the_battery_lim
     );
     let sc = Scenario::from_text(&text, &scenario("paper_discharging")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let run = |name: &str| {
-        workbench::run_entry(
-            &sc,
-            &inputs,
-            sc.supervisor(name).unwrap(),
-            &TraceSink::Memory,
-        )
-        .unwrap()
-    };
+    let run = |name: &str| super::common::run_in_memory(&sc, &inputs, name);
     let (open, trim) = (run("dispatch_da"), run("dispatch_trim"));
     println!(
         "open loop RMSE {:.0} kW, trimmed {:.0} kW",

@@ -70,15 +70,19 @@ variant = "generic"
 const WEATHER: &str = "\"wind_speed_mps\": 9.0, \"wind_dir_deg\": 270.0, \"ghi_w_m2\": 800.0, \
                        \"dni_w_m2\": 700.0, \"dhi_w_m2\": 100.0, \"air_temp_c\": 25.0";
 
-/// One `hwb decide` step: the observation as JSON (demand left out when `None`); returns the
-/// wind, solar and battery set points.
-fn step(sc: &Scenario, demand: Option<f64>, w: f64, s: f64, b: f64, soc: f64) -> [f64; 3] {
+/// An observation's JSON at t = 0 (demand left out when `None`).
+fn obs_json(demand: Option<f64>, w: f64, s: f64, b: f64, soc: f64) -> String {
     let demand = demand.map_or(String::new(), |d| format!("\"demand_kw\": {d:?}, "));
-    let text = format!(
+    format!(
         "{{\"t_s\": 0.0, {demand}\"wind_kw\": {w:?}, \"solar_kw\": {s:?}, \"battery_kw\": {b:?}, \
          \"soc\": {soc:?}, {WEATHER}}}"
-    );
-    let obs = parse_observation(sc, &text).unwrap();
+    )
+}
+
+/// One `hwb decide` step of `obs_json`'s observation; returns the wind, solar and battery set
+/// points.
+fn step(sc: &Scenario, demand: Option<f64>, w: f64, s: f64, b: f64, soc: f64) -> [f64; 3] {
+    let obs = parse_observation(sc, &obs_json(demand, w, s, b, soc)).unwrap();
     let out = decide(sc, "generic", &obs, None).unwrap();
     let c = out.components;
     [c.wind_kw, c.solar_kw, c.battery_kw]
@@ -210,14 +214,7 @@ fn other_supervisors_need_a_reference_and_generic_settings_are_generic_only() {
     // Without demand and limit, the baseline rule is refused with the field named.
     let text = std::fs::read_to_string(root().join("scenarios/tiny.toml")).unwrap();
     let sc = Scenario::from_text(&text, &root().join("scenarios/tiny.toml")).unwrap();
-    let obs = parse_observation(
-        &sc,
-        &format!(
-            "{{\"t_s\": 0.0, \"wind_kw\": 1.0, \"solar_kw\": 1.0, \"battery_kw\": 0.0, \
-             \"soc\": 0.5, {WEATHER}}}"
-        ),
-    )
-    .unwrap();
+    let obs = parse_observation(&sc, &obs_json(None, 1.0, 1.0, 0.0, 0.5)).unwrap();
     let e = decide(&sc, "rule", &obs, None).unwrap_err();
     assert_eq!(e.field.as_deref(), Some("demand_kw"), "{e}");
     // With a limit it tracks the limit.
@@ -334,14 +331,7 @@ fn a_state_saved_from_another_supervisor_is_refused() {
     let text = std::fs::read_to_string(&path).unwrap()
         + "\n[[supervisor]]\nname = \"rule2\"\n[supervisor.rule_based]\nsoc_threshold = 0.5\n";
     let sc = Scenario::from_text(&text, &path).unwrap();
-    let obs = parse_observation(
-        &sc,
-        &format!(
-            "{{\"t_s\": 0.0, \"demand_kw\": 5000.0, \"wind_kw\": 1.0, \"solar_kw\": 1.0, \
-             \"battery_kw\": 0.0, \"soc\": 0.5, {WEATHER}}}"
-        ),
-    )
-    .unwrap();
+    let obs = parse_observation(&sc, &obs_json(Some(5000.0), 1.0, 1.0, 0.0, 0.5)).unwrap();
     let state = decide(&sc, "rule", &obs, None).unwrap().state.unwrap();
     let saved = serde_json::to_string_pretty(&state).unwrap();
     assert!(hwb::workbench::parse_state(&sc, "rule", &saved).is_ok());

@@ -143,15 +143,7 @@ fn mode_milp_agrees_between_highs_and_microlp() {
 fn fo_switching_beats_fixed_modes_on_day_switching() {
     let sc = Scenario::load(&scenario("day_switching")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let run = |name: &str| {
-        workbench::run_entry(
-            &sc,
-            &inputs,
-            sc.supervisor(name).unwrap(),
-            &TraceSink::Memory,
-        )
-        .unwrap()
-    };
+    let run = |name: &str| super::common::run_in_memory(&sc, &inputs, name);
     let milp = run("fo_switching_milp");
     let hyst = run("fo_switching_hysteresis");
     for fixed in ["fo_charging", "fo_discharging"] {

@@ -1,7 +1,7 @@
 //! The paper scenarios are set up as the paper states them, and the PJM score of a regulation
 //! demand is taken about the generator's own base.
 
-use super::common::scenario;
+use super::common::{run_in_memory, scenario};
 use hwb::metrics::pjm::{BaseKind, PjmBins};
 use hwb::workbench::{self, TraceSink};
 use hwb::{Scenario, build_inputs};
@@ -59,13 +59,7 @@ fn the_run_scores_pjm_about_the_generators_base() {
     // about the hourly mean (which the same samples give otherwise).
     let sc = Scenario::load(&scenario("paper_charging")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
-    let r = workbench::run_entry(
-        &sc,
-        &inputs,
-        sc.supervisor("rule").unwrap(),
-        &TraceSink::Memory,
-    )
-    .unwrap();
+    let r = run_in_memory(&sc, &inputs, "rule");
     let rows = &r.trace.as_ref().unwrap().rows;
     let (mut about_base, mut about_mean) = (PjmBins::default(), PjmBins::default());
     for x in rows {
