@@ -47,8 +47,9 @@ pub const PROBE_BYTE_WORK: f64 = 7.0;
 /// Work of starting one run, for callers that count runs before estimating them.
 pub const RUN_START: f64 = RUN_START_WORK;
 /// Bytes of inputs held per step: eight weather and demand columns, the pressure (when the
-/// weather has it), and the plant's three PV series.
-const INPUT_BYTES_PER_STEP: f64 = 12.0 * 8.0;
+/// weather has it), the dynamic export limit (when the plant has one), and the plant's three
+/// PV series.
+const INPUT_BYTES_PER_STEP: f64 = 13.0 * 8.0;
 /// Bytes of figure columns per step and supervisor (13 `f32`).
 const SERIES_BYTES_PER_STEP: f64 = 13.0 * 4.0;
 /// Trace bytes per cell (a number with its comma).

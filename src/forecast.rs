@@ -32,6 +32,10 @@ pub trait Forecast {
     fn weather(&self, issued_s: f64, at_s: f64) -> Weather;
     /// The demand forecast issued at `issued_s` for time `at_s`, kW.
     fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64;
+    /// The lowest dynamic export limit the operator's schedule sets over `[from_s, to_s)`, kW
+    /// (`+inf`: none; the static `[plant]` limit applies regardless). A schedule is published
+    /// ahead, so every forecast gives it as it is.
+    fn poi_limit_kw(&self, from_s: f64, to_s: f64) -> f64;
     /// The plant's own available power (wind, solar) at `at_s`, kW — only the oracle knows it.
     fn oracle_available_kw(&self, _at_s: f64) -> Option<(f64, f64)> {
         None
@@ -80,6 +84,9 @@ impl Forecast for PerfectForecast<'_> {
     fn demand_kw(&self, _issued_s: f64, at_s: f64) -> f64 {
         self.inputs.sample(&self.inputs.demand_kw, at_s)
     }
+    fn poi_limit_kw(&self, from_s: f64, to_s: f64) -> f64 {
+        self.inputs.poi_limit_min(from_s, to_s)
+    }
 }
 
 /// Persistence: the weather measured at the issue time is held for every lead.
@@ -112,6 +119,9 @@ impl Forecast for PersistenceForecast<'_> {
     }
     fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64 {
         demand_of(self.inputs, self.demand, issued_s, at_s)
+    }
+    fn poi_limit_kw(&self, from_s: f64, to_s: f64) -> f64 {
+        self.inputs.poi_limit_min(from_s, to_s)
     }
 }
 
@@ -203,6 +213,9 @@ impl Forecast for NoisyForecast<'_> {
     }
     fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64 {
         demand_of(self.inputs, self.p.demand, issued_s, at_s)
+    }
+    fn poi_limit_kw(&self, from_s: f64, to_s: f64) -> f64 {
+        self.inputs.poi_limit_min(from_s, to_s)
     }
 }
 
@@ -344,6 +357,9 @@ impl Forecast for FileForecast<'_> {
         self.get("demand_kw", at_s)
             .unwrap_or_else(|| self.inputs.sample(&self.inputs.demand_kw, at_s))
     }
+    fn poi_limit_kw(&self, from_s: f64, to_s: f64) -> f64 {
+        self.inputs.poi_limit_min(from_s, to_s)
+    }
 }
 
 /// The **oracle**: perfect weather and demand, plus the plant's own available power. It bounds
@@ -388,6 +404,9 @@ impl Forecast for OracleForecast<'_> {
     }
     fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64 {
         self.perfect.demand_kw(issued_s, at_s)
+    }
+    fn poi_limit_kw(&self, from_s: f64, to_s: f64) -> f64 {
+        self.perfect.inputs.poi_limit_min(from_s, to_s)
     }
     fn oracle_available_kw(&self, at_s: f64) -> Option<(f64, f64)> {
         let solar = self
@@ -523,6 +542,7 @@ mod tests {
             array_wind_mps: vec![1.0; n],
             demand_kw: (0..n).map(|k| 1000.0 + k as f64).collect(),
             pressure_mbar: Vec::new(),
+            poi_limit_kw: Vec::new(),
             misses: Default::default(),
         }
     }

@@ -52,6 +52,9 @@ pub struct Inputs {
     pub pressure_mbar: Vec<f64>,
     /// Power demand, kW.
     pub demand_kw: Vec<f64>,
+    /// The export limit in force at the point of interconnection, kW: the lower of the static
+    /// and the dynamic limit, when the scenario has a dynamic one (empty otherwise).
+    pub poi_limit_kw: Vec<f64>,
     /// Forecast reads that fell outside the window (a look-ahead shorter than the reads).
     pub misses: Misses,
 }
@@ -103,6 +106,7 @@ impl Inputs {
             array_wind_mps: Vec::new(),
             pressure_mbar: Vec::new(),
             demand_kw: Vec::new(),
+            poi_limit_kw: Vec::new(),
             misses: Misses::default(),
         }
     }
@@ -118,6 +122,36 @@ impl Inputs {
             dhi_w_m2: self.dhi_w_m2[i],
             air_temp_c: self.air_temp_c[i],
         }
+    }
+
+    /// The dynamic export limit in force at window position `i`, kW (`+inf` without one).
+    #[inline]
+    pub fn poi_limit(&self, i: usize) -> f64 {
+        self.poi_limit_kw.get(i).copied().unwrap_or(f64::INFINITY)
+    }
+
+    /// The lowest dynamic export limit in force at any step of `[from_s, to_s)` s after start
+    /// (at least the step holding `from_s`), kW; `+inf` without a dynamic limit. A planner's
+    /// period must respect the tightest limit inside it, not the one at a sample instant. A
+    /// step outside the window is counted in `misses` and clamped to it.
+    pub fn poi_limit_min(&self, from_s: f64, to_s: f64) -> f64 {
+        if self.poi_limit_kw.is_empty() || self.n == 0 {
+            return f64::INFINITY;
+        }
+        let last = self.n - 1;
+        let a = crate::num::floor_index((from_s / self.dt_s).max(0.0), last);
+        let b = crate::num::floor_index((to_s / self.dt_s).ceil().max(0.0), self.n).max(a + 1);
+        if a < self.k0 || b > self.end() {
+            self.misses.add();
+        }
+        let held = self.poi_limit_kw.len() - 1;
+        let (lo, hi) = (
+            a.saturating_sub(self.k0).min(held),
+            b.saturating_sub(self.k0).clamp(1, held + 1),
+        );
+        self.poi_limit_kw[lo..hi.max(lo + 1)]
+            .iter()
+            .fold(f64::INFINITY, |m, &v| m.min(v))
     }
 
     /// Time of run step `k`, s after start.
@@ -189,9 +223,43 @@ impl Inputs {
         ] {
             v.drain(..d);
         }
-        if !self.pressure_mbar.is_empty() {
-            self.pressure_mbar.drain(..d);
+        for v in [&mut self.pressure_mbar, &mut self.poi_limit_kw] {
+            if !v.is_empty() {
+                v.drain(..d);
+            }
         }
         self.k0 += d;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A window of steps 10..20 of a 40-step run at 2 s, limit `k * 100` kW at step `k`.
+    fn window() -> Inputs {
+        let mut x = Inputs::empty(40, 2.0, 0.0);
+        x.k0 = 10;
+        x.demand_kw = vec![0.0; 10];
+        x.poi_limit_kw = (10..20).map(|k| f64::from(k) * 100.0).collect();
+        x
+    }
+
+    #[test]
+    fn the_tightest_limit_of_a_period_is_its_lowest_step() {
+        let x = window();
+        // [24, 30) s: steps 12, 13, 14 (t = 24, 26, 28).
+        assert_eq!(x.poi_limit_min(24.0, 30.0), 1200.0);
+        // A period shorter than a step still reads the step holding its start.
+        assert_eq!(x.poi_limit_min(27.0, 27.5), 1300.0);
+        assert_eq!(x.misses.take(), 0);
+        // Reads before the window are clamped to it and counted.
+        assert_eq!(x.poi_limit_min(0.0, 4.0), 1000.0);
+        assert_eq!(x.misses.take(), 1);
+        // Without a dynamic limit: none.
+        let mut y = window();
+        y.poi_limit_kw.clear();
+        assert_eq!(y.poi_limit_min(24.0, 30.0), f64::INFINITY);
+        assert_eq!(y.poi_limit(3), f64::INFINITY);
     }
 }

@@ -18,6 +18,7 @@ mod it {
     pub mod paper;
     pub mod plant_reference;
     pub mod poi;
+    pub mod poi_dynamic;
     pub mod qp_equivalence;
     pub mod readers;
     pub mod registry;

@@ -67,10 +67,17 @@ pub fn toml_error(e: &toml::de::Error, text: &str, path: &Path) -> Error {
         ErrorKind::UnknownKey
     } else if msg.starts_with("missing field") {
         ErrorKind::MissingKey
-    } else if msg.starts_with("invalid type") {
+    } else if msg.starts_with("invalid type") || msg.starts_with("wanted ") {
         ErrorKind::WrongType
     } else {
         ErrorKind::InvalidValue
+    };
+    // toml's own words for a choice given as a number or array ("wanted string or table")
+    // name no choice; say what is wanted.
+    let msg = if msg.starts_with("wanted string or table") {
+        "must be one of its named choices, as a quoted string".to_string()
+    } else {
+        msg
     };
     let mut err = Error::new(kind, msg.clone()).in_file(path);
     if let Some(span) = e.span() {
@@ -87,12 +94,28 @@ pub fn toml_error(e: &toml::de::Error, text: &str, path: &Path) -> Error {
         // An unknown variant names the value, not the key: the field is the key it was given
         // to (`supervisor[1].fo.mode`, or `demand` for a `[demand.sine]` table).
         let quoted = quoted.or_else(|| variant.then(|| dotted_key_at(text, span.start)).flatten());
+        // A quoted key with its table's path: an unknown key is on its own line, a missing
+        // one belongs to the table whose header the span sits on.
+        let quoted = quoted.map(|q| {
+            let path = match kind {
+                ErrorKind::UnknownKey if !variant => dotted_key_at(text, span.start)
+                    .filter(|d| d == &q || d.ends_with(&format!(".{q}"))),
+                ErrorKind::MissingKey => key_path_at(text, span.start, true)
+                    .filter(|_| line_is_header(text, span.start))
+                    .map(|t| format!("{t}.{q}")),
+                _ => None,
+            };
+            path.unwrap_or(q)
+        });
         let unexpected = msg
             .strip_prefix("unexpected keys in table: ")
             .and_then(|r| r.split(',').next())
             .map(|s| s.trim().to_string());
+        // Otherwise the key the span sits on, with its table's path (`plant.dynamic_limit.x`,
+        // not a bare `x` that several tables may have).
         let field = quoted
             .or(unexpected)
+            .or_else(|| dotted_key_at(text, span.start))
             .or_else(|| key_on_line(text, span.start));
         if let Some(f) = field {
             err = err.with_field(f);
@@ -105,6 +128,12 @@ pub fn toml_error(e: &toml::de::Error, text: &str, path: &Path) -> Error {
 /// from the table header above it (arrays of tables get their index); on a header line, the
 /// header's parent table (the key whose variant the header names).
 fn dotted_key_at(text: &str, pos: usize) -> Option<String> {
+    key_path_at(text, pos, false)
+}
+
+/// [`dotted_key_at`], where on a header line `header_itself` gives the header's own path
+/// (`supervisor[1].fo`: the table a missing key belongs to) rather than its parent's.
+fn key_path_at(text: &str, pos: usize, header_itself: bool) -> Option<String> {
     let pos = (0..=pos.min(text.len()))
         .rev()
         .find(|&i| text.is_char_boundary(i))?;
@@ -140,6 +169,9 @@ fn dotted_key_at(text: &str, pos: usize) -> Option<String> {
         out.join(".")
     };
     if let Some(h) = header_of(line) {
+        if header_itself {
+            return Some(index_path(&h, &text[..line_end]));
+        }
         let parent = h.rsplit_once('.').map(|(p, _)| p.to_string())?;
         return Some(index_path(&parent, before));
     }
@@ -150,6 +182,13 @@ fn dotted_key_at(text: &str, pos: usize) -> Option<String> {
         Some(h) => format!("{}.{key}", index_path(&h, &before[..line_start])),
         None => key.to_string(),
     })
+}
+
+/// Whether the line containing byte `pos` is a table header.
+fn line_is_header(text: &str, pos: usize) -> bool {
+    let pos = pos.min(text.len());
+    let start = text[..pos].rfind('\n').map_or(0, |i| i + 1);
+    text[start..].trim_start().starts_with('[')
 }
 
 /// The key of `key = value` on the line containing byte `pos`, or the table name of a header.

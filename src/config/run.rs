@@ -114,6 +114,9 @@ impl Scenario {
             }
             _ => {}
         }
+        if let Some(d) = &s.plant.dynamic_limit {
+            out.push(self.resolve(&d.path));
+        }
         for e in &s.supervisor {
             if let Some(ForecastSpec::File { path }) = &e.forecast {
                 out.push(self.resolve(path));

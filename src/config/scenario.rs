@@ -60,6 +60,50 @@ pub struct PlantSpec {
     /// above the limit is only reported.
     #[serde(default)]
     pub enforce: bool,
+    /// A time-varying export limit from a file (hycon's `dynamic_interconnect_limit`: a grid
+    /// operator's schedule); the limit in force is the lower of it and `interconnect_limit_kw`.
+    pub dynamic_limit: Option<DynamicLimitSpec>,
+}
+
+/// A time-varying export limit read from a CSV (`[plant.dynamic_limit]`).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicLimitSpec {
+    /// File path, relative to the scenario.
+    pub path: std::path::PathBuf,
+    /// Time column name (default `time_utc`).
+    #[serde(default = "limit_time_name")]
+    pub time_column: String,
+    /// Limit column name, kW (default `interconnect_limit_kw`).
+    #[serde(default = "limit_column_name")]
+    pub limit_column: String,
+    /// Times are ISO stamps (`iso`) or seconds after `anchor_utc` (`seconds`).
+    #[serde(default)]
+    pub time_format: crate::config::FileTimeFormat,
+    /// Instant of time 0 for `seconds`, or where the first ISO sample is moved to.
+    pub anchor_utc: Option<String>,
+    /// How the limit runs between its samples: `hold` (default; each value is in force from
+    /// its stamp until the next, as an operator's schedule is) or `linear`.
+    #[serde(default)]
+    pub interpolation: LimitInterpolation,
+}
+
+/// How a dynamic limit runs between the samples of its file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitInterpolation {
+    /// Each value from its stamp until the next; the last holds to the run's end.
+    #[default]
+    Hold,
+    /// Linear between samples; the file must cover the run.
+    Linear,
+}
+
+fn limit_time_name() -> String {
+    "time_utc".into()
+}
+fn limit_column_name() -> String {
+    "interconnect_limit_kw".into()
 }
 
 /// The scenario's own caps of the resource budget (`[budget]`); absent keys keep the defaults

@@ -255,6 +255,11 @@ impl CsvTable {
             .ok_or_else(|| self.missing(name))
     }
 
+    /// Whether a column is named exactly `name`.
+    pub fn has_column(&self, name: &str) -> bool {
+        self.header.iter().any(|h| h == name)
+    }
+
     /// Index of the first column whose name contains `needle` (case-insensitive).
     pub fn column_containing(&self, needle: &str) -> Result<usize> {
         let n = needle.to_lowercase();

@@ -380,6 +380,7 @@ pub(super) const OBSERVATION: &[Limit] = &[
     c("dni_w_m2", 0.0, 1500.0, "W/m2"),
     c("dhi_w_m2", 0.0, 1500.0, "W/m2"),
     c("air_temp_c", -60.0, 60.0, "degC"),
+    c("interconnect_limit_kw", 0.0, POWER_MAX_KW, "kW"),
 ];
 
 /// Fields of a state file of `hwb decide` (`--state`), by supervisor kind.
@@ -431,6 +432,9 @@ pub const AIR_TEMP: Limit = c("air_temp_c", -60.0, 60.0, "degC");
 pub const PRESSURE: Limit = c("pressure_mbar", 300.0, 1100.0, "mbar");
 /// A demand in a data file (demand files before their `scale`, forecast files), kW.
 pub const DEMAND: Limit = c("demand_kw", 0.0, POWER_MAX_KW, "kW");
+/// An export limit at the point of interconnection in a data file (`[plant.dynamic_limit]`),
+/// kW: 0 is an operator's order to export nothing.
+pub const POI_LIMIT: Limit = c("interconnect_limit_kw", 0.0, POWER_MAX_KW, "kW");
 /// A normalized regulation signal (published files round to 6 decimals, hence the 1e-9).
 pub const REGULATION_SIGNAL: Limit = c("regulation_signal", -1.0 - 1e-9, 1.0 + 1e-9, "-");
 
@@ -442,6 +446,7 @@ pub const COLUMNS: &[Limit] = &[
     AIR_TEMP,
     PRESSURE,
     DEMAND,
+    POI_LIMIT,
     REGULATION_SIGNAL,
     c("turbine_wind_speed_mps", 0.0, 100.0, "m/s"),
     c("turbine_power_kw", 0.0, 1e5, "kW"),

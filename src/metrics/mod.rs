@@ -405,7 +405,7 @@ impl Observer for MetricsAccumulator {
         *self = MetricsAccumulator::new();
         self.dt_s = info.dt_s;
         self.regulation_base = info.regulation_base.clone();
-        self.has_limit = info.plant.interconnect_limit_kw.is_some();
+        self.has_limit = info.plant.interconnect_limit_kw.is_some() || info.plant.dynamic_limit;
         self.has_reference = info.has_reference;
         self.warmup_steps = u64::try_from(info.warmup_steps).unwrap_or(u64::MAX);
         if let Some(b) = &info.plant.battery {
@@ -436,11 +436,13 @@ impl Observer for MetricsAccumulator {
         self.sum_sq += e * e;
         self.sum_abs += e.abs();
         self.max_abs = self.max_abs.max(e.abs());
-        self.sum_demand += r.demand_kw;
+        // Scored against the reference: the demand, or the export limit in force below it.
+        let reference = r.reference_kw();
+        self.sum_demand += reference;
         let base = self.regulation_base.as_ref().map(|b| b.at(r.t_s));
-        self.pjm.push(r.t_s, r.demand_kw, p.plant_kw, base);
+        self.pjm.push(r.t_s, reference, p.plant_kw, base);
         self.end_s = r.t_s + dt;
-        if e.abs() <= WITHIN_BAND_FRACTION * r.demand_kw.abs() {
+        if e.abs() <= WITHIN_BAND_FRACTION * reference.abs() {
             self.within += 1;
         }
         self.shortfall_kws += (-e).max(0.0) * dt;
@@ -521,16 +523,27 @@ pub fn format_table(rows: &[(String, Metrics)]) -> String {
         .max()
         .unwrap_or(10)
         .max(10);
+    // The export-limit columns only when a plant has a limit.
+    const POI_COLUMNS: &[(&str, &str)] =
+        &[("poi_excess_mwh", "POI MWh"), ("poi_violation_s", "POI s")];
+    let poi = rows.iter().any(|(_, m)| m.poi_excess_mwh.is_some());
+    let columns: Vec<(&str, &str)> = TABLE_COLUMNS
+        .iter()
+        .chain(if poi { POI_COLUMNS } else { &[] })
+        .copied()
+        .collect();
     let mut out = format!("{:<name_w$}", "supervisor");
-    for (_, h) in TABLE_COLUMNS {
+    for (_, h) in &columns {
         out.push_str(&format!(" {h:>10}"));
     }
     out.push('\n');
     for (name, m) in rows {
         out.push_str(&format!("{name:<name_w$}"));
-        for (key, _) in TABLE_COLUMNS {
+        for (key, _) in &columns {
             let v = metric_value(m, key);
             let cell = match *key {
+                "poi_excess_mwh" if !v.is_nan() => format!("{v:.4}"),
+                "poi_violation_s" if !v.is_nan() => format!("{v:.2}"),
                 _ if v.is_nan() => "–".to_string(),
                 "pjm_score" => format!("{v:.3}"),
                 "within_2pct_share" => format!("{:.1} %", 100.0 * v),

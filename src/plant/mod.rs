@@ -52,6 +52,9 @@ pub struct PlantStep {
     pub plant_kw: f64,
     /// Export above the interconnect limit, kW (after any clipping; 0 without a limit).
     pub poi_excess_kw: f64,
+    /// The export limit in force during the step, kW (the lower of the static and the dynamic
+    /// limit; `None` without either).
+    pub poi_limit_kw: Option<f64>,
 }
 
 /// Nameplate facts of the wind farm that an operator (and a supervisor) knows.
@@ -134,6 +137,23 @@ pub struct PlantInfo {
     /// Export limit at the point of interconnection, kW (`[plant] interconnect_limit_kw`).
     #[serde(default)]
     pub interconnect_limit_kw: Option<f64>,
+    /// Whether a time-varying limit (`[plant.dynamic_limit]`) applies as well: the limit in
+    /// force then comes with each observation ([`crate::supervisor::Observation`]) and, for
+    /// planners, from the forecast's schedule.
+    #[serde(default)]
+    pub dynamic_limit: bool,
+}
+
+impl PlantInfo {
+    /// The export limit in force given the dynamic one `dynamic_kw` (`+inf` = none): the lower
+    /// of it and the static limit, `None` when neither limits.
+    pub fn limit_with(&self, dynamic_kw: f64) -> Option<f64> {
+        let l = self
+            .interconnect_limit_kw
+            .unwrap_or(f64::INFINITY)
+            .min(dynamic_kw);
+        l.is_finite().then_some(l)
+    }
 }
 
 impl PlantInfo {
@@ -230,6 +250,7 @@ impl Plant {
         let s = &sc.spec;
         let mut info = PlantInfo {
             interconnect_limit_kw: s.plant.interconnect_limit_kw,
+            dynamic_limit: s.plant.dynamic_limit.is_some(),
             ..PlantInfo::default()
         };
         let mut density_factor = 1.0;
@@ -329,6 +350,7 @@ impl Plant {
             soc,
             plant_kw: wind_kw + solar_kw,
             poi_excess_kw: 0.0,
+            poi_limit_kw: None,
         }
     }
 
@@ -390,8 +412,9 @@ impl Plant {
             soc,
             plant_kw: wind_kw + solar_kw + battery_kw,
             poi_excess_kw: 0.0,
+            poi_limit_kw: self.info.limit_with(inputs.poi_limit(i)),
         };
-        if let Some(limit) = self.info.interconnect_limit_kw {
+        if let Some(limit) = out.poi_limit_kw {
             let mut excess = out.plant_kw - limit;
             if excess > 0.0 && self.enforce_limit {
                 // The clip at the point of interconnection cuts solar, then wind (the farms'

@@ -243,6 +243,18 @@ pub fn summary_body(rows: &[(String, Metrics)], figures: &[Figure], command: &st
     md.push_str(
         "\nPJM score: mean over hours of the 5-min accuracy, delay and precision scores (see `src/metrics/pjm.rs` for every choice made); ≥ 0.75 passes.\n",
     );
+    if rows.iter().any(|(_, m)| m.poi_excess_mwh.is_some()) {
+        // The plant has an export limit: what went above it, and for how long.
+        md.push_str("\nUnder the export limit at the point of interconnection (the tracking metrics above are against the reference min(demand, limit in force)):\n\n| supervisor | export above the limit, MWh | time above it, s |\n|---|---|---|\n");
+        for (name, m) in rows {
+            md.push_str(&format!(
+                "| {} | {} | {} |\n",
+                name,
+                m.poi_excess_mwh.map_or("–".into(), |v| format!("{v:.4}")),
+                m.poi_violation_s.map_or("–".into(), |v| format!("{v:.2}")),
+            ));
+        }
+    }
     if !figures.is_empty() {
         md.push_str("\n## Figures\n");
         // The comparisons first: they are what a reader opens the report for.

@@ -13,8 +13,11 @@ pub struct Series {
     pub supervisor: String,
     /// Time after the start, s.
     pub t_s: Vec<f32>,
-    /// Demand, kW.
+    /// The reference tracked, kW: the demand, or the export limit in force where that is lower
+    /// (NaN without a reference).
     pub demand_kw: Vec<f32>,
+    /// Whether the plant had an export limit (so `demand_kw` is the capped reference).
+    pub limited: bool,
     /// Plant output, kW.
     pub plant_kw: Vec<f32>,
     /// Wind available, kW.
@@ -58,7 +61,16 @@ impl Series {
         self.t_s.is_empty()
     }
 
-    /// Tracking error plant − demand, kW, at step `i`.
+    /// The legend of the reference line: the demand, or the demand capped at the export limit.
+    pub fn reference_label(&self) -> String {
+        if self.limited {
+            "reference (demand capped at the export limit)".into()
+        } else {
+            "demand".into()
+        }
+    }
+
+    /// Tracking error plant − reference, kW, at step `i`.
     pub fn error_kw(&self, i: usize) -> f32 {
         self.plant_kw[i] - self.demand_kw[i]
     }
@@ -113,8 +125,18 @@ impl Series {
         s.dni_w_m2 = optional("dni_w_m2")?;
         s.aoi_deg = optional("aoi_deg")?;
         s.compute_us = optional("compute_us")?;
-        // Empty in a run without a reference.
+        // Empty in a run without a reference; under an export limit the reference is the
+        // lower of the demand and the limit in force (a trace from before the limit column
+        // has no limit).
         s.demand_kw = optional("demand_kw")?;
+        if t.has_column("poi_limit_kw") {
+            for (d, l) in s.demand_kw.iter_mut().zip(optional("poi_limit_kw")?) {
+                if !l.is_nan() {
+                    s.limited = true;
+                    *d = if d.is_nan() { l } else { d.min(l) };
+                }
+            }
+        }
         let mut it = req.into_iter();
         let mut next = || it.next().unwrap_or_default();
         s.t_s = next();
@@ -186,7 +208,8 @@ impl Observer for SeriesRecorder {
         let s = &mut self.series;
         let p = &r.plant;
         s.t_s.push(r.t_s as f32);
-        s.demand_kw.push(r.demand_kw as f32);
+        s.demand_kw.push(r.reference_kw() as f32);
+        s.limited |= p.poi_limit_kw.is_some();
         s.plant_kw.push(p.plant_kw as f32);
         s.wind_available_kw.push(p.wind_available_kw as f32);
         s.wind_kw.push(p.wind_kw as f32);

@@ -13,7 +13,7 @@ pub mod spec {
     pub use crate::config::*;
 }
 
-pub use inputs::{InputStream, Inputs, build_inputs};
+pub use inputs::{InputStream, Inputs, build_inputs, dynamic_limit_at};
 
 /// Simulated time an input window of a streamed run advances by, s.
 pub const STREAM_SEGMENT_S: f64 = 86_400.0;
@@ -289,6 +289,7 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         }
         if matches!(s.demand, DemandSpec::None)
             && s.plant.interconnect_limit_kw.is_none()
+            && s.plant.dynamic_limit.is_none()
             && !generic
         {
             return Err(Error::new(
@@ -469,7 +470,7 @@ power_kw = 1000
         let e = load(&MIN.replace("dt_s = 1", "dt_s = \"one\"")).unwrap_err();
         assert_eq!(
             (e.kind, e.field.as_deref(), e.line),
-            (ErrorKind::WrongType, Some("dt_s"), Some(5))
+            (ErrorKind::WrongType, Some("time.dt_s"), Some(5))
         );
     }
 

@@ -50,9 +50,19 @@ pub struct Row {
 }
 
 impl Row {
-    /// Plant output minus demand, kW.
+    /// The reference the plant tracks, kW: the demand, or the export limit in force where that
+    /// is lower (what every supervisor is asked to deliver, as hycon's `min(limit, reference)`).
+    #[inline]
+    pub fn reference_kw(&self) -> f64 {
+        match self.plant.poi_limit_kw {
+            Some(l) => self.demand_kw.min(l),
+            None => self.demand_kw,
+        }
+    }
+
+    /// Plant output minus the reference ([`Row::reference_kw`]), kW.
     pub fn error_kw(&self) -> f64 {
-        self.plant.plant_kw - self.demand_kw
+        self.plant.plant_kw - self.reference_kw()
     }
 
     /// Available but unused wind and solar power, kW.
@@ -512,5 +522,6 @@ pub fn observe(k: usize, inputs: &Inputs, last: &PlantStep) -> Observation {
         battery_kw: last.battery_kw,
         soc: last.soc,
         weather: inputs.weather(i),
+        interconnect_limit_kw: inputs.poi_limit_kw.get(i).copied(),
     }
 }

@@ -33,6 +33,7 @@ pub const TRACE_COLUMNS: &[&str] = &[
     "soc",
     "curtailment_kw",
     "poi_excess_kw",
+    "poi_limit_kw",
     "sp_wind_to_load_kw",
     "sp_solar_to_load_kw",
     "sp_battery_to_load_kw",
@@ -92,7 +93,7 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
     let d = &r.decision.diagnostics;
     write!(
         w,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
         r.t_s,
         Finite(r.demand_kw),
         p.plant_kw,
@@ -117,6 +118,7 @@ fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
         p.soc,
         r.curtailment_kw(),
         p.poi_excess_kw,
+        Finite(p.poi_limit_kw.unwrap_or(f64::INFINITY)),
         sp.wind_to_load_kw,
         sp.solar_to_load_kw,
         sp.battery_to_load_kw,

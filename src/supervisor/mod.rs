@@ -54,6 +54,14 @@ impl SetPoints {
         }
     }
 
+    /// These set points with the load paths scaled back together onto `limit_kw` (the export
+    /// limit in force) when their sum is above it; the charging paths are left as they are.
+    pub fn capped_export(self, limit_kw: Option<f64>) -> Self {
+        let mut u = self.to_array();
+        cap_load_paths(&mut u, limit_kw);
+        Self::from_array(u)
+    }
+
     /// The per-component set points: wind = `P_wdl + P_wdb`, solar = `P_sdl + P_sdb`,
     /// battery = `P_bdl - (P_wdb + P_sdb)` (+ discharge).
     pub fn components(&self) -> ComponentSetPoints {
@@ -211,6 +219,21 @@ pub struct Decision {
     pub diagnostics: Diagnostics,
 }
 
+/// Scales the load paths `u[0..3]` (paper order) back together onto `limit_kw` when their sum
+/// is above it, so the export they command stays within the limit in force.
+pub fn cap_load_paths(u: &mut [f64; 5], limit_kw: Option<f64>) {
+    let Some(l) = limit_kw else {
+        return;
+    };
+    let s = u[0] + u[1] + u[2];
+    if s > l {
+        let f = if s > 0.0 { l.max(0.0) / s } else { 0.0 };
+        for x in &mut u[..3] {
+            *x *= f;
+        }
+    }
+}
+
 /// The demand of an observation that has none: no reference.
 fn no_reference() -> f64 {
     f64::INFINITY
@@ -237,6 +260,26 @@ pub struct Observation {
     /// fields sit at the top level of the JSON form.
     #[serde(flatten)]
     pub weather: crate::window::Weather,
+    /// The dynamic export limit in force, kW (hycon's `dynamic_interconnect_limit`: a grid
+    /// operator's order); `None` when there is none. The static `[plant]` limit applies
+    /// regardless: the limit in force is [`Observation::limit_kw`].
+    #[serde(default)]
+    pub interconnect_limit_kw: Option<f64>,
+}
+
+impl Observation {
+    /// The export limit in force for a plant of `info`: the lower of its static limit and this
+    /// observation's dynamic one; `None` when neither limits.
+    pub fn limit_kw(&self, info: &PlantInfo) -> Option<f64> {
+        info.limit_with(self.interconnect_limit_kw.unwrap_or(f64::INFINITY))
+    }
+
+    /// The plant's reference under the limit in force: `min(demand, limit)` (`+inf` when
+    /// neither bounds it).
+    pub fn target_kw(&self, info: &PlantInfo) -> f64 {
+        self.limit_kw(info)
+            .map_or(self.demand_kw, |l| self.demand_kw.min(l))
+    }
 }
 
 /// What a supervisor knows about its run, given once at reset.

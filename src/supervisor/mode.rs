@@ -67,7 +67,8 @@ pub struct Hysteresis {
     soc: (f64, f64),
     surplus_kw: Option<f64>,
     last_t_s: f64,
-    /// Export limit at the point of interconnection, kW (infinite without one).
+    /// Static export limit at the point of interconnection, kW (infinite without one; an
+    /// observation's dynamic limit may lower it).
     limit_kw: f64,
 }
 
@@ -92,7 +93,10 @@ impl Hysteresis {
             .as_mut()
             .map_or((0.0, 0.0), |m| m.available_kw(obs.t_s, &wx));
         // Generation the limit does not let out is surplus too (it can only be stored).
-        let raw = w.max(0.0) + s.max(0.0) - obs.demand_kw.min(self.limit_kw);
+        let limit = self
+            .limit_kw
+            .min(obs.interconnect_limit_kw.unwrap_or(f64::INFINITY));
+        let raw = w.max(0.0) + s.max(0.0) - obs.demand_kw.min(limit);
         let raw = if raw.is_finite() { raw } else { 0.0 };
         let x = match self.surplus_kw {
             None => raw,

@@ -308,7 +308,8 @@ impl PlannerModels {
     }
 
     /// `n` periods of `dt_s` from `t_s`: demand and available power forecast at `t_s`, each the
-    /// mean of `samples` evenly spaced forecast samples.
+    /// mean of `samples` evenly spaced forecast samples, and the tightest dynamic export limit
+    /// of the operator's schedule inside the period.
     pub fn periods(
         &mut self,
         t_s: f64,
@@ -332,10 +333,12 @@ impl PlannerModels {
                     s += os;
                 }
                 let k = m as f64;
+                let from = t_s + i as f64 * dt_s;
                 crate::supervisor::dispatch::lp::Period {
                     demand_kw: d / k,
                     wind_kw: w / k,
                     solar_kw: s / k,
+                    limit_kw: forecast.poi_limit_kw(from, from + dt_s),
                 }
             })
             .collect()

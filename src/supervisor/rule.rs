@@ -44,9 +44,9 @@
 //! is summed into it and hwb's farm spreads it by its own rule; and set points are clipped to
 //! the ratings (wind `[0, rating]`, solar `[0, AC rating]`, battery `[−charge rate, discharge
 //! rate]`), where hycon passes unbounded references (an unlimited `R` is `+∞`) for the plant to
-//! saturate. hycon's optional wind ramp-rate limit (none by default) and its
-//! `dynamic_interconnect_limit` measurement (which hycon 0.8's Hercules interface never fills)
-//! are not modelled. Bits: 16 = the interconnect limit binds (`R` is the limit), 32 = no
+//! saturate. hycon's optional wind ramp-rate limit (none by default) is not modelled; its
+//! `dynamic_interconnect_limit` measurement is the observation's `interconnect_limit_kw` (from
+//! `[plant.dynamic_limit]` in a run; hycon 0.8's Hercules interface never fills it). Bits: 16 = the interconnect limit binds (`R` is the limit), 32 = no
 //! reference (no demand and no limit), 64 = the battery counts as full (`A = 0`).
 
 use super::{Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor};
@@ -127,6 +127,13 @@ impl RuleBased {
         }
     }
 
+    /// The export limit in force: the static one, or lower by the observation's dynamic one
+    /// (`+inf` without either).
+    fn limit_kw(&self, obs: &Observation) -> f64 {
+        self.interconnect_limit_kw
+            .min(obs.interconnect_limit_kw.unwrap_or(f64::INFINITY))
+    }
+
     /// One step of hycon 0.8's Generic rules (module docs).
     fn step_generic(&self, obs: &Observation) -> Decision {
         let wind_meas = if self.has_wind { obs.wind_kw } else { 0.0 };
@@ -153,8 +160,10 @@ impl RuleBased {
         } else {
             f64::INFINITY
         };
-        let r = demand.min(self.interconnect_limit_kw);
-        if self.interconnect_limit_kw <= demand && self.interconnect_limit_kw.is_finite() {
+        // hycon 0.8: min(interconnect limit, dynamic limit, plant reference).
+        let limit = self.limit_kw(obs);
+        let r = demand.min(limit);
+        if limit <= demand && limit.is_finite() {
             bits |= 16;
         }
         if !r.is_finite() {
@@ -282,7 +291,8 @@ impl Supervisor for RuleBased {
         let gen_kw = wind + solar;
         // hycon's Baseline does not know the interconnect limit (hycon 0.7.1 has it only in
         // its MultiRef supervisor); hwb caps the reference at it so the rules respect it.
-        let r = obs.demand_kw.min(self.interconnect_limit_kw);
+        let limit = self.limit_kw(obs);
+        let r = obs.demand_kw.min(limit);
         let c = self.charge_rate_kw;
         let battery_ref = if self.has_battery { r - gen_kw } else { 0.0 };
         let high_soc = soc > self.p.soc_threshold;
@@ -442,6 +452,9 @@ mod tests {
         fn demand_kw(&self, _: f64, _: f64) -> f64 {
             0.0
         }
+        fn poi_limit_kw(&self, _: f64, _: f64) -> f64 {
+            f64::INFINITY
+        }
     }
 
     fn ctx(wind: bool, solar: bool) -> RunContext {
@@ -480,6 +493,7 @@ mod tests {
                     allow_grid_charging: false,
                 }),
                 interconnect_limit_kw: None,
+                dynamic_limit: false,
             },
             t0_unix_s: 0.0,
             duration_s: 10.0,

@@ -87,9 +87,12 @@ pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor:
     let Some(obj) = v.as_object_mut() else {
         return Err(Error::new(ErrorKind::WrongType, "an observation is a JSON object").at_line(1));
     };
-    // `"demand_kw": null` is no reference, as the key left out.
-    if obj.get("demand_kw").is_some_and(|d| d.is_null()) {
-        obj.remove("demand_kw");
+    // `"demand_kw": null` is no reference, and `"interconnect_limit_kw": null` no dynamic
+    // limit, as the key left out.
+    for k in ["demand_kw", "interconnect_limit_kw"] {
+        if obj.get(k).is_some_and(|d| d.is_null()) {
+            obj.remove(k);
+        }
     }
     for (k, x) in obj.iter() {
         let e = if !known.contains_key(k) {
@@ -229,16 +232,20 @@ pub fn decide(
     // No demand in the observation: the reference is the interconnect limit, as hycon's; with
     // neither, only a supervisor that runs without a reference can decide.
     let mut obs = *obs;
+    // An observation without the dynamic limit: the scenario's schedule gives the one in force.
+    if obs.interconnect_limit_kw.is_none() {
+        obs.interconnect_limit_kw = crate::scenario::dynamic_limit_at(sc, obs.t_s)?;
+    }
     if !obs.demand_kw.is_finite() && !sup.runs_without_reference() {
-        match sc.spec.plant.interconnect_limit_kw {
+        match obs.limit_kw(&ctx.plant) {
             Some(limit) => obs.demand_kw = limit,
             None => {
                 return Err(Error::new(
                     ErrorKind::MissingKey,
                     format!(
-                        "no demand_kw, and the scenario has no [plant] interconnect_limit_kw: \
-                         `{name}` needs a reference (only the rule-based `variant = \"generic\"` \
-                         runs without one)"
+                        "no demand_kw, and neither the observation nor the scenario has an \
+                         interconnect limit: `{name}` needs a reference (only the rule-based \
+                         `variant = \"generic\"` runs without one)"
                     ),
                 )
                 .with_field("demand_kw"));

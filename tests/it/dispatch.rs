@@ -16,6 +16,7 @@ fn small_instance(n: usize, battery: bool) -> DispatchLp {
                 demand_kw: 30_000.0 + 20_000.0 * (std::f64::consts::TAU * (x - 0.1)).sin().powi(2),
                 wind_kw: 15_000.0 + 10_000.0 * (5.0 * x).cos(),
                 solar_kw: (60_000.0 * (std::f64::consts::PI * x).sin()).max(0.0),
+                limit_kw: f64::INFINITY,
             }
         })
         .collect();
@@ -97,6 +98,7 @@ fn burn_instance() -> DispatchLp {
             demand_kw: 20_000.0,
             wind_kw: 30_000.0 + 1000.0 * i as f64,
             solar_kw: 5_000.0,
+            limit_kw: f64::INFINITY,
         })
         .collect();
     DispatchLp {
@@ -186,6 +188,9 @@ impl Forecast for BrokenForecast {
     }
     fn demand_kw(&self, issued_s: f64, at_s: f64) -> f64 {
         self.inner.demand_kw(issued_s, at_s)
+    }
+    fn poi_limit_kw(&self, from_s: f64, to_s: f64) -> f64 {
+        self.inner.poi_limit_kw(from_s, to_s)
     }
 }
 

@@ -131,6 +131,30 @@ fn generic_matches_hycon_0_8_on_its_golden_records() {
                 want[k]
             );
         }
+        // The same limit given as the observation's dynamic one (hycon's
+        // `dynamic_interconnect_limit`) on a plant without a static limit: the same set points,
+        // as hycon's reference is min(limit, dynamic limit, demand).
+        if let Some(l) = limit {
+            let sc = scenario(None, r["allow_grid_charging"].as_bool().unwrap(), order);
+            let text = obs_json(
+                demand,
+                f("wind_kw").unwrap(),
+                f("solar_kw").unwrap(),
+                f("battery_kw").unwrap(),
+                f("soc").unwrap(),
+            );
+            let text = format!(
+                "{}, \"interconnect_limit_kw\": {l:?}}}",
+                text.trim_end_matches('}')
+            );
+            let o = parse_observation(&sc, &text).unwrap();
+            let c = decide(&sc, "generic", &o, None).unwrap().components;
+            assert_eq!(
+                [c.wind_kw, c.solar_kw, c.battery_kw],
+                got,
+                "record {i} (dynamic)"
+            );
+        }
         if limit.is_some_and(|l| demand.is_none_or(|d| d > l)) {
             binding += 1;
         }

@@ -20,6 +20,7 @@ fn alternating(n: usize, flip: usize, modes: ModeSpec) -> DispatchLp {
                 25_000.0
             },
             solar_kw: 0.0,
+            limit_kw: f64::INFINITY,
         })
         .collect();
     DispatchLp {

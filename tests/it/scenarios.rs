@@ -27,10 +27,20 @@ fn malformed_scenarios_are_located() {
             "unknown_key.toml",
             K::UnknownKey,
             Some(27),
-            Some("capacity_kwh"),
+            Some("battery.capacity_kwh"),
         ),
-        ("missing_key.toml", K::MissingKey, Some(5), Some("dt_s")),
-        ("wrong_type.toml", K::WrongType, Some(7), Some("duration_s")),
+        (
+            "missing_key.toml",
+            K::MissingKey,
+            Some(5),
+            Some("time.dt_s"),
+        ),
+        (
+            "wrong_type.toml",
+            K::WrongType,
+            Some(7),
+            Some("time.duration_s"),
+        ),
         (
             "negative_capacity.toml",
             K::OutOfRange,

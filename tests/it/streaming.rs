@@ -281,6 +281,7 @@ fn decide_on_a_window_matches_decide_on_whole_inputs() {
             dhi_w_m2: 100.0,
             air_temp_c: 20.0,
         },
+        interconnect_limit_kw: None,
     };
     let inputs = hwb::build_inputs(&sc).unwrap();
     let series = hwb::PlantSeries::of(&sc, &inputs).unwrap();

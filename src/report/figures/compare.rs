@@ -17,7 +17,10 @@ pub fn compare_output(path: &Path, meta: &FigureMeta, all: &[Coloured]) -> Resul
     let err = plot_err(path);
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     with_png(path, draw::SIZE, |root| {
-        let mut legend = vec![("demand".to_string(), component::DEMAND, Mark::Dashed)];
+        let label = all
+            .first()
+            .map_or("demand".into(), |(s, _)| s.reference_label());
+        let mut legend = vec![(label, component::DEMAND, Mark::Dashed)];
         legend.extend(supervisor_legend(all));
         let plot = frame(
             root,

@@ -9,7 +9,7 @@ pub fn outputs(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
     let ax = TimeAxis::new(meta.duration_s, &meta.start_utc).with_warmup(meta.warmup_s);
     with_png(path, draw::SIZE, |root| {
         let legend = vec![
-            ("demand".to_string(), DEMAND_RED, Mark::Dashed),
+            (s.reference_label(), DEMAND_RED, Mark::Dashed),
             ("plant output".to_string(), component::DEMAND, Mark::Line),
             ("wind".to_string(), component::WIND, Mark::Line),
             ("solar".to_string(), component::SOLAR, Mark::Line),

@@ -251,19 +251,16 @@ pub(super) fn demand_gen(
             anchor_utc,
             scale,
         } => {
-            let anchor_t = match anchor_utc {
-                Some(a) => Some(parse_instant("demand.file.anchor_utc", a).map_err(locate)?),
-                None => None,
-            };
-            let fmt = match time_format {
-                FileTimeFormat::Iso => data::TimeFormat::ISO_UTC,
-                FileTimeFormat::Seconds => data::TimeFormat::SecondsFrom {
-                    t0_unix_s: anchor_t.unwrap_or(t0),
-                },
-            };
-            let range = data::Range::of(&crate::limits::DEMAND);
-            let mut s =
-                data::read_power_csv(&sc.resolve(path), time_column, power_column, fmt, range)?;
+            let s = read_timed_csv(
+                sc,
+                "demand.file",
+                path,
+                time_column,
+                power_column,
+                (*time_format, anchor_utc.as_deref()),
+                data::Range::of(&crate::limits::DEMAND),
+                t0,
+            )?;
             // The scaled demand must stay a power the plant models can carry.
             let peak = s.columns[0].1.iter().fold(0.0_f64, |m, v| m.max(*v));
             if peak * scale > crate::limits::POWER_MAX_KW {
@@ -277,10 +274,6 @@ pub(super) fn demand_gen(
                     ),
                 )));
             }
-            if let (FileTimeFormat::Iso, Some(a)) = (time_format, anchor_t) {
-                let shift = a - s.t_unix_s[0];
-                s.t_unix_s.iter_mut().for_each(|t| *t += shift);
-            }
             let f = file(s)?;
             DemandGen::File {
                 col: f.samples.column(COL_POWER)?,
@@ -289,6 +282,41 @@ pub(super) fn demand_gen(
             }
         }
     })
+}
+
+/// A CSV of one kW column against time (`[demand.file]`, `[plant.dynamic_limit]`, whose keys
+/// `prefix` names): ISO stamps, moved so the first falls at `anchor_utc` if given, or seconds
+/// after `anchor_utc` (default the run's start `t0`).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn read_timed_csv(
+    sc: &Scenario,
+    prefix: &str,
+    path: &std::path::Path,
+    time_column: &str,
+    value_column: &str,
+    (time_format, anchor_utc): (FileTimeFormat, Option<&str>),
+    range: data::Range,
+    t0: f64,
+) -> Result<TimeSeries> {
+    let anchor_t = match anchor_utc {
+        Some(a) => Some(
+            parse_instant(&format!("{prefix}.anchor_utc"), a)
+                .map_err(|e| crate::scenario::locate(e, &sc.text, &sc.path))?,
+        ),
+        None => None,
+    };
+    let fmt = match time_format {
+        FileTimeFormat::Iso => data::TimeFormat::ISO_UTC,
+        FileTimeFormat::Seconds => data::TimeFormat::SecondsFrom {
+            t0_unix_s: anchor_t.unwrap_or(t0),
+        },
+    };
+    let mut s = data::read_power_csv(&sc.resolve(path), time_column, value_column, fmt, range)?;
+    if let (FileTimeFormat::Iso, Some(a)) = (time_format, anchor_t) {
+        let shift = a - s.t_unix_s[0];
+        s.t_unix_s.iter_mut().for_each(|t| *t += shift);
+    }
+    Ok(s)
 }
 
 #[cfg(test)]

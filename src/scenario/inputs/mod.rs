@@ -7,9 +7,11 @@ use crate::error::{Error, Result};
 use crate::rng::Rng;
 
 mod demand;
+mod limit;
 mod wind;
 pub use crate::window::Inputs;
 use demand::{DemandGen, demand_gen};
+pub use limit::dynamic_limit_at;
 use wind::SyntheticWind;
 
 /// Builds the inputs of `sc` for the whole run: reads files, generates seeded signals,
@@ -32,6 +34,9 @@ pub struct InputStream {
     wind: WindGen,
     weather: WeatherGen,
     demand: DemandGen,
+    limit: Option<limit::LimitGen>,
+    /// The run has no demand: the reference is the limit in force.
+    no_demand: bool,
 }
 
 /// A file's samples, optionally repeated by whole days (`[inputs] repeat_daily`) without
@@ -493,6 +498,7 @@ impl InputStream {
         };
 
         let demand = demand_gen(sc, t0, t_last, max_gap)?;
+        let limit = limit::LimitGen::of(sc, t0, t_last, max_gap)?;
 
         Ok(InputStream {
             n,
@@ -502,6 +508,8 @@ impl InputStream {
             wind,
             weather,
             demand,
+            limit,
+            no_demand: matches!(sc.spec.demand, crate::scenario::DemandSpec::None),
         })
     }
 
@@ -571,7 +579,14 @@ impl InputStream {
                     (w, pressure.map(|p| f.value(&c[p].1, at)))
                 }
             };
-            let d = self.demand.next(t, t_unix);
+            let mut d = self.demand.next(t, t_unix);
+            if let Some(l) = &mut self.limit {
+                let l = l.next(t_unix);
+                x.poi_limit_kw.push(l);
+                if self.no_demand {
+                    d = d.min(l);
+                }
+            }
             x.wind_speed_mps.push(ws);
             x.wind_dir_deg.push(wd);
             x.ghi_w_m2.push(w[0]);

@@ -56,6 +56,9 @@ pub struct Period {
     pub wind_kw: f64,
     /// Available solar power, kW.
     pub solar_kw: f64,
+    /// The lowest dynamic export limit over the period, kW (`+inf`: none; the problem's
+    /// static `limit_kw` applies regardless).
+    pub limit_kw: f64,
 }
 
 /// The battery as the planner models it.
@@ -358,10 +361,11 @@ impl DispatchLp {
         obj += w.terminal_per_kwh * deficit;
         let mut constraints = Vec::with_capacity(self.periods.len() * 6 + 2);
         for (i, (p, v)) in self.periods.iter().zip(&pv).enumerate() {
-            let target = self.limit_kw.map_or(p.demand_kw, |l| p.demand_kw.min(l));
+            let limit = self.limit_kw.unwrap_or(f64::INFINITY).min(p.limit_kw);
+            let target = p.demand_kw.min(limit);
             constraints.push((v.wl + v.sl + v.bl + v.short - v.surplus).eq(target));
-            if let Some(l) = self.limit_kw {
-                constraints.push((v.wl + v.sl + v.bl).leq(l));
+            if limit.is_finite() {
+                constraints.push((v.wl + v.sl + v.bl).leq(limit));
             }
             constraints.push((v.wl + v.wb + v.wc).eq(p.wind_kw.max(0.0)));
             constraints.push((v.sl + v.sb + v.sc).eq(p.solar_kw.max(0.0)));

@@ -151,10 +151,13 @@ impl Dispatch {
                 // An unusable forecast value: assume the rating (the plant saturates set points
                 // at what is really there) and no demand rather than propagate NaN.
                 let finite = |v: f64, or: f64| if v.is_finite() { v.max(0.0) } else { or };
+                // The greedy plan tracks min(demand, limit) like the LP.
+                let limit = ctx.plant.limit_with(p.limit_kw).unwrap_or(f64::INFINITY);
                 let p = Period {
-                    demand_kw: finite(p.demand_kw, 0.0),
+                    demand_kw: finite(p.demand_kw, 0.0).min(limit),
                     wind_kw: finite(p.wind_kw, wind_rating),
                     solar_kw: finite(p.solar_kw, solar_rating),
+                    limit_kw: p.limit_kw,
                 };
                 let generation = p.wind_kw + p.solar_kw;
                 let (wl, sl) = if generation > p.demand_kw && generation > 0.0 {
@@ -380,15 +383,32 @@ impl Supervisor for Dispatch {
             wind_to_battery_kw: pp.wind_to_battery_kw,
             solar_to_battery_kw: pp.solar_to_battery_kw,
         };
+        // The limit in force, and — the operator's schedule being published ahead — any lower
+        // one that starts before this decision's set points are next replaced.
+        let limit = {
+            let ctx = self.ctx.as_ref().expect("reset");
+            let ahead = forecast.poi_limit_kw(obs.t_s, obs.t_s + ctx.period_s);
+            ctx.plant.limit_with(
+                obs.interconnect_limit_kw
+                    .unwrap_or(f64::INFINITY)
+                    .min(ahead),
+            )
+        };
         if self.p.uncap_uncurtailed {
             let ctx = self.ctx.as_ref().expect("reset");
             let uncurtailed = |curtail: f64, forecast: f64| curtail <= (0.005 * forecast).max(10.0);
+            // Uncapped up to the rating, and, under a limit, to what the other load paths
+            // leave of it.
+            let room = |others: f64| limit.map_or(f64::INFINITY, |l| (l - others).max(0.0));
             if uncurtailed(pp.wind_curtail_kw, avail.0) {
-                sp.wind_to_load_kw = (ctx.plant.wind_rating_kw() - sp.wind_to_battery_kw).max(0.0);
+                sp.wind_to_load_kw = (ctx.plant.wind_rating_kw() - sp.wind_to_battery_kw)
+                    .max(0.0)
+                    .min(room(sp.solar_to_load_kw + sp.battery_to_load_kw));
             }
             if uncurtailed(pp.solar_curtail_kw, avail.1) {
-                sp.solar_to_load_kw =
-                    (ctx.plant.solar_rating_kw() - sp.solar_to_battery_kw).max(0.0);
+                sp.solar_to_load_kw = (ctx.plant.solar_rating_kw() - sp.solar_to_battery_kw)
+                    .max(0.0)
+                    .min(room(sp.wind_to_load_kw + sp.battery_to_load_kw));
             }
         }
         if let Some(tau) = self.p.trim_soc_s {
@@ -401,6 +421,10 @@ impl Supervisor for Dispatch {
                 .map_or(avail, |m| m.available_kw(obs.t_s, &obs.weather));
             sp = trim(&sp, obs, ctx, now, pp.energy_kwh / cap, tau);
         }
+        // The plan respects the limit per period, but its interpolation across a period where
+        // the limit steps down, the uncapping and the trim may not: the limit in force now
+        // bounds what is sent.
+        let sp = sp.capped_export(limit);
         let charge = pp.wind_to_battery_kw + pp.solar_to_battery_kw;
         let mode = if charge > pp.battery_to_load_kw + 1e-6 {
             BatteryMode::Charging
@@ -494,12 +518,8 @@ fn trim(
     soc_plan: f64,
     tau_s: f64,
 ) -> SetPoints {
-    // With an interconnect limit the trim closes the gap to min(demand, limit).
-    let demand = ctx
-        .plant
-        .interconnect_limit_kw
-        .map_or(obs.demand_kw, |l| obs.demand_kw.min(l))
-        .max(0.0);
+    // With an interconnect limit the trim closes the gap to min(demand, limit in force).
+    let demand = obs.target_kw(&ctx.plant).max(0.0);
     let g_meas = (obs.wind_kw + obs.solar_kw).max(0.0);
     let error = demand - (g_meas + obs.battery_kw);
     let (dis_max, chg_max, b_soc) = match &ctx.plant.battery {

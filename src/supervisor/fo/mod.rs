@@ -85,7 +85,10 @@ struct Plant {
     wind_max_kw: f64,
     solar_max_kw: f64,
     battery: Option<BatteryLimits>,
-    /// Export limit at the point of interconnection, kW (`[plant] interconnect_limit_kw`).
+    /// Static export limit at the point of interconnection, kW (`[plant] interconnect_limit_kw`).
+    static_limit_kw: Option<f64>,
+    /// The limit in force at the current step (the static one, or lower by the observation's
+    /// dynamic limit), kW.
     limit_kw: Option<f64>,
 }
 
@@ -323,15 +326,7 @@ impl Fo {
         u[2] = u[2].min(discharge_max.max(0.0));
         // The interconnect limit, likewise: the load paths scaled back onto it (a step that
         // overshoots its CBF row, or a start above it), so the next row is never infeasible.
-        if let Some(l) = pl.limit_kw {
-            let s = u[0] + u[1] + u[2];
-            if s > l {
-                let f = if s > 0.0 { l.max(0.0) / s } else { 0.0 };
-                for x in &mut u[..3] {
-                    *x *= f;
-                }
-            }
-        }
+        super::cap_load_paths(u, pl.limit_kw);
     }
 
     /// The documented fallback: hold `u`, clipped onto the current static bounds.
@@ -401,6 +396,7 @@ impl Supervisor for Fo {
                 charge_kw: b.charge_rate_kw,
                 discharge_kw: b.discharge_rate_kw,
             }),
+            static_limit_kw: info.interconnect_limit_kw,
             limit_kw: info.interconnect_limit_kw,
         });
         self.u = self.p.u0_kw.unwrap_or([0.0; 5]);
@@ -450,6 +446,11 @@ impl Supervisor for Fo {
                     self.u[2] = obs.battery_kw.max(0.0);
                 }
             }
+        }
+        if let Some(pl) = self.plant.as_mut() {
+            let dynamic = obs.interconnect_limit_kw.unwrap_or(f64::INFINITY);
+            let l = pl.static_limit_kw.unwrap_or(f64::INFINITY).min(dynamic);
+            pl.limit_kw = l.is_finite().then_some(l);
         }
         let bnd = self.bounds(obs);
         self.build_qp(obs, &bnd);
