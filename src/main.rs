@@ -427,32 +427,15 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let arg = scenario.clone();
             let sc = load_scenario(arg.as_deref())?;
             let dir = out_dir(&out, &[&sc.name])?;
-            let trace_dir = (!no_trace).then(|| dir.join("traces"));
-            let mut results =
-                workbench::run_many(&sc, &[], trace_dir.as_deref(), false, !no_figures)?;
-            workbench::write_metrics(&dir, &sc, &results)?;
             let command = match &scenario {
                 Some(s) => format!("hwb compare {s}"),
                 None => "hwb compare".to_string(),
             };
-            let mut figs = Vec::new();
-            let mut draw_s = None;
-            if !no_figures {
-                let series: Vec<hwb::report::Series> =
-                    results.iter_mut().filter_map(|r| r.series.take()).collect();
-                let meta = hwb::report::ReportMeta {
-                    figure: workbench::figure_meta(&sc),
-                    header_md: workbench::summary_header(&sc),
-                    supervisors: results.iter().map(|r| r.supervisor.clone()).collect(),
-                    command: command.clone(),
-                };
-                let td = Instant::now();
-                figs = hwb::report::render(&dir, &meta.figure, &series, &rows(&results))?;
-                draw_s = Some(td.elapsed().as_secs_f64());
-                hwb::report::write_meta(&dir, &meta)?;
-            }
-            let md = workbench::summary_markdown(&sc, &results, &figs, &command);
-            files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+            let workbench::Comparison {
+                results,
+                figures: figs,
+                draw_s,
+            } = workbench::compare(&sc, &dir, no_trace, no_figures, &command)?;
             out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
             if let Some(d) = draw_s {

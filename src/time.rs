@@ -21,6 +21,10 @@ use jiff::{SignedDuration, Timestamp};
 pub const MIN_YEAR: i16 = 1800;
 /// Latest year a time stamp may carry.
 pub const MAX_YEAR: i16 = 2200;
+/// The first instant of [`MIN_YEAR`], Unix s (1800-01-01T00:00:00Z).
+pub const MIN_UNIX_S: f64 = -5_364_662_400.0;
+/// The end of [`MAX_YEAR`], Unix s (2201-01-01T00:00:00Z).
+pub const MAX_UNIX_S: f64 = 7_289_654_400.0;
 /// Largest UTC offset accepted, h (the real zones span -12 to +14).
 pub const MAX_OFFSET_H: f64 = 14.0;
 

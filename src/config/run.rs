@@ -91,38 +91,71 @@ impl Scenario {
 
     /// Every data file the scenario names, resolved.
     pub fn referenced_files(&self) -> Vec<PathBuf> {
+        self.referenced_keyed()
+            .into_iter()
+            .map(|(_, p)| p)
+            .collect()
+    }
+
+    /// Every data file the scenario names, resolved, with the key that names it
+    /// (`inputs.solar.srrl.path`).
+    pub fn referenced_keyed(&self) -> Vec<(String, PathBuf)> {
         let s = &self.spec;
         let mut out = Vec::new();
+        let mut push = |key: String, p: &std::path::Path| out.push((key, self.resolve(p)));
         if let Some(w) = &s.wind {
-            out.push(self.resolve(&w.turbine_table));
+            push("wind.turbine_table".into(), &w.turbine_table);
         }
         match &s.inputs.wind {
-            Some(WindInput::HyconCsv { path, .. }) | Some(WindInput::WhocCsv { path, .. }) => {
-                out.push(self.resolve(path))
+            Some(WindInput::HyconCsv { path, .. }) => {
+                push("inputs.wind.hycon_csv.path".into(), path)
+            }
+            Some(WindInput::WhocCsv { path, .. }) => push("inputs.wind.whoc_csv.path".into(), path),
+            Some(WindInput::NsrdbYear { path, .. }) => {
+                push("inputs.wind.nsrdb_year.path".into(), path)
             }
             _ => {}
         }
         match &s.inputs.solar {
-            Some(SolarInput::Srrl { path, .. })
-            | Some(SolarInput::Psm3 { path, .. })
-            | Some(SolarInput::WeatherCsv { path, .. }) => out.push(self.resolve(path)),
+            Some(SolarInput::Srrl { path, .. }) => push("inputs.solar.srrl.path".into(), path),
+            Some(SolarInput::Psm3 { path, .. }) => push("inputs.solar.psm3.path".into(), path),
+            Some(SolarInput::WeatherCsv { path, .. }) => {
+                push("inputs.solar.weather_csv.path".into(), path)
+            }
+            Some(SolarInput::NsrdbYear { path, .. }) => {
+                push("inputs.solar.nsrdb_year.path".into(), path)
+            }
             _ => {}
         }
         match &s.demand {
-            DemandSpec::RegaFile { path, .. } | DemandSpec::File { path, .. } => {
-                out.push(self.resolve(path))
-            }
+            DemandSpec::RegaFile { path, .. } => push("demand.rega_file.path".into(), path),
+            DemandSpec::File { path, .. } => push("demand.file.path".into(), path),
             _ => {}
         }
         if let Some(d) = &s.plant.dynamic_limit {
-            out.push(self.resolve(&d.path));
+            push("plant.dynamic_limit.path".into(), &d.path);
         }
-        for e in &s.supervisor {
+        for (i, e) in s.supervisor.iter().enumerate() {
             if let Some(ForecastSpec::File { path }) = &e.forecast {
-                out.push(self.resolve(path));
+                push(format!("supervisor[{i}].forecast.file.path"), path);
             }
         }
         out
+    }
+
+    /// Refuses a data file the scenario names that is missing, a directory or not a regular
+    /// file, at the key that names it (its line in the scenario), before anything reads it.
+    pub fn check_files(&self) -> Result<()> {
+        for (key, p) in self.referenced_keyed() {
+            if let Some(why) = crate::files::not_a_file(&p) {
+                return Err(super::locate(
+                    Error::new(crate::error::ErrorKind::Io, why).with_field(key),
+                    &self.text,
+                    &self.path,
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

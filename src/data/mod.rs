@@ -247,12 +247,28 @@ impl CsvTable {
         (0..self.rows.len()).map(|i| (self.line(i), self.row(i)))
     }
 
-    /// Index of the column named exactly `name`.
+    /// Index of the column named exactly `name`; a name the header gives twice is refused
+    /// (which of the two is meant?).
     pub fn column(&self, name: &str) -> Result<usize> {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| self.missing(name))
+        let mut at = self.header.iter().enumerate().filter(|(_, h)| *h == name);
+        let first = at
+            .next()
+            .map(|(i, _)| i)
+            .ok_or_else(|| self.missing(name))?;
+        if let Some((second, _)) = at.next() {
+            return Err(Error::new(
+                ErrorKind::InvalidValue,
+                format!(
+                    "the header names column `{name}` twice (columns {} and {}: which is meant?)",
+                    first + 1,
+                    second + 1
+                ),
+            )
+            .in_file(&self.path)
+            .at_line(self.header_line)
+            .with_field(name));
+        }
+        Ok(first)
     }
 
     /// Whether a column is named exactly `name`.
@@ -374,16 +390,28 @@ impl LineCounter {
 /// Parses one cell as a finite `f64`, with an error naming file, line and column.
 pub fn parse_number(cell: &str, path: &Path, line: usize, field: &str) -> Result<f64> {
     let loc = |e: Error| e.in_file(path).at_line(line).with_field(field);
+    // A hostile cell is quoted by its first characters only.
+    const SHOWN_CHARS: usize = 40;
+    let shown = || {
+        let c = cell.trim();
+        match c.char_indices().nth(SHOWN_CHARS) {
+            Some((i, _)) => format!("{:?}… ({} bytes)", &c[..i], c.len()),
+            None => format!("{c:?}"),
+        }
+    };
     let v: f64 = cell.trim().parse().map_err(|_| {
         loc(Error::new(
             ErrorKind::NonNumeric,
-            format!("not a number: {cell:?}"),
+            format!("not a number: {}", shown()),
         ))
     })?;
     if !v.is_finite() {
         return Err(loc(Error::new(
             ErrorKind::NonFinite,
-            format!("value is {cell}"),
+            format!(
+                "value {} is not a finite number (beyond ±1.8e308, or inf/NaN)",
+                shown()
+            ),
         )));
     }
     Ok(v)

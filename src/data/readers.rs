@@ -78,7 +78,20 @@ pub fn parse_times(t: &CsvTable, col: usize, fmt: TimeFormat) -> Result<Vec<f64>
                     .map(|p| p.unix_s)
                     .map_err(|m| loc(Error::new(ErrorKind::BadTimestamp, m))),
                 TimeFormat::SecondsFrom { t0_unix_s } => {
-                    super::parse_number(cell, &t.path, line, &field).map(|s| t0_unix_s + s)
+                    let s = super::parse_number(cell, &t.path, line, &field)?;
+                    let at = t0_unix_s + s;
+                    // The same years an ISO stamp may carry.
+                    if !(crate::time::MIN_UNIX_S..crate::time::MAX_UNIX_S).contains(&at) {
+                        return Err(loc(Error::new(
+                            ErrorKind::BadTimestamp,
+                            format!(
+                                "{s} s after the anchor falls outside the years {}..={}",
+                                crate::time::MIN_YEAR,
+                                crate::time::MAX_YEAR
+                            ),
+                        )));
+                    }
+                    Ok(at)
                 }
             }
         })

@@ -30,7 +30,7 @@ pub struct Metrics {
     pub n_decisions: u64,
     /// Simulated time, s.
     pub duration_s: f64,
-    /// Mean demand, kW.
+    /// Mean demand, kW (under an export limit, of the reference min(demand, limit in force)).
     #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub mean_demand_kw: f64,
     /// Root-mean-square tracking error, kW.
@@ -42,7 +42,8 @@ pub struct Metrics {
     /// Largest absolute tracking error, kW.
     #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub max_abs_error_kw: f64,
-    /// RMSE as % of mean demand.
+    /// RMSE as % of mean demand (under an export limit, of the mean reference; absent when
+    /// that is zero).
     #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub rmse_pct: f64,
     /// MAE as % of mean demand.
@@ -66,7 +67,7 @@ pub struct Metrics {
     pub wind_curtailment_mwh: f64,
     /// Solar curtailment, MWh.
     pub solar_curtailment_mwh: f64,
-    /// Demand energy, MWh.
+    /// Demand energy, MWh (under an export limit, of the reference min(demand, limit)).
     #[serde(default = "no_demand", skip_serializing_if = "f64_is_nan")]
     pub demand_mwh: f64,
     /// Plant output energy, MWh.
@@ -304,10 +305,11 @@ impl MetricsAccumulator {
         let n = self.n.max(1) as f64;
         let mean_demand = self.sum_demand / n;
         let pct = |x: f64| {
+            // A share of a zero reference (an order to export nothing) is undefined.
             if mean_demand > 0.0 {
                 100.0 * x / mean_demand
             } else {
-                0.0
+                f64::NAN
             }
         };
         let rmse = (self.sum_sq / n).sqrt();

@@ -218,17 +218,30 @@ pub fn summary_body(rows: &[(String, Metrics)], figures: &[Figure], command: &st
     let mut md = String::from(
         "\n## Metrics\n\n| supervisor | RMSE kW | RMSE % | MAE kW | max \\|e\\| kW | within ±2 % | shortfall MWh | surplus MWh | curtailment MWh | cycles | mode switches | SOC range | PJM score | fallbacks | median µs | p99 µs |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
+    // A metric a run has not (no reference: no tracking) is a dash, not NaN.
+    let f = |v: f64, digits: usize| {
+        if v.is_finite() {
+            format!("{v:.digits$}")
+        } else {
+            "–".to_string()
+        }
+    };
     for (name, m) in rows {
+        let within = if m.within_2pct_share.is_finite() {
+            format!("{:.1} %", 100.0 * m.within_2pct_share)
+        } else {
+            "–".to_string()
+        };
         md.push_str(&format!(
-            "| {} | {:.1} | {:.2} | {:.1} | {:.1} | {:.1} % | {:.3} | {:.3} | {:.3} | {:.4} | {} | {:.4}–{:.4} | {} | {} | {:.2} | {:.2} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.4} | {} | {:.4}–{:.4} | {} | {} | {:.2} | {:.2} |\n",
             name,
-            m.rmse_kw,
-            m.rmse_pct,
-            m.mae_kw,
-            m.max_abs_error_kw,
-            100.0 * m.within_2pct_share,
-            m.shortfall_mwh,
-            m.surplus_mwh,
+            f(m.rmse_kw, 1),
+            f(m.rmse_pct, 2),
+            f(m.mae_kw, 1),
+            f(m.max_abs_error_kw, 1),
+            within,
+            f(m.shortfall_mwh, 3),
+            f(m.surplus_mwh, 3),
             m.curtailment_mwh,
             m.battery_cycles,
             m.mode_switches,
@@ -245,7 +258,15 @@ pub fn summary_body(rows: &[(String, Metrics)], figures: &[Figure], command: &st
     );
     if rows.iter().any(|(_, m)| m.poi_excess_mwh.is_some()) {
         // The plant has an export limit: what went above it, and for how long.
-        md.push_str("\nUnder the export limit at the point of interconnection (the tracking metrics above are against the reference min(demand, limit in force)):\n\n| supervisor | export above the limit, MWh | time above it, s |\n|---|---|---|\n");
+        let tracked = rows.iter().any(|(_, m)| m.rmse_kw.is_finite());
+        md.push_str(if tracked {
+            "\nUnder the export limit at the point of interconnection (the tracking metrics above are against the reference min(demand, limit in force)):\n"
+        } else {
+            "\nUnder the export limit at the point of interconnection (the run has no demand: the limit is the reference):\n"
+        });
+        md.push_str(
+            "\n| supervisor | export above the limit, MWh | time above it, s |\n|---|---|---|\n",
+        );
         for (name, m) in rows {
             md.push_str(&format!(
                 "| {} | {} | {} |\n",

@@ -13,7 +13,7 @@ pub mod spec {
     pub use crate::config::*;
 }
 
-pub use inputs::{InputStream, Inputs, build_inputs, dynamic_limit_at};
+pub use inputs::{DynamicLimit, InputStream, Inputs, build_inputs};
 
 /// Simulated time an input window of a streamed run advances by, s.
 pub const STREAM_SEGMENT_S: f64 = 86_400.0;
@@ -140,7 +140,7 @@ impl Scenario {
             }
         };
         let (t0_unix_s, n_steps) = validate(&spec).map_err(located)?;
-        Ok(Scenario {
+        let sc = Scenario {
             name,
             path: path.to_path_buf(),
             base_dir,
@@ -148,7 +148,9 @@ impl Scenario {
             spec,
             t0_unix_s,
             n_steps,
-        })
+        };
+        sc.check_files()?;
+        Ok(sc)
     }
 }
 
@@ -170,6 +172,14 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
                 "a warm-up of {} s leaves nothing of the {} s run to score",
                 t.warmup_s, t.duration_s
             ),
+        ));
+    }
+    if s.plant.enforce && s.plant.interconnect_limit_kw.is_none() && s.plant.dynamic_limit.is_none()
+    {
+        return Err(Error::invalid(
+            "plant.enforce",
+            "clips the export at the interconnect limit, but [plant] sets none \
+             (interconnect_limit_kw or [plant.dynamic_limit])",
         ));
     }
     if s.measurement_fault.len() > MAX_FAULTS {

@@ -386,7 +386,13 @@ impl<'s, O: Observer> Stepper<'s, O> {
             let row = Row {
                 k,
                 t_s: inputs.t_s(k),
-                demand_kw: inputs.demand_kw[i],
+                // Without a demand the trace keeps none (the reference is the limit in force,
+                // `Row::reference_kw`).
+                demand_kw: if self.spec.has_reference {
+                    inputs.demand_kw[i]
+                } else {
+                    f64::INFINITY
+                },
                 weather: inputs.weather(i),
                 poa_w_m2: pv.map_or(0.0, |(p, j)| p.poa_w_m2[j]),
                 aoi_deg: pv.map_or(0.0, |(p, j)| p.aoi_deg[j]),

@@ -14,8 +14,8 @@ use crate::metrics::metric_value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Metric columns of `runs.csv`.
-pub const RUN_METRICS: [&str; 18] = [
+/// Metric columns of `runs.csv` (the POI ones empty without an export limit).
+pub const RUN_METRICS: [&str; 20] = [
     "rmse_kw",
     "rmse_pct",
     "mae_kw",
@@ -34,15 +34,18 @@ pub const RUN_METRICS: [&str; 18] = [
     "fallbacks",
     "mode_switches",
     "pjm_score",
+    "poi_excess_mwh",
+    "poi_violation_s",
 ];
 
 /// Metrics summarised.
-pub const SUMMARY_METRICS: [&str; 5] = [
+pub const SUMMARY_METRICS: [&str; 6] = [
     "rmse_kw",
     "shortfall_mwh",
     "curtailment_mwh",
     "battery_cycles",
     "pjm_score",
+    "poi_excess_mwh",
 ];
 
 /// Parameter keys of the sweep, in declaration order, deduplicated.
@@ -321,7 +324,25 @@ pub fn summary_text(sweep: &Sweep, header: &[String], rows: &[Row]) -> (String, 
         sweep.spec.base.display(),
         rows.len()
     );
-    md.push_str("| supervisor | axis | value | runs | RMSE kW mean | median | p5 | p95 | shortfall MWh median | p95 | curtailment MWh median | cycles median | PJM median |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    // The export-limit column only when a run has a limit; a statistic of no values (no
+    // reference: no tracking) is a dash.
+    let poi = gs.iter().any(|(_, ms)| {
+        ms.get("poi_excess_mwh")
+            .is_some_and(|v| v.iter().any(|x| x.is_finite()))
+    });
+    md.push_str("| supervisor | axis | value | runs | RMSE kW mean | median | p5 | p95 | shortfall MWh median | p95 | curtailment MWh median | cycles median | PJM median |");
+    md.push_str(if poi {
+        " POI excess MWh median | max |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    } else {
+        "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    });
+    let f = |v: f64, digits: usize| {
+        if v.is_finite() {
+            format!("{v:.digits$}")
+        } else {
+            "–".to_string()
+        }
+    };
     for ((s, a, v), ms) in &gs {
         let st = |m: &str| stats(ms.get(m).map_or(&[][..], |x| x.as_slice()));
         let (r, sh, cu, cy, pj) = (
@@ -331,10 +352,31 @@ pub fn summary_text(sweep: &Sweep, header: &[String], rows: &[Row]) -> (String, 
             st("battery_cycles"),
             st("pjm_score"),
         );
+        // Runs: every run of the group (curtailment is always measured).
+        let runs = ms.get("curtailment_mwh").map_or(0, Vec::len);
         md.push_str(&format!(
-            "| {s} | {a} | {v} | {} | {:.0} | {:.0} | {:.0} | {:.0} | {:.3} | {:.3} | {:.2} | {:.4} | {:.3} |\n",
-            r.n, r.mean, r.median, r.p5, r.p95, sh.median, sh.p95, cu.median, cy.median, pj.median
+            "| {s} | {a} | {v} | {runs} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            f(r.mean, 0),
+            f(r.median, 0),
+            f(r.p5, 0),
+            f(r.p95, 0),
+            f(sh.median, 3),
+            f(sh.p95, 3),
+            f(cu.median, 2),
+            f(cy.median, 4),
+            f(pj.median, 3)
         ));
+        if poi {
+            let px = st("poi_excess_mwh");
+            let max = ms.get("poi_excess_mwh").map_or(f64::NAN, |v| {
+                v.iter()
+                    .copied()
+                    .filter(|x| x.is_finite())
+                    .fold(f64::NAN, f64::max)
+            });
+            md.push_str(&format!(" {} | {} |", f(px.median, 4), f(max, 4)));
+        }
+        md.push('\n');
     }
     (csv, md)
 }

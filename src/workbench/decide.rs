@@ -131,6 +131,40 @@ pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor:
     Ok(obs)
 }
 
+/// The observation a supervisor steps on: the dynamic limit, when the observation leaves it
+/// out, from the scenario's schedule `limit` at `t_s`; no demand: the reference is the
+/// interconnect limit in force, as hycon's — with neither, only a supervisor that runs without
+/// a reference can decide.
+pub(super) fn prepare_observation(
+    limit: Option<&crate::scenario::DynamicLimit>,
+    sup: &dyn crate::supervisor::Supervisor,
+    ctx: &crate::supervisor::RunContext,
+    obs: &crate::supervisor::Observation,
+) -> Result<crate::supervisor::Observation> {
+    let mut obs = *obs;
+    if obs.interconnect_limit_kw.is_none() {
+        obs.interconnect_limit_kw = limit.map(|l| l.at_s(obs.t_s));
+    }
+    if !obs.demand_kw.is_finite() && !sup.runs_without_reference() {
+        match obs.limit_kw(&ctx.plant) {
+            Some(limit) => obs.demand_kw = limit,
+            None => {
+                return Err(Error::new(
+                    ErrorKind::MissingKey,
+                    format!(
+                        "no demand_kw, and neither the observation nor the scenario has an \
+                         interconnect limit: `{}` needs a reference (only the rule-based \
+                         `variant = \"generic\"` runs without one)",
+                        sup.name()
+                    ),
+                )
+                .with_field("demand_kw"));
+            }
+        }
+    }
+    Ok(obs)
+}
+
 /// Parses a `--state` file for supervisor `name` of `sc`: the tagged form `hwb decide`
 /// prints, of the same kind as the supervisor, its fields within their declared ranges. Returns
 /// the inner state. Errors name the line and field (the caller adds the file).
@@ -229,29 +263,8 @@ pub fn decide(
     if let Some(s) = state {
         sup.load_state_json(s)?;
     }
-    // No demand in the observation: the reference is the interconnect limit, as hycon's; with
-    // neither, only a supervisor that runs without a reference can decide.
-    let mut obs = *obs;
-    // An observation without the dynamic limit: the scenario's schedule gives the one in force.
-    if obs.interconnect_limit_kw.is_none() {
-        obs.interconnect_limit_kw = crate::scenario::dynamic_limit_at(sc, obs.t_s)?;
-    }
-    if !obs.demand_kw.is_finite() && !sup.runs_without_reference() {
-        match obs.limit_kw(&ctx.plant) {
-            Some(limit) => obs.demand_kw = limit,
-            None => {
-                return Err(Error::new(
-                    ErrorKind::MissingKey,
-                    format!(
-                        "no demand_kw, and neither the observation nor the scenario has an \
-                         interconnect limit: `{name}` needs a reference (only the rule-based \
-                         `variant = \"generic\"` runs without one)"
-                    ),
-                )
-                .with_field("demand_kw"));
-            }
-        }
-    }
+    let limit = crate::scenario::DynamicLimit::of(sc)?;
+    let obs = prepare_observation(limit.as_ref(), sup.as_ref(), &ctx, obs)?;
     let d = sup.step(&obs, forecast.as_ref())?;
     check_misses(&window, name)?;
     Ok(DecideOutput {

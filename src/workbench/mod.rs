@@ -17,8 +17,10 @@ use crate::supervisor;
 use std::path::{Path, PathBuf};
 
 mod decide;
+mod stepper;
 mod study;
 pub use decide::{DecideOutput, decide, parse_observation, parse_state};
+pub use stepper::Stepper;
 pub use study::{StudyRow, forecast_study, study_csv, study_markdown};
 
 /// Where a run's trace goes.
@@ -453,6 +455,58 @@ pub fn run_entries_with(
         }
     }
     Ok(results)
+}
+
+/// What [`compare`] produced.
+pub struct Comparison {
+    /// Every supervisor's run.
+    pub results: Vec<RunResult>,
+    /// The figures drawn.
+    pub figures: Vec<crate::report::Figure>,
+    /// Wall time of drawing them, s (`None` without figures).
+    pub draw_s: Option<f64>,
+}
+
+/// `hwb compare`: runs every supervisor of `sc` on the same inputs and writes the report into
+/// `dir` — `metrics.{json,csv}`, traces (unless `no_trace`), figures and `report.json` (unless
+/// `no_figures`) and `summary.md`, which names `command` as what produced it.
+pub fn compare(
+    sc: &Scenario,
+    dir: &Path,
+    no_trace: bool,
+    no_figures: bool,
+    command: &str,
+) -> Result<Comparison> {
+    let trace_dir = (!no_trace).then(|| dir.join("traces"));
+    let mut results = run_many(sc, &[], trace_dir.as_deref(), false, !no_figures)?;
+    write_metrics(dir, sc, &results)?;
+    let rows: Vec<(String, Metrics)> = results
+        .iter()
+        .map(|r| (r.supervisor.clone(), r.metrics.clone()))
+        .collect();
+    let mut figures = Vec::new();
+    let mut draw_s = None;
+    if !no_figures {
+        let series: Vec<crate::report::Series> =
+            results.iter_mut().filter_map(|r| r.series.take()).collect();
+        let meta = crate::report::ReportMeta {
+            figure: figure_meta(sc),
+            header_md: summary_header(sc),
+            supervisors: results.iter().map(|r| r.supervisor.clone()).collect(),
+            command: command.to_string(),
+        };
+        let t = std::time::Instant::now();
+        figures = crate::report::render(dir, &meta.figure, &series, &rows)?;
+        draw_s = Some(t.elapsed().as_secs_f64());
+        crate::report::write_meta(dir, &meta)?;
+    }
+    let md = summary_markdown(sc, &results, &figures, command);
+    files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+    Ok(Comparison {
+        results,
+        figures,
+        draw_s,
+    })
 }
 
 /// Runs the named supervisors (all when `names` is empty) on the same inputs.

@@ -26,6 +26,8 @@ pub struct StudyRow {
     pub shortfall_mwh: f64,
     /// Median curtailment, MWh.
     pub curtailment_mwh: f64,
+    /// Largest export above the interconnect limit over seeds, MWh (`None` without a limit).
+    pub poi_excess_max_mwh: Option<f64>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -70,12 +72,11 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
         forecast: label,
         seeds: ms.len(),
         rmse_kw: median(ms.iter().map(|m| m.rmse_kw).collect()),
-        rmse_max_kw: ms
-            .iter()
-            .map(|m| m.rmse_kw)
-            .fold(f64::NEG_INFINITY, f64::max),
+        // NaN (no reference) when no seed has a tracking error.
+        rmse_max_kw: ms.iter().map(|m| m.rmse_kw).fold(f64::NAN, f64::max),
         shortfall_mwh: median(ms.iter().map(|m| m.shortfall_mwh).collect()),
         curtailment_mwh: median(ms.iter().map(|m| m.curtailment_mwh).collect()),
+        poi_excess_max_mwh: ms.iter().filter_map(|m| m.poi_excess_mwh).reduce(f64::max),
     };
     for e in &sc.spec.supervisor {
         if !crate::supervisor::registry::reads_forecasts(e) {
@@ -117,42 +118,67 @@ pub fn forecast_study(sc: &Scenario, spreads: &[f64], seeds: usize) -> Result<Ve
     Ok(rows)
 }
 
-/// The study as CSV (`forecast_study.csv`).
+/// A number for the study's tables: empty (CSV) or a dash (Markdown) when not finite.
+fn cell(v: f64, digits: Option<usize>) -> String {
+    match (v.is_finite(), digits) {
+        (true, Some(d)) => format!("{v:.d$}"),
+        (true, None) => v.to_string(),
+        (false, Some(_)) => "–".to_string(),
+        (false, None) => String::new(),
+    }
+}
+
+/// The study as CSV (`forecast_study.csv`; the POI column empty without a limit).
 pub fn study_csv(rows: &[StudyRow]) -> String {
     let mut csv = String::from(
-        "supervisor,forecast,seeds,rmse_kw,rmse_max_kw,shortfall_mwh,curtailment_mwh\n",
+        "supervisor,forecast,seeds,rmse_kw,rmse_max_kw,shortfall_mwh,curtailment_mwh,poi_excess_max_mwh\n",
     );
     for r in rows {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{}\n",
             r.supervisor,
             r.forecast,
             r.seeds,
-            r.rmse_kw,
-            r.rmse_max_kw,
-            r.shortfall_mwh,
-            r.curtailment_mwh
+            cell(r.rmse_kw, None),
+            cell(r.rmse_max_kw, None),
+            cell(r.shortfall_mwh, None),
+            cell(r.curtailment_mwh, None),
+            cell(r.poi_excess_max_mwh.unwrap_or(f64::NAN), None),
         ));
     }
     csv
 }
 
-/// The study as a Markdown table.
+/// The study as a Markdown table (with the largest export above the interconnect limit when
+/// the plant has one).
 pub fn study_markdown(rows: &[StudyRow]) -> String {
+    let poi = rows.iter().any(|r| r.poi_excess_max_mwh.is_some());
     let mut s = String::from(
-        "| supervisor | forecast | seeds | RMSE kW (median) | RMSE kW (max) | shortfall MWh | curtailment MWh |\n|---|---|---|---|---|---|---|\n",
+        "| supervisor | forecast | seeds | RMSE kW (median) | RMSE kW (max) | shortfall MWh | curtailment MWh |",
     );
+    s.push_str(if poi {
+        " POI excess MWh (max) |\n|---|---|---|---|---|---|---|---|\n"
+    } else {
+        "\n|---|---|---|---|---|---|---|\n"
+    });
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {} | {:.0} | {:.0} | {:.3} | {:.3} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             r.supervisor,
             r.forecast,
             r.seeds,
-            r.rmse_kw,
-            r.rmse_max_kw,
-            r.shortfall_mwh,
-            r.curtailment_mwh
+            cell(r.rmse_kw, Some(0)),
+            cell(r.rmse_max_kw, Some(0)),
+            cell(r.shortfall_mwh, Some(3)),
+            cell(r.curtailment_mwh, Some(3)),
         ));
+        if poi {
+            s.push_str(&format!(
+                " {} |",
+                cell(r.poi_excess_max_mwh.unwrap_or(f64::NAN), Some(4))
+            ));
+        }
+        s.push('\n');
     }
     s
 }

@@ -303,3 +303,179 @@ fn the_dispatch_lp_keeps_each_period_under_its_own_limit() {
     assert!((load[1] - 30_000.0).abs() < 1e-3, "{load:?}");
     assert!((load[2] - 40_000.0).abs() < 1e-3, "{load:?}");
 }
+
+/// Runs `hwb` with `args`; returns (success, stdout, stderr).
+fn hwb_cli(args: &[&str]) -> (bool, String, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_hwb"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_run_without_demand_under_a_schedule_reports_no_tracking_and_counts_its_runs() {
+    // tiny without [demand], the Generic rules, the schedule as the only limit: the limit is
+    // the reference; the trace keeps no demand, the tables print dashes, not NaN, and a sweep
+    // counts its runs and reports the export above the limit.
+    let dir = tmp_dir("dynlimit_nodemand");
+    let f = dir.join("limit.csv");
+    std::fs::write(&f, SCHEDULE).unwrap();
+    let tiny = std::fs::read_to_string(root().join("scenarios/tiny.toml")).unwrap();
+    let cut = tiny.find("[demand.step]").unwrap();
+    let end = tiny.find("[[supervisor]]").unwrap();
+    let text = format!("{}{}", &tiny[..cut], &tiny[end..])
+        .replace(
+            "filter_init = \"first_measurement\"",
+            "variant = \"generic\"",
+        )
+        .replace("name = \"tiny\"", "name = \"nodemand\"")
+        .replace(
+            "\"data/",
+            &format!("\"{}/", root().join("scenarios/data").display()),
+        )
+        .replacen(
+            "[wind]\n",
+            &format!(
+                "[plant.dynamic_limit]\npath = {:?}\n\n[wind]\n",
+                f.display().to_string()
+            ),
+            1,
+        );
+    let file = dir.join("nodemand.toml");
+    std::fs::write(&file, &text).unwrap();
+    let out = dir.join("out");
+    let (ok, _, err) = hwb_cli(&[
+        "compare",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let trace = std::fs::read_to_string(out.join("nodemand/traces/rule.csv")).unwrap();
+    let head: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    for row in trace.lines().skip(1).take(100) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[col("demand_kw")], "", "{row}");
+        // The error is against the limit in force, the reference.
+        let (p, l, e): (f64, f64, f64) = (
+            cells[col("plant_kw")].parse().unwrap(),
+            cells[col("poi_limit_kw")].parse().unwrap(),
+            cells[col("error_kw")].parse().unwrap(),
+        );
+        assert!((e - (p - l)).abs() < 1e-6, "{row}");
+    }
+    let md = std::fs::read_to_string(out.join("nodemand/summary.md")).unwrap();
+    assert!(!md.contains("NaN") && !md.contains("inf"), "{md}");
+    assert!(md.contains("the run has no demand"), "{md}");
+    // A sweep over two seeds: two runs, the POI columns filled.
+    let sweep = dir.join("sw.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "base = {:?}\n\n[axes]\nseed = {{ from = 1, to = 2 }}\n",
+            file.display().to_string()
+        ),
+    )
+    .unwrap();
+    let (ok, _, err) = hwb_cli(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let sdir = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.join("runs.csv").exists())
+        .unwrap();
+    let runs = std::fs::read_to_string(sdir.join("runs.csv")).unwrap();
+    let head: Vec<&str> = runs.lines().next().unwrap().split(',').collect();
+    let c = head.iter().position(|h| *h == "poi_excess_mwh").unwrap();
+    assert_eq!(runs.lines().count(), 3, "{runs}");
+    for row in runs.lines().skip(1) {
+        assert!(
+            row.split(',').nth(c).unwrap().parse::<f64>().is_ok(),
+            "{row}"
+        );
+    }
+    let md = std::fs::read_to_string(sdir.join("summary.md")).unwrap();
+    assert!(md.contains("| rule | all |  | 2 |"), "{md}");
+    assert!(md.contains("POI excess MWh") && !md.contains("NaN"), "{md}");
+}
+
+#[test]
+fn hostile_schedules_and_plant_tables_are_refused_where_they_are_written() {
+    let dir = tmp_dir("dynlimit_hostile");
+    let f = dir.join("limit.csv");
+    // A column named twice: which is meant?
+    std::fs::write(
+        &f,
+        "time_utc,interconnect_limit_kw,interconnect_limit_kw\n2024-06-24T18:00:00Z,5000,9000\n",
+    )
+    .unwrap();
+    let e = hwb::build_inputs(&tiny_with(None, &f, "").unwrap()).unwrap_err();
+    assert_error(
+        &e,
+        ErrorKind::InvalidValue,
+        &f,
+        Some(1),
+        Some("interconnect_limit_kw"),
+    );
+    assert!(e.to_string().contains("twice"), "{e}");
+    // Seconds that leave the years an ISO stamp may carry.
+    std::fs::write(&f, "t,interconnect_limit_kw\n-1e15,5000\n").unwrap();
+    let e = hwb::build_inputs(
+        &tiny_with(None, &f, "time_column = \"t\"\ntime_format = \"seconds\"").unwrap(),
+    )
+    .unwrap_err();
+    assert_error(&e, ErrorKind::BadTimestamp, &f, Some(2), Some("t"));
+    // A huge cell is quoted by its start only.
+    std::fs::write(
+        &f,
+        format!(
+            "time_utc,interconnect_limit_kw\n2024-06-24T18:00:00Z,{}\n",
+            "3".repeat(100_000)
+        ),
+    )
+    .unwrap();
+    let e = hwb::build_inputs(&tiny_with(None, &f, "").unwrap()).unwrap_err();
+    assert!(e.to_string().len() < 1000, "{} bytes", e.to_string().len());
+    // A missing file or a directory is named at the key that names it, with its line.
+    let tiny = root().join("scenarios/tiny.toml");
+    for p in [dir.join("nope.csv"), dir.clone()] {
+        let e = tiny_with(None, &p, "").unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Io, "{e}");
+        assert_eq!(e.path.as_deref(), Some(tiny.as_path()), "{e}");
+        assert_eq!(e.field.as_deref(), Some("plant.dynamic_limit.path"), "{e}");
+        assert!(e.line.is_some(), "{e}");
+    }
+    // A clip with nothing to clip at.
+    let text = std::fs::read_to_string(&tiny).unwrap().replacen(
+        "[wind]\n",
+        "[plant]\nenforce = true\n\n[wind]\n",
+        1,
+    );
+    let e = Scenario::from_text(&text, &tiny).unwrap_err();
+    assert_eq!(e.field.as_deref(), Some("plant.enforce"), "{e}");
+    // An order to export nothing: shares of a zero reference are absent, not 0 %.
+    std::fs::write(
+        &f,
+        "time_utc,interconnect_limit_kw\n2024-06-24T18:00:00Z,0\n",
+    )
+    .unwrap();
+    let sc = tiny_with(None, &f, "").unwrap();
+    let x = hwb::build_inputs(&sc).unwrap();
+    let r = run_in_memory(&sc, &x, "rule");
+    assert!(
+        r.metrics.rmse_kw.is_finite() && r.metrics.rmse_pct.is_nan(),
+        "{:?}",
+        r.metrics
+    );
+}

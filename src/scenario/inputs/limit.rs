@@ -1,31 +1,31 @@
 //! The dynamic export limit at the point of interconnection (`[plant.dynamic_limit]`): a grid
-//! operator's schedule read from a file, stepped with the run.
+//! operator's schedule read from a file.
 
-use super::{FileColumns, Samples};
-use crate::data::{self, COL_POWER};
+use crate::data;
 use crate::error::{Error, ErrorKind, Result};
 use crate::scenario::{LimitInterpolation, Scenario};
 
-/// The limit in force per step: the lower of the static limit and the file's.
-pub(super) struct LimitGen {
-    f: FileColumns,
-    col: usize,
+/// A scenario's dynamic limit: the schedule's samples, read once, looked up at any instant (the
+/// lower of it and the static limit).
+#[derive(Debug, Clone)]
+pub struct DynamicLimit {
+    t_unix_s: Vec<f64>,
+    limit_kw: Vec<f64>,
     hold: bool,
     static_kw: f64,
+    t0_unix_s: f64,
 }
 
-impl LimitGen {
-    /// The dynamic limit of `sc` for a run from Unix `t0` to `t_last`, if it has one.
-    pub(super) fn of(
-        sc: &Scenario,
-        t0: f64,
-        t_last: f64,
-        max_gap: Option<f64>,
-    ) -> Result<Option<Self>> {
+impl DynamicLimit {
+    /// The dynamic limit of `sc`, if it has one, checked to cover its run (a schedule held
+    /// from its stamps must begin by the run's start; a linear one must cover the run).
+    pub fn of(sc: &Scenario) -> Result<Option<Self>> {
         let Some(d) = &sc.spec.plant.dynamic_limit else {
             return Ok(None);
         };
-        let s = super::demand::read_timed_csv(
+        let t0 = sc.t0_unix_s;
+        let t_last = t0 + (sc.n_steps.saturating_sub(1)) as f64 * sc.dt_s();
+        let mut s = super::demand::read_timed_csv(
             sc,
             "plant.dynamic_limit",
             &d.path,
@@ -55,47 +55,37 @@ impl LimitGen {
                 .with_field(s.time_name.clone()));
             }
         } else {
-            s.check_window(t0, t_last, max_gap)?;
+            s.check_window(t0, t_last, sc.spec.inputs.max_gap_s)?;
         }
-        let samples = Samples::new(s, false);
-        Ok(Some(LimitGen {
-            col: samples.column(COL_POWER)?,
-            f: FileColumns {
-                samples,
-                cursor: Default::default(),
-            },
+        let limit_kw = std::mem::take(&mut s.columns[0].1);
+        Ok(Some(DynamicLimit {
+            t_unix_s: s.t_unix_s,
+            limit_kw,
             hold,
             static_kw: sc.spec.plant.interconnect_limit_kw.unwrap_or(f64::INFINITY),
+            t0_unix_s: t0,
         }))
     }
 
-    /// The limit in force at Unix `t_unix`, steps taken in order, kW.
-    #[inline]
-    pub(super) fn next(&mut self, t_unix: f64) -> f64 {
-        let at = self.f.seek(t_unix);
-        let ys = &self.f.samples.s.columns[self.col].1;
-        let v = match (self.hold, at) {
-            (true, Some((j, w))) => {
-                // The last stamp at or before t (the cursor stops at the last pair; a weight
-                // of 1 is the pair's later stamp reached).
-                if w >= 1.0 && self.f.samples.s.t_unix_s[j + 1] <= t_unix {
-                    ys[j + 1]
-                } else {
-                    ys[j]
-                }
-            }
-            _ => self.f.value(ys, at),
+    /// The limit in force at Unix time `t_unix` (the lower of the schedule's and the static
+    /// limit), kW.
+    pub fn at_unix(&self, t_unix: f64) -> f64 {
+        let (t, v) = (&self.t_unix_s, &self.limit_kw);
+        // Samples at or before t (the file's times strictly increase).
+        let i = t.partition_point(|&x| x <= t_unix);
+        let x = if i == 0 {
+            v[0]
+        } else if self.hold || i == t.len() {
+            v[i - 1]
+        } else {
+            let w = (t_unix - t[i - 1]) / (t[i] - t[i - 1]);
+            v[i - 1] + (v[i] - v[i - 1]) * w
         };
-        v.min(self.static_kw)
+        x.min(self.static_kw)
     }
-}
 
-/// The dynamic export limit of `sc` in force at `t_s` s after the run's start (with the static
-/// one folded in), kW; `None` when the scenario has no dynamic limit. For one decision
-/// (`hwb decide`) without generating the run's inputs up to it.
-pub fn dynamic_limit_at(sc: &Scenario, t_s: f64) -> Result<Option<f64>> {
-    let n = sc.n_steps;
-    let t0 = sc.t0_unix_s;
-    let t_last = t0 + (n.saturating_sub(1)) as f64 * sc.dt_s();
-    Ok(LimitGen::of(sc, t0, t_last, sc.spec.inputs.max_gap_s)?.map(|mut g| g.next(t0 + t_s)))
+    /// The limit in force `t_s` s after the run's start, kW.
+    pub fn at_s(&self, t_s: f64) -> f64 {
+        self.at_unix(self.t0_unix_s + t_s)
+    }
 }

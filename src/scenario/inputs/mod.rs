@@ -11,7 +11,7 @@ mod limit;
 mod wind;
 pub use crate::window::Inputs;
 use demand::{DemandGen, demand_gen};
-pub use limit::dynamic_limit_at;
+pub use limit::DynamicLimit;
 use wind::SyntheticWind;
 
 /// Builds the inputs of `sc` for the whole run: reads files, generates seeded signals,
@@ -34,7 +34,7 @@ pub struct InputStream {
     wind: WindGen,
     weather: WeatherGen,
     demand: DemandGen,
-    limit: Option<limit::LimitGen>,
+    limit: Option<DynamicLimit>,
     /// The run has no demand: the reference is the limit in force.
     no_demand: bool,
 }
@@ -498,7 +498,7 @@ impl InputStream {
         };
 
         let demand = demand_gen(sc, t0, t_last, max_gap)?;
-        let limit = limit::LimitGen::of(sc, t0, t_last, max_gap)?;
+        let limit = DynamicLimit::of(sc)?;
 
         Ok(InputStream {
             n,
@@ -580,8 +580,8 @@ impl InputStream {
                 }
             };
             let mut d = self.demand.next(t, t_unix);
-            if let Some(l) = &mut self.limit {
-                let l = l.next(t_unix);
+            if let Some(l) = &self.limit {
+                let l = l.at_unix(t_unix);
                 x.poi_limit_kw.push(l);
                 if self.no_demand {
                     d = d.min(l);
