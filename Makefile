@@ -5,7 +5,12 @@ CARGO ?= cargo
 SHELL := /bin/bash
 export PATH := $(HOME)/.cargo/bin:$(PATH)
 
-.PHONY: all deps build demo test lint fmt bench sample clean
+.PHONY: all deps build demo test pytest lint fmt bench sample clean
+
+# The Python package's virtual environment (git-ignored, created once and reused while its
+# requirements are unchanged): maturin, pytest, and Hercules 2.2 + hycon 0.8 from PyPI.
+PYTHON ?= python3
+VENV := $(CURDIR)/.venv
 
 all: build
 
@@ -24,10 +29,25 @@ demo: build
 
 test: deps
 	$(CARGO) test --release
+	$(MAKE) pytest
+
+# Builds the extension module into the venv (`maturin develop`, the release profile: the
+# workbench's artifacts, HiGHS included, are reused) and runs the Python tests.
+pytest: $(VENV)/.ready
+	$(CARGO) build --release
+	cd python && VIRTUAL_ENV=$(VENV) PATH=$(VENV)/bin:$(PATH) $(VENV)/bin/maturin develop --release --quiet
+	$(VENV)/bin/python -m pytest -q python/tests
+
+$(VENV)/.ready: python/requirements-test.txt
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --upgrade pip
+	$(VENV)/bin/pip install --quiet -r python/requirements-test.txt
+	touch $@
 
 lint: deps
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) clippy --release -p hwb-python -- -D warnings
 
 fmt:
 	$(CARGO) fmt --all

@@ -15,7 +15,7 @@ use crate::scenario::{Inputs, Scenario, SupervisorEntry};
 use crate::supervisor::{Decision, Observation, RunContext, Status, Supervisor};
 use std::time::Instant;
 
-pub use trace::{CsvTraceWriter, TRACE_COLUMNS, TraceBuffer};
+pub use trace::{Cell, Column, CsvTraceWriter, TRACE_COLUMNS, TraceBuffer, row_cells};
 
 /// Everything recorded about one plant step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

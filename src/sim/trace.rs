@@ -86,76 +86,125 @@ impl std::fmt::Display for CsvText<'_> {
     }
 }
 
-fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
+/// One cell of a trace row, as the CSV writes it and the columnar view holds it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cell {
+    /// A number, written as is.
+    Num(f64),
+    /// A number that may be absent: empty when not finite (the +inf demand of a run without a
+    /// reference, no limit).
+    Finite(f64),
+    /// No value (a supervisor that did not decide at the step, no plan).
+    Blank,
+    /// A count or flag.
+    Int(u64),
+    /// A label or free text.
+    Text(&'static str),
+}
+
+impl std::fmt::Display for Cell {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Cell::Num(v) => write!(f, "{v}"),
+            Cell::Finite(v) => write!(f, "{}", Finite(v)),
+            Cell::Blank => Ok(()),
+            Cell::Int(v) => write!(f, "{v}"),
+            Cell::Text(t) => write!(f, "{}", CsvText(t)),
+        }
+    }
+}
+
+impl Cell {
+    /// As a number: NaN when absent; `None` for text.
+    pub fn number(&self) -> Option<f64> {
+        match *self {
+            Cell::Num(v) => Some(v),
+            Cell::Finite(v) => Some(if v.is_finite() { v } else { f64::NAN }),
+            Cell::Blank => Some(f64::NAN),
+            // Counts stay far below 2^53.
+            Cell::Int(v) => Some(v as f64),
+            Cell::Text(_) => None,
+        }
+    }
+}
+
+/// The cells of row `r`, one per [`TRACE_COLUMNS`] entry, in order.
+pub fn row_cells(r: &Row) -> [Cell; TRACE_COLUMNS.len()] {
+    use Cell::{Blank, Finite, Int, Num, Text};
     let p = &r.plant;
     let sp = &r.decision.set_points;
     let c = sp.components();
     let d = &r.decision.diagnostics;
-    write!(
-        w,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
-        r.t_s,
+    let decided_us = |s: f64| if r.decided { Num(s * 1e6) } else { Blank };
+    let plan =
+        |f: fn(&crate::supervisor::PlanPoint) -> f64| d.plan.as_ref().map_or(Blank, |p| Num(f(p)));
+    [
+        Num(r.t_s),
         Finite(r.demand_kw),
-        p.plant_kw,
+        Num(p.plant_kw),
         Finite(r.error_kw()),
-        r.weather.wind_speed_mps,
-        r.weather.wind_dir_deg,
-        r.weather.ghi_w_m2,
-        r.weather.dni_w_m2,
-        r.weather.dhi_w_m2,
-        r.weather.air_temp_c,
-        r.poa_w_m2,
-        r.aoi_deg,
-        p.wind_available_kw,
-        c.wind_kw,
-        p.wind_kw,
-        p.solar_available_kw,
-        c.solar_kw,
-        p.solar_kw,
-        c.battery_kw,
-        p.battery_kw,
-        p.battery_reject_kw,
-        p.soc,
-        r.curtailment_kw(),
-        p.poi_excess_kw,
+        Num(r.weather.wind_speed_mps),
+        Num(r.weather.wind_dir_deg),
+        Num(r.weather.ghi_w_m2),
+        Num(r.weather.dni_w_m2),
+        Num(r.weather.dhi_w_m2),
+        Num(r.weather.air_temp_c),
+        Num(r.poa_w_m2),
+        Num(r.aoi_deg),
+        Num(p.wind_available_kw),
+        Num(c.wind_kw),
+        Num(p.wind_kw),
+        Num(p.solar_available_kw),
+        Num(c.solar_kw),
+        Num(p.solar_kw),
+        Num(c.battery_kw),
+        Num(p.battery_kw),
+        Num(p.battery_reject_kw),
+        Num(p.soc),
+        Num(r.curtailment_kw()),
+        Num(p.poi_excess_kw),
         Finite(p.poi_limit_kw.unwrap_or(f64::INFINITY)),
-        sp.wind_to_load_kw,
-        sp.solar_to_load_kw,
-        sp.battery_to_load_kw,
-        sp.wind_to_battery_kw,
-        sp.solar_to_battery_kw,
-    )?;
-    write!(
-        w,
-        "{},{},{},{},{},{},{},",
-        u8::from(r.decided),
-        r.decision.status.label(),
-        d.mode.map_or("", |m| m.label()),
-        CsvText(d.mode_reason),
-        d.iterations,
-        d.active_constraints,
-        d.backend,
-    )?;
-    if r.decided {
-        write!(w, "{},{},", d.solve_time_s * 1e6, r.compute_s * 1e6)?;
-    } else {
-        write!(w, ",,")?;
+        Num(sp.wind_to_load_kw),
+        Num(sp.solar_to_load_kw),
+        Num(sp.battery_to_load_kw),
+        Num(sp.wind_to_battery_kw),
+        Num(sp.solar_to_battery_kw),
+        Int(u64::from(r.decided)),
+        Text(r.decision.status.label()),
+        Text(d.mode.map_or("", |m| m.label())),
+        Text(d.mode_reason),
+        Int(u64::from(d.iterations)),
+        Int(u64::from(d.active_constraints)),
+        Text(d.backend),
+        decided_us(d.solve_time_s),
+        decided_us(r.compute_s),
+        Int(u64::from(r.within_bounds)),
+        Int(r.fallbacks_total),
+        Int(u64::from(r.bad_measurements)),
+        plan(|p| p.plant_kw),
+        plan(|p| p.soc),
+        plan(|p| p.wind_available_kw),
+        plan(|p| p.solar_available_kw),
+    ]
+}
+
+fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
+    for (i, c) in row_cells(r).iter().enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{c}")?;
     }
-    write!(
-        w,
-        "{},{},{}",
-        u8::from(r.within_bounds),
-        r.fallbacks_total,
-        r.bad_measurements
-    )?;
-    match d.plan {
-        Some(p) => write!(
-            w,
-            ",{},{},{},{}",
-            p.plant_kw, p.soc, p.wind_available_kw, p.solar_available_kw
-        ),
-        None => write!(w, ",,,,"),
-    }
+    Ok(())
+}
+
+/// A trace column held as values: numbers (NaN where the CSV cell is empty) or text.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    /// Numbers.
+    Numbers(Vec<f64>),
+    /// Labels or free text.
+    Text(Vec<String>),
 }
 
 fn header(n_turbines: usize) -> String {
@@ -211,6 +260,48 @@ impl TraceBuffer {
             writeln!(f).map_err(io)?;
         }
         f.commit()
+    }
+}
+
+impl TraceBuffer {
+    /// The trace as columns named as the CSV's ([`TRACE_COLUMNS`], then the per-turbine
+    /// columns when recorded): the same values, a column at a time.
+    pub fn columns(&self) -> Vec<(String, Column)> {
+        let n = self.rows.len();
+        let mut cols: Vec<(String, Column)> = Vec::with_capacity(TRACE_COLUMNS.len());
+        let first = self.rows.first().map(row_cells);
+        for (i, name) in TRACE_COLUMNS.iter().enumerate() {
+            let text = matches!(first.as_ref().map(|c| c[i]), Some(Cell::Text(_)));
+            cols.push((
+                (*name).to_string(),
+                if text {
+                    Column::Text(Vec::with_capacity(n))
+                } else {
+                    Column::Numbers(Vec::with_capacity(n))
+                },
+            ));
+        }
+        for r in &self.rows {
+            for (i, c) in row_cells(r).iter().enumerate() {
+                match (&mut cols[i].1, c) {
+                    (Column::Text(v), Cell::Text(t)) => v.push((*t).to_string()),
+                    (Column::Numbers(v), c) => v.push(c.number().unwrap_or(f64::NAN)),
+                    (Column::Text(v), c) => v.push(c.to_string()),
+                }
+            }
+        }
+        for t in 0..self.n_turbines {
+            let pick = |v: &[f64]| (0..n).map(|k| v[k * self.n_turbines + t]).collect();
+            cols.push((
+                format!("t{t:03}_available_kw"),
+                Column::Numbers(pick(&self.turbine_available_kw)),
+            ));
+            cols.push((
+                format!("t{t:03}_kw"),
+                Column::Numbers(pick(&self.turbine_kw)),
+            ));
+        }
+        cols
     }
 }
 

@@ -112,6 +112,16 @@ pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor:
             return Err(locate_json(e, text));
         }
     }
+    // Every other field is a measurement the step needs: named when missing.
+    if let Some(k) = known.keys().find(|k| {
+        !matches!(k.as_str(), "demand_kw" | "interconnect_limit_kw") && !obj.contains_key(*k)
+    }) {
+        return Err(Error::new(
+            ErrorKind::MissingKey,
+            "a measurement the step needs is missing",
+        )
+        .with_field(k.clone()));
+    }
     crate::limits::check_json(crate::limits::Doc::Observation, &v, "")
         .map_err(|e| locate_json(e, text))?;
     let obs: crate::supervisor::Observation = serde_json::from_value(v)

@@ -74,3 +74,56 @@ fn supervisors_see_the_same_inputs() {
     assert_ne!(a.demand_kw, c.demand_kw);
     assert_eq!(a.ghi_w_m2, c.ghi_w_m2);
 }
+
+#[test]
+fn the_columnar_trace_holds_the_csv_trace_cell_for_cell() {
+    // The Python package hands traces over as columns; they must be the CSV's values.
+    let (_, r) = run_trace("paper_discharging", "dispatch_rolling");
+    let buf = r.trace.as_ref().unwrap();
+    let dir = super::common::tmp_dir("columns");
+    let path = dir.join("t.csv");
+    buf.write_csv(&path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let cols = buf.columns();
+    let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        head,
+        cols.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>()
+    );
+    // Every 997th row (the mode reason, quoted when it holds a comma, is compared as text).
+    for (k, line) in text.lines().skip(1).enumerate().step_by(997) {
+        let mut cells = Vec::new();
+        let mut rest = line;
+        while !rest.is_empty() || cells.len() < head.len() {
+            if let Some(q) = rest.strip_prefix('"') {
+                let end = q.find("\",").map_or(q.len() - 1, |i| i);
+                cells.push(q[..end].to_string());
+                rest = q.get(end + 2..).unwrap_or("");
+            } else {
+                let end = rest.find(',').unwrap_or(rest.len());
+                cells.push(rest[..end].to_string());
+                rest = rest.get(end + 1..).unwrap_or("");
+            }
+            if cells.len() >= head.len() {
+                break;
+            }
+        }
+        for ((name, col), cell) in cols.iter().zip(&cells) {
+            match col {
+                hwb::sim::Column::Numbers(v) => {
+                    let want = if cell.is_empty() {
+                        f64::NAN
+                    } else {
+                        cell.parse().unwrap()
+                    };
+                    assert!(
+                        v[k].to_bits() == want.to_bits() || (v[k].is_nan() && want.is_nan()),
+                        "row {k} {name}: {} vs {cell}",
+                        v[k]
+                    );
+                }
+                hwb::sim::Column::Text(v) => assert_eq!(&v[k], cell, "row {k} {name}"),
+            }
+        }
+    }
+}
