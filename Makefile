@@ -34,7 +34,7 @@ test: deps
 # Builds the extension module into the venv (`maturin develop`, the release profile: the
 # workbench's artifacts, HiGHS included, are reused) and runs the Python tests.
 pytest: $(VENV)/.ready
-	$(CARGO) build --release
+	test -x target/release/hwb || $(CARGO) build --release
 	cd python && VIRTUAL_ENV=$(VENV) PATH=$(VENV)/bin:$(PATH) $(VENV)/bin/maturin develop --release --quiet
 	$(VENV)/bin/python -m pytest -q python/tests
 

@@ -35,6 +35,20 @@ qr = 0.3               # dt * eta * qr * n_free = 0.57 < 2: no discrete oscillat
 qb = 20.0
 """
 
+# FO choosing its battery mode (the hysteresis rule, 5-min minimum dwell): a fixed charging mode
+# cannot discharge when the reference rises above what wind and sun give.
+FO_SWITCHING = """
+[[supervisor]]
+name = "fo_switching"
+[supervisor.fo_switching]
+selector = "hysteresis"
+eta = 0.95
+beta = 0.5
+qr = 0.3
+qb_charging = 20.0
+qb_discharging = 30.0
+"""
+
 RULE = """
 [[supervisor]]
 name = "rule"
@@ -122,10 +136,16 @@ def main(argv):
         path = os.path.join(work, "hercules_input.yaml")
     os.chdir(os.path.dirname(os.path.abspath(path)))
     path = os.path.basename(path)
-    ctl, df, wall = run_hercules(path, lambda h: hwb.hercules.Controller(h, SUPERVISOR))
-    ref = df["external_signals.plant_power_reference"].to_numpy(dtype=float)
-    err = df["plant.power"].to_numpy(dtype=float) - ref
-    print(f"hwb FO in Hercules: {len(df)} steps in {wall:.2f} s; tracking RMSE {np.sqrt(np.mean(err * err)):.0f} kW")
+    ctl = None
+    for sup in (SUPERVISOR, FO_SWITCHING):
+        c, df, wall = run_hercules(path, lambda h: hwb.hercules.Controller(h, sup))
+        ctl = ctl or c
+        ref = df["external_signals.plant_power_reference"].to_numpy(dtype=float)
+        err = df["plant.power"].to_numpy(dtype=float) - ref
+        print(
+            f"hwb {c.supervisor.name} in Hercules: {len(df)} steps in {wall:.2f} s; "
+            f"tracking RMSE {np.sqrt(np.mean(err * err)):.0f} kW"
+        )
     if "--cross-check" in argv:
         for sup, label in ((SUPERVISOR, "fo"), (RULE, "rule (Generic)")):
             c, d, _ = run_hercules(path, lambda h: hwb.hercules.Controller(h, sup))

@@ -182,8 +182,12 @@ class Controller:
         tau = self._filter_tau(wf)
         if tau is not None:
             w["filter_tau_s"] = tau
+        wake = self._wake(wf)
         w.update(wind_o)
+        wake.update(w.pop("wake", {}) or {})
         lines += ["[wind]"] + [f"{k} = {self._toml(v)}" for k, v in w.items()] + [""]
+        if wake:
+            lines += ["[wind.wake]"] + [f"{k} = {self._toml(v)}" for k, v in wake.items()] + [""]
         sf = h["solar_farm"]
         design = (sf.get("pysam_options") or {}).get("SystemDesign", {})
         s = {
@@ -298,6 +302,27 @@ class Controller:
             return list(farm.get("layout_x", [])), list(farm.get("layout_y", []))
         except Exception:  # no FLORIS file: hwb's default layout
             return [], []
+
+    def _wake(self, wf) -> Dict[str, Any]:
+        """hwb's wake settings matched to Hercules' where hwb has the same knob: no wakes for
+        `no_added_wakes`; otherwise the ambient turbulence intensity Hercules gives FLORIS.
+        The cadence stays hwb's (every step): Hercules' `precomputed` deficits hold over each
+        `floris_update_time_s` block from that block's own mean wind (later wind included),
+        which hwb's `window` (the past window's mean) is not; on the cross-check's ramping
+        wind every-step evaluation is the closer of the two (README)."""
+        method = wf.get("wake_method", "dynamic")
+        if method == "no_added_wakes":
+            return {"model": "none"}
+        out: Dict[str, Any] = {}
+        # Hercules passes FLORIS the wind file's turbine-mean `ti_###`, or 0.08 when the file
+        # has none (wind_farm.py), whatever the FLORIS input says.
+        try:
+            w = _read_table(self._file(wf["wind_input_filename"]))
+            tis = [c for c in w.columns if str(c).startswith("ti_")]
+            out["turbulence_intensity"] = float(w[tis].to_numpy(dtype=float).mean()) if tis else 0.08
+        except Exception:
+            out["turbulence_intensity"] = 0.08
+        return out
 
     def _filter_tau(self, wf) -> Optional[float]:
         try:

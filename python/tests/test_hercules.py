@@ -68,13 +68,54 @@ def test_a_closed_loop_runs_and_hwbs_plant_agrees(hercules_dir, supervisor):
     sp = df[[c for c in df.columns if c.startswith("wind_farm.turbine_power_setpoints")]].to_numpy(dtype=float)
     assert sp.shape[1] == 3 and np.all(np.isfinite(sp)) and np.all(sp >= 0.0)
     # The same supervisor on hwb's own plant, same inputs: agreement as measured and explained
-    # in the README (wind: free-stream and wake models differ; the rest follows).
+    # in the README (wind: the wake's block timing; the battery follows; solar: interpolation),
+    # with a margin of about half again.
     tr = hwb.run(ctl.scenario, [ctl.supervisor.name])[ctl.supervisor.name]["trace"]
     n = 900
     rms = lambda a, x: float(np.sqrt(np.mean((a - x) ** 2)))  # noqa: E731
     solar = rms(df["solar_farm.power"].to_numpy(dtype=float)[:n], tr["solar_kw"][:n])
     soc_d = float(np.max(np.abs(soc[:n] - tr["soc"][:n])))
     wind = rms(df["wind_farm.power"].to_numpy(dtype=float)[:n], tr["wind_kw"][:n])
-    assert solar < 0.02 * 20_000.0, solar
-    assert soc_d < 0.02, soc_d
-    assert wind < 0.08 * 15_000.0, wind
+    plant = rms(df["plant.power"].to_numpy(dtype=float)[:n], tr["plant_kw"][:n])
+    assert solar < 0.01 * 20_000.0, solar
+    assert soc_d < 0.005, soc_d
+    assert wind < 0.035 * 15_000.0, wind
+    assert plant < 0.015 * 45_000.0, plant
+    # The wind farm's means agree within 0.8 % (README); the wake model is FLORIS's own.
+    hw, sw = df["wind_farm.power"].to_numpy(dtype=float)[:n].mean(), float(np.mean(tr["wind_kw"][:n]))
+    assert abs(hw - sw) < 0.015 * hw, (hw, sw)
+
+
+DISPATCH = """
+[[supervisor]]
+name = "dispatch"
+[supervisor.dispatch]
+period_s = 60.0
+interpolate = true
+trim_soc_s = 600.0
+"""
+
+MILP = """
+[[supervisor]]
+name = "milp"
+[supervisor.fo_switching]
+selector = "milp"
+eta = 0.95
+beta = 0.5
+qr = 0.3
+qb_charging = 20.0
+qb_discharging = 30.0
+"""
+
+
+@pytest.mark.parametrize("supervisor", [DISPATCH, MILP], ids=["dispatch", "fo_switching_milp"])
+def test_planners_run_inside_hercules_on_its_own_weather(hercules_dir, supervisor):
+    # A planner's forecast is the weather of Hercules' own input files (perfect forecast): it
+    # plans, re-plans and keeps the plant within its limits; both track the 15-30 MW reference
+    # better than FO held in one mode can (7.2 MW RMSE, README).
+    ctl, df = closed_loop(supervisor)
+    assert len(ctl.step_times_s) == 901
+    soc = df["battery.soc"].to_numpy(dtype=float)
+    assert np.all((soc >= 0.1 - 1e-6) & (soc <= 0.9 + 1e-6))
+    err = df["plant.power"].to_numpy(dtype=float) - df["external_signals.plant_power_reference"].to_numpy(dtype=float)
+    assert float(np.sqrt(np.mean(err * err))) < 3000.0

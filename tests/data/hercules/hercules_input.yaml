@@ -1,5 +1,5 @@
 # Hercules 2.2 input of the closed-loop cross-check (tests/python/test_hercules.py): 3 x NREL 5 MW
-# (FLORIS precomputed wakes, 300 s updates, 12-s turbine filter), 20 MW PVWatts on SRRL irradiance,
+# (FLORIS Gaussian wakes, precomputed every 300 s, 12-s turbine filter), 20 MW PVWatts on SRRL irradiance,
 # 10 MW / 20 MWh BatterySimple, 15 min at 1 s, the hycon wind file. The controller is assigned in code.
 name: hwb_cross_check
 description: wind + solar + battery closed loop under an hwb supervisor
@@ -12,7 +12,7 @@ plant:
 wind_farm:
   component_type: WindFarm
   wake_method: precomputed
-  floris_input_file: floris_input_small.yaml
+  floris_input_file: floris_input_gauss.yaml
   wind_input_filename: wind_input.ftr
   turbine_file_name: turbine_filter_model.yaml
   log_file_name: log_wind_sim.log
