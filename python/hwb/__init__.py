@@ -16,6 +16,10 @@ from ._hwb import run as _run
 from ._hwb import Supervisor as _NativeSupervisor
 
 __all__ = ["HwbError", "Scenario", "Supervisor", "run", "compare", "version", "to_pandas"]
+
+# Errors raised on the Python side carry the attributes too (None: no file, line or field).
+for _a in ("kind", "path", "line", "field"):
+    setattr(HwbError, _a, None)
 __version__ = version()
 
 #: The keys of an observation (``hwb decide``'s): ``demand_kw`` and ``interconnect_limit_kw``
@@ -44,7 +48,19 @@ def run(scenario: Scenario, supervisors: Optional[Iterable[str]] = None, trace: 
     "wall_s", "warnings"}``; the trace maps the CSV trace's column names to NumPy float64
     arrays (labels as lists of str). :func:`to_pandas` turns a trace into a DataFrame.
     """
-    names = None if supervisors is None else [str(s) for s in supervisors]
+    if supervisors is None:
+        return _run(scenario, None, trace)
+    if isinstance(supervisors, str):
+        supervisors = [supervisors]
+    names = []
+    for s in supervisors:
+        if not isinstance(s, str):
+            raise HwbError(f"supervisors: {s!r} is not a supervisor's name")
+        if s in names:
+            raise HwbError(f"supervisors: `{s}` is named twice")
+        names.append(s)
+    if not names:
+        return {}
     return _run(scenario, names, trace)
 
 
@@ -59,14 +75,22 @@ def to_pandas(trace: Mapping[str, Any]):
 
 
 def _number(key: str, value: Any) -> Optional[float]:
+    """An observation's value as a float: numbers (NumPy's included) only, not text or bools."""
+    import numbers
+
     if value is None:
         return None
+    shown = repr(value)
+    # A hostile value is quoted by its start only.
+    shown = shown if len(shown) <= 40 else shown[:40] + f"… ({len(shown)} characters)"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise HwbError(f"observation field `{key}`: {shown} is not a number")
     try:
         x = float(value)
-    except (TypeError, ValueError):
-        raise HwbError(f"observation field `{key}`: {value!r} is not a number") from None
+    except (OverflowError, ValueError):
+        raise HwbError(f"observation field `{key}`: {shown} is not a finite number") from None
     if not math.isfinite(x):
-        raise HwbError(f"observation field `{key}`: {value!r} is not a finite number")
+        raise HwbError(f"observation field `{key}`: {shown} is not a finite number")
     return x
 
 
@@ -109,14 +133,21 @@ class Supervisor:
     def step_values(self, **fields: Optional[float]):
         """The fast path of :meth:`step`: the observation as keyword arguments; returns
         ``(set_points[5], (wind_kw, solar_kw, battery_kw), status)``."""
-        return self._native.step_values(**fields)
+        clean = {}
+        for k, v in fields.items():
+            x = _number(k, v)
+            if x is not None:
+                clean[k] = x
+        return self._native.step_values(**clean)
 
     def state(self) -> Optional[Dict[str, Any]]:
         """The supervisor's state in ``hwb decide``'s tagged form (None when stateless)."""
         return self._native.state()
 
     def load_state(self, state: Any) -> None:
-        """Loads a state from :meth:`state` (a dict) or ``hwb decide`` (its JSON text)."""
+        """Loads a state from :meth:`state` (a dict) or ``hwb decide`` (its JSON text). The
+        feedback supervisors' states (FO, the rules) load back; a planner's is for inspection
+        (its plan is re-solved, not restored) and is refused."""
         text = state if isinstance(state, str) else json.dumps(state)
         self._native.load_state_json(text)
 

@@ -45,6 +45,7 @@ hwb's own plant shares it — so an uncurtailed farm set point leaves every turb
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -90,7 +91,7 @@ def _utc_iso(t: Any) -> str:
 
 
 def _toml_path(p: str) -> str:
-    return '"' + os.path.abspath(p).replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return json.dumps(os.path.abspath(p))
 
 
 class Controller:
@@ -118,6 +119,18 @@ class Controller:
         battery: Optional[Mapping[str, Any]] = None,
         base_dir: Optional[str] = None,
     ):
+        try:
+            self._build(h_dict, supervisor, name, extra_toml, turbine_table, wind, solar, battery, base_dir)
+        except HwbError:
+            raise
+        except Exception as e:
+            # A Hercules input hwb cannot read (a missing key, a wrong type, a file that is not
+            # there): one error type, saying what and where.
+            raise HwbError(f"the Hercules input: {type(e).__name__}: {e}") from e
+
+    def _build(self, h_dict, supervisor, name, extra_toml, turbine_table, wind, solar, battery, base_dir):
+        if not isinstance(supervisor, str):
+            raise HwbError("supervisor: the TOML text of an hwb [[supervisor]] entry")
         self._base = os.path.abspath(base_dir or os.getcwd())
         self._h0 = h_dict
         for c in ("wind_farm", "solar_farm", "battery"):
@@ -159,6 +172,8 @@ class Controller:
             "",
         ]
         limit = float(h.get("plant", {}).get("interconnect_limit", -1))
+        if not math.isfinite(limit) or (limit < 0 and limit != -1):
+            raise HwbError(f"plant.interconnect_limit: {limit!r} (a limit in kW, 0, or -1 for none)")
         if limit > 0:
             lines += ["[plant]", f"interconnect_limit_kw = {limit!r}", ""]
         elif limit == 0:
@@ -220,7 +235,7 @@ class Controller:
             "soc_initial": float(ic.get("SOC", 0.5)),
             "roundtrip_efficiency": float(b.get("roundtrip_efficiency", 1.0)),
             # Hercules' default is False (hycon assumes True).
-            "allow_grid_charging": bool(b.get("allow_grid_power_consumption", False)),
+            "allow_grid_charging": self._flag(b, "allow_grid_power_consumption"),
         }
         bt.update(batt_o)
         lines += ["[battery]"] + [f"{k} = {self._toml(v)}" for k, v in bt.items()] + [""]
@@ -236,13 +251,26 @@ class Controller:
         return "\n".join(lines)
 
     @staticmethod
+    def _flag(section: Mapping[str, Any], key: str) -> bool:
+        v = section.get(key, False)
+        if not isinstance(v, bool):
+            raise HwbError(f"battery.{key}: {v!r} is not true or false")
+        return v
+
+    @staticmethod
     def _toml(v: Any) -> str:
         if isinstance(v, bool):
             return "true" if v else "false"
-        if isinstance(v, (int, float)):
-            return repr(float(v)) if isinstance(v, float) else str(v)
+        if isinstance(v, int):
+            return str(v)
+        if isinstance(v, float):
+            if not math.isfinite(v):
+                raise HwbError(f"cannot write {v!r} into the scenario (not finite)")
+            return repr(v)
         if isinstance(v, str):
-            return _toml_path(v) if os.path.sep in v else '"' + v + '"'
+            # A JSON string is a TOML basic string: quotes, backslashes and line breaks escaped,
+            # so a value cannot open a table of its own.
+            return _toml_path(v) if os.path.sep in v else json.dumps(v)
         if isinstance(v, (list, tuple)):
             return "[" + ", ".join(Controller._toml(x) for x in v) + "]"
         raise HwbError(f"cannot write {v!r} into the scenario")
@@ -293,15 +321,23 @@ class Controller:
             out.append('wind_speed_column = "wind_mps"')
         return out + [""]
 
-    def _floris_layout(self, wf):
-        try:
-            import yaml
+    def _yaml(self, wf, key):
+        """The YAML file a wind-farm key names (None when the key is absent; an error when the
+        file is missing or unreadable, rather than a silent default)."""
+        if key not in wf:
+            return None
+        import yaml
 
-            with open(self._file(wf["floris_input_file"])) as f:
-                farm = yaml.safe_load(f).get("farm", {})
-            return list(farm.get("layout_x", [])), list(farm.get("layout_y", []))
-        except Exception:  # no FLORIS file: hwb's default layout
-            return [], []
+        path = self._file(wf[key])
+        try:
+            with open(path) as f:
+                return yaml.safe_load(f) or {}
+        except Exception as e:
+            raise HwbError(f"wind_farm.{key}: {path}: {type(e).__name__}: {e}") from e
+
+    def _floris_layout(self, wf):
+        farm = (self._yaml(wf, "floris_input_file") or {}).get("farm", {})
+        return list(farm.get("layout_x", [])), list(farm.get("layout_y", []))
 
     def _wake(self, wf) -> Dict[str, Any]:
         """hwb's wake settings matched to Hercules' where hwb has the same knob: no wakes for
@@ -325,15 +361,9 @@ class Controller:
         return out
 
     def _filter_tau(self, wf) -> Optional[float]:
-        try:
-            import yaml
-
-            with open(self._file(wf["turbine_file_name"])) as f:
-                t = yaml.safe_load(f)
-            if t.get("turbine_model_type") == "filter_model":
-                return float(t["filter_model"]["time_constant"])
-        except Exception:
-            pass
+        t = self._yaml(wf, "turbine_file_name") or {}
+        if t.get("turbine_model_type") == "filter_model":
+            return float(t["filter_model"]["time_constant"])
         return None
 
     def _read_solar_met(self, h):
@@ -389,12 +419,22 @@ class Controller:
 
     def step(self, h_dict: Dict[str, Any]) -> Dict[str, Any]:
         """One Hercules step: measurements in, set points out (into ``h_dict``, returned)."""
+        try:
+            return self._step(h_dict)
+        except HwbError:
+            raise
+        except Exception as e:
+            raise HwbError(f"Hercules' h_dict at step {h_dict.get('step')!r}: {type(e).__name__}: {e}") from e
+
+    def _step(self, h_dict: Dict[str, Any]) -> Dict[str, Any]:
         t0 = time.perf_counter()
         o = self.observation(h_dict)
         # hwb's time grid ends at the run's duration; Hercules' last step is at it.
         _, (wind_kw, solar_kw, battery_kw), _ = self.supervisor.step_values(**o)
         wf = h_dict["wind_farm"]
         n = int(wf.get("n_turbines", 1))
+        if n < 1:
+            raise HwbError(f"wind_farm.n_turbines: {n} (at least one)")
         speeds = wf.get("wind_speeds_withwakes")
         if speeds is None or len(speeds) != n:
             speeds = [float(wf["wind_speed_mean_background"])] * n

@@ -9,8 +9,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
 
+// Named in the `hwb` package (importable: pickled errors keep their class and message).
 pyo3::create_exception!(
-    _hwb,
+    hwb,
     HwbError,
     PyException,
     "An hwb error: its message names the file, line and field; `kind`, `path`, `line` and `field` hold them."
@@ -248,32 +249,59 @@ type StepValues = ([f64; 5], (f64, f64, f64), &'static str);
 
 /// One supervisor of a scenario, reset once and stepped from observations (`hwb decide`'s
 /// semantics, its state kept between steps).
-#[pyclass(name = "Supervisor", module = "hwb._hwb", unsendable)]
+#[pyclass(name = "Supervisor", module = "hwb._hwb")]
 struct PySupervisor {
-    st: hwb::workbench::Stepper,
+    // One caller at a time, from any thread (a Hercules loop may run on another than the one
+    // that built the controller).
+    st: std::sync::Mutex<hwb::workbench::Stepper>,
     sc: hwb::Scenario,
+    name: String,
+}
+
+impl PySupervisor {
+    /// The stepper, or an error when another thread is stepping it: that thread has released
+    /// the GIL and will want it back, so waiting for the lock here, holding the GIL, could
+    /// deadlock. A lock poisoned by a panic elsewhere is taken over (the state is whole: a step
+    /// either finishes or returns an error before changing it).
+    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, hwb::workbench::Stepper>> {
+        match self.st.try_lock() {
+            Ok(g) => Ok(g),
+            Err(std::sync::TryLockError::Poisoned(p)) => Ok(p.into_inner()),
+            Err(std::sync::TryLockError::WouldBlock) => Err(py_err(hwb::Error::new(
+                hwb::ErrorKind::InvalidValue,
+                "this supervisor is being stepped by another thread: one caller at a time",
+            ))),
+        }
+    }
 }
 
 #[pymethods]
 impl PySupervisor {
     /// Supervisor `name` of `scenario`, built and reset.
     #[new]
-    fn new(scenario: &PyScenario, name: &str) -> PyResult<Self> {
+    fn new(py: Python<'_>, scenario: &PyScenario, name: &str) -> PyResult<Self> {
+        // A planner solves its horizon here: other Python threads go on meanwhile.
+        let st = py
+            .detach(|| hwb::workbench::Stepper::new(&scenario.sc, name))
+            .map_err(py_err)?;
         Ok(PySupervisor {
-            st: hwb::workbench::Stepper::new(&scenario.sc, name).map_err(py_err)?,
+            st: std::sync::Mutex::new(st),
             sc: scenario.sc.clone(),
+            name: name.to_string(),
         })
     }
 
     /// The supervisor's name.
     #[getter]
     fn name(&self) -> String {
-        self.st.name().to_string()
+        self.name.clone()
     }
 
     /// Back to the start of the run (planners solve their horizon again).
-    fn reset(&mut self) -> PyResult<()> {
-        self.st.reset().map_err(py_err)
+    fn reset(&self, py: Python<'_>) -> PyResult<()> {
+        let mut g = self.lock()?;
+        let st = &mut *g;
+        py.detach(|| st.reset()).map_err(py_err)
     }
 
     /// One step on an observation given as JSON text (the keys of `hwb decide`'s
@@ -284,7 +312,9 @@ impl PySupervisor {
         observation: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
         let obs = hwb::workbench::parse_observation(&self.sc, observation).map_err(py_err)?;
-        let out = self.st.step(&obs).map_err(py_err)?;
+        let mut g = self.lock()?;
+        let st = &mut *g;
+        let out = py.detach(|| st.step(&obs)).map_err(py_err)?;
         ser_to_py(py, &out)
     }
 
@@ -295,7 +325,8 @@ impl PySupervisor {
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (t_s, wind_kw, solar_kw, battery_kw, soc, wind_speed_mps, wind_dir_deg, ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, demand_kw = None, interconnect_limit_kw = None))]
     fn step_values(
-        &mut self,
+        &self,
+        py: Python<'_>,
         t_s: f64,
         wind_kw: f64,
         solar_kw: f64,
@@ -346,7 +377,9 @@ impl PySupervisor {
         }
         let text = serde_json::Value::Object(m).to_string();
         let obs = hwb::workbench::parse_observation(&self.sc, &text).map_err(py_err)?;
-        let out = self.st.step(&obs).map_err(py_err)?;
+        let mut g = self.lock()?;
+        let st = &mut *g;
+        let out = py.detach(|| st.step(&obs)).map_err(py_err)?;
         let c = out.components;
         Ok((
             out.decision.set_points.to_array(),
@@ -357,19 +390,19 @@ impl PySupervisor {
 
     /// The supervisor's state (`hwb decide`'s tagged form), or None for a stateless one.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        match self.st.state_json() {
+        match self.lock()?.state_json() {
             Some(v) => to_py(py, &v),
             None => Ok(py.None().into_bound(py)),
         }
     }
 
     /// Loads a state (JSON text of `state()`'s or `hwb decide`'s form), checked as `--state`.
-    fn load_state_json(&mut self, text: &str) -> PyResult<()> {
-        self.st.load_state(text).map_err(py_err)
+    fn load_state_json(&self, text: &str) -> PyResult<()> {
+        self.lock()?.load_state(text).map_err(py_err)
     }
 
     fn __repr__(&self) -> String {
-        format!("Supervisor({:?} of {:?})", self.st.name(), self.sc.name)
+        format!("Supervisor({:?} of {:?})", self.name(), self.sc.name)
     }
 }
 

@@ -130,3 +130,28 @@ def test_errors_are_exceptions_naming_file_line_and_field(root, tmp_path):
         sup.load_state({"kind": "fo", "supervisor": "rule", "state": {}})
     with pytest.raises(hwb.HwbError):
         sup.step_values(**{**OBS, "air_temp_c": float("inf")})
+
+
+def test_a_supervisor_steps_from_any_thread_forward_in_time_and_errors_pickle(root):
+    import pickle
+    import threading
+
+    sc = hwb.Scenario.load(str(root / "scenarios" / "tiny.toml"))
+    sup = hwb.Supervisor(sc, "rule")
+    out = []
+    # Hercules may run its loop on another thread than the one that built the controller.
+    t = threading.Thread(target=lambda: out.append(sup.step(OBS)))
+    t.start()
+    t.join()
+    assert out and out[0]["decision"]["status"] == "ok"
+    with pytest.raises(hwb.HwbError) as e:
+        sup.step({**OBS, "t_s": -1.0 + 0.5})
+    assert e.value.field == "t_s"
+    for bad in ("0.5", True, 10**400):
+        with pytest.raises(hwb.HwbError):
+            sup.step({**OBS, "t_s": 1.0, "soc": bad})
+    err = pickle.loads(pickle.dumps(hwb.HwbError("a message")))
+    assert isinstance(err, hwb.HwbError) and str(err) == "a message"
+    assert hwb.run(sc, []) == {} and list(hwb.run(sc, "rule", trace=False)) == ["rule"]
+    with pytest.raises(hwb.HwbError):
+        hwb.run(sc, ["rule", "rule"])

@@ -119,3 +119,31 @@ def test_planners_run_inside_hercules_on_its_own_weather(hercules_dir, superviso
     assert np.all((soc >= 0.1 - 1e-6) & (soc <= 0.9 + 1e-6))
     err = df["plant.power"].to_numpy(dtype=float) - df["external_signals.plant_power_reference"].to_numpy(dtype=float)
     assert float(np.sqrt(np.mean(err * err))) < 3000.0
+
+
+def test_a_hercules_input_hwb_cannot_read_is_an_hwb_error(hercules_dir):
+    import copy
+
+    hm = hercules_model.HerculesModel("hercules_input.yaml")
+    cases = [
+        lambda h: h["battery"].__setitem__("allow_grid_power_consumption", "False"),
+        lambda h: h["plant"].__setitem__("interconnect_limit", float("nan")),
+        lambda h: h["solar_farm"].__setitem__("solar_input_filename", "nope.ftr"),
+        lambda h: h["wind_farm"].__setitem__("turbine_file_name", "nope.yaml"),
+        lambda h: h.pop("dt"),
+        lambda h: h["battery"].__setitem__("energy_capacity", "abc"),
+    ]
+    for change in cases:
+        h = copy.deepcopy(hm.h_dict)
+        change(h)
+        with pytest.raises(hwb.HwbError):
+            hwb.hercules.Controller(h, FO)
+    # A value cannot open a table of its own in the generated scenario.
+    with pytest.raises(hwb.HwbError):
+        hwb.hercules.Controller(hm.h_dict, FO, wind={"distribution": 'x"\n[battery]\nenergy_kwh = 1.0\n#'})
+    ctl = hwb.hercules.Controller(hm.h_dict, FO)
+    h = copy.deepcopy(hm.h_dict)
+    del h["battery"]["soc"]
+    h["time"], h["step"] = 0.0, 0
+    with pytest.raises(hwb.HwbError):
+        ctl.step(h)

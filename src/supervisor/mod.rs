@@ -298,7 +298,7 @@ pub struct RunContext {
 }
 
 /// A supervisory controller.
-pub trait Supervisor {
+pub trait Supervisor: Send {
     /// The supervisor's name (from the scenario).
     fn name(&self) -> &str;
     /// Whether it can run without a reference (no demand and no interconnect limit), as

@@ -23,6 +23,9 @@ pub struct Stepper {
     series: PlantSeries,
     forecasts: ForecastBuilder,
     limit: Option<crate::scenario::DynamicLimit>,
+    /// Time of the last step taken, s (steps go forward: a supervisor's filters and plans
+    /// assume it).
+    last_t_s: Option<f64>,
 }
 
 impl Stepper {
@@ -57,6 +60,7 @@ impl Stepper {
             window,
             series,
             limit: crate::scenario::DynamicLimit::of(sc)?,
+            last_t_s: None,
         };
         s.reset()?;
         Ok(s)
@@ -69,6 +73,7 @@ impl Stepper {
 
     /// Resets the supervisor to the start of its run (planners solve their horizon again).
     pub fn reset(&mut self) -> Result<()> {
+        self.last_t_s = None;
         let forecast = self.forecasts.build(&self.sc, &self.window, &self.series)?;
         self.sup.reset(&self.ctx, forecast.as_ref())
     }
@@ -76,10 +81,22 @@ impl Stepper {
     /// One supervisory step on `obs` (`hwb decide`'s semantics: a missing dynamic limit from
     /// the scenario's schedule, a missing demand as no reference).
     pub fn step(&mut self, obs: &supervisor::Observation) -> Result<DecideOutput> {
+        if let Some(last) = self.last_t_s
+            && obs.t_s < last
+        {
+            return Err(Error::invalid(
+                "t_s",
+                format!(
+                    "{} s is before the last step's {last} s: steps go forward (reset() to start over)",
+                    obs.t_s
+                ),
+            ));
+        }
         let obs = prepare_observation(self.limit.as_ref(), self.sup.as_ref(), &self.ctx, obs)?;
         let forecast = self.forecasts.build(&self.sc, &self.window, &self.series)?;
         let d = self.sup.step(&obs, forecast.as_ref())?;
         drop(forecast);
+        self.last_t_s = Some(obs.t_s);
         check_misses(&self.window, &self.name)?;
         Ok(DecideOutput {
             decision: d,
