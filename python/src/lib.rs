@@ -89,6 +89,17 @@ impl PyScenario {
     #[staticmethod]
     #[pyo3(signature = (text, path = None))]
     fn from_toml(text: &str, path: Option<PathBuf>) -> PyResult<Self> {
+        // The cap a scenario file has (`load` reads at most this much).
+        if u64::try_from(text.len()).unwrap_or(u64::MAX) > hwb::files::DOCUMENT_MAX_BYTES {
+            return Err(py_err(hwb::Error::new(
+                hwb::ErrorKind::InvalidValue,
+                format!(
+                    "a scenario of {} bytes; at most {} (a scenario file's cap)",
+                    text.len(),
+                    hwb::files::DOCUMENT_MAX_BYTES
+                ),
+            )));
+        }
         let path = match path {
             Some(p) => p,
             None => std::env::current_dir()
@@ -221,7 +232,7 @@ fn run<'py>(
 /// `out/<scenario name>/`; returns that folder. `command` is what the summary names as having
 /// produced it.
 #[pyfunction]
-#[pyo3(signature = (scenario, out = PathBuf::from("reports"), no_trace = false, no_figures = false, command = None))]
+#[pyo3(signature = (scenario, out = PathBuf::from("reports"), no_trace = false, no_figures = false, command = None), text_signature = "(scenario, out='reports', no_trace=False, no_figures=False, command=None)")]
 fn compare(
     py: Python<'_>,
     scenario: &PyScenario,

@@ -155,3 +155,8 @@ def test_a_supervisor_steps_from_any_thread_forward_in_time_and_errors_pickle(ro
     assert hwb.run(sc, []) == {} and list(hwb.run(sc, "rule", trace=False)) == ["rule"]
     with pytest.raises(hwb.HwbError):
         hwb.run(sc, ["rule", "rule"])
+
+
+def test_from_toml_has_a_scenario_files_cap():
+    with pytest.raises(hwb.HwbError):
+        hwb.Scenario.from_toml("#" * (5 << 20))
