@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 from typing import Any, Dict, Iterable, Mapping, Optional
 
 from ._hwb import HwbError, Scenario, compare, version
@@ -76,8 +77,6 @@ def to_pandas(trace: Mapping[str, Any]):
 
 def _number(key: str, value: Any) -> Optional[float]:
     """An observation's value as a float: numbers (NumPy's included) only, not text or bools."""
-    import numbers
-
     if value is None:
         return None
     shown = repr(value)

@@ -390,12 +390,12 @@ impl PySupervisor {
         let obs = hwb::workbench::parse_observation(&self.sc, &text).map_err(py_err)?;
         let mut g = self.lock()?;
         let st = &mut *g;
-        let out = py.detach(|| st.step(&obs)).map_err(py_err)?;
-        let c = out.components;
+        let d = py.detach(|| st.step_decision(&obs)).map_err(py_err)?;
+        let c = d.set_points.components();
         Ok((
-            out.decision.set_points.to_array(),
+            d.set_points.to_array(),
             (c.wind_kw, c.solar_kw, c.battery_kw),
-            out.decision.status.label(),
+            d.status.label(),
         ))
     }
 

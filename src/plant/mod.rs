@@ -148,12 +148,15 @@ impl PlantInfo {
     /// The export limit in force given the dynamic one `dynamic_kw` (`+inf` = none): the lower
     /// of it and the static limit, `None` when neither limits.
     pub fn limit_with(&self, dynamic_kw: f64) -> Option<f64> {
-        let l = self
-            .interconnect_limit_kw
-            .unwrap_or(f64::INFINITY)
-            .min(dynamic_kw);
-        l.is_finite().then_some(l)
+        limit_in_force(self.interconnect_limit_kw, dynamic_kw)
     }
+}
+
+/// The export limit in force: the lower of a static limit (`None`: none) and a dynamic one
+/// (`+inf`: none); `None` when neither limits.
+pub fn limit_in_force(static_kw: Option<f64>, dynamic_kw: f64) -> Option<f64> {
+    let l = static_kw.unwrap_or(f64::INFINITY).min(dynamic_kw);
+    l.is_finite().then_some(l)
 }
 
 impl PlantInfo {

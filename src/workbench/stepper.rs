@@ -81,6 +81,17 @@ impl Stepper {
     /// One supervisory step on `obs` (`hwb decide`'s semantics: a missing dynamic limit from
     /// the scenario's schedule, a missing demand as no reference).
     pub fn step(&mut self, obs: &supervisor::Observation) -> Result<DecideOutput> {
+        let d = self.step_decision(obs)?;
+        Ok(DecideOutput {
+            decision: d,
+            components: d.set_points.components(),
+            state: self.state_json(),
+        })
+    }
+
+    /// [`Stepper::step`] without the state's JSON (a co-simulation loop's fast path: the state
+    /// is not serialized at every step).
+    pub fn step_decision(&mut self, obs: &supervisor::Observation) -> Result<supervisor::Decision> {
         if let Some(last) = self.last_t_s
             && obs.t_s < last
         {
@@ -98,11 +109,7 @@ impl Stepper {
         drop(forecast);
         self.last_t_s = Some(obs.t_s);
         check_misses(&self.window, &self.name)?;
-        Ok(DecideOutput {
-            decision: d,
-            components: d.set_points.components(),
-            state: self.state_json(),
-        })
+        Ok(d)
     }
 
     /// The supervisor's state in `hwb decide`'s tagged form (`None` for a stateless one).

@@ -448,9 +448,10 @@ impl Supervisor for Fo {
             }
         }
         if let Some(pl) = self.plant.as_mut() {
-            let dynamic = obs.interconnect_limit_kw.unwrap_or(f64::INFINITY);
-            let l = pl.static_limit_kw.unwrap_or(f64::INFINITY).min(dynamic);
-            pl.limit_kw = l.is_finite().then_some(l);
+            pl.limit_kw = crate::plant::limit_in_force(
+                pl.static_limit_kw,
+                obs.interconnect_limit_kw.unwrap_or(f64::INFINITY),
+            );
         }
         let bnd = self.bounds(obs);
         self.build_qp(obs, &bnd);
