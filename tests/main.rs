@@ -19,6 +19,7 @@ mod it {
     pub mod plant_reference;
     pub mod poi;
     pub mod poi_dynamic;
+    pub mod pv_fast;
     pub mod qp_equivalence;
     pub mod readers;
     pub mod registry;

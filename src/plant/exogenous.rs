@@ -5,7 +5,7 @@
 //! so nothing here depends on control.) [`SeriesStream`] follows a streamed input window step
 //! for step, so a windowed run sees exactly the series of a run computed at once.
 
-use super::pvwatts::{PvSystem, PvWatts};
+use super::pvwatts::{PvStream, PvSystem, PvWatts, PvWeather};
 use super::solar::SolarFarm;
 use super::turbine::PowerTable;
 use super::wake::{WakeFarm, WakeResult};
@@ -125,14 +125,12 @@ impl SeriesStream {
             self.next >= inputs.k0,
             "inputs dropped before they were derived"
         );
-        for k in self.next..inputs.end() {
-            let i = inputs.at(k);
-            if let (Some(chain), Some(pv)) = (self.pv.as_ref(), out.pv.as_mut()) {
-                let w = pv_weather(inputs, i);
-                let t_unix_s = inputs.t0_unix_s + k as f64 * inputs.dt_s;
-                chain.push(t_unix_s, w, inputs.pressure_mbar.get(i).copied(), pv);
-            }
-            if let (Some(stream), Some(wake)) = (self.wake.as_mut(), out.wake.as_mut()) {
+        if let (Some(chain), Some(pv)) = (self.pv.as_mut(), out.pv.as_mut()) {
+            chain.extend(inputs, self.next, inputs.end(), pv);
+        }
+        if let (Some(stream), Some(wake)) = (self.wake.as_mut(), out.wake.as_mut()) {
+            for k in self.next..inputs.end() {
+                let i = inputs.at(k);
                 stream.push(inputs.wind_speed_mps[i], inputs.wind_dir_deg[i], wake);
             }
         }
@@ -236,7 +234,7 @@ pub fn pv_system(spec: &SolarSpec) -> PvSystem {
 /// The solar farm's availability model, evaluated one step at a time.
 pub enum PvChain {
     /// The PVWatts chain.
-    Pvwatts(Box<PvWatts>),
+    Pvwatts(Box<PvStream>),
     /// The simple GHI-proportional model.
     Simple(SolarFarm),
 }
@@ -245,31 +243,91 @@ impl PvChain {
     /// The chain of `spec`.
     pub fn new(spec: &SolarSpec) -> Self {
         match spec.model {
-            SolarModelKind::Pvwatts => PvChain::Pvwatts(Box::new(PvWatts::new(pv_system(spec)))),
+            SolarModelKind::Pvwatts => {
+                PvChain::Pvwatts(Box::new(PvStream::new(PvWatts::new(pv_system(spec)))))
+            }
             SolarModelKind::Simple => PvChain::Simple(SolarFarm::new(spec)),
+        }
+    }
+
+    /// Appends the availability at the run steps `from..to` of the window `inputs` (with the
+    /// window's per-row pressure where it has one). The PVWatts chain evaluates long spans in
+    /// parallel chunks: a record depends only on its own time and weather (the sun track's knots
+    /// sit on absolute time, the day cache is exact), so the chunks give the bits of one pass.
+    pub fn extend(&mut self, inputs: &Inputs, from: usize, to: usize, out: &mut PvSeries) {
+        self.extend_with(inputs, from, to, true, out);
+    }
+
+    /// [`Self::extend`], with the window's per-row pressure or (`pressure` false) without.
+    fn extend_with(
+        &mut self,
+        inputs: &Inputs,
+        from: usize,
+        to: usize,
+        pressure: bool,
+        out: &mut PvSeries,
+    ) {
+        use rayon::prelude::*;
+        /// Records per parallel chunk: large enough that a chunk's fresh sun knots (four) and
+        /// its scheduling are noise against its ~1 ms of work (a daytime record takes ~0.4 µs).
+        const CHUNK: usize = 4096;
+        let record = |k: usize| {
+            let i = inputs.at(k);
+            (
+                inputs.t0_unix_s + k as f64 * inputs.dt_s,
+                pv_weather(inputs, i),
+                inputs.pressure_mbar.get(i).copied().filter(|_| pressure),
+            )
+        };
+        let n = to.saturating_sub(from);
+        match self {
+            PvChain::Pvwatts(stream) if n >= 2 * CHUNK => {
+                // Written in place: each chunk fills its own slices of the three columns.
+                let start = out.available_kw.len();
+                out.available_kw.resize(start + n, 0.0);
+                out.poa_w_m2.resize(start + n, 0.0);
+                out.aoi_deg.resize(start + n, 0.0);
+                out.available_kw[start..]
+                    .par_chunks_mut(CHUNK)
+                    .zip(out.poa_w_m2[start..].par_chunks_mut(CHUNK))
+                    .zip(out.aoi_deg[start..].par_chunks_mut(CHUNK))
+                    .enumerate()
+                    .for_each(|(c, ((ac, poa), aoi))| {
+                        let mut local = stream.clone();
+                        let k0 = from + c * CHUNK;
+                        for j in 0..ac.len() {
+                            let (t, w, p) = record(k0 + j);
+                            (ac[j], poa[j], aoi[j]) = local.available(t, &pv_weather_of(w, p));
+                        }
+                    });
+            }
+            _ => {
+                for k in from..to {
+                    let (t, w, p) = record(k);
+                    self.push(t, w, p, out);
+                }
+            }
         }
     }
 
     /// Appends the availability at Unix time `t_unix_s` under the weather `w` (GHI, DNI, DHI,
     /// air temperature, wind at the array) and, when the weather has one, its pressure (mbar)
     /// to `out`.
-    pub fn push(&self, t_unix_s: f64, w: [f64; 5], pressure_mbar: Option<f64>, out: &mut PvSeries) {
-        let [ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, array_wind_mps] = w;
+    pub fn push(
+        &mut self,
+        t_unix_s: f64,
+        w: [f64; 5],
+        pressure_mbar: Option<f64>,
+        out: &mut PvSeries,
+    ) {
+        let [ghi_w_m2, _, _, air_temp_c, _] = w;
         match self {
             PvChain::Pvwatts(pv) => {
-                let r = pv.evaluate_at_pressure(
-                    t_unix_s,
-                    ghi_w_m2,
-                    dni_w_m2,
-                    dhi_w_m2,
-                    air_temp_c,
-                    array_wind_mps,
-                    pressure_mbar,
-                );
-                out.available_kw.push(r.ac_kw);
-                out.poa_w_m2.push(r.poa_w_m2);
-                out.aoi_deg
-                    .push(if r.sun_up { r.orientation.aoi_deg } else { 0.0 });
+                let (ac_kw, poa_w_m2, aoi_deg) =
+                    pv.available(t_unix_s, &pv_weather_of(w, pressure_mbar));
+                out.available_kw.push(ac_kw);
+                out.poa_w_m2.push(poa_w_m2);
+                out.aoi_deg.push(aoi_deg);
             }
             PvChain::Simple(farm) => {
                 out.available_kw
@@ -285,18 +343,24 @@ impl PvChain {
 /// benchmark of the chain; runs evaluate it as their inputs stream, with a weather file's
 /// per-row pressure where it has one).
 pub fn pv_series(spec: &SolarSpec, inputs: &Inputs) -> PvSeries {
-    let chain = PvChain::new(spec);
+    let mut chain = PvChain::new(spec);
     let mut out = PvSeries::default();
-    for i in 0..inputs.len() {
-        let k = inputs.k0 + i;
-        chain.push(
-            inputs.t0_unix_s + inputs.t_s(k),
-            pv_weather(inputs, i),
-            None,
-            &mut out,
-        );
-    }
+    // The farm's own pressure: the window's per-row pressure is not used here.
+    chain.extend_with(inputs, inputs.k0, inputs.end(), false, &mut out);
     out
+}
+
+/// The chain's weather record from the window's `[GHI, DNI, DHI, air temperature, array wind]`
+/// and pressure (PVWatts reads no GHI).
+fn pv_weather_of(w: [f64; 5], pressure_mbar: Option<f64>) -> PvWeather {
+    let [_, dni, dhi, tdry_c, wspd_mps] = w;
+    PvWeather {
+        dni,
+        dhi,
+        tdry_c,
+        wspd_mps,
+        pressure_mbar,
+    }
 }
 
 /// What the PV chain reads at window position `i`: GHI, DNI, DHI, air temperature, array wind.

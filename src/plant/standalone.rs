@@ -21,7 +21,7 @@
 )]
 
 use super::battery::{Battery, BatteryParams, BatteryStep};
-use super::pvwatts::{ModuleType, PvRecord, PvSystem, PvWatts};
+use super::pvwatts::{ModuleType, PvRecord, PvStream, PvSystem, PvWatts, PvWeather};
 use super::turbine::PowerTable;
 use super::wake::{WakeFarm, WakeResult};
 use crate::config::{BatterySpec, WakeModelKind, WakeSpec};
@@ -405,13 +405,19 @@ pub fn solar(system: &Path, weather: &Path) -> Result<Vec<(f64, PvRecord)>> {
         Ok(c) => Some(checked(&t, c, "pressure_mbar")?),
         Err(_) => None,
     };
+    // The stream the runs use (the sun tracked between knots), so the validations check it.
+    let _ = ghi;
+    let mut stream = PvStream::new(pv);
     Ok((0..t.len())
         .map(|k| {
-            let p = pres.as_ref().map(|p| p[k]);
-            (
-                times[k],
-                pv.evaluate_at_pressure(times[k], ghi[k], dni[k], dhi[k], tdry[k], wspd[k], p),
-            )
+            let w = PvWeather {
+                dni: dni[k],
+                dhi: dhi[k],
+                tdry_c: tdry[k],
+                wspd_mps: wspd[k],
+                pressure_mbar: pres.as_ref().map(|p| p[k]),
+            };
+            (times[k], stream.evaluate(times[k], &w))
         })
         .collect())
 }

@@ -94,6 +94,47 @@ pub fn sun_position_p(
     pressure_mbar: f64,
     air_temp_c: f64,
 ) -> SunPosition {
+    topocentric(unix_s, site).refracted(pressure_mbar, air_temp_c)
+}
+
+/// The sun seen from a site before refraction: what depends on time and place only (the
+/// weather's pressure and temperature enter through [`Topocentric::refracted`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Topocentric {
+    /// Topocentric elevation without refraction, deg.
+    pub elevation_deg: f64,
+    /// Azimuth, deg clockwise from north.
+    pub azimuth_deg: f64,
+    /// Topocentric declination, deg.
+    pub declination_deg: f64,
+    /// Earth-sun distance, AU.
+    pub distance_au: f64,
+}
+
+impl Topocentric {
+    /// The position with SPA's refraction correction (its eq. 42) for `pressure_mbar` and
+    /// `air_temp_c`.
+    pub fn refracted(&self, pressure_mbar: f64, air_temp_c: f64) -> SunPosition {
+        let e0 = self.elevation_deg;
+        let refraction = if e0 >= -(0.266_67 + 0.566_7) {
+            (pressure_mbar / 1010.0) * (283.0 / (273.0 + air_temp_c)) * 1.02
+                / (60.0 * ((e0 + 10.3 / (e0 + 5.11)) * DEG).tan())
+        } else {
+            0.0
+        };
+        SunPosition {
+            zenith_deg: 90.0 - e0,
+            apparent_zenith_deg: 90.0 - (e0 + refraction),
+            azimuth_deg: self.azimuth_deg,
+            declination_deg: self.declination_deg,
+            distance_au: self.distance_au,
+        }
+    }
+}
+
+/// The sun's unrefracted position at Unix time `unix_s` seen from `site` (SG2 ephemeris, SPA's
+/// aberration, sidereal time and parallax).
+pub fn topocentric(unix_s: f64, site: &Site) -> Topocentric {
     let jd_ut = unix_s / 86_400.0 + 2_440_587.5;
     let year = 1970.0 + unix_s / (365.2425 * 86_400.0);
     let jd_tt = jd_ut + delta_t_s(year) / 86_400.0;
@@ -131,22 +172,139 @@ pub fn sun_position_p(
         ((delta.sin() - y * xi.sin()) * d_alpha.cos()).atan2(delta.cos() - x * xi.sin() * h.cos());
     let h_p = h - d_alpha;
     let e0 = (phi.sin() * delta_p.sin() + phi.cos() * delta_p.cos() * h_p.cos()).asin() / DEG;
-    let refraction = if e0 >= -(0.266_67 + 0.566_7) {
-        (pressure_mbar / 1010.0) * (283.0 / (273.0 + air_temp_c)) * 1.02
-            / (60.0 * ((e0 + 10.3 / (e0 + 5.11)) * DEG).tan())
-    } else {
-        0.0
-    };
     let az_astro = h_p
         .sin()
         .atan2(h_p.cos() * phi.sin() - delta_p.tan() * phi.cos())
         / DEG;
-    SunPosition {
-        zenith_deg: 90.0 - e0,
-        apparent_zenith_deg: 90.0 - (e0 + refraction),
+    Topocentric {
+        elevation_deg: e0,
         azimuth_deg: (az_astro + 180.0).rem_euclid(360.0),
         declination_deg: delta_p / DEG,
         distance_au: r,
+    }
+}
+
+/// Spacing of the knots [`SunTrack`] interpolates between, s.
+pub const TRACK_KNOT_S: f64 = 60.0;
+
+/// The unrefracted sun position at a fine time step, interpolated between full ephemeris
+/// evaluations on knots every [`TRACK_KNOT_S`] of absolute (Unix) time: four-point Lagrange
+/// interpolation of the sun's unit vector (east, north, up), its declination and distance.
+///
+/// Why the vector: it is smooth everywhere (an angle wraps at north and turns fast near the
+/// zenith). Why it is accurate: inside the middle interval the error of cubic interpolation is
+/// at most `(9/16) / 24 * h^4 * M4` with `M4` the largest fourth derivative; the vector turns
+/// with the earth (`omega = 7.29e-5 rad/s`), so `M4 <= omega^4` and at `h = 60 s` the bound is
+/// `8.5e-12 rad` (5e-10 deg); the year-long test holds it to 1e-6 deg. Knots sit on absolute
+/// time, so a stream cut into windows or shards, or started elsewhere, interpolates the same
+/// knots and gives the same bits. Where the knots straddle a jump of [`delta_t_s`] (its
+/// polynomial pieces meet at 1961, 1986, 2005 and 2050) the ephemeris is evaluated directly.
+#[derive(Debug, Clone)]
+pub struct SunTrack {
+    site: Site,
+    /// Index (`floor(t / h)`) of the knot `knots[1]`, NaN before the first use.
+    base: f64,
+    /// Knots `base - 1 ..= base + 2`: sun vector (3), declination, distance.
+    knots: [[f64; 5]; 4],
+    /// Whether the four knots straddle a jump of `delta_t_s`.
+    straddles: bool,
+}
+
+fn knot(unix_s: f64, site: &Site) -> [f64; 5] {
+    let p = topocentric(unix_s, site);
+    let (se, ce) = (p.elevation_deg * DEG).sin_cos();
+    let (sa, ca) = (p.azimuth_deg * DEG).sin_cos();
+    [sa * ce, ca * ce, se, p.declination_deg, p.distance_au]
+}
+
+/// Which polynomial piece of [`delta_t_s`] applies at Unix time `unix_s`.
+fn delta_t_piece(unix_s: f64) -> u8 {
+    let year = 1970.0 + unix_s / (365.2425 * 86_400.0);
+    match year {
+        y if y < 1961.0 => 0,
+        y if y < 1986.0 => 1,
+        y if y < 2005.0 => 2,
+        y if y <= 2050.0 => 3,
+        _ => 4,
+    }
+}
+
+impl SunTrack {
+    /// A track for `site`.
+    pub fn new(site: Site) -> Self {
+        SunTrack {
+            site,
+            base: f64::NAN,
+            knots: [[0.0; 5]; 4],
+            straddles: false,
+        }
+    }
+
+    /// Whether the sun is certainly below SPA's sunrise criterion at `unix_s` (its unrefracted
+    /// elevation more than 0.005 deg under -0.8333 deg, a margin far above the interpolation's
+    /// error): a night record needs no angles.
+    pub fn is_night(&mut self, unix_s: f64) -> bool {
+        // sin(-0.8383 deg).
+        const SIN_NIGHT: f64 = -0.014_630_573;
+        match self.vector(unix_s) {
+            Some(v) => v[2] < SIN_NIGHT,
+            None => false,
+        }
+    }
+
+    /// The unrefracted position at Unix time `unix_s` (knots are computed as time reaches them;
+    /// time may go either way, at the cost of fresh knots).
+    pub fn at(&mut self, unix_s: f64) -> Topocentric {
+        let Some(v) = self.vector(unix_s) else {
+            return topocentric(unix_s, &self.site);
+        };
+        Topocentric {
+            // The horizontal part of a unit vector: no overflow for hypot to guard against.
+            elevation_deg: v[2].atan2((v[0] * v[0] + v[1] * v[1]).sqrt()) / DEG,
+            azimuth_deg: (v[0].atan2(v[1]) / DEG).rem_euclid(360.0),
+            declination_deg: v[3],
+            distance_au: v[4],
+        }
+    }
+
+    /// The interpolated sun vector, declination and distance at `unix_s` (`None` where the
+    /// ephemeris is to be evaluated directly).
+    fn vector(&mut self, unix_s: f64) -> Option<[f64; 5]> {
+        if !unix_s.is_finite() {
+            return None;
+        }
+        let j = (unix_s / TRACK_KNOT_S).floor();
+        if j != self.base {
+            if j == self.base + 1.0 {
+                self.knots.rotate_left(1);
+                self.knots[3] = knot((j + 2.0) * TRACK_KNOT_S, &self.site);
+            } else {
+                for (i, k) in self.knots.iter_mut().enumerate() {
+                    *k = knot((j - 1.0 + i as f64) * TRACK_KNOT_S, &self.site);
+                }
+            }
+            self.base = j;
+            self.straddles =
+                delta_t_piece((j - 1.0) * TRACK_KNOT_S) != delta_t_piece((j + 2.0) * TRACK_KNOT_S);
+        }
+        if self.straddles {
+            return None;
+        }
+        let s = (unix_s - j * TRACK_KNOT_S) / TRACK_KNOT_S;
+        // Lagrange weights of the knots at -1, 0, 1, 2 for the position s in [0, 1).
+        let w = [
+            -s * (s - 1.0) * (s - 2.0) / 6.0,
+            (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0,
+            -(s + 1.0) * s * (s - 2.0) / 2.0,
+            (s + 1.0) * s * (s - 1.0) / 6.0,
+        ];
+        let mut v = [0.0; 5];
+        for (k, wk) in self.knots.iter().zip(w) {
+            for (vi, ki) in v.iter_mut().zip(k) {
+                *vi += wk * ki;
+            }
+        }
+        Some(v)
     }
 }
 
