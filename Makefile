@@ -5,7 +5,7 @@ CARGO ?= cargo
 SHELL := /bin/bash
 export PATH := $(HOME)/.cargo/bin:$(PATH)
 
-.PHONY: all deps build demo test pytest lint fmt bench sample clean
+.PHONY: all deps build demo test pytest slurm-test lint fmt bench sample clean
 
 # The Python package's virtual environment (git-ignored, created once and reused while its
 # requirements are unchanged): maturin, pytest, and Hercules 2.2 + hycon 0.8 from PyPI.
@@ -43,6 +43,12 @@ $(VENV)/.ready: python/requirements-test.txt
 	$(VENV)/bin/pip install --quiet --upgrade pip
 	$(VENV)/bin/pip install --quiet -r python/requirements-test.txt
 	touch $@
+
+# A real single-node Slurm on this machine (installs slurm-wlm and munge with apt when missing):
+# the README's job array of sweep shards and its merge job, checked byte for byte against the
+# unsharded sweep; the daemons it starts are stopped at the end.
+slurm-test: build
+	scripts/slurm_test.sh
 
 lint: deps
 	$(CARGO) fmt --all -- --check

@@ -31,6 +31,24 @@ macro_rules! out {
     }};
 }
 
+/// `--trace-format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TraceFormatArg {
+    /// CSV (the default).
+    Csv,
+    /// Parquet: the same columns, typed, for pandas, polars and Arrow.
+    Parquet,
+}
+
+impl From<TraceFormatArg> for workbench::TraceFormat {
+    fn from(f: TraceFormatArg) -> Self {
+        match f {
+            TraceFormatArg::Csv => workbench::TraceFormat::Csv,
+            TraceFormatArg::Parquet => workbench::TraceFormat::Parquet,
+        }
+    }
+}
+
 #[derive(Parser)]
 #[command(
     name = "hwb",
@@ -64,6 +82,9 @@ enum Cmd {
         /// Do not write traces.
         #[arg(long)]
         no_trace: bool,
+        /// Trace file format.
+        #[arg(long, value_enum, default_value_t = TraceFormatArg::Csv)]
+        trace_format: TraceFormatArg,
     },
     /// Run every supervisor of a scenario on the same inputs; table to stdout; summary, metrics,
     /// figures and traces under <out>/<scenario>/.
@@ -79,6 +100,9 @@ enum Cmd {
         /// Do not draw figures.
         #[arg(long)]
         no_figures: bool,
+        /// Trace file format (`hwb plot` reads either).
+        #[arg(long, value_enum, default_value_t = TraceFormatArg::Csv)]
+        trace_format: TraceFormatArg,
     },
     /// Redraw a report's figures and summary from its saved traces, without re-running.
     Plot {
@@ -390,13 +414,20 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             supervisors,
             out,
             no_trace,
+            trace_format,
         } => {
             let t = Instant::now();
             let sc = load_scenario(scenario.as_deref())?;
             let dir = out_dir(&out, &[&sc.name, "run"])?;
             let trace_dir = (!no_trace).then(|| dir.join("traces"));
-            let results =
-                workbench::run_many(&sc, &supervisors, trace_dir.as_deref(), false, false)?;
+            let results = workbench::run_many_as(
+                &sc,
+                &supervisors,
+                trace_dir.as_deref(),
+                trace_format.into(),
+                false,
+                false,
+            )?;
             workbench::write_metrics(&dir, &sc, &results)?;
             out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
@@ -422,6 +453,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             out,
             no_trace,
             no_figures,
+            trace_format,
         } => {
             let t = Instant::now();
             let arg = scenario.clone();
@@ -435,7 +467,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 results,
                 figures: figs,
                 draw_s,
-            } = workbench::compare(&sc, &dir, no_trace, no_figures, &command)?;
+            } = workbench::compare_as(
+                &sc,
+                &dir,
+                no_trace,
+                no_figures,
+                &command,
+                trace_format.into(),
+            )?;
             out!("{}", metrics::format_table(&rows(&results)));
             print_timing(&results);
             if let Some(d) = draw_s {

@@ -16,6 +16,7 @@ mod it {
     pub mod invariants;
     pub mod modes;
     pub mod paper;
+    pub mod parquet;
     pub mod plant_reference;
     pub mod poi;
     pub mod poi_dynamic;

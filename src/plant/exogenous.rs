@@ -128,11 +128,15 @@ impl SeriesStream {
         if let (Some(chain), Some(pv)) = (self.pv.as_mut(), out.pv.as_mut()) {
             chain.extend(inputs, self.next, inputs.end(), pv);
         }
-        if let (Some(stream), Some(wake)) = (self.wake.as_mut(), out.wake.as_mut()) {
-            for k in self.next..inputs.end() {
-                let i = inputs.at(k);
-                stream.push(inputs.wind_speed_mps[i], inputs.wind_dir_deg[i], wake);
-            }
+        if let (Some(stream), Some(wake)) = (self.wake.as_mut(), out.wake.as_mut())
+            && self.next < inputs.end()
+        {
+            let (i0, i1) = (inputs.at(self.next), inputs.at(inputs.end() - 1) + 1);
+            stream.extend(
+                &inputs.wind_speed_mps[i0..i1],
+                &inputs.wind_dir_deg[i0..i1],
+                wake,
+            );
         }
         out.len += inputs.end().saturating_sub(self.next);
         self.next = self.next.max(inputs.end());
@@ -435,57 +439,131 @@ impl WakeStream {
     }
 
     fn eval(&mut self, ws: f64, wd: f64, out: &mut WakeSeries) {
-        self.farm.evaluate(ws, wd, &mut self.res);
-        let f: Vec<f64> = if ws > 0.1 {
-            self.res.rotor_speed_mps.iter().map(|v| v / ws).collect()
-        } else {
-            vec![rotor_shear_factor(&self.farm); self.nt]
-        };
-        out.factors.push(f);
+        out.factors
+            .push(factors(&mut self.farm, &mut self.res, self.nt, ws, wd));
     }
 
-    /// Appends the factors of the next step (free-stream speed `ws`, direction `wd`) to `out`.
-    pub fn push(&mut self, ws: f64, wd: f64, out: &mut WakeSeries) {
+    /// Appends the factors of the steps with free-stream speeds `ws` and directions `wd` to
+    /// `out`: first the cadence decides which steps evaluate and with what flow (it depends on
+    /// the flows only, not on the results), then those evaluations run in parallel chunks; each
+    /// is a function of its flow alone, so the factors are the bits of [`Self::push`] step by
+    /// step.
+    pub fn extend(&mut self, ws: &[f64], wd: &[f64], out: &mut WakeSeries) {
+        use rayon::prelude::*;
+        /// Evaluations per parallel chunk (~12 µs each).
+        const CHUNK: usize = 256;
+        let mut flows: Vec<(f64, f64)> = Vec::new();
+        let mut held = out.factors.len();
+        for (&s, &d) in ws.iter().zip(wd) {
+            match self.cadence(s, d) {
+                Cadence::Evaluate(a, b) => {
+                    flows.push((a, b));
+                    held += 1;
+                }
+                Cadence::Free => {
+                    out.factors
+                        .push(vec![rotor_shear_factor(&self.farm); self.nt]);
+                    held += 1;
+                }
+                Cadence::Hold => {}
+            }
+            // The free-stream entry is pushed at once; evaluations are appended below, in
+            // order after it (it only happens at the first step, before any evaluation).
+            out.index.push((held - 1) as u32);
+        }
+        if flows.len() < 2 * CHUNK {
+            for (a, b) in flows {
+                self.eval(a, b, out);
+            }
+            return;
+        }
+        let nt = self.nt;
+        let farm = &self.farm;
+        let parts: Vec<Vec<Vec<f64>>> = flows
+            .par_chunks(CHUNK)
+            .map(|c| {
+                let (mut f, mut r) = (farm.clone(), WakeResult::default());
+                c.iter()
+                    .map(|&(a, b)| factors(&mut f, &mut r, nt, a, b))
+                    .collect()
+            })
+            .collect();
+        out.factors.extend(parts.into_iter().flatten());
+    }
+
+    /// What the cadence does at the next step (free-stream speed `ws`, direction `wd`).
+    fn cadence(&mut self, ws: f64, wd: f64) -> Cadence {
         let k = self.k;
         self.k += 1;
         if self.model == WakeModelKind::None {
             // Free stream, with the same rotor averaging under shear as the wake model.
-            if k == 0 {
-                out.factors
-                    .push(vec![rotor_shear_factor(&self.farm); self.nt]);
-            }
-        } else {
-            match self.update {
-                WakeUpdate::EveryStep => self.eval(ws, wd, out),
-                WakeUpdate::Window => {
-                    let m = self.window_steps;
-                    self.history.push_back((ws, wd));
-                    if self.history.len() > m {
-                        self.history.pop_front();
-                    }
-                    if k % m == 0 {
-                        let len = self.history.len() as f64;
-                        let mean_ws = self.history.iter().map(|h| h.0).sum::<f64>() / len;
-                        let (s, c) = self.history.iter().fold((0.0, 0.0), |(s, c), h| {
-                            (s + h.1.to_radians().sin(), c + h.1.to_radians().cos())
-                        });
-                        let mean_wd = s.atan2(c).to_degrees().rem_euclid(360.0);
-                        self.eval(mean_ws, mean_wd, out);
-                    }
+            return if k == 0 { Cadence::Free } else { Cadence::Hold };
+        }
+        match self.update {
+            WakeUpdate::EveryStep => Cadence::Evaluate(ws, wd),
+            WakeUpdate::Window => {
+                let m = self.window_steps;
+                self.history.push_back((ws, wd));
+                if self.history.len() > m {
+                    self.history.pop_front();
                 }
-                WakeUpdate::Threshold => {
-                    let (last_ws, last_wd) = self.last;
-                    if k == 0
-                        || (ws - last_ws).abs() > self.speed_threshold_mps
-                        || angle_diff(wd, last_wd) > self.direction_threshold_deg
-                    {
-                        self.eval(ws, wd, out);
-                        self.last = (ws, wd);
-                    }
+                if k % m == 0 {
+                    let len = self.history.len() as f64;
+                    let mean_ws = self.history.iter().map(|h| h.0).sum::<f64>() / len;
+                    let (s, c) = self.history.iter().fold((0.0, 0.0), |(s, c), h| {
+                        (s + h.1.to_radians().sin(), c + h.1.to_radians().cos())
+                    });
+                    let mean_wd = s.atan2(c).to_degrees().rem_euclid(360.0);
+                    Cadence::Evaluate(mean_ws, mean_wd)
+                } else {
+                    Cadence::Hold
+                }
+            }
+            WakeUpdate::Threshold => {
+                let (last_ws, last_wd) = self.last;
+                if k == 0
+                    || (ws - last_ws).abs() > self.speed_threshold_mps
+                    || angle_diff(wd, last_wd) > self.direction_threshold_deg
+                {
+                    self.last = (ws, wd);
+                    Cadence::Evaluate(ws, wd)
+                } else {
+                    Cadence::Hold
                 }
             }
         }
+    }
+
+    /// Appends the factors of the next step (free-stream speed `ws`, direction `wd`) to `out`.
+    pub fn push(&mut self, ws: f64, wd: f64, out: &mut WakeSeries) {
+        match self.cadence(ws, wd) {
+            Cadence::Evaluate(a, b) => self.eval(a, b, out),
+            Cadence::Free => out
+                .factors
+                .push(vec![rotor_shear_factor(&self.farm); self.nt]),
+            Cadence::Hold => {}
+        }
         out.index.push((out.factors.len() - 1) as u32);
+    }
+}
+
+/// What the wake cadence does at a step.
+enum Cadence {
+    /// Evaluate the wakes at this flow (speed, direction).
+    Evaluate(f64, f64),
+    /// The free-stream factors (no wake model; first step only).
+    Free,
+    /// Keep the factors in force.
+    Hold,
+}
+
+/// The per-turbine speed factors of one evaluation at free-stream speed `ws`, direction `wd`.
+fn factors(farm: &mut WakeFarm, res: &mut WakeResult, nt: usize, ws: f64, wd: f64) -> Vec<f64> {
+    farm.evaluate(ws, wd, res);
+    if ws > 0.1 {
+        res.rotor_speed_mps.iter().map(|v| v / ws).collect()
+    } else {
+        vec![rotor_shear_factor(farm); nt]
     }
 }
 

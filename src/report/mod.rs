@@ -21,6 +21,18 @@ pub struct Figure {
     pub file: String,
 }
 
+/// A supervisor's trace in a report directory: `traces/<name>.csv`, or `.parquet` when only
+/// that exists.
+fn trace_file(dir: &std::path::Path, name: &str) -> std::path::PathBuf {
+    let csv = dir.join("traces").join(format!("{name}.csv"));
+    let parquet = csv.with_extension("parquet");
+    if !csv.is_file() && parquet.is_file() {
+        parquet
+    } else {
+        csv
+    }
+}
+
 /// What `report.json` holds: enough to redraw the report from `traces/` and `metrics.json`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ReportMeta {
@@ -333,9 +345,16 @@ pub fn replot(dir: &Path) -> Result<(Vec<Figure>, f64)> {
                 Error::invalid("supervisors", format!("`{name}` is listed twice")),
             ));
         }
-        let trace = dir.join("traces").join(format!("{name}.csv"));
+        let trace = trace_file(dir, name);
         if trace.is_file() {
-            trace_bytes.push((trace.clone(), crate::data::scan_counts(&trace)?));
+            let counts = if trace.extension().is_some_and(|e| e == "parquet") {
+                // Read as the 14 columns a CSV of the same rows would be parsed into.
+                let (bytes, rows) = crate::sim::parquet::parquet_counts(&trace)?;
+                (bytes, rows, rows.saturating_mul(13), 14)
+            } else {
+                crate::data::scan_counts(&trace)?
+            };
+            trace_bytes.push((trace.clone(), counts));
         }
     }
     crate::budget::check_replot(&trace_bytes)?;
@@ -387,7 +406,7 @@ pub fn replot(dir: &Path) -> Result<(Vec<Figure>, f64)> {
         let m: Metrics = serde_json::from_value(m.clone())
             .map_err(|e| bad(format!("metrics of `{name}`: {e}"), 1))?;
         rows.push((name.clone(), m));
-        let trace = dir.join("traces").join(format!("{name}.csv"));
+        let trace = trace_file(dir, name);
         if !trace.is_file() {
             return Err(Error::new(
                 ErrorKind::Io,

@@ -75,20 +75,114 @@ impl Series {
         self.plant_kw[i] - self.demand_kw[i]
     }
 
-    /// Reads the columns from a trace CSV written by the runner.
+    /// Reads the columns from a trace written by the runner: Parquet for a `.parquet` path,
+    /// CSV otherwise.
     pub fn read_trace(path: &Path, supervisor: &str) -> Result<Series> {
+        if path.extension().is_some_and(|e| e == "parquet") {
+            return Self::read_parquet(path, supervisor);
+        }
+        Self::read_csv(path, supervisor)
+    }
+
+    /// [`Self::read_trace`] of a Parquet trace: the same columns, null cells as NaN.
+    fn read_parquet(path: &Path, supervisor: &str) -> Result<Series> {
+        let names: Vec<&str> = REQUIRED
+            .iter()
+            .chain(&[
+                "wind_speed_mps",
+                "dni_w_m2",
+                "aoi_deg",
+                "compute_us",
+                "demand_kw",
+                "poi_limit_kw",
+            ])
+            .copied()
+            .collect();
+        let cols = crate::sim::parquet::read_numbers(path, &names)?;
+        let mut s = Series::new(supervisor);
+        let get = |i: usize| -> Result<Vec<f32>> {
+            match &cols[i] {
+                // Powers and times held as f32 for the figures, as the CSV reader holds them.
+                Some(v) => Ok(v.iter().map(|&x| x as f32).collect()),
+                None if i < REQUIRED.len() + 5 => Err(Error::new(
+                    ErrorKind::MissingColumn,
+                    format!("the trace has no column `{}`", names[i]),
+                )
+                .in_file(path)
+                .with_field(names[i])),
+                None => Ok(Vec::new()),
+            }
+        };
+        s.t_s = get(0)?;
+        s.plant_kw = get(1)?;
+        s.wind_available_kw = get(2)?;
+        s.wind_kw = get(3)?;
+        s.solar_available_kw = get(4)?;
+        s.solar_kw = get(5)?;
+        s.battery_kw = get(6)?;
+        s.soc = get(7)?;
+        s.wind_speed_mps = get(8)?;
+        s.dni_w_m2 = get(9)?;
+        s.aoi_deg = get(10)?;
+        s.compute_us = get(11)?;
+        s.demand_kw = get(12)?;
+        let limit = get(13)?;
+        // A file whose columns disagree in length is refused before a figure indexes it.
+        let n = s.t_s.len();
+        for (i, len) in [
+            s.plant_kw.len(),
+            s.wind_available_kw.len(),
+            s.wind_kw.len(),
+            s.solar_available_kw.len(),
+            s.solar_kw.len(),
+            s.battery_kw.len(),
+            s.soc.len(),
+            s.wind_speed_mps.len(),
+            s.dni_w_m2.len(),
+            s.aoi_deg.len(),
+            s.compute_us.len(),
+            s.demand_kw.len(),
+            if limit.is_empty() { n } else { limit.len() },
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if len != n {
+                return Err(Error::new(
+                    ErrorKind::Coverage,
+                    format!("column `{}` has {len} rows, `t_s` {n}", names[i + 1]),
+                )
+                .in_file(path)
+                .with_field(names[i + 1]));
+            }
+        }
+        for (d, l) in s.demand_kw.iter_mut().zip(&limit) {
+            if !l.is_nan() {
+                s.limited = true;
+                *d = if d.is_nan() { *l } else { d.min(*l) };
+            }
+        }
+        // NaN times fail too (`partial_cmp` is not `Greater` for them).
+        let increasing = |w: &[f32]| w[1].partial_cmp(&w[0]) == Some(std::cmp::Ordering::Greater);
+        if let Some(i) = s.t_s.windows(2).position(|w| !increasing(w)) {
+            return Err(Error::new(
+                ErrorKind::TimeNotIncreasing,
+                format!("trace times must increase (row {})", i + 2),
+            )
+            .in_file(path)
+            .with_field("t_s"));
+        }
+        if s.is_empty() {
+            return Err(Error::new(ErrorKind::Coverage, "the trace has no rows").in_file(path));
+        }
+        Ok(s)
+    }
+
+    /// [`Self::read_trace`] of a CSV trace.
+    fn read_csv(path: &Path, supervisor: &str) -> Result<Series> {
         let t = crate::data::CsvTable::read(path, 0)?;
         let col = |name: &str| t.column(name);
-        let required = [
-            "t_s",
-            "plant_kw",
-            "wind_available_kw",
-            "wind_kw",
-            "solar_available_kw",
-            "solar_kw",
-            "battery_kw",
-            "soc",
-        ];
+        let required = REQUIRED;
         let mut s = Series::new(supervisor);
         let mut req: Vec<Vec<f32>> = Vec::new();
         for name in required {
@@ -161,6 +255,18 @@ impl Series {
         Ok(s)
     }
 }
+
+/// The columns a trace must have for the figures, in the order [`Series::read_trace`] reads them.
+const REQUIRED: [&str; 8] = [
+    "t_s",
+    "plant_kw",
+    "wind_available_kw",
+    "wind_kw",
+    "solar_available_kw",
+    "solar_kw",
+    "battery_kw",
+    "soc",
+];
 
 /// An [`Observer`] that records a [`Series`].
 #[derive(Debug, Clone, Default)]

@@ -6,6 +6,8 @@
 //! plant then advances step `k` under the new set points, and row `k` of the trace records what
 //! it delivered over `[t_k, t_k + dt)`. Energies integrate rows as held over their step.
 
+pub mod csvfmt;
+pub mod parquet;
 pub mod trace;
 
 use crate::error::{Error, Result};

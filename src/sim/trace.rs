@@ -188,14 +188,41 @@ pub fn row_cells(r: &Row) -> [Cell; TRACE_COLUMNS.len()] {
     ]
 }
 
-fn write_row(w: &mut impl Write, r: &Row) -> std::io::Result<()> {
+impl Cell {
+    /// Appends the cell as the CSV writes it (the bytes of its `Display`, without `core::fmt`).
+    pub fn push_csv(&self, out: &mut Vec<u8>) {
+        use super::csvfmt::{push_f64, push_u64};
+        match *self {
+            Cell::Num(v) => push_f64(out, v),
+            Cell::Finite(v) if v.is_finite() => push_f64(out, v),
+            Cell::Finite(_) | Cell::Blank => {}
+            Cell::Int(v) => push_u64(out, v),
+            Cell::Text(t) => {
+                if t.contains([',', '"', '\n', '\r']) {
+                    out.extend_from_slice(CsvText(t).to_string().as_bytes());
+                } else {
+                    out.extend_from_slice(t.as_bytes());
+                }
+            }
+        }
+    }
+}
+
+/// Appends one trace line (fixed columns, then the turbines' pairs, then the newline) to `out`.
+fn push_line(out: &mut Vec<u8>, r: &Row, available_kw: &[f64], power_kw: &[f64]) {
     for (i, c) in row_cells(r).iter().enumerate() {
         if i > 0 {
-            w.write_all(b",")?;
+            out.push(b',');
         }
-        write!(w, "{c}")?;
+        c.push_csv(out);
     }
-    Ok(())
+    for (a, p) in available_kw.iter().zip(power_kw) {
+        out.push(b',');
+        super::csvfmt::push_f64(out, *a);
+        out.push(b',');
+        super::csvfmt::push_f64(out, *p);
+    }
+    out.push(b'\n');
 }
 
 /// A trace column held as values: numbers (NaN where the CSV cell is empty) or text.
@@ -246,18 +273,18 @@ impl TraceBuffer {
         let mut f = AtomicFile::create(path)?;
         let io = |e: std::io::Error| Error::io(path, &e);
         writeln!(f, "{}", header(self.n_turbines)).map_err(io)?;
+        let n = self.n_turbines;
+        let mut line = Vec::with_capacity(1024);
         for (k, r) in self.rows.iter().enumerate() {
-            write_row(&mut f, r).map_err(io)?;
-            for i in 0..self.n_turbines {
-                let j = k * self.n_turbines + i;
-                write!(
-                    f,
-                    ",{},{}",
-                    self.turbine_available_kw[j], self.turbine_kw[j]
-                )
-                .map_err(io)?;
-            }
-            writeln!(f).map_err(io)?;
+            line.clear();
+            let t = k * n..(k + 1) * n;
+            push_line(
+                &mut line,
+                r,
+                self.turbine_available_kw.get(t.clone()).unwrap_or(&[]),
+                self.turbine_kw.get(t).unwrap_or(&[]),
+            );
+            f.write_all(&line).map_err(io)?;
         }
         f.commit()
     }
@@ -335,6 +362,8 @@ pub struct CsvTraceWriter {
     file: Option<AtomicFile>,
     per_turbine: bool,
     n_turbines: usize,
+    /// The line being formatted (reused: one write per row).
+    line: Vec<u8>,
 }
 
 impl CsvTraceWriter {
@@ -345,6 +374,7 @@ impl CsvTraceWriter {
             file: None,
             per_turbine,
             n_turbines: 0,
+            line: Vec::with_capacity(1024),
         }
     }
 }
@@ -364,15 +394,17 @@ impl Observer for CsvTraceWriter {
             .as_mut()
             .ok_or_else(|| Error::internal("trace writer not started"))?;
         let io = |e: std::io::Error| Error::io(&self.path, &e);
-        write_row(f, row).map_err(io)?;
-        if self.n_turbines > 0
-            && let Some(w) = plant.wind.as_ref()
-        {
-            for (a, p) in w.turbine_available_kw().iter().zip(w.turbine_power_kw()) {
-                write!(f, ",{a},{p}").map_err(io)?;
-            }
+        self.line.clear();
+        match plant.wind.as_ref() {
+            Some(w) if self.n_turbines > 0 => push_line(
+                &mut self.line,
+                row,
+                w.turbine_available_kw(),
+                w.turbine_power_kw(),
+            ),
+            _ => push_line(&mut self.line, row, &[], &[]),
         }
-        writeln!(f).map_err(io)
+        f.write_all(&self.line).map_err(io)
     }
 
     fn on_finish(&mut self) -> Result<()> {

@@ -147,12 +147,41 @@ enum Phase {
     Running(Box<sim::Stepper<'static, Sinks>>),
 }
 
+/// How traces are written (`--trace-format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TraceFormat {
+    /// CSV, the default.
+    #[default]
+    Csv,
+    /// Parquet ([`sim::parquet`]).
+    Parquet,
+}
+
+impl TraceFormat {
+    /// The file extension of a trace in this format.
+    pub fn extension(self) -> &'static str {
+        match self {
+            TraceFormat::Csv => "csv",
+            TraceFormat::Parquet => "parquet",
+        }
+    }
+}
+
+/// The writer of a trace file: Parquet for a `.parquet` path, CSV otherwise.
+fn trace_writer(path: &Path, per_turbine: bool) -> Box<dyn Observer + Send> {
+    if path.extension().is_some_and(|e| e == "parquet") {
+        Box::new(sim::parquet::ParquetTraceWriter::new(path, per_turbine))
+    } else {
+        Box::new(CsvTraceWriter::new(path, per_turbine))
+    }
+}
+
 /// What a run's rows go to.
 struct Sinks {
     acc: MetricsAccumulator,
     buf: TraceBuffer,
     keep: bool,
-    writer: Option<CsvTraceWriter>,
+    writer: Option<Box<dyn Observer + Send>>,
     rec: Option<crate::report::SeriesRecorder>,
 }
 
@@ -164,7 +193,7 @@ impl Sinks {
             f(&mut self.buf)?;
         }
         if let Some(w) = self.writer.as_mut() {
-            f(w)?;
+            f(w.as_mut())?;
         }
         if let Some(r) = self.rec.as_mut() {
             f(r)?;
@@ -210,9 +239,7 @@ impl<'e> LiveRun<'e> {
             buf: TraceBuffer::new(per_turbine),
             keep: matches!(sink, TraceSink::Memory | TraceSink::Both(_)),
             writer: match sink {
-                TraceSink::File(p) | TraceSink::Both(p) => {
-                    Some(CsvTraceWriter::new(p, per_turbine))
-                }
+                TraceSink::File(p) | TraceSink::Both(p) => Some(trace_writer(p, per_turbine)),
                 _ => None,
             },
             rec: series.then(|| crate::report::SeriesRecorder::new(&entry.name)),
@@ -421,11 +448,23 @@ pub fn run_entries_with(
         let k2 = (k + segment).min(n);
         stream.fill(&mut window, k2.saturating_add(ahead))?;
         derive.fill(&window, &mut plant_series);
-        for r in runs.iter_mut() {
-            let entry = r.entry;
-            r.advance(sc, &tables, &window, &plant_series, k2)
-                .map_err(|x| locate_entry(x, sc, entry))?;
-            check_misses(&window, &r.entry.name)?;
+        // The supervisors advance in parallel over the segment: each reads the shared window and
+        // series and writes its own plant, sinks and trace, so the bits are those of a serial
+        // pass (only the measured compute times feel the neighbours). Errors are reported in
+        // the scenario's order.
+        let advanced: Vec<Result<()>> = {
+            use rayon::prelude::*;
+            runs.par_iter_mut()
+                .map(|r| {
+                    let entry = r.entry;
+                    r.advance(sc, &tables, &window, &plant_series, k2)
+                        .map_err(|x| locate_entry(x, sc, entry))?;
+                    check_misses(&window, &r.entry.name)
+                })
+                .collect()
+        };
+        for a in advanced {
+            a?;
         }
         window.drop_before(k2);
         plant_series.drop_to(window.k0);
@@ -477,8 +516,20 @@ pub fn compare(
     no_figures: bool,
     command: &str,
 ) -> Result<Comparison> {
+    compare_as(sc, dir, no_trace, no_figures, command, TraceFormat::Csv)
+}
+
+/// [`compare`], writing the traces in `format`.
+pub fn compare_as(
+    sc: &Scenario,
+    dir: &Path,
+    no_trace: bool,
+    no_figures: bool,
+    command: &str,
+    format: TraceFormat,
+) -> Result<Comparison> {
     let trace_dir = (!no_trace).then(|| dir.join("traces"));
-    let mut results = run_many(sc, &[], trace_dir.as_deref(), false, !no_figures)?;
+    let mut results = run_many_as(sc, &[], trace_dir.as_deref(), format, false, !no_figures)?;
     write_metrics(dir, sc, &results)?;
     let rows: Vec<(String, Metrics)> = results
         .iter()
@@ -517,6 +568,19 @@ pub fn run_many(
     keep_traces: bool,
     series: bool,
 ) -> Result<Vec<RunResult>> {
+    run_many_as(sc, names, trace_dir, TraceFormat::Csv, keep_traces, series)
+}
+
+/// [`run_many`], writing the traces in `format`.
+pub fn run_many_as(
+    sc: &Scenario,
+    names: &[String],
+    trace_dir: Option<&Path>,
+    format: TraceFormat,
+    keep_traces: bool,
+    series: bool,
+) -> Result<Vec<RunResult>> {
+    let ext = format.extension();
     let entries: Vec<&SupervisorEntry> = if names.is_empty() {
         sc.spec.supervisor.iter().collect()
     } else {
@@ -545,8 +609,8 @@ pub fn run_many(
     let sinks: Vec<TraceSink> = entries
         .iter()
         .map(|e| match (trace_dir, keep_traces) {
-            (Some(d), true) => TraceSink::Both(d.join(format!("{}.csv", e.name))),
-            (Some(d), false) => TraceSink::File(d.join(format!("{}.csv", e.name))),
+            (Some(d), true) => TraceSink::Both(d.join(format!("{}.{ext}", e.name))),
+            (Some(d), false) => TraceSink::File(d.join(format!("{}.{ext}", e.name))),
             (None, true) => TraceSink::Memory,
             (None, false) => TraceSink::None,
         })

@@ -258,3 +258,57 @@ fn the_interpolated_diffuse_transmittances_match_the_direct_ones() {
     eprintln!("diffuse transmittances: worst difference {worst:.2e}");
     assert!(worst <= 2e-10, "{worst}");
 }
+
+#[test]
+fn wake_evaluations_in_parallel_chunks_equal_the_step_by_step_stream() {
+    // day_realistic's 1-s wind makes ~56 000 threshold evaluations a day: the parallel path.
+    let sc = Scenario::load(&root().join("scenarios/day_realistic.toml")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let wind = sc.spec.wind.clone().unwrap();
+    let table = hwb::plant::PlantTables::read(&sc)
+        .unwrap()
+        .power()
+        .unwrap()
+        .clone();
+    for update in [
+        hwb::config::WakeUpdate::Threshold,
+        hwb::config::WakeUpdate::Window,
+        hwb::config::WakeUpdate::EveryStep,
+    ] {
+        let mut spec = wind.clone();
+        spec.wake.update = update;
+        let n = if update == hwb::config::WakeUpdate::EveryStep {
+            20_000
+        } else {
+            inputs.len()
+        };
+        let mut a = hwb::plant::exogenous::WakeStream::new(&spec, table.clone(), sc.dt_s());
+        let mut b = hwb::plant::exogenous::WakeStream::new(&spec, table.clone(), sc.dt_s());
+        let (mut sa, mut sb) = (Default::default(), Default::default());
+        for i in 0..n {
+            a.push(inputs.wind_speed_mps[i], inputs.wind_dir_deg[i], &mut sa);
+        }
+        // In two calls, as a streamed window feeds it.
+        let h = n / 3;
+        b.extend(
+            &inputs.wind_speed_mps[..h],
+            &inputs.wind_dir_deg[..h],
+            &mut sb,
+        );
+        b.extend(
+            &inputs.wind_speed_mps[h..n],
+            &inputs.wind_dir_deg[h..n],
+            &mut sb,
+        );
+        let (sa, sb): (
+            hwb::plant::exogenous::WakeSeries,
+            hwb::plant::exogenous::WakeSeries,
+        ) = (sa, sb);
+        eprintln!(
+            "{update:?}: {} evaluations over {n} steps",
+            sa.evaluations()
+        );
+        assert!(sa.evaluations() > 200, "{update:?}");
+        assert_eq!(sa, sb, "{update:?}");
+    }
+}

@@ -73,3 +73,30 @@ fn the_makefile_installs_through_the_script() {
         "no rustup download: the image ships cargo"
     );
 }
+
+#[test]
+fn the_readme_shows_the_slurm_scripts_the_slurm_test_submits() {
+    let readme = std::fs::read_to_string(super::common::root().join("README.md")).unwrap();
+    for (tag, file) in [
+        ("slurm-array", "scripts/slurm/sweep_array.sh"),
+        ("slurm-merge", "scripts/slurm/sweep_merge.sh"),
+    ] {
+        let begin = format!("<!-- {tag}:begin -->\n```sh\n");
+        let end = format!("```\n<!-- {tag}:end -->");
+        let a = readme
+            .find(&begin)
+            .unwrap_or_else(|| panic!("README: no {tag} block"))
+            + begin.len();
+        let b = a + readme[a..].find(&end).unwrap();
+        let script = std::fs::read_to_string(super::common::root().join(file)).unwrap();
+        assert_eq!(&readme[a..b], script, "README's {tag} block is not {file}");
+    }
+    let test =
+        std::fs::read_to_string(super::common::root().join("scripts/slurm_test.sh")).unwrap();
+    for s in [
+        "scripts/slurm/sweep_array.sh",
+        "--dependency=afterok:\"$ARRAY\" scripts/slurm/sweep_merge.sh",
+    ] {
+        assert!(test.contains(s), "the Slurm test does not submit {s}");
+    }
+}

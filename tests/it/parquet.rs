@@ -1,0 +1,169 @@
+//! Parquet traces (`--trace-format parquet`): the CSV's columns and values, read back by the
+//! workbench (`hwb plot`), refused cleanly when damaged.
+
+use super::common::{root, tmp_dir};
+use hwb::sim::Column;
+use hwb::sim::parquet::{KINDS, Kind, fits, read_numbers};
+use hwb::sim::{TRACE_COLUMNS, row_cells};
+use hwb::workbench::{TraceSink, run_entry};
+use hwb::{Scenario, build_inputs};
+
+/// `a` and `b` hold the same numbers, bit for bit (NaN matching NaN).
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+}
+
+/// The runs of three supervisors of `paper_discharging` (FO deciding every step with its
+/// diagnostics, rolling dispatch with plans and blanks between decisions, the rule; per-turbine
+/// columns on), each streaming its trace to `dir/<name>.<ext>` and keeping it in memory.
+fn traced_runs(tag: &str, ext: &str) -> Vec<(String, std::path::PathBuf, hwb::sim::TraceBuffer)> {
+    let sc = Scenario::load(&root().join("scenarios/paper_discharging.toml")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let dir = tmp_dir(tag);
+    ["fo_tuned", "dispatch_rolling", "rule"]
+        .iter()
+        .map(|name| {
+            let path = dir.join(format!("{name}.{ext}"));
+            let e = sc.supervisor(name).unwrap();
+            let r = run_entry(&sc, &inputs, e, &TraceSink::Both(path.clone())).unwrap();
+            (name.to_string(), path, r.trace.unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn a_streamed_parquet_trace_holds_the_runs_values_and_types() {
+    let runs = traced_runs("parquet_roundtrip", "parquet");
+    let dir = runs[0].1.parent().unwrap().to_path_buf();
+    for (name, path, t) in &runs {
+        // Every cell fits its column's declared kind.
+        for row in &t.rows {
+            for (i, c) in row_cells(row).iter().enumerate() {
+                assert!(
+                    fits(KINDS[i], c),
+                    "{name}: {} holds {c:?}",
+                    TRACE_COLUMNS[i]
+                );
+            }
+        }
+        let cols = t.columns();
+        let numeric: Vec<&str> = cols
+            .iter()
+            .filter(|(_, c)| matches!(c, Column::Numbers(_)))
+            .map(|(n, _)| n.as_str())
+            .collect();
+        assert!(numeric.len() > 40, "{}", numeric.len());
+        let read = read_numbers(path, &numeric).unwrap();
+        for ((n, c), back) in cols
+            .iter()
+            .filter(|(_, c)| matches!(c, Column::Numbers(_)))
+            .zip(&read)
+        {
+            let Column::Numbers(v) = c else {
+                unreachable!()
+            };
+            let back = back
+                .as_ref()
+                .unwrap_or_else(|| panic!("{name}: no column {n}"));
+            assert!(same_bits(v, back), "{name}: column {n} differs");
+        }
+        // The buffer written afterwards is the same file's content.
+        let again = dir.join(format!("{name}_buffer.parquet"));
+        t.write_parquet(&again).unwrap();
+        let read2 = read_numbers(&again, &numeric).unwrap();
+        for (a, b) in read.iter().zip(&read2) {
+            assert!(same_bits(a.as_ref().unwrap(), b.as_ref().unwrap()));
+        }
+    }
+    // No temporary is left beside the traces.
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| !n.ends_with(".parquet"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    assert!(KINDS.iter().filter(|k| **k == Kind::Text).count() == 4);
+}
+
+#[test]
+fn plot_reads_parquet_traces_as_it_reads_csv_ones() {
+    let sc = Scenario::load(&root().join("scenarios/paper_charging_1h.toml")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let e = sc.supervisor("fo").unwrap();
+    let dir = tmp_dir("parquet_plot");
+    let r = run_entry(&sc, &inputs, e, &TraceSink::Memory).unwrap();
+    let t = r.trace.unwrap();
+    t.write_csv(&dir.join("fo.csv")).unwrap();
+    t.write_parquet(&dir.join("fo.parquet")).unwrap();
+    let a = hwb::report::Series::read_trace(&dir.join("fo.csv"), "fo").unwrap();
+    let b = hwb::report::Series::read_trace(&dir.join("fo.parquet"), "fo").unwrap();
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+}
+
+#[test]
+fn damaged_parquet_traces_are_refused_with_the_file_named() {
+    let sc = Scenario::load(&root().join("scenarios/tiny.toml")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let e = &sc.spec.supervisor[0];
+    let dir = tmp_dir("parquet_damaged");
+    let good = dir.join("good.parquet");
+    let r = run_entry(&sc, &inputs, e, &TraceSink::Memory).unwrap();
+    r.trace.unwrap().write_parquet(&good).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("empty", Vec::new()),
+        ("truncated", bytes[..bytes.len() / 2].to_vec()),
+        ("no_footer", bytes[..bytes.len() - 8].to_vec()),
+        ("garbage", b"PAR1 not really a parquet file PAR1".to_vec()),
+        ("flipped", {
+            let mut b = bytes.clone();
+            let mid = b.len() / 3;
+            for x in &mut b[mid..mid + 64] {
+                *x ^= 0x5a;
+            }
+            b
+        }),
+        ("csv", b"t_s,plant_kw\n0,1\n".to_vec()),
+    ];
+    for (tag, data) in cases {
+        let p = dir.join(format!("{tag}.parquet"));
+        std::fs::write(&p, data).unwrap();
+        let out = std::panic::catch_unwind(|| hwb::report::Series::read_trace(&p, "x"));
+        let res = out.unwrap_or_else(|_| panic!("{tag}: panicked"));
+        if let Err(e) = res {
+            assert!(
+                e.to_string().contains(&format!("{tag}.parquet")),
+                "{tag}: {e}"
+            );
+        } else {
+            // A flip inside plain-encoded values may leave a readable file: that is data, not
+            // damage the format can see.
+            assert_eq!(tag, "flipped");
+        }
+    }
+}
+
+#[test]
+fn the_fast_csv_writer_writes_the_bytes_display_writes() {
+    // The CSV writer formats without `core::fmt`; every line must be what the cells' `Display`
+    // (the first version's writer) gives, turbines included.
+    for (name, path, t) in traced_runs("csv_fast", "csv") {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines = text.lines();
+        lines.next();
+        let n = t.n_turbines;
+        assert!(n > 0, "{name}: no turbine columns");
+        for (k, row) in t.rows.iter().enumerate() {
+            let mut want: Vec<String> = row_cells(row).iter().map(|c| c.to_string()).collect();
+            for i in 0..n {
+                want.push(t.turbine_available_kw[k * n + i].to_string());
+                want.push(t.turbine_kw[k * n + i].to_string());
+            }
+            assert_eq!(lines.next().unwrap(), want.join(","), "{name}: row {k}");
+        }
+        assert!(lines.next().is_none());
+    }
+}
