@@ -202,31 +202,41 @@ impl PvStream {
     /// the sun is down) at Unix time `unix_s`: what a run keeps of [`Self::evaluate`], equal to
     /// it bit for bit, with night records and the surface azimuth skipped.
     pub fn available(&mut self, unix_s: f64, w: &PvWeather) -> (f64, f64, f64) {
-        if !self.chain.reference && self.track.is_night(unix_s) {
-            return (0.0, 0.0, 0.0);
-        }
-        let r = self.evaluate_as::<false>(unix_s, w);
+        let topo = if self.chain.reference {
+            self.track.at(unix_s)
+        } else {
+            match self.track.at_unless_night(unix_s) {
+                Some(topo) => topo,
+                None => return (0.0, 0.0, 0.0),
+            }
+        };
+        let r = self.evaluate_as::<false>(unix_s, &topo, w);
         let aoi = if r.sun_up { r.orientation.aoi_deg } else { 0.0 };
         (r.ac_kw, r.poa_w_m2, aoi)
     }
 
     /// Evaluates the record at Unix time `unix_s`.
     pub fn evaluate(&mut self, unix_s: f64, w: &PvWeather) -> PvRecord {
-        self.evaluate_as::<true>(unix_s, w)
+        let topo = self.track.at(unix_s);
+        self.evaluate_as::<true>(unix_s, &topo, w)
     }
 
     /// [`Self::evaluate`]; without `FULL`, the surface azimuth is left at 0.
-    fn evaluate_as<const FULL: bool>(&mut self, unix_s: f64, w: &PvWeather) -> PvRecord {
+    fn evaluate_as<const FULL: bool>(
+        &mut self,
+        unix_s: f64,
+        topo: &Topocentric,
+        w: &PvWeather,
+    ) -> PvRecord {
         let day = (unix_s / 86_400.0).floor();
         if day != self.day.0 {
             let doy = day_of_year(unix_s);
             self.day = (day, doy, extraterrestrial_normal_w_m2(doy));
         }
-        let topo = self.track.at(unix_s);
         if self.chain.reference {
-            self.chain.evaluate_reference(&topo, self.day.1, w)
+            self.chain.evaluate_reference(topo, self.day.1, w)
         } else {
-            self.chain.evaluate_fast::<FULL>(&topo, self.day.2, w)
+            self.chain.evaluate_fast::<FULL>(topo, self.day.2, w)
         }
     }
 }

@@ -210,6 +210,17 @@ pub struct SunTrack {
     straddles: bool,
 }
 
+/// The position of an interpolated sun vector, declination and distance.
+fn angles(v: &[f64; 5]) -> Topocentric {
+    Topocentric {
+        // The horizontal part of a unit vector: no overflow for hypot to guard against.
+        elevation_deg: v[2].atan2((v[0] * v[0] + v[1] * v[1]).sqrt()) / DEG,
+        azimuth_deg: (v[0].atan2(v[1]) / DEG).rem_euclid(360.0),
+        declination_deg: v[3],
+        distance_au: v[4],
+    }
+}
+
 fn knot(unix_s: f64, site: &Site) -> [f64; 5] {
     let p = topocentric(unix_s, site);
     let (se, ce) = (p.elevation_deg * DEG).sin_cos();
@@ -240,30 +251,25 @@ impl SunTrack {
         }
     }
 
-    /// Whether the sun is certainly below SPA's sunrise criterion at `unix_s` (its unrefracted
-    /// elevation more than 0.005 deg under -0.8333 deg, a margin far above the interpolation's
-    /// error): a night record needs no angles.
-    pub fn is_night(&mut self, unix_s: f64) -> bool {
+    /// [`Self::at`], or `None` where the sun is certainly below SPA's sunrise criterion (its
+    /// unrefracted elevation more than 0.005 deg under -0.8333 deg, a margin far above the
+    /// interpolation's error): a night record needs no angles.
+    pub fn at_unless_night(&mut self, unix_s: f64) -> Option<Topocentric> {
         // sin(-0.8383 deg).
         const SIN_NIGHT: f64 = -0.014_630_573;
         match self.vector(unix_s) {
-            Some(v) => v[2] < SIN_NIGHT,
-            None => false,
+            Some(v) if v[2] < SIN_NIGHT => None,
+            Some(v) => Some(angles(&v)),
+            None => Some(topocentric(unix_s, &self.site)),
         }
     }
 
     /// The unrefracted position at Unix time `unix_s` (knots are computed as time reaches them;
     /// time may go either way, at the cost of fresh knots).
     pub fn at(&mut self, unix_s: f64) -> Topocentric {
-        let Some(v) = self.vector(unix_s) else {
-            return topocentric(unix_s, &self.site);
-        };
-        Topocentric {
-            // The horizontal part of a unit vector: no overflow for hypot to guard against.
-            elevation_deg: v[2].atan2((v[0] * v[0] + v[1] * v[1]).sqrt()) / DEG,
-            azimuth_deg: (v[0].atan2(v[1]) / DEG).rem_euclid(360.0),
-            declination_deg: v[3],
-            distance_au: v[4],
+        match self.vector(unix_s) {
+            Some(v) => angles(&v),
+            None => topocentric(unix_s, &self.site),
         }
     }
 
