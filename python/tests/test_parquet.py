@@ -53,3 +53,12 @@ def test_plot_redraws_a_report_from_parquet_traces(hwb_cli, tmp_path):
     assert before.keys() == after.keys() and len(after) > 10
     # Redrawn from the files, every figure is the one the run drew.
     assert before == after
+
+
+def test_a_trace_in_the_other_format_is_not_left_stale(hwb_cli, tmp_path):
+    # CSV first, then Parquet into the same --out: `hwb plot` must not find the old CSV.
+    for fmt in ["csv", "parquet"]:
+        r = hwb_cli("compare", "tiny", "--trace-format", fmt, "--out", tmp_path)
+        assert r.returncode == 0, r.stderr
+    traces = sorted(p.name for p in (tmp_path / "tiny" / "traces").iterdir())
+    assert traces and all(t.endswith(".parquet") for t in traces), traces

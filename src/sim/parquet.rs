@@ -407,11 +407,26 @@ pub fn read_numbers(path: &Path, names: &[&str]) -> Result<Vec<Option<Vec<f64>>>
         .map(|n| (0..schema.num_columns()).find(|&i| schema.column(i).name() == *n))
         .collect();
     let mut out: Vec<Option<Vec<f64>>> = index.iter().map(|i| i.map(|_| Vec::new())).collect();
+    // The file's row count is what the re-plot budget checked; a row group declaring more than
+    // the rows left of it is refused before anything is sized by it.
+    let file_rows = usize::try_from(reader.metadata().file_metadata().num_rows())
+        .map_err(|_| bad("the file declares a negative row count".into()))?;
+    let mut rows_read = 0usize;
     for g in 0..reader.num_row_groups() {
         let rg = reader
             .get_row_group(g)
             .map_err(|e| bad(format!("row group {g}: {e}")))?;
-        let n = usize::try_from(rg.metadata().num_rows().max(0)).unwrap_or(0);
+        let n = usize::try_from(rg.metadata().num_rows())
+            .ok()
+            .filter(|&n| n <= file_rows - rows_read)
+            .ok_or_else(|| {
+                bad(format!(
+                    "row group {g} declares {} rows, more than the {} the file has left",
+                    rg.metadata().num_rows(),
+                    file_rows - rows_read
+                ))
+            })?;
+        rows_read += n;
         for (slot, i) in out.iter_mut().zip(&index) {
             let (Some(v), Some(i)) = (slot.as_mut(), *i) else {
                 continue;

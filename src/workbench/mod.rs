@@ -581,6 +581,21 @@ pub fn run_many_as(
     series: bool,
 ) -> Result<Vec<RunResult>> {
     let ext = format.extension();
+    // A trace of the same supervisor left in the other format by an earlier run into this
+    // directory would be stale beside the new one (and `hwb plot` prefers the CSV): removed.
+    if let Some(d) = trace_dir {
+        let other = match format {
+            TraceFormat::Csv => TraceFormat::Parquet,
+            TraceFormat::Parquet => TraceFormat::Csv,
+        }
+        .extension();
+        for e in sc.spec.supervisor.iter() {
+            let old = d.join(format!("{}.{other}", e.name));
+            if old.is_file() {
+                std::fs::remove_file(&old).map_err(|x| Error::io(&old, &x))?;
+            }
+        }
+    }
     let entries: Vec<&SupervisorEntry> = if names.is_empty() {
         sc.spec.supervisor.iter().collect()
     } else {

@@ -167,3 +167,17 @@ fn the_fast_csv_writer_writes_the_bytes_display_writes() {
         assert!(lines.next().is_none());
     }
 }
+
+#[test]
+fn a_row_group_declaring_more_rows_than_its_file_is_refused_not_allocated() {
+    // Written by pyarrow from a real trace, then the row group's row count in the footer set to
+    // 2^62 and 2^33 (the file's own count left at 240): sized by it, the reader panicked with a
+    // capacity overflow or aborted on a 64 GB allocation.
+    for f in ["row_group_rows_2e62.parquet", "row_group_rows_2e33.parquet"] {
+        let p = root().join("tests/data/bad/parquet").join(f);
+        let e = hwb::report::Series::read_trace(&p, "rule")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(f) && e.contains("row group 0 declares"), "{e}");
+    }
+}
