@@ -29,9 +29,11 @@ fn day_problem() -> DispatchLp {
     d.problem(0.0, 0.5, &f)
 }
 
-/// The mode-selection MILP of `day_switching`'s `fo_switching_milp` entry at `t_s` (60 one-minute
-/// intervals, dwell 5), battery at 50 % SOC, charging since the start.
-fn mode_problem(t_s: f64) -> DispatchLp {
+/// The mode-selection MILP of `day_switching`'s `fo_switching_milp` entry at `t_s` (an hour:
+/// ten one-minute intervals with binary modes, then ten 5-min periods with relaxed ones; dwell 5),
+/// battery at 50 % SOC, charging since the start. `uniform`: sixty one-minute intervals, all
+/// binary (the first version's horizon, `near_s = horizon_s`).
+fn mode_problem(t_s: f64, uniform: bool) -> DispatchLp {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/day_switching.toml");
     let sc = Scenario::load(&path).unwrap();
     let inputs = build_inputs(&sc).unwrap();
@@ -39,7 +41,10 @@ fn mode_problem(t_s: f64) -> DispatchLp {
     let plant = Plant::new(&sc, &inputs, &series).unwrap();
     let entry = sc.supervisor("fo_switching_milp").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
-    let p: hwb::config::FoSwitchingParams = entry.params().unwrap();
+    let mut p: hwb::config::FoSwitchingParams = entry.params().unwrap();
+    if uniform {
+        p.milp.near_s = Some(p.milp.horizon_s);
+    }
     let mut m = Milp::new(p.milp, p.hysteresis);
     m.reset(&ctx).unwrap();
     let f = PerfectForecast::new(&inputs);
@@ -59,10 +64,15 @@ fn dispatch(c: &mut Criterion) {
     });
     // Mode-selector re-plans at three times of day: night deficit, sunny surplus, evening peak.
     for (label, t_s) in [("02h", 7200.0), ("09h", 32400.0), ("18h", 64800.0)] {
-        let lp = mode_problem(t_s);
+        let lp = mode_problem(t_s, false);
+        assert_eq!(lp.periods.len(), 20);
+        c.bench_function(&format!("mode MILP re-plan at {label} (HiGHS)"), |b| {
+            b.iter(|| black_box(lp.solve(LpBackend::Highs, 10.0).unwrap().objective))
+        });
+        let lp = mode_problem(t_s, true);
         assert_eq!(lp.periods.len(), 60);
         c.bench_function(
-            &format!("mode MILP re-plan 60 intervals at {label} (HiGHS)"),
+            &format!("mode MILP re-plan 60 uniform intervals at {label} (HiGHS)"),
             |b| b.iter(|| black_box(lp.solve(LpBackend::Highs, 10.0).unwrap().objective)),
         );
     }

@@ -65,6 +65,10 @@ fn default_replan() -> f64 {
     300.0
 }
 
+fn default_far_interval() -> f64 {
+    300.0
+}
+
 fn default_dwell() -> usize {
     5
 }
@@ -103,13 +107,24 @@ pub struct MilpParams {
     /// Interval of one mode binary, s (default 60).
     #[serde(default = "default_interval")]
     pub interval_s: f64,
-    /// Receding horizon, s (default 3600: 60 intervals).
+    /// Receding horizon, s (default 3600: 10 one-minute intervals and ten 5-min periods).
     #[serde(default = "default_horizon")]
     pub horizon_s: f64,
     /// Re-plan period, s, a multiple of `interval_s` (default 300); between re-plans the plan's
     /// mode of the current interval is used.
     #[serde(default = "default_replan")]
     pub replan_every_s: f64,
+    /// The near part of the horizon, planned at `interval_s` with binary modes, s (default:
+    /// `replan_every_s` plus the dwell, `dwell_intervals * interval_s` — the modes a re-plan uses
+    /// and the dwell they commit to; at least `replan_every_s`).
+    #[serde(default)]
+    pub near_s: Option<f64>,
+    /// Interval beyond `near_s`, s, a multiple of `interval_s` (default 300): the far part only
+    /// carries the value of stored energy, so its modes are relaxed to [0, 1] and its forecast
+    /// averaged over these longer periods (`near_s = horizon_s` restores the uniform, all-binary
+    /// horizon).
+    #[serde(default = "default_far_interval")]
+    pub far_interval_s: f64,
     /// Minimum intervals a mode lasts once entered.
     #[serde(default = "default_dwell")]
     pub dwell_intervals: usize,
@@ -151,6 +166,8 @@ impl Default for MilpParams {
             interval_s: default_interval(),
             horizon_s: default_horizon(),
             replan_every_s: default_replan(),
+            near_s: None,
+            far_interval_s: default_far_interval(),
             dwell_intervals: default_dwell(),
             switch_penalty: default_switch_penalty(),
             mode_cost: default_mode_cost(),

@@ -219,6 +219,18 @@ pub(super) const SCENARIO_OWN: &[Limit] = &[
         "s",
     ),
     c(
+        "supervisor[].fo_switching.milp.near_s",
+        0.0,
+        30.0 * 86_400.0,
+        "s",
+    ),
+    o(
+        "supervisor[].fo_switching.milp.far_interval_s",
+        0.0,
+        86_400.0,
+        "s",
+    ),
+    c(
         "supervisor[].fo_switching.milp.dwell_intervals",
         1.0,
         10_000.0,

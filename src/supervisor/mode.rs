@@ -204,6 +204,29 @@ impl MilpParams {
                 ),
             ));
         }
+        let far = (self.far_interval_s / self.interval_s).round();
+        if far < 1.0
+            || (far * self.interval_s - self.far_interval_s).abs() > 1e-9 * self.far_interval_s
+        {
+            return Err(Error::invalid(
+                "milp.far_interval_s",
+                format!(
+                    "{} s is not a multiple of interval_s = {} s",
+                    self.far_interval_s, self.interval_s
+                ),
+            ));
+        }
+        if let Some(near) = self.near_s
+            && near + 1e-9 * self.replan_every_s < self.replan_every_s
+        {
+            return Err(Error::invalid(
+                "milp.near_s",
+                format!(
+                    "{near} s is shorter than replan_every_s = {} s, whose modes are used",
+                    self.replan_every_s
+                ),
+            ));
+        }
         if self.horizon_s < self.replan_every_s {
             return Err(Error::invalid(
                 "milp.horizon_s",
@@ -326,14 +349,22 @@ impl Milp {
         let b = self.battery.as_ref()?;
         let dt = self.p.interval_s;
         let n = (((self.end_s - t_s).min(self.p.horizon_s) / dt).ceil() as usize).max(1);
-        let periods =
-            self.models
-                .as_mut()?
-                .periods(t_s, n, dt, self.p.samples_per_interval, forecast);
+        let fine = self
+            .models
+            .as_mut()?
+            .periods(t_s, n, dt, self.p.samples_per_interval, forecast);
+        let lengths = self.lengths(n);
+        let near = lengths
+            .iter()
+            .take_while(|&&l| l == 1)
+            .count()
+            .min(self.near_intervals());
+        let periods = pool_periods(&fine, &lengths);
         let elapsed = ((t_s - since_s) / dt + 1e-9).floor().max(0.0) as usize;
         Some(DispatchLp {
             periods,
             dt_h: dt / 3600.0,
+            lengths,
             // Target full: each kWh short of it at the horizon's end costs `stored_value_per_kwh`.
             battery: Some(BatteryLp::from_info(b, soc, b.soc_max)),
             weights: Weights {
@@ -348,9 +379,59 @@ impl Milp {
                 switch_penalty: self.p.switch_penalty,
                 mode_cost: self.p.mode_cost,
                 mip_gap: self.p.mip_gap,
+                // The near part's modes are decided; the far part's only value energy.
+                binary_periods: near,
             }),
             limit_kw: self.limit_kw,
         })
+    }
+}
+
+/// The mean forecast of each run of `lengths` consecutive periods of `fine` (the lowest limit).
+fn pool_periods(
+    fine: &[super::dispatch::lp::Period],
+    lengths: &[u32],
+) -> Vec<super::dispatch::lp::Period> {
+    let mut at = 0;
+    lengths
+        .iter()
+        .map(|&len| {
+            let run = &fine[at..(at + len as usize).min(fine.len())];
+            at += len as usize;
+            let k = run.len().max(1) as f64;
+            super::dispatch::lp::Period {
+                demand_kw: run.iter().map(|p| p.demand_kw).sum::<f64>() / k,
+                wind_kw: run.iter().map(|p| p.wind_kw).sum::<f64>() / k,
+                solar_kw: run.iter().map(|p| p.solar_kw).sum::<f64>() / k,
+                limit_kw: run.iter().map(|p| p.limit_kw).fold(f64::INFINITY, f64::min),
+            }
+        })
+        .collect()
+}
+
+impl Milp {
+    /// Intervals in the near part of the horizon.
+    fn near_intervals(&self) -> usize {
+        let near_s = self
+            .p
+            .near_s
+            .unwrap_or(self.p.replan_every_s + self.p.dwell_intervals as f64 * self.p.interval_s);
+        (near_s / self.p.interval_s + 1e-9).floor() as usize
+    }
+
+    /// Period lengths in intervals for a horizon of `n` intervals: one each over `near_s`, then
+    /// `far_interval_s` each (the last one shorter where the horizon ends).
+    fn lengths(&self, n: usize) -> Vec<u32> {
+        let near = self.near_intervals().min(n);
+        let far = ((self.p.far_interval_s / self.p.interval_s).round() as usize).max(1);
+        let mut out = vec![1u32; near];
+        let mut left = n - near;
+        while left > 0 {
+            let len = far.min(left);
+            out.push(len as u32);
+            left -= len;
+        }
+        out
     }
 }
 
@@ -417,6 +498,11 @@ impl ModeSelector for Milp {
             let avail: Vec<(f64, f64)> = lp.as_ref().map_or(Vec::new(), |lp| {
                 lp.periods.iter().map(|p| (p.wind_kw, p.solar_kw)).collect()
             });
+            let lengths: Vec<u32> = lp.as_ref().map_or(Vec::new(), |lp| {
+                (0..lp.periods.len())
+                    .map(|i| lp.lengths.get(i).copied().unwrap_or(1))
+                    .collect()
+            });
             let result = lp.ok_or_else(|| "no battery".to_string()).and_then(|lp| {
                 match &self.lp_solver {
                     Some(f) => f(&lp, self.p.time_limit_s),
@@ -439,23 +525,21 @@ impl ModeSelector for Milp {
                     if plan.status == super::dispatch::lp::LpStatus::Optimal
                         || plan.status == super::dispatch::lp::LpStatus::GapLimit =>
                 {
-                    self.plan = plan
-                        .periods
-                        .iter()
-                        .map(|p| p.mode.unwrap_or(BatteryMode::Idle))
-                        .collect();
+                    // One entry per interval: a far period repeats over its intervals.
                     let cap = self.battery.as_ref().map_or(1.0, |b| b.energy_kwh);
-                    self.points = plan
-                        .periods
-                        .iter()
-                        .zip(&avail)
-                        .map(|(p, a)| PlanPoint {
-                            plant_kw: p.plant_kw(),
-                            soc: p.energy_kwh / cap,
-                            wind_available_kw: a.0,
-                            solar_available_kw: a.1,
-                        })
-                        .collect();
+                    self.plan.clear();
+                    self.points.clear();
+                    for ((p, a), &len) in plan.periods.iter().zip(&avail).zip(&lengths) {
+                        for _ in 0..len {
+                            self.plan.push(p.mode.unwrap_or(BatteryMode::Idle));
+                            self.points.push(PlanPoint {
+                                plant_kw: p.plant_kw(),
+                                soc: p.energy_kwh / cap,
+                                wind_available_kw: a.0,
+                                solar_available_kw: a.1,
+                            });
+                        }
+                    }
                     self.plan_start_s = obs.t_s;
                 }
                 other => {

@@ -23,6 +23,7 @@ fn small_instance(n: usize, battery: bool) -> DispatchLp {
     DispatchLp {
         periods,
         dt_h: 0.25,
+        lengths: Vec::new(),
         battery: battery.then_some(BatteryLp {
             e0_kwh: 20_000.0,
             e_min_kwh: 4_000.0,
@@ -104,6 +105,7 @@ fn burn_instance() -> DispatchLp {
     DispatchLp {
         periods,
         dt_h: 1.0 / 12.0,
+        lengths: Vec::new(),
         battery: Some(BatteryLp {
             e0_kwh: 35_000.0,
             e_min_kwh: 4_000.0,

@@ -26,6 +26,7 @@ fn alternating(n: usize, flip: usize, modes: ModeSpec) -> DispatchLp {
     DispatchLp {
         periods,
         dt_h: 1.0 / 60.0,
+        lengths: Vec::new(),
         battery: Some(BatteryLp {
             e0_kwh: 40_000.0,
             e_min_kwh: 8_000.0,
@@ -54,6 +55,7 @@ fn spec(previous: BatteryMode, carry: usize, dwell: usize, switch_penalty: f64) 
         switch_penalty,
         mode_cost: 0.01,
         mip_gap: 1e-6,
+        binary_periods: usize::MAX,
     }
 }
 
@@ -321,4 +323,170 @@ fn fo_switching_keys_are_checked_with_their_line() {
     );
     let e = Scenario::from_text(&bad, &path).expect_err("non-multiple re-plan accepted");
     assert!(e.to_string().contains("replan_every_s"), "{e}");
+}
+
+/// Mode runs in base periods: each period's mode repeated over its length.
+fn base_modes(lp: &DispatchLp, plan: &Plan) -> Vec<BatteryMode> {
+    let mut out = Vec::new();
+    for (i, p) in plan.periods.iter().enumerate() {
+        let len = lp.lengths.get(i).copied().unwrap_or(1);
+        out.extend(std::iter::repeat_n(p.mode.unwrap(), len as usize));
+    }
+    out
+}
+
+#[test]
+fn a_non_uniform_horizon_keeps_dwell_and_carry_in_base_periods() {
+    // Near periods of one base period, then long ones of 3 and 5, so that modes entered near the
+    // boundary must carry into the long periods; all modes binary here.
+    for (dwell, carry, previous, flip) in [
+        (4, 0, BatteryMode::Idle, 2),
+        (6, 3, BatteryMode::Discharging, 3),
+        (3, 2, BatteryMode::Charging, 1),
+        (5, 0, BatteryMode::Charging, 4),
+    ] {
+        let mut lp = alternating(20, flip, spec(previous, carry, dwell, 50.0));
+        lp.lengths = [vec![1; 8], vec![3; 4], vec![5; 8]].concat();
+        let plan = lp.solve(LpBackend::Highs, 10.0).unwrap();
+        let modes = base_modes(&lp, &plan);
+        assert_eq!(modes.len(), 8 + 12 + 40);
+        let r = runs(&modes);
+        for (i, (m, k)) in r.iter().enumerate() {
+            if i > 0 && i + 1 < r.len() {
+                assert!(
+                    *k >= dwell,
+                    "dwell {dwell}: run {i} of {m:?} lasts {k}: {r:?}"
+                );
+            }
+        }
+        assert!(
+            modes[..carry].iter().all(|m| *m == previous),
+            "carry {carry}: {modes:?}"
+        );
+        // Long periods hold their energy balance over their whole length.
+        for (i, w) in plan.periods.windows(2).enumerate() {
+            let h = lp.period_h(i);
+            let q = &w[0];
+            let de =
+                h * (0.9 * (q.wind_to_battery_kw + q.solar_to_battery_kw) - q.battery_to_load_kw);
+            assert!(
+                (w[1].energy_kwh - w[0].energy_kwh - de).abs() < 1e-6 * 72_000.0,
+                "period {i}"
+            );
+        }
+    }
+    // Lengths that do not match the periods are refused.
+    let mut lp = alternating(4, 1, spec(BatteryMode::Idle, 0, 1, 0.0));
+    lp.lengths = vec![1, 2];
+    assert!(lp.solve(LpBackend::Highs, 10.0).is_err());
+    lp.lengths = vec![1, 0, 1, 1];
+    assert!(lp.solve(LpBackend::Highs, 10.0).is_err());
+}
+
+#[test]
+fn pooled_generation_loses_nothing_against_the_dispatch_milp() {
+    // Without switching costs, dwell or mode cost, the mode MILP (wind and solar pooled, charge
+    // and discharge binaries) and the dispatch MILP with one no-simultaneous binary per period
+    // (wind and solar apart) describe the same plans: their optima must agree.
+    for (n, flip, solar_share) in [(12, 2, 0.0), (16, 3, 0.4), (10, 1, 1.0)] {
+        let mut lp = alternating(n, flip, spec(BatteryMode::Idle, 0, 1, 0.0));
+        for (i, p) in lp.periods.iter_mut().enumerate() {
+            let total = p.wind_kw;
+            p.solar_kw = total * solar_share * (0.5 + 0.5 * ((i % 3) as f64) / 2.0);
+            p.wind_kw = total - p.solar_kw;
+        }
+        lp.weights.curtail_per_kwh = 0.3;
+        if let Some(m) = &mut lp.modes {
+            m.mode_cost = 0.0;
+        }
+        let modes = lp.solve(LpBackend::Highs, 10.0).unwrap();
+        let mut plain = lp.clone();
+        plain.modes = None;
+        plain.no_simultaneous = true;
+        let dispatch = plain.solve(LpBackend::Highs, 10.0).unwrap();
+        assert!(
+            (modes.objective - dispatch.objective).abs() <= 1e-6 * dispatch.objective.abs(),
+            "{n} periods: {} vs {}",
+            modes.objective,
+            dispatch.objective
+        );
+        // The split back: each source's flows within its own availability.
+        for (q, p) in modes.periods.iter().zip(&lp.periods) {
+            let w = q.wind_to_load_kw + q.wind_to_battery_kw + q.wind_curtail_kw;
+            let s = q.solar_to_load_kw + q.solar_to_battery_kw + q.solar_curtail_kw;
+            assert!((w - p.wind_kw).abs() < 1e-6 * 55_000.0 && (s - p.solar_kw).abs() < 1e-3);
+        }
+    }
+}
+
+#[test]
+fn the_mode_selector_plans_near_minutes_and_far_blocks() {
+    let sc = Scenario::load(&scenario("day_switching")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let series = hwb::PlantSeries::of(&sc, &inputs).unwrap();
+    let plant = hwb::Plant::new(&sc, &inputs, &series).unwrap();
+    let entry = sc.supervisor("fo_switching_milp").unwrap();
+    let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
+    let p: hwb::config::FoSwitchingParams = entry.params().unwrap();
+    let f = hwb::PerfectForecast::new(&inputs);
+    let mut m = hwb::supervisor::mode::Milp::new(p.milp, p.hysteresis);
+    use hwb::supervisor::mode::ModeSelector;
+    m.reset(&ctx).unwrap();
+    // Mid-day: 5 min re-plan + 5 min dwell at one minute, then 5-min blocks to the hour.
+    let lp = m
+        .problem(36_000.0, 0.5, &f, BatteryMode::Idle, 0.0)
+        .unwrap();
+    assert_eq!(lp.lengths, [vec![1; 10], vec![5; 10]].concat());
+    assert_eq!(lp.modes.unwrap().binary_periods, 10);
+    // A far block's forecast is the mean of its minutes.
+    let mut uniform = p.milp;
+    uniform.near_s = Some(uniform.horizon_s);
+    let mut u = hwb::supervisor::mode::Milp::new(uniform, p.hysteresis);
+    u.reset(&ctx).unwrap();
+    let fine = u
+        .problem(36_000.0, 0.5, &f, BatteryMode::Idle, 0.0)
+        .unwrap();
+    assert_eq!(fine.lengths, vec![1; 60]);
+    for (k, q) in lp.periods[10..].iter().enumerate() {
+        let run = &fine.periods[10 + 5 * k..15 + 5 * k];
+        let mean = run.iter().map(|p| p.wind_kw + p.solar_kw).sum::<f64>() / 5.0;
+        assert!(
+            (q.wind_kw + q.solar_kw - mean).abs() < 1e-9 * mean.max(1.0),
+            "block {k}"
+        );
+    }
+    // 37 minutes before the end: 10 minutes, five blocks and a 2-minute remainder.
+    let lp = m
+        .problem(86_400.0 - 37.0 * 60.0, 0.5, &f, BatteryMode::Idle, 0.0)
+        .unwrap();
+    assert_eq!(lp.lengths, [vec![1; 10], vec![5; 5], vec![2]].concat());
+    // A far interval that is not a multiple of the interval, or a near part shorter than the
+    // re-plan period, is refused naming the key.
+    for (key, text) in [
+        ("far_interval_s", "far_interval_s = 90.0"),
+        ("near_s", "near_s = 240.0"),
+    ] {
+        let t = std::fs::read_to_string(scenario("day_switching"))
+            .unwrap()
+            .replace(
+                "[supervisor.fo_switching.milp]\n",
+                &format!("[supervisor.fo_switching.milp]\n{text}\n"),
+            );
+        let e = Scenario::from_text(&t, &scenario("day_switching"))
+            .and_then(|sc| {
+                let inputs = build_inputs(&sc)?;
+                workbench::run_entry(
+                    &sc,
+                    &inputs,
+                    sc.supervisor("fo_switching_milp").unwrap(),
+                    &TraceSink::None,
+                )
+                .map(|_| ())
+            })
+            .unwrap_err();
+        assert!(
+            e.field.as_deref().is_some_and(|f| f.ends_with(key)),
+            "{key}: {e:?}"
+        );
+    }
 }

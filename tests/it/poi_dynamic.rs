@@ -278,6 +278,7 @@ fn the_dispatch_lp_keeps_each_period_under_its_own_limit() {
     let lp = DispatchLp {
         periods,
         dt_h: 0.25,
+        lengths: Vec::new(),
         battery: Some(BatteryLp {
             e0_kwh: 40_000.0,
             e_min_kwh: 8_000.0,

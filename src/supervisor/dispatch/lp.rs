@@ -1,7 +1,7 @@
 //! The dispatch LP/MILP over a horizon of periods, built with good_lp and solved with HiGHS (or,
 //! for cross-checks, good_lp's pure-Rust `microlp`).
 //!
-//! Per period `p` (average powers in kW over `dt_h` hours):
+//! Per period `p` (average powers in kW over its length, `dt_h` hours unless `lengths` says):
 //! `wl + sl + bl + short - surplus = demand`, `wl + wb + wc = wind`, `sl + sb + sc = solar`
 //! (with an interconnect limit: `min(demand, limit)` and `wl + sl + bl <= limit`)
 //! (`wc, sc` curtailment), charge `wb + sb <= charge_max`, discharge `bl <= discharge_max`, and
@@ -18,7 +18,11 @@
 //! before the horizon given; every switch starts one mode), a small `mode_cost` on `c + d` so a
 //! period without battery flow is idle, minimum dwell — a mode entered at `p` stays on for
 //! `dwell` periods: `sum(y(q), q in p-dwell+1..=p) <= m(p)` — and the first `carry` periods held
-//! in the current mode (the part of its dwell still owed from before the horizon).
+//! in the current mode (the part of its dwell still owed from before the horizon). The mode MILP
+//! pools wind and solar into one generation (exact: they cost the same), may have periods of
+//! several base periods (`lengths`; dwell and carry count base periods) and relaxes the modes
+//! beyond `binary_periods` to [0, 1]; every column is bounded, and HiGHS starts from holding the
+//! mode in force.
 //!
 //! HiGHS runs with one thread ([`HIGHS_THREADS`]) for the whole process: it fixes its thread
 //! count at the first solve, and one thread is deterministic. A MILP also stops at
@@ -105,8 +109,12 @@ impl BatteryLp {
 pub struct DispatchLp {
     /// Periods.
     pub periods: Vec<Period>,
-    /// Period length, h.
+    /// Length of one base period, h.
     pub dt_h: f64,
+    /// Each period's length in base periods (empty: every period is one base period). A
+    /// non-uniform horizon (short periods near, long ones far) keeps a long look-ahead with few
+    /// variables; the mode selector's dwell and carry count base periods.
+    pub lengths: Vec<u32>,
     /// Battery, if any.
     pub battery: Option<BatteryLp>,
     /// Weights.
@@ -136,6 +144,10 @@ pub struct ModeSpec {
     pub mode_cost: f64,
     /// Relative MIP gap at which HiGHS may stop (only the first periods' modes are used).
     pub mip_gap: f64,
+    /// Periods whose modes are binary (`usize::MAX`: all); later periods' mode variables are
+    /// relaxed to [0, 1], so the far horizon values stored energy without branching on modes
+    /// no re-plan will use.
+    pub binary_periods: usize,
 }
 
 /// One period of a plan, kW.
@@ -255,14 +267,16 @@ impl std::fmt::Display for LpError {
     }
 }
 
+/// One period's variables. With pooled generation (the mode MILP) the wind variables carry wind
+/// and solar together and the solar ones are absent.
 struct Vars {
     wl: Variable,
-    sl: Variable,
+    sl: Option<Variable>,
     bl: Variable,
     wb: Variable,
-    sb: Variable,
+    sb: Option<Variable>,
     wc: Variable,
-    sc: Variable,
+    sc: Option<Variable>,
     short: Variable,
     surplus: Variable,
     z: Option<Variable>,
@@ -271,12 +285,38 @@ struct Vars {
 }
 
 impl DispatchLp {
+    /// Length of period `i`, h.
+    pub fn period_h(&self, i: usize) -> f64 {
+        self.dt_h * f64::from(self.lengths.get(i).copied().unwrap_or(1))
+    }
+
+    /// Where each period starts, in base periods from the horizon's start.
+    pub fn starts(&self) -> Vec<u64> {
+        let mut at = 0u64;
+        (0..self.periods.len())
+            .map(|i| {
+                let s = at;
+                at += u64::from(self.lengths.get(i).copied().unwrap_or(1));
+                s
+            })
+            .collect()
+    }
+
     fn check(&self) -> Result<(), LpError> {
         if self.periods.is_empty() {
             return Err(LpError::BadInput("no periods".into()));
         }
         if !(self.dt_h.is_finite() && self.dt_h > 0.0) {
             return Err(LpError::BadInput(format!("period length {} h", self.dt_h)));
+        }
+        if !self.lengths.is_empty()
+            && (self.lengths.len() != self.periods.len() || self.lengths.contains(&0))
+        {
+            return Err(LpError::BadInput(format!(
+                "{} period lengths for {} periods (each at least 1)",
+                self.lengths.len(),
+                self.periods.len()
+            )));
         }
         for (i, p) in self.periods.iter().enumerate() {
             for (n, v) in [
@@ -316,24 +356,60 @@ impl DispatchLp {
         let (cmax, dmax) = b.map_or((0.0, 0.0), |b| {
             (b.charge_kw.max(0.0), b.discharge_kw.max(0.0))
         });
+        // Wind and solar cost the same everywhere, so the mode MILP pools them: an exact
+        // projection (any pooled flow splits back into feasible wind and solar flows of the same
+        // cost) with a third fewer variables and rows. The dispatch LP keeps them apart, since
+        // its supervisor sends each its own set point.
+        let pooled = self.modes.is_some();
         let mut pv = Vec::with_capacity(self.periods.len());
         for p in &self.periods {
-            let wa = p.wind_kw.max(0.0);
-            let sa = p.solar_kw.max(0.0);
+            let (wa, sa) = if pooled {
+                (p.wind_kw.max(0.0) + p.solar_kw.max(0.0), 0.0)
+            } else {
+                (p.wind_kw.max(0.0), p.solar_kw.max(0.0))
+            };
+            // The shortfall is at most the tracked demand.
+            let slack_max = (p
+                .demand_kw
+                .min(self.limit_kw.unwrap_or(f64::INFINITY))
+                .min(p.limit_kw)
+                .max(0.0),);
+            // The columns in the first version's order: the dispatch LP has alternative optima
+            // (which of wind or solar to curtail), and HiGHS' choice among them follows it.
+            let mut add = |max: f64| vars.add(variable().min(0.0).max(max));
+            let solar =
+                |add: &mut dyn FnMut(f64) -> Variable, max: f64| (!pooled).then(|| add(max));
             pv.push(Vars {
-                wl: vars.add(variable().min(0.0).max(wa)),
-                sl: vars.add(variable().min(0.0).max(sa)),
-                bl: vars.add(variable().min(0.0).max(dmax)),
-                wb: vars.add(variable().min(0.0).max(wa.min(cmax))),
-                sb: vars.add(variable().min(0.0).max(sa.min(cmax))),
-                wc: vars.add(variable().min(0.0).max(wa)),
-                sc: vars.add(variable().min(0.0).max(sa)),
-                short: vars.add(variable().min(0.0)),
-                surplus: vars.add(variable().min(0.0)),
+                wl: add(wa),
+                sl: solar(&mut add, sa),
+                bl: add(dmax),
+                wb: add(wa.min(cmax)),
+                sb: solar(&mut add, sa.min(cmax)),
+                wc: add(wa),
+                sc: solar(&mut add, sa),
+                short: vars.add(variable().min(0.0).max(if pooled {
+                    slack_max.0
+                } else {
+                    f64::INFINITY
+                })),
+                surplus: vars.add(variable().min(0.0).max(if pooled {
+                    wa + sa + dmax
+                } else {
+                    f64::INFINITY
+                })),
                 z: (self.no_simultaneous && self.modes.is_none() && b.is_some())
                     .then(|| vars.add(variable().binary())),
-                cd: (self.modes.is_some() && b.is_some())
-                    .then(|| (vars.add(variable().binary()), vars.add(variable().binary()))),
+                cd: self.modes.filter(|_| b.is_some()).map(|m| {
+                    // Beyond `binary_periods` the modes are relaxed to [0, 1].
+                    if pv.len() < m.binary_periods {
+                        (vars.add(variable().binary()), vars.add(variable().binary()))
+                    } else {
+                        (
+                            vars.add(variable().min(0.0).max(1.0)),
+                            vars.add(variable().min(0.0).max(1.0)),
+                        )
+                    }
+                }),
             });
         }
         // Energy states at period starts and the end, and the terminal deficit.
@@ -349,46 +425,68 @@ impl DispatchLp {
                 .collect(),
             None => Vec::new(),
         };
-        let deficit = vars.add(variable().min(0.0));
+        // In the mode MILP every column is bounded (slacks by what they can at most measure, with
+        // no effect on any plan): HiGHS computes the analytic centre of the LP at every root,
+        // and on an unbounded polyhedron IPX spent its 200 iterations looking for one.
+        let deficit = vars.add(variable().min(0.0).max(match (pooled, b) {
+            (true, Some(b)) => (b.e_target_kwh - b.e_min_kwh).max(0.0),
+            _ => f64::INFINITY,
+        }));
         let w = self.weights;
-        let dt = self.dt_h;
+        let opt = |x: Option<Variable>| x.map_or_else(|| Expression::from(0.0), Expression::from);
         let mut obj = Expression::from(0.0);
-        for v in &pv {
-            obj += (w.track_per_kwh * dt) * (v.short + v.surplus);
-            obj += (w.throughput_per_kwh * dt) * (v.wb + v.sb + v.bl);
-            obj += (w.curtail_per_kwh * dt) * (v.wc + v.sc);
+        for (i, v) in pv.iter().enumerate() {
+            let h = self.period_h(i);
+            obj += (w.track_per_kwh * h) * (v.short + v.surplus);
+            obj += (w.throughput_per_kwh * h) * (v.wb + opt(v.sb) + v.bl);
+            obj += (w.curtail_per_kwh * h) * (v.wc + opt(v.sc));
         }
         obj += w.terminal_per_kwh * deficit;
         let mut constraints = Vec::with_capacity(self.periods.len() * 6 + 2);
         for (i, (p, v)) in self.periods.iter().zip(&pv).enumerate() {
+            let h = self.period_h(i);
             let limit = self.limit_kw.unwrap_or(f64::INFINITY).min(p.limit_kw);
             let target = p.demand_kw.min(limit);
-            constraints.push((v.wl + v.sl + v.bl + v.short - v.surplus).eq(target));
+            let out = v.wl + opt(v.sl) + v.bl;
+            constraints.push((out.clone() + v.short - v.surplus).eq(target));
             if limit.is_finite() {
-                constraints.push((v.wl + v.sl + v.bl).leq(limit));
+                constraints.push(out.leq(limit));
             }
-            constraints.push((v.wl + v.wb + v.wc).eq(p.wind_kw.max(0.0)));
-            constraints.push((v.sl + v.sb + v.sc).eq(p.solar_kw.max(0.0)));
+            let charge = v.wb + opt(v.sb);
+            if pooled {
+                constraints.push((v.wl + v.wb + v.wc).eq(p.wind_kw.max(0.0) + p.solar_kw.max(0.0)));
+            } else {
+                constraints.push((v.wl + v.wb + v.wc).eq(p.wind_kw.max(0.0)));
+                constraints.push((opt(v.sl) + opt(v.sb) + opt(v.sc)).eq(p.solar_kw.max(0.0)));
+            }
             if let Some(bb) = b {
-                constraints.push((v.wb + v.sb).leq(cmax));
+                constraints.push(charge.clone().leq(cmax));
                 constraints.push(
-                    (energy[i + 1] - energy[i] - (bb.eta_c * dt) * (v.wb + v.sb)
-                        + (dt / bb.eta_d) * v.bl)
+                    (energy[i + 1] - energy[i] - (bb.eta_c * h) * charge.clone()
+                        + (h / bb.eta_d) * v.bl)
                         .eq(0.0),
                 );
                 if let Some(z) = v.z {
-                    constraints.push((v.wb + v.sb - cmax * z).leq(0.0));
+                    constraints.push((charge - cmax * z).leq(0.0));
                     constraints.push((v.bl + dmax * z).leq(dmax));
                 }
             } else {
-                constraints.push((v.wb + v.sb + v.bl).eq(0.0));
+                constraints.push((charge + v.bl).eq(0.0));
             }
         }
         if let Some(bb) = b {
             constraints.push((energy[self.periods.len()] + deficit).geq(bb.e_target_kwh));
         }
         if let (Some(m), Some(_)) = (self.modes, b) {
-            add_modes(&mut vars, &pv, &m, (cmax, dmax), &mut obj, &mut constraints);
+            add_modes(
+                &mut vars,
+                &pv,
+                &m,
+                (&self.starts(), &self.lengths),
+                (cmax, dmax),
+                &mut obj,
+                &mut constraints,
+            );
         }
         let mip = self.no_simultaneous || self.modes.is_some();
         let unsolved = vars.minimise(obj.clone());
@@ -411,12 +509,45 @@ impl DispatchLp {
                         .set_option("mip_rel_gap", self.modes.map_or(1e-6, |s| s.mip_gap))
                         .set_option("mip_max_nodes", MIP_MAX_NODES);
                 }
+                if self.modes.is_some() {
+                    // Measured on the mode MILP (a few dozen binaries, solved at the root or in
+                    // a few nodes): presolve, the feasibility jump and the sub-MIP heuristics
+                    // (RINS, RENS, root reduced cost) cost more than the solve they speed up
+                    // (README, Performance, round 2).
+                    for opt in [
+                        "mip_heuristic_run_feasibility_jump",
+                        "mip_heuristic_run_rins",
+                        "mip_heuristic_run_rens",
+                        "mip_heuristic_run_root_reduced_cost",
+                    ] {
+                        m = m.set_option(opt, false);
+                    }
+                    m = m.set_option("presolve", "off");
+                    if let Some(spec) = self.modes {
+                        // Start from holding the mode in force over the whole horizon: always
+                        // feasible (it keeps the carry and any dwell), and what most re-plans
+                        // decide. HiGHS completes it with one LP, and when the root's bound meets
+                        // it the solve ends there.
+                        use good_lp::WithInitialSolution;
+                        let (x, y) = match spec.previous {
+                            BatteryMode::Charging => (1.0, 0.0),
+                            BatteryMode::Discharging => (0.0, 1.0),
+                            BatteryMode::Idle => (0.0, 0.0),
+                        };
+                        let start: Vec<(Variable, f64)> = pv
+                            .iter()
+                            .filter_map(|v| v.cd)
+                            .flat_map(|(c, d)| [(c, x), (d, y)])
+                            .collect();
+                        m = m.with_initial_solution(start);
+                    }
+                }
                 m.set_verbose(verbose);
                 for c in constraints {
                     m.add_constraint(c);
                 }
                 let sol = m.solve().map_err(map_err)?;
-                extract(&sol, &pv, &energy, &obj)
+                extract(&sol, &pv, &self.periods, &energy, &obj)
             }
             LpBackend::Microlp => {
                 let mut m = unsolved.using(good_lp::solvers::microlp::microlp);
@@ -424,7 +555,7 @@ impl DispatchLp {
                     m.add_constraint(c);
                 }
                 let sol = m.solve().map_err(map_err)?;
-                extract(&sol, &pv, &energy, &obj)
+                extract(&sol, &pv, &self.periods, &energy, &obj)
             }
         };
         Ok(Plan {
@@ -438,13 +569,16 @@ impl DispatchLp {
 
 /// Adds the mode binaries' coupling, switching, dwell and carry constraints (see the module).
 /// Dwell uses the start-up formulation of minimum up times (Rajan & Takriti 2005): a start
-/// variable `y(m, p) >= m(p) - m(p-1)` per mode, and `sum(y(m, q), q in p-dwell+1..=p) <= m(p)`,
-/// whose LP relaxation is much tighter than pairwise "stay on" rows; a switch starts exactly one
-/// mode, so the switching cost is `switch_penalty * sum(y)`.
+/// variable `y(m, p) >= m(p) - m(p-1)` per mode, and `sum(y(m, q)) <= m(p)` over the periods `q`
+/// that start less than `dwell` base periods before `p` does (on a uniform horizon `q in
+/// p-dwell+1..=p`), whose LP relaxation is much tighter than pairwise "stay on" rows; a switch
+/// starts exactly one mode, so the switching cost is `switch_penalty * sum(y)`. `starts` and
+/// `lengths` place the periods in base periods (`lengths` empty: one each).
 fn add_modes(
     vars: &mut ProblemVariables,
     pv: &[Vars],
     m: &ModeSpec,
+    (starts, lengths): (&[u64], &[u32]),
     (cmax, dmax): (f64, f64),
     obj: &mut Expression,
     constraints: &mut Vec<good_lp::Constraint>,
@@ -464,34 +598,41 @@ fn add_modes(
             _ => 1.0 - cd[p].0 - cd[p].1,
         }
     };
-    for (v, &(c, d)) in pv.iter().zip(&cd) {
-        constraints.push((v.wb + v.sb - cmax * c).leq(0.0));
+    for (i, (v, &(c, d))) in pv.iter().zip(&cd).enumerate() {
+        let charge = v.wb + v.sb.map_or_else(|| Expression::from(0.0), Expression::from);
+        constraints.push((charge - cmax * c).leq(0.0));
         constraints.push((v.bl - dmax * d).leq(0.0));
         constraints.push((c + d).leq(1.0));
-        *obj += m.mode_cost * (c + d);
+        let len = f64::from(lengths.get(i).copied().unwrap_or(1));
+        *obj += (m.mode_cost * len) * (c + d);
     }
-    let dwell = m.dwell.max(1);
+    let dwell = m.dwell.max(1) as u64;
     for (k, &was) in prev_ind.iter().enumerate() {
-        let starts: Vec<Variable> = (0..n)
+        let ys: Vec<Variable> = (0..n)
             .map(|_| vars.add(variable().min(0.0).max(1.0)))
             .collect();
+        // The first period that starts within `dwell` base periods of period p's start.
+        let mut first = 0;
         for p in 0..n {
             let before = if p == 0 {
                 Expression::from(was)
             } else {
                 ind(k, p - 1)
             };
-            constraints.push((starts[p] - ind(k, p) + before).geq(0.0));
-            *obj += m.switch_penalty * starts[p];
+            constraints.push((ys[p] - ind(k, p) + before).geq(0.0));
+            *obj += m.switch_penalty * ys[p];
             if dwell > 1 {
-                let first = (p + 1).saturating_sub(dwell);
-                let recent: Expression = starts[first..=p].iter().copied().sum();
+                while starts[first] + dwell <= starts[p] {
+                    first += 1;
+                }
+                let recent: Expression = ys[first..=p].iter().copied().sum();
                 constraints.push((recent - ind(k, p)).leq(0.0));
             }
         }
     }
     let held = prev_ind.iter().position(|&x| x == 1.0).unwrap_or(2);
-    for p in 0..m.carry.min(n) {
+    let carry = m.carry as u64;
+    for p in (0..n).take_while(|&p| starts[p] < carry) {
         constraints.push(ind(held, p).geq(1.0));
     }
 }
@@ -499,6 +640,7 @@ fn add_modes(
 fn extract<S: Solution>(
     sol: &S,
     pv: &[Vars],
+    forecast: &[Period],
     energy: &[Variable],
     obj: &Expression,
 ) -> (Vec<PlanPeriod>, f64, LpStatus) {
@@ -510,27 +652,43 @@ fn extract<S: Solution>(
     let val = |v: Variable| sol.value(v);
     let periods = pv
         .iter()
+        .zip(forecast)
         .enumerate()
-        .map(|(i, v)| PlanPeriod {
-            wind_to_load_kw: val(v.wl).max(0.0),
-            solar_to_load_kw: val(v.sl).max(0.0),
-            battery_to_load_kw: val(v.bl).max(0.0),
-            wind_to_battery_kw: val(v.wb).max(0.0),
-            solar_to_battery_kw: val(v.sb).max(0.0),
-            wind_curtail_kw: val(v.wc).max(0.0),
-            solar_curtail_kw: val(v.sc).max(0.0),
-            shortfall_kw: val(v.short).max(0.0),
-            surplus_kw: val(v.surplus).max(0.0),
-            energy_kwh: energy.get(i).map_or(0.0, |e| val(*e)),
-            mode: v.cd.map(|(c, d)| {
-                if val(c) > 0.5 {
-                    BatteryMode::Charging
-                } else if val(d) > 0.5 {
-                    BatteryMode::Discharging
-                } else {
-                    BatteryMode::Idle
+        .map(|(i, (v, p))| {
+            // Pooled generation splits back in proportion to the two availabilities.
+            let (wa, sa) = (p.wind_kw.max(0.0), p.solar_kw.max(0.0));
+            let wind_share = if wa + sa > 0.0 { wa / (wa + sa) } else { 1.0 };
+            let split = |w: Variable, s: Option<Variable>| match s {
+                Some(s) => (val(w).max(0.0), val(s).max(0.0)),
+                None => {
+                    let x = val(w).max(0.0);
+                    (x * wind_share, x * (1.0 - wind_share))
                 }
-            }),
+            };
+            let (wl, sl) = split(v.wl, v.sl);
+            let (wb, sb) = split(v.wb, v.sb);
+            let (wc, sc) = split(v.wc, v.sc);
+            PlanPeriod {
+                wind_to_load_kw: wl,
+                solar_to_load_kw: sl,
+                battery_to_load_kw: val(v.bl).max(0.0),
+                wind_to_battery_kw: wb,
+                solar_to_battery_kw: sb,
+                wind_curtail_kw: wc,
+                solar_curtail_kw: sc,
+                shortfall_kw: val(v.short).max(0.0),
+                surplus_kw: val(v.surplus).max(0.0),
+                energy_kwh: energy.get(i).map_or(0.0, |e| val(*e)),
+                mode: v.cd.map(|(c, d)| {
+                    if val(c) > 0.5 {
+                        BatteryMode::Charging
+                    } else if val(d) > 0.5 {
+                        BatteryMode::Discharging
+                    } else {
+                        BatteryMode::Idle
+                    }
+                }),
+            }
         })
         .collect();
     (periods, obj.eval_with(sol), status)

@@ -206,6 +206,7 @@ impl Dispatch {
         DispatchLp {
             periods,
             dt_h: self.p.period_s / 3600.0,
+            lengths: Vec::new(),
             battery,
             weights: self.p.weights,
             no_simultaneous: self.p.no_simultaneous,
