@@ -116,7 +116,7 @@ pub struct MilpParams {
     pub replan_every_s: f64,
     /// The near part of the horizon, planned at `interval_s` with binary modes, s (default:
     /// `replan_every_s` plus the dwell, `dwell_intervals * interval_s` — the modes a re-plan uses
-    /// and the dwell they commit to; at least `replan_every_s`).
+    /// and the dwell they commit to; a multiple of `interval_s`, at least `replan_every_s`).
     #[serde(default)]
     pub near_s: Option<f64>,
     /// Interval beyond `near_s`, s, a multiple of `interval_s` (default 300): the far part only

@@ -601,6 +601,7 @@ mod tests {
     use super::*;
     use std::path::PathBuf;
 
+    /// A file in this test process's directory (unique per process; kept small: a few CSVs).
     fn tmp(name: &str, text: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("hwb_readers_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

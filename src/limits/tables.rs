@@ -70,7 +70,7 @@ pub(super) const WAKE: &[Limit] = &[
 
 /// Keys of a scenario file that are not in a shared group.
 pub(super) const SCENARIO_OWN: &[Limit] = &[
-    c("time.duration_s", 0.0, TIME_MAX_S, "s"),
+    o("time.duration_s", 0.0, TIME_MAX_S, "s"),
     c("time.dt_s", 1e-3, 3600.0, "s"),
     c("time.supervisory_period_s", 1e-3, 86_400.0, "s"),
     c("time.seed", 0.0, SEED_MAX, "-"),
@@ -218,7 +218,7 @@ pub(super) const SCENARIO_OWN: &[Limit] = &[
         30.0 * 86_400.0,
         "s",
     ),
-    c(
+    o(
         "supervisor[].fo_switching.milp.near_s",
         0.0,
         30.0 * 86_400.0,

@@ -232,17 +232,30 @@ impl super::registry::KindParams for FoSwitchingParams {
             };
         }
         let p = &self.milp;
-        let intervals = (p.horizon_s / p.interval_s).ceil();
+        // Intervals of one horizon (never more than the run has), of which the near ones carry
+        // binary modes and the rest are pooled into far periods.
+        let intervals = (p.horizon_s.min(spec.time.duration_s) / p.interval_s)
+            .ceil()
+            .max(1.0);
+        let binary = intervals.min(p.near_intervals() as f64);
+        let periods = binary + ((intervals - binary) / p.far_intervals() as f64).ceil();
         let count = (spec.time.duration_s / p.replan_every_s).ceil();
         r::KindCost {
             decision_work,
             solves: vec![r::Solves {
                 count,
-                // Branch and bound grows as intervals^1.8 beyond an hour of minutes.
-                work: intervals * r::MILP_INTERVAL_WORK * (intervals / 60.0).max(1.0).powf(0.8),
+                // Branch and bound grows as binaries^1.8 beyond an hour of minutes.
+                work: periods * r::MILP_INTERVAL_WORK * (binary / 60.0).max(1.0).powf(0.8),
+                // The forecast is sampled per interval before the far ones are pooled.
                 memory_bytes: intervals * r::LP_BYTES_PER_PERIOD,
-                what: format!("mode MILP of {intervals} intervals"),
-                keys: vec!["milp.horizon_s", "milp.interval_s", "milp.replan_every_s"],
+                what: format!("mode MILP of {periods} periods, {binary} with binary modes"),
+                keys: vec![
+                    "milp.horizon_s",
+                    "milp.interval_s",
+                    "milp.replan_every_s",
+                    "milp.near_s",
+                    "milp.far_interval_s",
+                ],
             }],
             lookahead_s: Some(p.horizon_s),
             lookahead_key: "milp.horizon_s",

@@ -193,36 +193,30 @@ impl MilpParams {
             "supervisor[].fo_switching.milp",
         )
         .map_err(|e| prefix(e, "milp"))?;
-        let k = (self.replan_every_s / self.interval_s).round();
-        if k < 1.0 || (k * self.interval_s - self.replan_every_s).abs() > 1e-9 * self.replan_every_s
-        {
-            return Err(Error::invalid(
-                "milp.replan_every_s",
-                format!(
-                    "{} s is not a multiple of interval_s = {} s",
-                    self.replan_every_s, self.interval_s
-                ),
-            ));
-        }
-        let far = (self.far_interval_s / self.interval_s).round();
-        if far < 1.0
-            || (far * self.interval_s - self.far_interval_s).abs() > 1e-9 * self.far_interval_s
-        {
-            return Err(Error::invalid(
-                "milp.far_interval_s",
-                format!(
-                    "{} s is not a multiple of interval_s = {} s",
-                    self.far_interval_s, self.interval_s
-                ),
-            ));
-        }
-        if let Some(near) = self.near_s
-            && near + 1e-9 * self.replan_every_s < self.replan_every_s
+        // Each of these is a whole number of intervals; the counts, not the seconds, are used
+        // from here on, so a value accepted as a multiple behaves as that multiple.
+        let multiple = |key: &str, v: f64| -> Result<f64> {
+            let k = (v / self.interval_s).round();
+            if k < 1.0 || (k * self.interval_s - v).abs() > 1e-9 * v {
+                return Err(Error::invalid(
+                    key,
+                    format!(
+                        "{v} s is not a multiple of interval_s = {} s",
+                        self.interval_s
+                    ),
+                ));
+            }
+            Ok(k)
+        };
+        let replan = multiple("milp.replan_every_s", self.replan_every_s)?;
+        multiple("milp.far_interval_s", self.far_interval_s)?;
+        if let Some(near_s) = self.near_s
+            && multiple("milp.near_s", near_s)? < replan
         {
             return Err(Error::invalid(
                 "milp.near_s",
                 format!(
-                    "{near} s is shorter than replan_every_s = {} s, whose modes are used",
+                    "{near_s} s is shorter than replan_every_s = {} s, whose modes are used",
                     self.replan_every_s
                 ),
             ));
@@ -234,6 +228,26 @@ impl MilpParams {
             ));
         }
         Ok(())
+    }
+
+    /// Intervals between re-plans (after [`MilpParams::validate`]: a whole number).
+    pub fn replan_intervals(&self) -> usize {
+        // Saturating: validated to be a multiple of the interval, and at most 30 days of them.
+        (self.replan_every_s / self.interval_s).round().max(1.0) as usize
+    }
+
+    /// Intervals planned with binary modes: `near_s`, by default the re-plan period plus the
+    /// dwell.
+    pub fn near_intervals(&self) -> usize {
+        match self.near_s {
+            Some(near_s) => (near_s / self.interval_s).round().max(1.0) as usize,
+            None => self.replan_intervals().saturating_add(self.dwell_intervals),
+        }
+    }
+
+    /// Intervals in one far period.
+    pub fn far_intervals(&self) -> usize {
+        (self.far_interval_s / self.interval_s).round().max(1.0) as usize
     }
 
     /// The rules against the plant step `dt_s`: intervals no shorter than a step, and a
@@ -358,7 +372,7 @@ impl Milp {
             .iter()
             .take_while(|&&l| l == 1)
             .count()
-            .min(self.near_intervals());
+            .min(self.p.near_intervals());
         let periods = pool_periods(&fine, &lengths);
         let elapsed = ((t_s - since_s) / dt + 1e-9).floor().max(0.0) as usize;
         Some(DispatchLp {
@@ -410,20 +424,11 @@ fn pool_periods(
 }
 
 impl Milp {
-    /// Intervals in the near part of the horizon.
-    fn near_intervals(&self) -> usize {
-        let near_s = self
-            .p
-            .near_s
-            .unwrap_or(self.p.replan_every_s + self.p.dwell_intervals as f64 * self.p.interval_s);
-        (near_s / self.p.interval_s + 1e-9).floor() as usize
-    }
-
     /// Period lengths in intervals for a horizon of `n` intervals: one each over `near_s`, then
     /// `far_interval_s` each (the last one shorter where the horizon ends).
     fn lengths(&self, n: usize) -> Vec<u32> {
-        let near = self.near_intervals().min(n);
-        let far = ((self.p.far_interval_s / self.p.interval_s).round() as usize).max(1);
+        let near = self.p.near_intervals().min(n);
+        let far = self.p.far_intervals();
         let mut out = vec![1u32; near];
         let mut left = n - near;
         while left > 0 {
@@ -492,7 +497,7 @@ impl ModeSelector for Milp {
         }
         let mut solve_time_s = 0.0;
         if self.plan.is_empty() || obs.t_s + 1e-9 >= self.next_replan_s {
-            self.next_replan_s = obs.t_s + self.p.replan_every_s;
+            self.next_replan_s = obs.t_s + self.p.replan_intervals() as f64 * self.p.interval_s;
             let t = std::time::Instant::now();
             let lp = self.problem(obs.t_s, obs.soc, forecast, current, since_s);
             let avail: Vec<(f64, f64)> = lp.as_ref().map_or(Vec::new(), |lp| {

@@ -490,3 +490,103 @@ fn the_mode_selector_plans_near_minutes_and_far_blocks() {
         );
     }
 }
+
+/// `day_switching` with `lines` at the top of its MILP table, cut to `duration_s`.
+fn milp_text(lines: &str, duration_s: f64) -> String {
+    std::fs::read_to_string(scenario("day_switching"))
+        .unwrap()
+        .replace(
+            "duration_s = 86400.0",
+            &format!("duration_s = {duration_s:?}"),
+        )
+        .replace(
+            "[supervisor.fo_switching.milp]\n",
+            &format!("[supervisor.fo_switching.milp]\n{lines}\n"),
+        )
+}
+
+fn milp_variant(lines: &str, duration_s: f64) -> Scenario {
+    Scenario::from_text(&milp_text(lines, duration_s), &scenario("day_switching")).unwrap()
+}
+
+#[test]
+fn milp_periods_accepted_as_multiples_behave_as_those_multiples() {
+    // A near part between multiples would be rounded silently: refused.
+    let e = Scenario::from_text(
+        &milp_text("near_s = 359.0", 600.0),
+        &scenario("day_switching"),
+    )
+    .unwrap_err();
+    assert_eq!(
+        (e.field.as_deref(), e.line),
+        (Some("supervisor[3].fo_switching.milp.near_s"), Some(96)),
+        "{e:?}"
+    );
+    // One a hair short of the re-plan period is that period: five binary intervals (it lost
+    // one to the relaxed far part, whose rounded mode the selector then used).
+    let sc = milp_variant("near_s = 299.9999998", 3600.0);
+    let inputs = build_inputs(&sc).unwrap();
+    let series = hwb::PlantSeries::of(&sc, &inputs).unwrap();
+    let plant = hwb::Plant::new(&sc, &inputs, &series).unwrap();
+    let entry = sc.supervisor("fo_switching_milp").unwrap();
+    let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
+    let p: hwb::config::FoSwitchingParams = entry.params().unwrap();
+    let mut m = hwb::supervisor::mode::Milp::new(p.milp, p.hysteresis);
+    use hwb::supervisor::mode::ModeSelector;
+    m.reset(&ctx).unwrap();
+    let f = hwb::PerfectForecast::new(&inputs);
+    let lp = m.problem(0.0, 0.5, &f, BatteryMode::Idle, 0.0).unwrap();
+    assert_eq!(lp.modes.unwrap().binary_periods, 5);
+    assert_eq!(lp.lengths[..6], [1, 1, 1, 1, 1, 5]);
+    // A re-plan period within rounding of 5 minutes re-plans every 5 minutes (it re-planned
+    // every 6, the first selection after 300.0000001 s, using a far period's mode in between).
+    let sc = milp_variant("replan_every_s = 300.0000001", 1300.0);
+    let p: hwb::config::FoSwitchingParams = sc
+        .supervisor("fo_switching_milp")
+        .unwrap()
+        .params()
+        .unwrap();
+    let calls = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let counted = calls.clone();
+    let solver: hwb::supervisor::dispatch::lp::LpSolverFn =
+        std::sync::Arc::new(move |lp: &DispatchLp, tl: f64| {
+            counted.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            lp.solve(LpBackend::Highs, tl)
+        });
+    let milp = hwb::supervisor::mode::Milp::with_lp_solver(p.milp, p.hysteresis, solver);
+    let mut s = hwb::supervisor::fo_switching::FoSwitching::with_selector("x", p, Box::new(milp));
+    let inputs = build_inputs(&sc).unwrap();
+    let f = hwb::PerfectForecast::new(&inputs);
+    let mut acc = hwb::MetricsAccumulator::new();
+    {
+        let mut obs: Vec<&mut dyn hwb::Observer> = vec![&mut acc];
+        hwb::run(
+            &sc,
+            &inputs,
+            sc.supervisor("fo_switching_milp").unwrap(),
+            &mut s,
+            &f as &dyn hwb::Forecast,
+            &mut obs,
+        )
+        .unwrap();
+    }
+    // At 0, 300, 600, 900 and 1200 s.
+    assert_eq!(calls.load(std::sync::atomic::Ordering::SeqCst), 5);
+}
+
+#[test]
+fn the_budget_counts_the_far_periods_not_one_binary_per_interval() {
+    let check = |lines: &str| {
+        let sc = milp_variant(lines, 3600.0);
+        let entry = sc.supervisor("fo_switching_milp").unwrap();
+        let e = hwb::budget::estimate_run(&sc, &[entry], hwb::budget::Outputs::default());
+        hwb::budget::check(&e, hwb::budget::Caps::of(&sc), &scenario("day_switching"))
+    };
+    // A long horizon of one-second intervals: 65 binary intervals and 7 far periods per solve.
+    let big = "interval_s = 1.0\nhorizon_s = 2000.0\nreplan_every_s = 60.0\nfar_interval_s = 300.0";
+    assert!(check(big).is_ok(), "{:?}", check(big));
+    // The same horizon all binary is the size that is refused, naming near_s among the keys.
+    let all = format!("{big}\nnear_s = 2000.0");
+    let e = check(&all).unwrap_err();
+    assert!(e.message.contains("milp.near_s"), "{e}");
+}

@@ -19,11 +19,14 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 /// The runs of three supervisors of `paper_discharging` (FO deciding every step with its
 /// diagnostics, rolling dispatch with plans and blanks between decisions, the rule; per-turbine
 /// columns on), each streaming its trace to `dir/<name>.<ext>` and keeping it in memory.
-fn traced_runs(tag: &str, ext: &str) -> Vec<(String, std::path::PathBuf, hwb::sim::TraceBuffer)> {
+/// Three runs' traces in `ext`, with the directory holding them (removed when dropped).
+type Traced = Vec<(String, std::path::PathBuf, hwb::sim::TraceBuffer)>;
+
+fn traced_runs(tag: &str, ext: &str) -> (super::common::TmpDir, Traced) {
     let sc = Scenario::load(&root().join("scenarios/paper_discharging.toml")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
     let dir = tmp_dir(tag);
-    ["fo_tuned", "dispatch_rolling", "rule"]
+    let runs = ["fo_tuned", "dispatch_rolling", "rule"]
         .iter()
         .map(|name| {
             let path = dir.join(format!("{name}.{ext}"));
@@ -31,12 +34,13 @@ fn traced_runs(tag: &str, ext: &str) -> Vec<(String, std::path::PathBuf, hwb::si
             let r = run_entry(&sc, &inputs, e, &TraceSink::Both(path.clone())).unwrap();
             (name.to_string(), path, r.trace.unwrap())
         })
-        .collect()
+        .collect();
+    (dir, runs)
 }
 
 #[test]
 fn a_streamed_parquet_trace_holds_the_runs_values_and_types() {
-    let runs = traced_runs("parquet_roundtrip", "parquet");
+    let (_dir, runs) = traced_runs("parquet_roundtrip", "parquet");
     let dir = runs[0].1.parent().unwrap().to_path_buf();
     for (name, path, t) in &runs {
         // Every cell fits its column's declared kind.
@@ -150,7 +154,8 @@ fn damaged_parquet_traces_are_refused_with_the_file_named() {
 fn the_fast_csv_writer_writes_the_bytes_display_writes() {
     // The CSV writer formats without `core::fmt`; every line must be what the cells' `Display`
     // (the first version's writer) gives, turbines included.
-    for (name, path, t) in traced_runs("csv_fast", "csv") {
+    let (_dir, runs) = traced_runs("csv_fast", "csv");
+    for (name, path, t) in runs {
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();
         lines.next();

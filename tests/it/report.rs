@@ -64,7 +64,7 @@ fn assert_figure(path: &Path, size: (u32, u32)) {
     assert!(left > 200, "{}: no axis text ({left})", path.display());
 }
 
-fn tiny_report(tag: &str) -> (std::path::PathBuf, Vec<report::Figure>) {
+fn tiny_report(tag: &str) -> (super::common::TmpDir, Vec<report::Figure>) {
     let sc = Scenario::load(&scenario("paper_discharging")).unwrap();
     let dir = tmp_dir(tag);
     let mut results =
