@@ -39,6 +39,18 @@ fn wake(c: &mut Criterion) {
             black_box(out.power_kw[9])
         })
     });
+    // The first version's evaluation (same bits), for the before/after of one sitting.
+    for (name, wd) in [
+        ("wake_eval_10_turbines_270deg_reference", 270.0),
+        ("wake_eval_10_turbines_164deg_reference", 164.88),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                farm.evaluate_reference(black_box(8.0), black_box(wd), &mut out);
+                black_box(out.power_kw[9])
+            })
+        });
+    }
 }
 
 fn plant_step(c: &mut Criterion) {

@@ -115,6 +115,18 @@ impl Default for WakeParams {
     }
 }
 
+/// Cube-root mean cube of the speeds on a rotor grid (free stream per row minus the deficit).
+fn rotor_average(u0: &[f64; G], w: &[[f64; G]; G]) -> f64 {
+    let mut s3 = 0.0;
+    for row in w {
+        for (q, wv) in row.iter().enumerate() {
+            let u = u0[q] - wv;
+            s3 += u * u * u;
+        }
+    }
+    (s3 / (G * G) as f64).cbrt()
+}
+
 /// A farm's geometry and turbine for wake evaluation.
 #[derive(Debug, Clone)]
 pub struct WakeFarm {
@@ -188,8 +200,15 @@ impl WakeFarm {
         self.table.power_kw(rotor_speed_mps * self.density_factor())
     }
 
-    /// Rotor-average speeds and powers for free-stream hub speed `ws` from direction `wd_deg`.
-    pub fn evaluate(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) {
+    /// The common start of an evaluation: sizes `out`, rotates the farm into the wind frame and
+    /// orders it, clears the wake and turbulence grids; `None` (with `out` zeroed) in calm or
+    /// NaN wind. Returns the turbine count, the grid offsets and the free stream per row (shear).
+    fn prepare(
+        &mut self,
+        ws: f64,
+        wd_deg: f64,
+        out: &mut WakeResult,
+    ) -> Option<(usize, [f64; G], [f64; G])> {
         let n = self.n();
         out.rotor_speed_mps.resize(n, 0.0);
         out.power_kw.resize(n, 0.0);
@@ -197,7 +216,7 @@ impl WakeFarm {
         if ws.is_nan() || ws <= 1e-6 {
             out.rotor_speed_mps.fill(0.0);
             out.power_kw.fill(0.0);
-            return;
+            return None;
         }
         let d = self.rotor_diameter_m;
         let hh = self.hub_height_m;
@@ -238,16 +257,157 @@ impl WakeFarm {
             self.wake[k] = [[0.0; G]; G];
             self.ti[k] = [[ti0; G]; G];
         }
-        let rotor_avg = |w: &[[f64; G]; G]| -> f64 {
-            let mut s3 = 0.0;
-            for row in w {
-                for (q, wv) in row.iter().enumerate() {
-                    let u = u0[q] - wv;
-                    s3 += u * u * u;
+        Some((n, offs, u0))
+    }
+
+    /// Each turbine's rotor-average speed and power from the accumulated wake grid.
+    fn finish(&self, u0: &[f64; G], out: &mut WakeResult) {
+        let rho_f = self.density_factor();
+        for k in 0..self.n() {
+            let v = rotor_average(u0, &self.wake[k]);
+            out.rotor_speed_mps[k] = v;
+            out.power_kw[k] = self.table.power_kw(v * rho_f);
+        }
+    }
+
+    /// Rotor-average speeds and powers for free-stream hub speed `ws` from direction `wd_deg`.
+    pub fn evaluate(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) {
+        let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out) else {
+            return;
+        };
+        let d = self.rotor_diameter_m;
+        let p = self.params;
+        let ti0 = p.turbulence_intensity;
+        let rotor_avg = |w: &[[f64; G]; G]| rotor_average(&u0, w);
+        for oi in 0..n {
+            let i = self.order[oi];
+            let v_i = rotor_avg(&self.wake[i]);
+            // FLORIS: thrust table at the rotor-average speed, 0.0001 outside, clipped below 1.
+            let ct = crate::interp::interp_table(
+                &self.table.wind_speed_mps,
+                &self.table.thrust_coefficient,
+                v_i,
+                0.0001,
+                0.0001,
+            )
+            .clamp(0.0001, 0.9999);
+            let sq = (1.0 - ct).sqrt();
+            let a_i = 0.5 * (1.0 - sq);
+            let (x_i, y_i) = (self.xr[i], self.yr[i]);
+            let ti_i = self.ti[i];
+            let wat_base = p.ch_constant * a_i.powf(p.ch_ai) * ti0.powf(p.ch_initial);
+            // The wake's start, initial width and expansion per point of this rotor's grid
+            // depend on it alone, not on the turbine downstream: computed once here, with the
+            // same expressions, so the bits are those of computing them per pair.
+            let mut x0_at = [[0.0; G]; G];
+            let mut k_at = [[0.0; G]; G];
+            let mut sigma0_at = [0.0; G];
+            for q in 0..G {
+                let u_init = u0[q];
+                let ur = u_init * ct / (2.0 * (1.0 - sq));
+                let u_0 = u_init * sq;
+                sigma0_at[q] = 0.5 * d * (ur / (u_init + u_0)).sqrt();
+                for pp in 0..G {
+                    let ti = ti_i[pp][q];
+                    x0_at[pp][q] = x_i
+                        + d * (1.0 + sq)
+                            / (std::f64::consts::SQRT_2
+                                * (4.0 * p.alpha * ti + 2.0 * p.beta * (1.0 - sq)));
+                    k_at[pp][q] = p.ka * ti + p.kb;
                 }
             }
-            (s3 / (G * G) as f64).cbrt()
+            let ct_root = (ct / 2.0).sqrt();
+            for oj in oi + 1..n {
+                let j = self.order[oj];
+                let x = self.xr[j];
+                let dx = x - x_i;
+                if dx <= 0.1 {
+                    // Same plane or upstream within rounding: no wake (FLORIS's 0.1 m guard).
+                    continue;
+                }
+                let mut affected = 0usize;
+                // The velocity-deficit scale depends on the width only; where neighbouring
+                // points share a width (a rotor with uniform turbulence), its square root is
+                // reused.
+                let mut last_cc: [(u64, f64); G] = [(u64::MAX, 0.0); G];
+                for pp in 0..G {
+                    let yv = self.yr[j] + offs[pp];
+                    let dy = yv - y_i;
+                    for q in 0..G {
+                        let u_init = u0[q];
+                        let dz = offs[q];
+                        let x0 = x0_at[pp][q];
+                        let sigma0 = sigma0_at[q];
+                        let (sy, sz) = if x < x0 {
+                            let up = (x - x_i) / (x0 - x_i);
+                            let down = (x0 - x) / (x0 - x_i);
+                            let near = down * 0.501 * d * ct_root + up * sigma0;
+                            (near, near)
+                        } else {
+                            let far = k_at[pp][q] * (x - x0) + sigma0;
+                            (far, far)
+                        };
+                        let r = dy * dy / (2.0 * sy * sy) + dz * dz / (2.0 * sz * sz);
+                        let w = &mut self.wake[j][pp][q];
+                        // Points the Gaussian leaves unchanged are skipped with the bits the
+                        // full expression gives: beyond r = 745.2 `exp(-r)` is exactly 0 (and
+                        // `hypot(w, 0) = w`); beyond r = 40 the deficit is below u e^-40, which
+                        // `hypot` cannot add to a w above u 4.6e-9 (a ratio under 2^-30 rounds
+                        // away); and `hypot(0, d) = d` needs no call.
+                        if r > 745.2 || (r > 40.0 && *w >= u_init * 4.6e-9) {
+                            continue;
+                        }
+                        let cc = if last_cc[q].0 == sy.to_bits() {
+                            last_cc[q].1
+                        } else {
+                            let cc = 1.0
+                                - (1.0 - ct / (8.0 * sy * sz / (d * d)))
+                                    .clamp(0.0, 1.0)
+                                    .sqrt();
+                            last_cc[q] = (sy.to_bits(), cc);
+                            cc
+                        };
+                        let deficit = cc * (-r).exp() * u_init;
+                        if deficit > 0.05 {
+                            affected += 1;
+                        }
+                        *w = if *w == 0.0 {
+                            deficit.abs()
+                        } else {
+                            w.hypot(deficit)
+                        };
+                    }
+                }
+                // Wake-added turbulence on the downstream rotor, weighted by the wake overlap.
+                if affected > 0 && dx <= 15.0 * d {
+                    let overlap = affected as f64 / (G * G) as f64;
+                    let added = overlap * wat_base * (dx / d).powf(p.ch_downstream);
+                    for pp in 0..G {
+                        if (y_i - (self.yr[j] + offs[pp])).abs() < 2.0 * d {
+                            let combined = (added * added + ti0 * ti0).sqrt();
+                            for q in 0..G {
+                                let t = &mut self.ti[j][pp][q];
+                                *t = t.max(combined);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        self.finish(&u0, out);
+    }
+
+    /// [`WakeFarm::evaluate`] as first written, every term per grid point and downstream
+    /// turbine: kept so a test can hold the evaluation to it bit for bit.
+    #[doc(hidden)]
+    pub fn evaluate_reference(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) {
+        let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out) else {
+            return;
         };
+        let d = self.rotor_diameter_m;
+        let p = self.params;
+        let ti0 = p.turbulence_intensity;
+        let rotor_avg = |w: &[[f64; G]; G]| rotor_average(&u0, w);
         for oi in 0..n {
             let i = self.order[oi];
             let v_i = rotor_avg(&self.wake[i]);
@@ -327,12 +487,7 @@ impl WakeFarm {
                 }
             }
         }
-        let rho_f = self.density_factor();
-        for k in 0..n {
-            let v = rotor_avg(&self.wake[k]);
-            out.rotor_speed_mps[k] = v;
-            out.power_kw[k] = self.table.power_kw(v * rho_f);
-        }
+        self.finish(&u0, out);
     }
 
     /// Rotor-average speed of an isolated turbine in free-stream hub speed `ws` (the rotor

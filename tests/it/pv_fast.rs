@@ -312,3 +312,46 @@ fn wake_evaluations_in_parallel_chunks_equal_the_step_by_step_stream() {
         assert_eq!(sa, sb, "{update:?}");
     }
 }
+
+#[test]
+fn the_wake_evaluation_keeps_the_bits_of_its_first_version() {
+    // The terms of an upstream rotor are computed once per rotor instead of per downstream
+    // turbine; the same expressions on the same inputs must give the same bits, for the paper's
+    // farm, a tight irregular one (near wakes, partial overlaps) and hostile speeds.
+    use hwb::plant::turbine::PowerTable;
+    use hwb::plant::wake::{WakeFarm, WakeParams, WakeResult};
+    let table = PowerTable::read(&root().join("scenarios/data/turbines/nrel_5MW.csv")).unwrap();
+    let s = 629.4;
+    let mut rng = hwb::rng::Rng::new(19);
+    let layouts = [
+        (
+            vec![0.0, 0.0, 0.0, 0.0, s, s, s, 2.0 * s, 2.0 * s, 2.0 * s],
+            vec![0.0, s, 2.0 * s, 3.0 * s, 0.0, s, 2.0 * s, 0.0, s, 2.0 * s],
+        ),
+        (
+            (0..12).map(|_| 1500.0 * rng.uniform()).collect(),
+            (0..12).map(|_| 1500.0 * rng.uniform()).collect(),
+        ),
+    ];
+    for (x, y) in layouts {
+        let mut farm = WakeFarm::new(x, y, 125.88, 90.0, table.clone(), WakeParams::default());
+        let (mut a, mut b) = (WakeResult::default(), WakeResult::default());
+        let mut n = 0;
+        for k in 0..120 {
+            let ws = [0.0, 1e-7, 2.9, 3.0, 11.4, 25.0, 25.1, 60.0][k % 8] + 0.37 * (k / 8) as f64;
+            for m in 0..90 {
+                let wd = 4.0 * m as f64 + 0.123 * k as f64;
+                farm.evaluate(ws, wd, &mut a);
+                farm.evaluate_reference(ws, wd, &mut b);
+                for (p, q) in a.rotor_speed_mps.iter().zip(&b.rotor_speed_mps) {
+                    assert_eq!(p.to_bits(), q.to_bits(), "ws {ws} wd {wd}");
+                }
+                for (p, q) in a.power_kw.iter().zip(&b.power_kw) {
+                    assert_eq!(p.to_bits(), q.to_bits(), "ws {ws} wd {wd}");
+                }
+                n += 1;
+            }
+        }
+        assert_eq!(n, 10_800);
+    }
+}
