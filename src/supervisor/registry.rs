@@ -22,7 +22,8 @@ use crate::error::{Error, ErrorKind, Result};
 pub const LP_PERIOD_WORK: f64 = 1_000.0;
 /// LP size up to which its solve time is about linear in its periods.
 pub const LP_LINEAR_PERIODS: f64 = 1_000.0;
-/// Work of one mode-MILP interval (two binaries; ≈ 0.3–1 ms at 60 intervals).
+/// Work of one mode-MILP period (conservative: the first version took 0.3–1 ms a period at 60
+/// binary intervals; the default 20-period horizon takes ~0.2 ms a period).
 pub const MILP_INTERVAL_WORK: f64 = 30_000.0;
 /// Work of a `no_simultaneous` dispatch MILP period at [`MILP_REFERENCE_PERIODS`] (260 ms
 /// measured for 288); MILPs grow as periods^1.8.
