@@ -65,10 +65,6 @@ fn default_replan() -> f64 {
     300.0
 }
 
-fn default_far_interval() -> f64 {
-    300.0
-}
-
 fn default_dwell() -> usize {
     5
 }
@@ -119,12 +115,12 @@ pub struct MilpParams {
     /// and the dwell they commit to; a multiple of `interval_s`, at least `replan_every_s`).
     #[serde(default)]
     pub near_s: Option<f64>,
-    /// Interval beyond `near_s`, s, a multiple of `interval_s` (default 300): the far part only
-    /// carries the value of stored energy, so its modes are relaxed to [0, 1] and its forecast
-    /// averaged over these longer periods (`near_s = horizon_s` restores the uniform, all-binary
-    /// horizon).
-    #[serde(default = "default_far_interval")]
-    pub far_interval_s: f64,
+    /// Interval beyond `near_s`, s, a multiple of `interval_s` (default: the shortest multiple of
+    /// `interval_s` of at least 300 s): the far part only carries the value of stored energy, so
+    /// its modes are relaxed to [0, 1] and its forecast averaged over these longer periods
+    /// (`near_s = horizon_s` restores the uniform, all-binary horizon).
+    #[serde(default)]
+    pub far_interval_s: Option<f64>,
     /// Minimum intervals a mode lasts once entered.
     #[serde(default = "default_dwell")]
     pub dwell_intervals: usize,
@@ -167,7 +163,7 @@ impl Default for MilpParams {
             horizon_s: default_horizon(),
             replan_every_s: default_replan(),
             near_s: None,
-            far_interval_s: default_far_interval(),
+            far_interval_s: None,
             dwell_intervals: default_dwell(),
             switch_penalty: default_switch_penalty(),
             mode_cost: default_mode_cost(),

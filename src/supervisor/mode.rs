@@ -209,7 +209,9 @@ impl MilpParams {
             Ok(k)
         };
         let replan = multiple("milp.replan_every_s", self.replan_every_s)?;
-        multiple("milp.far_interval_s", self.far_interval_s)?;
+        if let Some(far) = self.far_interval_s {
+            multiple("milp.far_interval_s", far)?;
+        }
         if let Some(near_s) = self.near_s
             && multiple("milp.near_s", near_s)? < replan
         {
@@ -245,9 +247,12 @@ impl MilpParams {
         }
     }
 
-    /// Intervals in one far period.
+    /// Intervals in one far period (by default the fewest that last 300 s).
     pub fn far_intervals(&self) -> usize {
-        (self.far_interval_s / self.interval_s).round().max(1.0) as usize
+        match self.far_interval_s {
+            Some(far) => (far / self.interval_s).round().max(1.0) as usize,
+            None => (300.0 / self.interval_s - 1e-9).ceil().max(1.0) as usize,
+        }
     }
 
     /// The rules against the plant step `dt_s`: intervals no shorter than a step, and a

@@ -404,8 +404,9 @@ fn pooled_generation_loses_nothing_against_the_dispatch_milp() {
         plain.modes = None;
         plain.no_simultaneous = true;
         let dispatch = plain.solve(LpBackend::Highs, 10.0).unwrap();
+        // Each solved to a 1e-6 gap.
         assert!(
-            (modes.objective - dispatch.objective).abs() <= 1e-6 * dispatch.objective.abs(),
+            (modes.objective - dispatch.objective).abs() <= 2.5e-6 * dispatch.objective.abs(),
             "{n} periods: {} vs {}",
             modes.objective,
             dispatch.objective
@@ -511,6 +512,24 @@ fn milp_variant(lines: &str, duration_s: f64) -> Scenario {
 
 #[test]
 fn milp_periods_accepted_as_multiples_behave_as_those_multiples() {
+    // Intervals that do not divide 5 minutes still get far periods (of at least 5 minutes),
+    // for either selector, without a key the user never wrote.
+    for lines in [
+        "interval_s = 120.0\nreplan_every_s = 600.0",
+        "interval_s = 900.0\nreplan_every_s = 900.0\nhorizon_s = 7200.0",
+    ] {
+        let sc = milp_variant(lines, 3600.0);
+        let p: hwb::config::FoSwitchingParams = sc
+            .supervisor("fo_switching_milp")
+            .unwrap()
+            .params()
+            .unwrap();
+        let far_s = p.milp.far_intervals() as f64 * p.milp.interval_s;
+        assert!(
+            far_s >= 300.0 && far_s - p.milp.interval_s < 300.0,
+            "{lines}: {far_s} s"
+        );
+    }
     // A near part between multiples would be rounded silently: refused.
     let e = Scenario::from_text(
         &milp_text("near_s = 359.0", 600.0),
@@ -589,4 +608,20 @@ fn the_budget_counts_the_far_periods_not_one_binary_per_interval() {
     let all = format!("{big}\nnear_s = 2000.0");
     let e = check(&all).unwrap_err();
     assert!(e.message.contains("milp.near_s"), "{e}");
+}
+
+#[test]
+fn the_mode_milps_slack_bounds_keep_a_negative_target_feasible() {
+    // DispatchLp is public and takes any finite demand: a target below zero is met by surplus
+    // alone, beyond what generation and discharge could deliver.
+    let mut lp = alternating(6, 2, spec(BatteryMode::Idle, 0, 1, 0.0));
+    for p in &mut lp.periods {
+        p.demand_kw = -200_000.0;
+    }
+    let plan = lp.solve(LpBackend::Highs, 10.0).unwrap();
+    assert!(
+        plan.periods
+            .iter()
+            .all(|q| q.surplus_kw >= 200_000.0 - 1e-6)
+    );
 }

@@ -369,11 +369,11 @@ impl DispatchLp {
                 (p.wind_kw.max(0.0), p.solar_kw.max(0.0))
             };
             // The shortfall is at most the tracked demand.
-            let slack_max = (p
+            let tracked = p
                 .demand_kw
                 .min(self.limit_kw.unwrap_or(f64::INFINITY))
-                .min(p.limit_kw)
-                .max(0.0),);
+                .min(p.limit_kw);
+            let slack_max = (tracked.max(0.0),);
             // The columns in the first version's order: the dispatch LP has alternative optima
             // (which of wind or solar to curtail), and HiGHS' choice among them follows it.
             let mut add = |max: f64| vars.add(variable().min(0.0).max(max));
@@ -393,7 +393,8 @@ impl DispatchLp {
                     f64::INFINITY
                 })),
                 surplus: vars.add(variable().min(0.0).max(if pooled {
-                    wa + sa + dmax
+                    // A negative target must be met by surplus alone.
+                    wa + sa + dmax + (-tracked).max(0.0)
                 } else {
                     f64::INFINITY
                 })),
