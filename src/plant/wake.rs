@@ -270,6 +270,37 @@ impl WakeFarm {
         }
     }
 
+    /// FLORIS' thrust coefficient at rotor-average speed `v`: the table, 0.0001 outside it,
+    /// clipped below 1.
+    fn thrust_at(&self, v: f64) -> f64 {
+        crate::interp::interp_table(
+            &self.table.wind_speed_mps,
+            &self.table.thrust_coefficient,
+            v,
+            0.0001,
+            0.0001,
+        )
+        .clamp(0.0001, 0.9999)
+    }
+
+    /// Raises downstream turbine `j`'s turbulence by the wake of a rotor at lateral `y_i`,
+    /// `dx` upstream: `scale` (the overlap times the upstream rotor's base) decays with distance,
+    /// on the grid rows within two diameters of its axis.
+    fn add_turbulence(&mut self, j: usize, y_i: f64, offs: &[f64; G], scale: f64, dx: f64) {
+        let (d, p) = (self.rotor_diameter_m, self.params);
+        let ti0 = p.turbulence_intensity;
+        let added = scale * (dx / d).powf(p.ch_downstream);
+        for pp in 0..G {
+            if (y_i - (self.yr[j] + offs[pp])).abs() < 2.0 * d {
+                let combined = (added * added + ti0 * ti0).sqrt();
+                for q in 0..G {
+                    let t = &mut self.ti[j][pp][q];
+                    *t = t.max(combined);
+                }
+            }
+        }
+    }
+
     /// Rotor-average speeds and powers for free-stream hub speed `ws` from direction `wd_deg`.
     pub fn evaluate(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) {
         let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out) else {
@@ -282,15 +313,7 @@ impl WakeFarm {
         for oi in 0..n {
             let i = self.order[oi];
             let v_i = rotor_avg(&self.wake[i]);
-            // FLORIS: thrust table at the rotor-average speed, 0.0001 outside, clipped below 1.
-            let ct = crate::interp::interp_table(
-                &self.table.wind_speed_mps,
-                &self.table.thrust_coefficient,
-                v_i,
-                0.0001,
-                0.0001,
-            )
-            .clamp(0.0001, 0.9999);
+            let ct = self.thrust_at(v_i);
             let sq = (1.0 - ct).sqrt();
             let a_i = 0.5 * (1.0 - sq);
             let (x_i, y_i) = (self.xr[i], self.yr[i]);
@@ -378,19 +401,9 @@ impl WakeFarm {
                         };
                     }
                 }
-                // Wake-added turbulence on the downstream rotor, weighted by the wake overlap.
                 if affected > 0 && dx <= 15.0 * d {
                     let overlap = affected as f64 / (G * G) as f64;
-                    let added = overlap * wat_base * (dx / d).powf(p.ch_downstream);
-                    for pp in 0..G {
-                        if (y_i - (self.yr[j] + offs[pp])).abs() < 2.0 * d {
-                            let combined = (added * added + ti0 * ti0).sqrt();
-                            for q in 0..G {
-                                let t = &mut self.ti[j][pp][q];
-                                *t = t.max(combined);
-                            }
-                        }
-                    }
+                    self.add_turbulence(j, y_i, &offs, overlap * wat_base, dx);
                 }
             }
         }
@@ -411,15 +424,7 @@ impl WakeFarm {
         for oi in 0..n {
             let i = self.order[oi];
             let v_i = rotor_avg(&self.wake[i]);
-            // FLORIS: thrust table at the rotor-average speed, 0.0001 outside, clipped below 1.
-            let ct = crate::interp::interp_table(
-                &self.table.wind_speed_mps,
-                &self.table.thrust_coefficient,
-                v_i,
-                0.0001,
-                0.0001,
-            )
-            .clamp(0.0001, 0.9999);
+            let ct = self.thrust_at(v_i);
             let sq = (1.0 - ct).sqrt();
             let a_i = 0.5 * (1.0 - sq);
             let (x_i, y_i) = (self.xr[i], self.yr[i]);
@@ -471,19 +476,9 @@ impl WakeFarm {
                         *w = w.hypot(deficit);
                     }
                 }
-                // Wake-added turbulence on the downstream rotor, weighted by the wake overlap.
                 if affected > 0 && dx <= 15.0 * d {
                     let overlap = affected as f64 / (G * G) as f64;
-                    let added = overlap * wat_base * (dx / d).powf(p.ch_downstream);
-                    for pp in 0..G {
-                        if (y_i - (self.yr[j] + offs[pp])).abs() < 2.0 * d {
-                            let combined = (added * added + ti0 * ti0).sqrt();
-                            for q in 0..G {
-                                let t = &mut self.ti[j][pp][q];
-                                *t = t.max(combined);
-                            }
-                        }
-                    }
+                    self.add_turbulence(j, y_i, &offs, overlap * wat_base, dx);
                 }
             }
         }

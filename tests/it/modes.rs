@@ -71,6 +71,29 @@ fn runs(modes: &[BatteryMode]) -> Vec<(BatteryMode, usize)> {
     out
 }
 
+/// Every run of `modes` but the last (cut by the horizon) lasts the dwell; the first also
+/// counts the periods before the horizon, so it is checked through the carry.
+fn assert_dwell_and_carry(
+    modes: &[BatteryMode],
+    dwell: usize,
+    carry: usize,
+    previous: BatteryMode,
+) {
+    let r = runs(modes);
+    for (i, (m, k)) in r.iter().enumerate() {
+        if i > 0 && i + 1 < r.len() {
+            assert!(
+                *k >= dwell,
+                "dwell {dwell}: run {i} of {m:?} lasts {k}: {r:?}"
+            );
+        }
+    }
+    assert!(
+        modes[..carry].iter().all(|m| *m == previous),
+        "carry {carry}: {modes:?}"
+    );
+}
+
 fn modes_of(p: &Plan) -> Vec<BatteryMode> {
     p.periods.iter().map(|q| q.mode.unwrap()).collect()
 }
@@ -85,21 +108,7 @@ fn mode_milp_respects_dwell_carry_and_exclusive_modes() {
         let lp = alternating(40, 3, spec(previous, carry, dwell, 0.0));
         let plan = lp.solve(LpBackend::Highs, 10.0).unwrap();
         let modes = modes_of(&plan);
-        let r = runs(&modes);
-        // Every run but the last (cut by the horizon) lasts the dwell; the first also counts the
-        // periods before the horizon, so it is checked through the carry.
-        for (i, (m, k)) in r.iter().enumerate() {
-            if i > 0 && i + 1 < r.len() {
-                assert!(
-                    *k >= dwell,
-                    "dwell {dwell}: run {i} of {m:?} lasts {k}: {modes:?}"
-                );
-            }
-        }
-        assert!(
-            modes[..carry].iter().all(|m| *m == previous),
-            "carry {carry}: {modes:?}"
-        );
+        assert_dwell_and_carry(&modes, dwell, carry, previous);
         for q in &plan.periods {
             let charge = q.wind_to_battery_kw + q.solar_to_battery_kw;
             assert!(
@@ -350,19 +359,7 @@ fn a_non_uniform_horizon_keeps_dwell_and_carry_in_base_periods() {
         let plan = lp.solve(LpBackend::Highs, 10.0).unwrap();
         let modes = base_modes(&lp, &plan);
         assert_eq!(modes.len(), 8 + 12 + 40);
-        let r = runs(&modes);
-        for (i, (m, k)) in r.iter().enumerate() {
-            if i > 0 && i + 1 < r.len() {
-                assert!(
-                    *k >= dwell,
-                    "dwell {dwell}: run {i} of {m:?} lasts {k}: {r:?}"
-                );
-            }
-        }
-        assert!(
-            modes[..carry].iter().all(|m| *m == previous),
-            "carry {carry}: {modes:?}"
-        );
+        assert_dwell_and_carry(&modes, dwell, carry, previous);
         // Long periods hold their energy balance over their whole length.
         for (i, w) in plan.periods.windows(2).enumerate() {
             let h = lp.period_h(i);

@@ -434,7 +434,6 @@ impl DispatchLp {
             _ => f64::INFINITY,
         }));
         let w = self.weights;
-        let opt = |x: Option<Variable>| x.map_or_else(|| Expression::from(0.0), Expression::from);
         let mut obj = Expression::from(0.0);
         for (i, v) in pv.iter().enumerate() {
             let h = self.period_h(i);
@@ -600,7 +599,7 @@ fn add_modes(
         }
     };
     for (i, (v, &(c, d))) in pv.iter().zip(&cd).enumerate() {
-        let charge = v.wb + v.sb.map_or_else(|| Expression::from(0.0), Expression::from);
+        let charge = v.wb + opt(v.sb);
         constraints.push((charge - cmax * c).leq(0.0));
         constraints.push((v.bl - dmax * d).leq(0.0));
         constraints.push((c + d).leq(1.0));
@@ -636,6 +635,11 @@ fn add_modes(
     for p in (0..n).take_while(|&p| starts[p] < carry) {
         constraints.push(ind(held, p).geq(1.0));
     }
+}
+
+/// A variable that may be absent (pooled solar) as an expression: itself, or 0.
+fn opt(x: Option<Variable>) -> Expression {
+    x.map_or_else(|| Expression::from(0.0), Expression::from)
 }
 
 fn extract<S: Solution>(
