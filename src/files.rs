@@ -467,7 +467,37 @@ pub struct AtomicFile {
     tmp: TempBeside,
     dest: PathBuf,
     file: Option<std::io::BufWriter<std::fs::File>>,
+    /// Bytes handed to the file so far, and how many of them were already sent to the disk.
+    written: u64,
+    sent: u64,
 }
+
+/// Bytes a file gathers before its writeback is started ([`start_writeback`]).
+const WRITEBACK_CHUNK: u64 = 8 << 20;
+
+/// Starts writing `len` bytes of `f` from `offset` to the disk without waiting for them, so a
+/// large file's final fsync (in [`AtomicFile::commit`]) waits only for its tail rather than
+/// for the whole file: five day-long traces spent 0.5 s in fsync after the runs ended. A hint
+/// only: an error here shows again at the fsync, which is checked.
+#[cfg(target_os = "linux")]
+fn start_writeback(f: &std::fs::File, offset: u64, len: u64) {
+    use std::os::fd::AsRawFd;
+    let (Ok(offset), Ok(len)) = (
+        libc::off64_t::try_from(offset),
+        libc::off64_t::try_from(len),
+    ) else {
+        return;
+    };
+    // SAFETY: the descriptor belongs to `f`, borrowed and open for the call; the call reads no
+    // memory of this process.
+    unsafe {
+        libc::sync_file_range(f.as_raw_fd(), offset, len, libc::SYNC_FILE_RANGE_WRITE);
+    }
+}
+
+/// Elsewhere the final fsync writes the whole file.
+#[cfg(not(target_os = "linux"))]
+fn start_writeback(_f: &std::fs::File, _offset: u64, _len: u64) {}
 
 impl AtomicFile {
     /// Creates the temporary file (and the destination's directory).
@@ -480,6 +510,8 @@ impl AtomicFile {
             tmp,
             dest: dest.to_path_buf(),
             file: Some(std::io::BufWriter::with_capacity(1 << 16, f)),
+            written: 0,
+            sent: 0,
         })
     }
 
@@ -501,10 +533,18 @@ impl AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        match self.file.as_mut() {
-            Some(f) => f.write(buf),
-            None => Err(std::io::Error::other("file already committed")),
+        let Some(f) = self.file.as_mut() else {
+            return Err(std::io::Error::other("file already committed"));
+        };
+        let n = f.write(buf)?;
+        self.written += n as u64;
+        // What the buffer has passed to the file (the rest is still in the buffer).
+        let in_file = self.written - f.buffer().len() as u64;
+        if in_file - self.sent >= WRITEBACK_CHUNK {
+            start_writeback(f.get_ref(), self.sent, in_file - self.sent);
+            self.sent = in_file;
         }
+        Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
         match self.file.as_mut() {

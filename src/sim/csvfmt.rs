@@ -1,7 +1,8 @@
 //! Fast CSV cells: `f64` written exactly as its `Display` writes it (the shortest digits that
-//! read back to the same value, never an exponent), from Ryū's shortest digits (the same digits
+//! read back to the same value, never an exponent), from Żmij's shortest digits (the same digits
 //! `Display`'s Grisu/Dragon search finds; a test compares the two on millions of values).
-//! Writing a day-long trace spent three quarters of its time in `core::fmt`.
+//! Writing a day-long trace spent three quarters of its time in `core::fmt`, then half of what
+//! was left in Ryū, which Żmij (Schubfach with a faster digit output) does in under half the time.
 
 /// Appends `v` to `out` as `format!("{v}")` would.
 pub fn push_f64(out: &mut Vec<u8>, v: f64) {
@@ -15,20 +16,24 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
         });
         return;
     }
-    let mut buf = ryu::Buffer::new();
-    let s = buf.format_finite(v).as_bytes();
     if might_tie(v) {
-        // An exact tie between two 17-digit candidates: Ryū rounds it to even, `Display` up.
+        // An exact tie between two shortest candidates: Żmij rounds it to even, `Display` up.
         use std::io::Write;
         let _ = write!(out, "{v}");
         return;
     }
-    let Some(e) = s.iter().position(|&c| c == b'e') else {
-        // Ryū writes whole numbers with ".0"; `Display` does not.
+    let mut buf = zmij::Buffer::new();
+    let s = buf.format_finite(v).as_bytes();
+    // An exponent is the text's last 2 to 5 bytes ("e-7" to "e+308"): only they are searched
+    // (a search of the whole text was a tenth of the writing time).
+    let tail = s.len().saturating_sub(5);
+    let Some(e) = s[tail..].iter().position(|&c| c == b'e').map(|i| tail + i) else {
+        // Żmij writes whole numbers with ".0"; `Display` does not.
         out.extend_from_slice(s.strip_suffix(b".0").unwrap_or(s));
         return;
     };
-    // "d.ddde±x" (or "de±x"): the digits and the decimal exponent of the first one.
+    // "d.ddde-x" or "d.ddde+x" (or without the point): the digits and the decimal exponent of
+    // the first one.
     let (mant, exp) = (&s[..e], &s[e + 1..]);
     let (neg, mant) = match mant.split_first() {
         Some((b'-', rest)) => (true, rest),
@@ -37,6 +42,7 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     let digits: Vec<u8> = mant.iter().copied().filter(|&c| c != b'.').collect();
     let (eneg, eabs) = match exp.split_first() {
         Some((b'-', rest)) => (true, rest),
+        Some((b'+', rest)) => (false, rest),
         _ => (false, exp),
     };
     let x = eabs
@@ -61,18 +67,37 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     }
 }
 
-/// Whether Ryū's digits of `v` may differ from `Display`'s. Both write the shortest digits that
+/// Whether Żmij's digits of `v` may differ from `Display`'s. Both write the shortest digits that
 /// read back to `v`; when two candidates of that length are equally close to `v` (it lies
-/// exactly halfway between them) Ryū takes the even one, `Display` the one away from zero.
+/// exactly halfway between them) Żmij takes the even one, `Display` the one away from zero.
 /// Halfway means the exact decimal expansion of `v` ends one digit after the shortest one, in a
 /// 5, with at most 18 significant digits: so `v = m 2^-k` with a short binary fraction
 /// (`1 <= k <= 25`: for `|v| >= 1` the expansion has at least `k + 1` digits, for `|v| < 1`
 /// it is `m 5^k`, and `5^26 > 1e18`), or an integer of `2^53` or more (spacing 2 and up).
 /// Integers below `2^53` are exact and have no nearer shorter neighbour. Those few values are
 /// written by `Display` itself.
+///
+/// Read off the bits (the float test `v.fract() != 0 && (v * 2^25).fract() == 0` cost two
+/// calls into libm per cell): `v = m 2^e` with `m` the significand, so the binary fraction has
+/// `-(e + trailing_zeros(m))` bits when that is positive.
 fn might_tie(v: f64) -> bool {
     const TWO_53: f64 = 9_007_199_254_740_992.0;
-    v.abs() >= TWO_53 || (v.fract() != 0.0 && (v * 33_554_432.0).fract() == 0.0)
+    if v.abs() >= TWO_53 {
+        return true;
+    }
+    let bits = v.to_bits();
+    let biased = i64::try_from((bits >> 52) & 0x7ff).unwrap_or(0);
+    let frac = bits & ((1 << 52) - 1);
+    let (m, e) = if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1 << 52), biased - 1075)
+    };
+    if m == 0 {
+        return false;
+    }
+    let fraction_bits = -(e + i64::from(m.trailing_zeros()));
+    (1..=25).contains(&fraction_bits)
 }
 
 /// Appends `v` in decimal.
@@ -153,6 +178,50 @@ mod tests {
             s ^= s << 17;
             same(f64::from_bits(s));
             same((s >> 11) as f64 / (1u64 << 53) as f64 * 1e5);
+        }
+    }
+
+    /// The float form of [`might_tie`]'s test, as it was first written.
+    fn might_tie_by_floats(v: f64) -> bool {
+        v.abs() >= 9_007_199_254_740_992.0
+            || (v.fract() != 0.0 && (v * 33_554_432.0).fract() == 0.0)
+    }
+
+    #[test]
+    fn the_tie_test_on_bits_agrees_with_the_float_form() {
+        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+        let check = |v: f64| {
+            if v.is_finite() {
+                assert_eq!(
+                    might_tie(v),
+                    might_tie_by_floats(v),
+                    "{v:e} ({:#x})",
+                    v.to_bits()
+                );
+            }
+        };
+        for k in 0..64 {
+            // Around each fraction length and the 2^53 edge, both signs, subnormals.
+            let p = 2f64.powi(k - 30);
+            for v in [
+                p,
+                1.0 + p,
+                3.0 * p,
+                2f64.powi(53) - p,
+                f64::MIN_POSITIVE * p,
+                5e-324,
+            ] {
+                check(v);
+                check(-v);
+            }
+        }
+        for _ in 0..2_000_000 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            check(f64::from_bits(s));
+            check((s >> 11) as f64 / (1u64 << 53) as f64 * 1e5);
+            check(((s >> 20) as f64) / 2f64.powi((s % 40) as i32));
         }
     }
 

@@ -208,21 +208,66 @@ impl Cell {
     }
 }
 
-/// Appends one trace line (fixed columns, then the turbines' pairs, then the newline) to `out`.
-fn push_line(out: &mut Vec<u8>, r: &Row, available_kw: &[f64], power_kw: &[f64]) {
-    for (i, c) in row_cells(r).iter().enumerate() {
-        if i > 0 {
-            out.push(b',');
+/// Formats trace lines, reusing the previous line's digits: a number with the bits of the cell
+/// above it (a held set point, a state of charge at rest, the weather between its samples) or
+/// of the cell to its left (a turbine's output equal to its available power) is copied, not
+/// formatted again. Nearly half the cells of a day's trace repeat one of the two.
+#[derive(Debug, Default)]
+struct LineFormatter {
+    /// The line being formatted, and the previous one.
+    cur: Vec<u8>,
+    prev: Vec<u8>,
+    /// Per cell of each: the number's bits (`None` for other cells) and its byte range.
+    cur_cells: Vec<(Option<u64>, usize, usize)>,
+    prev_cells: Vec<(Option<u64>, usize, usize)>,
+}
+
+impl LineFormatter {
+    /// Appends number `v` as the line's next cell (after its comma).
+    fn number(&mut self, v: f64) {
+        let bits = v.to_bits();
+        let j = self.cur_cells.len();
+        let start = self.cur.len();
+        match (self.prev_cells.get(j), self.cur_cells.last()) {
+            (Some(&(Some(b), s, e)), _) if b == bits => {
+                self.cur.extend_from_slice(&self.prev[s..e])
+            }
+            (_, Some(&(Some(b), s, e))) if b == bits => self.cur.extend_from_within(s..e),
+            _ => super::csvfmt::push_f64(&mut self.cur, v),
         }
-        c.push_csv(out);
+        self.cur_cells.push((Some(bits), start, self.cur.len()));
     }
-    for (a, p) in available_kw.iter().zip(power_kw) {
-        out.push(b',');
-        super::csvfmt::push_f64(out, *a);
-        out.push(b',');
-        super::csvfmt::push_f64(out, *p);
+
+    /// One trace line (fixed columns, then the turbines' pairs, then the newline): the bytes
+    /// of each cell's [`Cell::push_csv`].
+    fn line(&mut self, r: &Row, available_kw: &[f64], power_kw: &[f64]) -> &[u8] {
+        std::mem::swap(&mut self.cur, &mut self.prev);
+        std::mem::swap(&mut self.cur_cells, &mut self.prev_cells);
+        self.cur.clear();
+        self.cur_cells.clear();
+        for (i, c) in row_cells(r).iter().enumerate() {
+            if i > 0 {
+                self.cur.push(b',');
+            }
+            match *c {
+                Cell::Num(v) => self.number(v),
+                Cell::Finite(v) if v.is_finite() => self.number(v),
+                c => {
+                    let start = self.cur.len();
+                    c.push_csv(&mut self.cur);
+                    self.cur_cells.push((None, start, self.cur.len()));
+                }
+            }
+        }
+        for (a, p) in available_kw.iter().zip(power_kw) {
+            self.cur.push(b',');
+            self.number(*a);
+            self.cur.push(b',');
+            self.number(*p);
+        }
+        self.cur.push(b'\n');
+        &self.cur
     }
-    out.push(b'\n');
 }
 
 /// A trace column held as values: numbers (NaN where the CSV cell is empty) or text.
@@ -274,17 +319,15 @@ impl TraceBuffer {
         let io = |e: std::io::Error| Error::io(path, &e);
         writeln!(f, "{}", header(self.n_turbines)).map_err(io)?;
         let n = self.n_turbines;
-        let mut line = Vec::with_capacity(1024);
+        let mut lines = LineFormatter::default();
         for (k, r) in self.rows.iter().enumerate() {
-            line.clear();
             let t = k * n..(k + 1) * n;
-            push_line(
-                &mut line,
+            let line = lines.line(
                 r,
                 self.turbine_available_kw.get(t.clone()).unwrap_or(&[]),
                 self.turbine_kw.get(t).unwrap_or(&[]),
             );
-            f.write_all(&line).map_err(io)?;
+            f.write_all(line).map_err(io)?;
         }
         f.commit()
     }
@@ -362,8 +405,8 @@ pub struct CsvTraceWriter {
     file: Option<AtomicFile>,
     per_turbine: bool,
     n_turbines: usize,
-    /// The line being formatted (reused: one write per row).
-    line: Vec<u8>,
+    /// Formats the lines (one write per row).
+    lines: LineFormatter,
 }
 
 impl CsvTraceWriter {
@@ -374,7 +417,7 @@ impl CsvTraceWriter {
             file: None,
             per_turbine,
             n_turbines: 0,
-            line: Vec::with_capacity(1024),
+            lines: LineFormatter::default(),
         }
     }
 }
@@ -394,17 +437,14 @@ impl Observer for CsvTraceWriter {
             .as_mut()
             .ok_or_else(|| Error::internal("trace writer not started"))?;
         let io = |e: std::io::Error| Error::io(&self.path, &e);
-        self.line.clear();
-        match plant.wind.as_ref() {
-            Some(w) if self.n_turbines > 0 => push_line(
-                &mut self.line,
-                row,
-                w.turbine_available_kw(),
-                w.turbine_power_kw(),
-            ),
-            _ => push_line(&mut self.line, row, &[], &[]),
-        }
-        f.write_all(&self.line).map_err(io)
+        let line = match plant.wind.as_ref() {
+            Some(w) if self.n_turbines > 0 => {
+                self.lines
+                    .line(row, w.turbine_available_kw(), w.turbine_power_kw())
+            }
+            _ => self.lines.line(row, &[], &[]),
+        };
+        f.write_all(line).map_err(io)
     }
 
     fn on_finish(&mut self) -> Result<()> {

@@ -102,7 +102,9 @@ fn run_prepared(
 ) -> Result<RunResult> {
     let mut live = LiveRun::new(sc, tables, entry, sink, series, &supervisor::build)?;
     live.advance(sc, tables, inputs, plant_series, inputs.n)?;
-    live.finish()
+    let (result, commit) = live.finish()?;
+    PendingTraces(commit.into_iter().collect()).wait()?;
+    Ok(result)
 }
 
 /// Places an error raised while building or running `entry` of `sc` (a supervisor's own
@@ -219,8 +221,17 @@ impl Observer for Sinks {
         }
         Ok(())
     }
+    /// Finishes every sink but the trace writer, whose commit (an fsync that waits on the disk)
+    /// [`LiveRun::finish`] hands to its own thread.
     fn on_finish(&mut self) -> Result<()> {
-        self.each(|o| o.on_finish())
+        self.acc.on_finish()?;
+        if self.keep {
+            self.buf.on_finish()?;
+        }
+        if let Some(r) = self.rec.as_mut() {
+            r.on_finish()?;
+        }
+        Ok(())
     }
 }
 
@@ -296,18 +307,64 @@ impl<'e> LiveRun<'e> {
         matches!(self.phase, Some(Phase::Running(_)))
     }
 
-    fn finish(self) -> Result<RunResult> {
+    /// The run's result, and the commit of its trace file (if it writes one) started on its own
+    /// thread.
+    fn finish(self) -> Result<(RunResult, Option<Commit>)> {
         let Some(Phase::Running(stepper)) = self.phase else {
             return Err(Error::internal("run finished before it started"));
         };
-        let (outcome, s) = stepper.finish()?;
-        Ok(RunResult {
-            supervisor: self.entry.name.clone(),
-            metrics: s.acc.finish(),
-            outcome,
-            trace: s.keep.then_some(s.buf),
-            series: s.rec.map(|r| r.series),
-        })
+        let (outcome, mut s) = stepper.finish()?;
+        let commit = s.writer.take().map(|mut w| {
+            let name = self.entry.name.clone();
+            (name, std::thread::spawn(move || w.on_finish()))
+        });
+        Ok((
+            RunResult {
+                supervisor: self.entry.name.clone(),
+                metrics: s.acc.finish(),
+                outcome,
+                trace: s.keep.then_some(s.buf),
+                series: s.rec.map(|r| r.series),
+            },
+            commit,
+        ))
+    }
+}
+
+/// A trace file being committed on its own thread: the run's name and the thread.
+type Commit = (String, std::thread::JoinHandle<Result<()>>);
+
+/// Trace files still being committed (flushed, synced and renamed into place, each on its own
+/// thread) while the caller goes on: `compare` draws its figures meanwhile, since five day-long
+/// traces wait up to half a second on the disk. [`PendingTraces::wait`] joins them and reports
+/// the first failure; dropped unwaited, it still joins them, so no file is written after the
+/// caller returns.
+#[must_use = "wait() reports whether the traces were written"]
+pub struct PendingTraces(Vec<Commit>);
+
+impl PendingTraces {
+    /// Waits for every commit; the first error in the scenario's order.
+    pub fn wait(mut self) -> Result<()> {
+        let mut first = Ok(());
+        for (name, h) in self.0.drain(..) {
+            let r = h.join().unwrap_or_else(|_| {
+                Err(Error::internal(format!(
+                    "writing the trace of `{name}` panicked"
+                )))
+            });
+            if first.is_ok() {
+                first = r;
+            }
+        }
+        first
+    }
+}
+
+impl Drop for PendingTraces {
+    fn drop(&mut self) {
+        for (_, h) in self.0.drain(..) {
+            let _ = h.join();
+        }
     }
 }
 
@@ -396,6 +453,20 @@ pub fn run_entries_with(
     mode: InputMode,
     build: &Builder,
 ) -> Result<Vec<RunResult>> {
+    let (results, pending) = run_entries_pending(sc, entries, sinks, series, mode, build)?;
+    pending.wait()?;
+    Ok(results)
+}
+
+/// [`run_entries_with`], returning before the trace files are committed.
+fn run_entries_pending(
+    sc: &Scenario,
+    entries: &[&SupervisorEntry],
+    sinks: &[TraceSink],
+    series: bool,
+    mode: InputMode,
+    build: &Builder,
+) -> Result<(Vec<RunResult>, PendingTraces)> {
     let n = sc.n_steps;
     let segment = match mode {
         InputMode::Whole => n,
@@ -476,10 +547,13 @@ pub fn run_entries_with(
         }
     }
     progress.finish();
-    let mut results = runs
-        .into_iter()
-        .map(LiveRun::finish)
-        .collect::<Result<Vec<_>>>()?;
+    let mut results = Vec::with_capacity(runs.len());
+    let mut pending = PendingTraces(Vec::new());
+    for r in runs {
+        let (result, commit) = r.finish()?;
+        results.push(result);
+        pending.0.extend(commit);
+    }
     if streamed && !whole_because.is_empty() {
         // Said once per run of the group, so `hwb run` shows it with the supervisors' warnings.
         for r in results.iter_mut() {
@@ -493,7 +567,7 @@ pub fn run_entries_with(
             }
         }
     }
-    Ok(results)
+    Ok((results, pending))
 }
 
 /// What [`compare`] produced.
@@ -529,7 +603,9 @@ pub fn compare_as(
     format: TraceFormat,
 ) -> Result<Comparison> {
     let trace_dir = (!no_trace).then(|| dir.join("traces"));
-    let mut results = run_many_as(sc, &[], trace_dir.as_deref(), format, false, !no_figures)?;
+    // The figures are drawn while the traces are still being committed.
+    let (mut results, pending) =
+        run_many_pending(sc, &[], trace_dir.as_deref(), format, false, !no_figures)?;
     write_metrics(dir, sc, &results)?;
     let rows: Vec<(String, Metrics)> = results
         .iter()
@@ -551,6 +627,7 @@ pub fn compare_as(
         draw_s = Some(t.elapsed().as_secs_f64());
         crate::report::write_meta(dir, &meta)?;
     }
+    pending.wait()?;
     let md = summary_markdown(sc, &results, &figures, command);
     files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     Ok(Comparison {
@@ -580,6 +657,20 @@ pub fn run_many_as(
     keep_traces: bool,
     series: bool,
 ) -> Result<Vec<RunResult>> {
+    let (results, pending) = run_many_pending(sc, names, trace_dir, format, keep_traces, series)?;
+    pending.wait()?;
+    Ok(results)
+}
+
+/// [`run_many_as`], returning before the trace files are committed.
+fn run_many_pending(
+    sc: &Scenario,
+    names: &[String],
+    trace_dir: Option<&Path>,
+    format: TraceFormat,
+    keep_traces: bool,
+    series: bool,
+) -> Result<(Vec<RunResult>, PendingTraces)> {
     let ext = format.extension();
     // A trace of the same supervisor left in the other format by an earlier run into this
     // directory would be stale beside the new one (and `hwb plot` prefers the CSV): removed.
@@ -630,7 +721,14 @@ pub fn run_many_as(
             (None, false) => TraceSink::None,
         })
         .collect();
-    run_entries(sc, &entries, &sinks, series, InputMode::Auto)
+    run_entries_pending(
+        sc,
+        &entries,
+        &sinks,
+        series,
+        InputMode::Auto,
+        &supervisor::build,
+    )
 }
 
 /// What the fuzzers push a scenario text through (`path` anchors its relative data paths):
