@@ -22,12 +22,6 @@ use std::sync::Arc;
 /// Rows per row group: 16 384 rows of ~70 columns is ~9 MB buffered.
 pub const ROW_GROUP_ROWS: usize = 16_384;
 
-/// Values between the starts of two columns in the buffers: a row group and one cache line
-/// more. With a column a row group long, every column starts at the same offset in its 4 KiB
-/// page (each was its own page-aligned allocation), so a row's stores all fell in one cache
-/// set and evicted each other: half the writing time.
-const STRIDE: usize = ROW_GROUP_ROWS + 8;
-
 /// How a trace column is stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
@@ -125,11 +119,10 @@ pub struct ParquetTraceWriter {
     writer: Option<SerializedFileWriter<AtomicFile>>,
     /// The schema's columns in order, and where each is buffered.
     slots: Vec<Slot>,
-    /// Number columns (the fixed numeric ones, then the turbines'), absent cells as
-    /// [`ABSENT`]: column `j`'s row `k` at `j * STRIDE + k`.
-    nums: Vec<f64>,
-    /// Count and flag columns, laid out as `nums`.
-    ints: Vec<i64>,
+    /// Number columns (the fixed numeric ones, then the turbines'), absent cells as [`ABSENT`].
+    nums: Vec<Vec<f64>>,
+    /// Count and flag columns.
+    ints: Vec<Vec<i64>>,
     /// Labels per text column, with a definition level per row (1 present, 0 null).
     texts: Vec<(Vec<ByteArray>, Vec<i16>)>,
     rows: usize,
@@ -172,7 +165,7 @@ impl ParquetTraceWriter {
             };
             match *slot {
                 Slot::Num { j, optional } => {
-                    let column = &num_cols[j * STRIDE..j * STRIDE + n];
+                    let column = &num_cols[j][..];
                     if optional {
                         vals.clear();
                         defs.clear();
@@ -195,7 +188,7 @@ impl ParquetTraceWriter {
                 }
                 Slot::Int { j } => {
                     col.typed::<Int64Type>()
-                        .write_batch(&int_cols[j * STRIDE..j * STRIDE + n], None, None)
+                        .write_batch(&int_cols[j], None, None)
                         .map_err(err)?;
                 }
                 Slot::Text { j } => {
@@ -208,6 +201,8 @@ impl ParquetTraceWriter {
             col.close().map_err(err)?;
         }
         rg.close().map_err(err)?;
+        self.nums.iter_mut().for_each(Vec::clear);
+        self.ints.iter_mut().for_each(Vec::clear);
         for (v, d) in &mut self.texts {
             v.clear();
             d.clear();
@@ -221,7 +216,6 @@ impl ParquetTraceWriter {
     /// Appends one row with its turbines' available and output power (NaN where absent).
     fn push_row(&mut self, row: &super::Row, available_kw: &[f64], power_kw: &[f64]) -> Result<()> {
         let cells = row_cells(row);
-        let k = self.rows;
         let (mut num, mut int, mut text) = (0, 0, 0);
         for (c, kind) in cells.iter().zip(KINDS) {
             match (kind, *c) {
@@ -231,7 +225,7 @@ impl ParquetTraceWriter {
                         Cell::Finite(v) if v.is_finite() => v,
                         _ => f64::from_bits(ABSENT),
                     };
-                    self.nums[num * STRIDE + k] = v;
+                    self.nums[num].push(v);
                     num += 1;
                 }
                 (Kind::Int, cell) => {
@@ -240,7 +234,7 @@ impl ParquetTraceWriter {
                         Cell::Int(i) => i64::try_from(i).unwrap_or(i64::MAX),
                         _ => 0,
                     };
-                    self.ints[int * STRIDE + k] = i;
+                    self.ints[int].push(i);
                     int += 1;
                 }
                 (Kind::Text, cell) => {
@@ -262,10 +256,8 @@ impl ParquetTraceWriter {
             }
         }
         for t in 0..self.n_turbines {
-            self.nums[(num + 2 * t) * STRIDE + k] =
-                available_kw.get(t).copied().unwrap_or(f64::NAN);
-            self.nums[(num + 2 * t + 1) * STRIDE + k] =
-                power_kw.get(t).copied().unwrap_or(f64::NAN);
+            self.nums[num + 2 * t].push(available_kw.get(t).copied().unwrap_or(f64::NAN));
+            self.nums[num + 2 * t + 1].push(power_kw.get(t).copied().unwrap_or(f64::NAN));
         }
         self.rows += 1;
         if self.rows == ROW_GROUP_ROWS {
@@ -351,8 +343,12 @@ impl Observer for ParquetTraceWriter {
                 optional: false,
             });
         }
-        self.nums = vec![0.0; num * STRIDE];
-        self.ints = vec![0; int * STRIDE];
+        self.nums = (0..num)
+            .map(|_| Vec::with_capacity(ROW_GROUP_ROWS))
+            .collect();
+        self.ints = (0..int)
+            .map(|_| Vec::with_capacity(ROW_GROUP_ROWS))
+            .collect();
         self.texts = (0..text)
             .map(|_| (Vec::new(), Vec::with_capacity(ROW_GROUP_ROWS)))
             .collect();
