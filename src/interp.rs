@@ -26,6 +26,45 @@ pub fn interp_table(xs: &[f64], ys: &[f64], x: f64, left: f64, right: f64) -> f6
     y0 + (y1 - y0) * (x - x0) / (x1 - x0)
 }
 
+/// [`interp_table`] with the search started from `hint` (the index it found last), which it
+/// updates: a turbine's speed moves little between steps, so the interval is found in a step
+/// or two rather than by a binary search over the table. The same interval, so the same bits.
+pub fn interp_table_from(
+    xs: &[f64],
+    ys: &[f64],
+    x: f64,
+    (left, right): (f64, f64),
+    hint: &mut usize,
+) -> f64 {
+    let n = xs.len().min(ys.len());
+    if n == 0 || x.is_nan() {
+        return f64::NAN;
+    }
+    if x < xs[0] {
+        return left;
+    }
+    if x > xs[n - 1] {
+        return right;
+    }
+    // The first index with xs[i] > x, as partition_point finds it (xs strictly increasing).
+    let mut i = (*hint).min(n);
+    while i < n && xs[i] <= x {
+        i += 1;
+    }
+    while i > 0 && xs[i - 1] > x {
+        i -= 1;
+    }
+    *hint = i;
+    if i == 0 {
+        return ys[0];
+    }
+    if i >= n {
+        return ys[n - 1];
+    }
+    let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
+    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+}
+
 /// Resamples `(ts, ys)` onto the regular grid `t0 + k*dt`, `k = 0..n`, by linear interpolation.
 ///
 /// The caller has checked that the grid lies inside `[ts[0], ts[last]]`; a grid time exactly at a
@@ -171,6 +210,43 @@ pub fn spline_piece(x: (f64, f64), y: (f64, f64), m: (f64, f64), t: f64) -> f64 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_hinted_search_gives_the_bits_of_the_binary_search() {
+        let mut s: u64 = 0x853c_49e6_748f_ea9b;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [1usize, 2, 3, 7, 55] {
+            let mut xs = vec![next() * 3.0];
+            for _ in 1..n {
+                let last = xs[xs.len() - 1];
+                xs.push(last + 0.01 + next());
+            }
+            let ys: Vec<f64> = (0..n).map(|_| next() * 5000.0 - 100.0).collect();
+            let span = xs[n - 1] - xs[0] + 2.0;
+            let mut hint = 0;
+            let mut specials = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 0.0];
+            specials.extend(xs.iter().copied());
+            for k in 0..20_000 {
+                let x = match k % 4 {
+                    // A slow walk (the turbine's case), jumps, knots and hostile values.
+                    0 | 1 => xs[0] - 1.0 + span * (0.5 + 0.5 * (k as f64 / 3000.0).sin()),
+                    2 => xs[0] - 1.0 + span * next(),
+                    _ => specials[k / 4 % specials.len()],
+                };
+                if k % 997 == 0 {
+                    hint = (next() * 80.0) as usize;
+                }
+                let a = interp_table(&xs, &ys, x, -7.0, 9.0);
+                let b = interp_table_from(&xs, &ys, x, (-7.0, 9.0), &mut hint);
+                assert_eq!(a.to_bits(), b.to_bits(), "n {n} x {x}");
+            }
+        }
+    }
 
     #[test]
     fn table_matches_numpy_interp() {

@@ -72,6 +72,18 @@ impl PowerTable {
         interp_table(&self.wind_speed_mps, &self.power_kw, speed_mps, 0.0, 0.0)
     }
 
+    /// [`PowerTable::power_kw`], the search started from `hint` (see
+    /// [`crate::interp::interp_table_from`]): the same value.
+    pub fn power_kw_from(&self, speed_mps: f64, hint: &mut usize) -> f64 {
+        crate::interp::interp_table_from(
+            &self.wind_speed_mps,
+            &self.power_kw,
+            speed_mps,
+            (0.0, 0.0),
+            hint,
+        )
+    }
+
     /// Thrust coefficient at `speed_mps` (end values outside the table).
     pub fn thrust_coefficient(&self, speed_mps: f64) -> f64 {
         let n = self.thrust_coefficient.len();

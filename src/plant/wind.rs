@@ -25,6 +25,8 @@ pub struct WindFarm {
     available_kw: Vec<f64>,
     setpoint_kw: Vec<f64>,
     power_kw: Vec<f64>,
+    /// Per turbine, the power table interval of its last lookup (where the next one starts).
+    hints: Vec<usize>,
 }
 
 /// One step's farm totals.
@@ -56,6 +58,7 @@ impl WindFarm {
             local_speed_mps: vec![initial_speed_mps; n],
             available_kw: vec![p0; n],
             setpoint_kw: vec![f64::INFINITY; n],
+            hints: vec![0; n],
             power_kw: vec![p0; n],
             table,
             n,
@@ -130,7 +133,7 @@ impl WindFarm {
         for i in 0..self.n {
             let a = self
                 .table
-                .power_kw(self.local_speed_mps[i] * density_factor);
+                .power_kw_from(self.local_speed_mps[i] * density_factor, &mut self.hints[i]);
             self.available_kw[i] = a;
             total_avail += a;
         }
