@@ -16,16 +16,32 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
         });
         return;
     }
-    if might_tie(v) {
+    let a = v.abs();
+    match fraction_bits(v) {
+        _ if a >= TWO_53 => return display(out, v),
         // An exact tie between two shortest candidates: Żmij rounds it to even, `Display` up.
-        use std::io::Write;
-        let _ = write!(out, "{v}");
-        return;
+        1..=25 => return display(out, v),
+        i64::MIN..=0 => {
+            // A whole number below 2^53: its digits, exactly (`Display` writes -0.0 as "-0").
+            if v.is_sign_negative() {
+                out.push(b'-');
+            }
+            // Exact: a whole number of magnitude below 2^53.
+            push_u64(out, a as u64);
+            return;
+        }
+        _ => {}
     }
     let mut buf = zmij::Buffer::new();
     let s = buf.format_finite(v).as_bytes();
-    // An exponent is the text's last 2 to 5 bytes ("e-7" to "e+308"): only they are searched
-    // (a search of the whole text was a tenth of the writing time).
+    if (1.1e-5..9.9e15).contains(&a) {
+        // Żmij writes the first digit's decimal exponent -5 to 15 without an exponent, and the
+        // shortest digits of these round to no other exponent; not whole, so no ".0" either.
+        // (Reading the text back to look cost a fifth of the writing time.)
+        out.extend_from_slice(s);
+        return;
+    }
+    // An exponent is the text's last 2 to 5 bytes ("e-7" to "e+308").
     let tail = s.len().saturating_sub(5);
     let Some(e) = s[tail..].iter().position(|&c| c == b'e').map(|i| tail + i) else {
         // Żmij writes whole numbers with ".0"; `Display` does not.
@@ -80,11 +96,22 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
 /// Read off the bits (the float test `v.fract() != 0 && (v * 2^25).fract() == 0` cost two
 /// calls into libm per cell): `v = m 2^e` with `m` the significand, so the binary fraction has
 /// `-(e + trailing_zeros(m))` bits when that is positive.
+#[cfg(test)]
 fn might_tie(v: f64) -> bool {
-    const TWO_53: f64 = 9_007_199_254_740_992.0;
-    if v.abs() >= TWO_53 {
-        return true;
-    }
+    v.abs() >= TWO_53 || (1..=25).contains(&fraction_bits(v))
+}
+
+/// 2^53: from here on every float is a whole number.
+const TWO_53: f64 = 9_007_199_254_740_992.0;
+
+/// Writes `v` with `Display` itself.
+fn display(out: &mut Vec<u8>, v: f64) {
+    use std::io::Write;
+    let _ = write!(out, "{v}");
+}
+
+/// The number of bits of the binary fraction of finite `v` (0 or less: a whole number).
+fn fraction_bits(v: f64) -> i64 {
     let bits = v.to_bits();
     let biased = i64::try_from((bits >> 52) & 0x7ff).unwrap_or(0);
     let frac = bits & ((1 << 52) - 1);
@@ -94,10 +121,9 @@ fn might_tie(v: f64) -> bool {
         (frac | (1 << 52), biased - 1075)
     };
     if m == 0 {
-        return false;
+        return 0;
     }
-    let fraction_bits = -(e + i64::from(m.trailing_zeros()));
-    (1..=25).contains(&fraction_bits)
+    -(e + i64::from(m.trailing_zeros()))
 }
 
 /// Appends `v` in decimal.
@@ -161,6 +187,19 @@ mod tests {
             f64::NEG_INFINITY,
             0.000_012_3,
             12_345_678_901_234_567.0,
+            // The whole-number path and the edges of the no-exponent range.
+            -12.0,
+            86_400.0,
+            9_007_199_254_740_991.0,
+            -9_007_199_254_740_991.0,
+            9.9e15,
+            9.899_999_999_999_999e15,
+            9_999_999_999_999_998.0,
+            1.1e-5,
+            1.099_999_999_999_999_9e-5,
+            1e-5,
+            9.999_999_999_999_999e-6,
+            -1.1e-5,
         ] {
             same(v);
         }
@@ -178,6 +217,10 @@ mod tests {
             s ^= s << 17;
             same(f64::from_bits(s));
             same((s >> 11) as f64 / (1u64 << 53) as f64 * 1e5);
+            // Whole numbers of every size below 2^53, both signs.
+            let w = (s >> (11 + s % 53)) as f64;
+            same(w);
+            same(-w);
         }
     }
 
