@@ -314,10 +314,22 @@ impl<'e> LiveRun<'e> {
             return Err(Error::internal("run finished before it started"));
         };
         let (outcome, mut s) = stepper.finish()?;
-        let commit = s.writer.take().map(|mut w| {
-            let name = self.entry.name.clone();
-            (name, std::thread::spawn(move || w.on_finish()))
-        });
+        let commit = match s.writer.take() {
+            Some(mut w) => {
+                let thread = std::thread::Builder::new()
+                    .name(format!("commit {}", self.entry.name))
+                    .spawn(move || w.on_finish())
+                    .map_err(|e| {
+                        // The writer went with the closure: its temporary is removed.
+                        Error::new(
+                            ErrorKind::Io,
+                            format!("could not start a thread to write the trace: {e}"),
+                        )
+                    })?;
+                Some((self.entry.name.clone(), thread))
+            }
+            None => None,
+        };
         Ok((
             RunResult {
                 supervisor: self.entry.name.clone(),
