@@ -475,7 +475,8 @@ pub struct AtomicFile {
 /// Bytes a file gathers before its writeback is started ([`start_writeback`]).
 const WRITEBACK_CHUNK: u64 = 8 << 20;
 
-/// Starts writing `len` bytes of `f` from `offset` to the disk without waiting for them, so a
+/// Asks the kernel to start writing `len` bytes of `f` from `offset` to the disk, without
+/// waiting for them to be written (it can block briefly when the device's queue is full), so a
 /// large file's final fsync (in [`AtomicFile::commit`]) waits only for its tail rather than
 /// for the whole file: five day-long traces spent 0.5 s in fsync after the runs ended. A hint
 /// only: an error here shows again at the fsync, which is checked.

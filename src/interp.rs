@@ -3,27 +3,10 @@
 /// Linear interpolation in a table with strictly increasing `xs`; outside the table returns
 /// `left` / `right` (as `numpy.interp(..., left, right)`).
 pub fn interp_table(xs: &[f64], ys: &[f64], x: f64, left: f64, right: f64) -> f64 {
-    debug_assert_eq!(xs.len(), ys.len());
-    let n = xs.len();
-    if n == 0 || x.is_nan() {
-        return f64::NAN;
-    }
-    if x < xs[0] {
-        return left;
-    }
-    if x > xs[n - 1] {
-        return right;
-    }
     // partition_point gives the first index with xs[i] > x.
-    let i = xs.partition_point(|&v| v <= x);
-    if i == 0 {
-        return ys[0];
-    }
-    if i >= n {
-        return ys[n - 1];
-    }
-    let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
-    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    interp_at(xs, ys, x, (left, right), |xs| {
+        xs.partition_point(|&v| v <= x)
+    })
 }
 
 /// [`interp_table`] with the search started from `hint` (the index it found last), which it
@@ -36,6 +19,31 @@ pub fn interp_table_from(
     (left, right): (f64, f64),
     hint: &mut usize,
 ) -> f64 {
+    interp_at(xs, ys, x, (left, right), |xs| {
+        // The first index with xs[i] > x, as partition_point finds it (xs strictly increasing).
+        let n = xs.len();
+        let mut i = (*hint).min(n);
+        while i < n && xs[i] <= x {
+            i += 1;
+        }
+        while i > 0 && xs[i - 1] > x {
+            i -= 1;
+        }
+        *hint = i;
+        i
+    })
+}
+
+/// The interpolation both searches share: `find` returns the first index of `xs` (cut to the
+/// table's length) whose value exceeds `x`, called only for `x` inside the table.
+fn interp_at(
+    xs: &[f64],
+    ys: &[f64],
+    x: f64,
+    (left, right): (f64, f64),
+    find: impl FnOnce(&[f64]) -> usize,
+) -> f64 {
+    debug_assert_eq!(xs.len(), ys.len());
     let n = xs.len().min(ys.len());
     if n == 0 || x.is_nan() {
         return f64::NAN;
@@ -46,15 +54,7 @@ pub fn interp_table_from(
     if x > xs[n - 1] {
         return right;
     }
-    // The first index with xs[i] > x, as partition_point finds it (xs strictly increasing).
-    let mut i = (*hint).min(n);
-    while i < n && xs[i] <= x {
-        i += 1;
-    }
-    while i > 0 && xs[i - 1] > x {
-        i -= 1;
-    }
-    *hint = i;
+    let i = find(&xs[..n]);
     if i == 0 {
         return ys[0];
     }

@@ -16,27 +16,28 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
         });
         return;
     }
-    let a = v.abs();
-    match fraction_bits(v) {
-        _ if a >= TWO_53 => return display(out, v),
+    if might_tie(v) {
         // An exact tie between two shortest candidates: Żmij rounds it to even, `Display` up.
-        1..=25 => return display(out, v),
-        i64::MIN..=0 => {
-            // A whole number below 2^53: its digits, exactly (`Display` writes -0.0 as "-0").
-            if v.is_sign_negative() {
-                out.push(b'-');
-            }
-            // Exact: a whole number of magnitude below 2^53.
-            push_u64(out, a as u64);
-            return;
+        return display(out, v);
+    }
+    let a = v.abs();
+    if fraction_bits(v) <= 0 {
+        // A whole number below 2^53 (larger ones may tie): its digits, exactly (`Display`
+        // writes -0.0 as "-0").
+        if v.is_sign_negative() {
+            out.push(b'-');
         }
-        _ => {}
+        // Exact: a whole number of magnitude below 2^53.
+        push_u64(out, a as u64);
+        return;
     }
     let mut buf = zmij::Buffer::new();
     let s = buf.format_finite(v).as_bytes();
     if (1.1e-5..9.9e15).contains(&a) {
-        // Żmij writes the first digit's decimal exponent -5 to 15 without an exponent, and the
-        // shortest digits of these round to no other exponent; not whole, so no ".0" either.
+        // Żmij writes the first digit's decimal exponent -5 to 15 without an exponent (its
+        // `FIXED_DEC_EXP`, not a documented promise: Cargo.lock pins the version, and the tests
+        // below compare the final text with `Display` on millions of values), and the shortest
+        // digits of these round to no other exponent; not whole, so no ".0" either.
         // (Reading the text back to look cost a fifth of the writing time.)
         out.extend_from_slice(s);
         return;
@@ -96,7 +97,6 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
 /// Read off the bits (the float test `v.fract() != 0 && (v * 2^25).fract() == 0` cost two
 /// calls into libm per cell): `v = m 2^e` with `m` the significand, so the binary fraction has
 /// `-(e + trailing_zeros(m))` bits when that is positive.
-#[cfg(test)]
 fn might_tie(v: f64) -> bool {
     v.abs() >= TWO_53 || (1..=25).contains(&fraction_bits(v))
 }

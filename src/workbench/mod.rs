@@ -323,7 +323,10 @@ impl<'e> LiveRun<'e> {
                         // The writer went with the closure: its temporary is removed.
                         Error::new(
                             ErrorKind::Io,
-                            format!("could not start a thread to write the trace: {e}"),
+                            format!(
+                                "could not start a thread to write the trace of `{}`: {e}",
+                                self.entry.name
+                            ),
                         )
                     })?;
                 Some((self.entry.name.clone(), thread))
@@ -352,11 +355,11 @@ type Commit = (String, std::thread::JoinHandle<Result<()>>);
 /// the first failure; dropped unwaited, it still joins them, so no file is written after the
 /// caller returns.
 #[must_use = "wait() reports whether the traces were written"]
-pub struct PendingTraces(Vec<Commit>);
+pub(crate) struct PendingTraces(Vec<Commit>);
 
 impl PendingTraces {
     /// Waits for every commit; the first error in the scenario's order.
-    pub fn wait(mut self) -> Result<()> {
+    pub(crate) fn wait(mut self) -> Result<()> {
         let mut first = Ok(());
         for (name, h) in self.0.drain(..) {
             let r = h.join().unwrap_or_else(|_| {
@@ -615,31 +618,41 @@ pub fn compare_as(
     format: TraceFormat,
 ) -> Result<Comparison> {
     let trace_dir = (!no_trace).then(|| dir.join("traces"));
-    // The figures are drawn while the traces are still being committed.
     let (mut results, pending) =
         run_many_pending(sc, &[], trace_dir.as_deref(), format, false, !no_figures)?;
-    write_metrics(dir, sc, &results)?;
     let rows: Vec<(String, Metrics)> = results
         .iter()
         .map(|r| (r.supervisor.clone(), r.metrics.clone()))
         .collect();
     let mut figures = Vec::new();
     let mut draw_s = None;
-    if !no_figures {
+    let mut meta = None;
+    // Only the figures are drawn while the traces are still being committed, and both outcomes
+    // are awaited before anything else is written: a failed trace is the command's error even
+    // when drawing failed too, and the metrics are not rewritten beside it.
+    let drawn = if no_figures {
+        Ok(())
+    } else {
         let series: Vec<crate::report::Series> =
             results.iter_mut().filter_map(|r| r.series.take()).collect();
-        let meta = crate::report::ReportMeta {
+        let m = crate::report::ReportMeta {
             figure: figure_meta(sc),
             header_md: summary_header(sc),
             supervisors: results.iter().map(|r| r.supervisor.clone()).collect(),
             command: command.to_string(),
         };
         let t = std::time::Instant::now();
-        figures = crate::report::render(dir, &meta.figure, &series, &rows)?;
+        let r = crate::report::render(dir, &m.figure, &series, &rows).map(|f| figures = f);
         draw_s = Some(t.elapsed().as_secs_f64());
-        crate::report::write_meta(dir, &meta)?;
-    }
+        meta = Some(m);
+        r
+    };
     pending.wait()?;
+    drawn?;
+    write_metrics(dir, sc, &results)?;
+    if let Some(m) = &meta {
+        crate::report::write_meta(dir, m)?;
+    }
     let md = summary_markdown(sc, &results, &figures, command);
     files::write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     Ok(Comparison {
@@ -867,4 +880,41 @@ pub fn summary_header(sc: &Scenario) -> String {
         ));
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn pending_traces_are_all_joined_and_report_the_first_failure_in_order() {
+        static DONE: AtomicUsize = AtomicUsize::new(0);
+        let commit = |name: &str, ms: u64, fail: bool| -> Commit {
+            let n = name.to_string();
+            let thread = std::thread::spawn(move || {
+                std::thread::sleep(std::time::Duration::from_millis(ms));
+                DONE.fetch_add(1, Ordering::SeqCst);
+                if fail {
+                    Err(Error::new(ErrorKind::Io, format!("{n} failed")))
+                } else {
+                    Ok(())
+                }
+            });
+            (name.to_string(), thread)
+        };
+        // The second fails before the first ends, the third before both: the second is reported.
+        let p = PendingTraces(vec![
+            commit("a", 60, false),
+            commit("b", 30, true),
+            commit("c", 1, true),
+        ]);
+        let e = p.wait().expect_err("a failed commit was not reported");
+        assert!(e.to_string().contains("b failed"), "{e}");
+        assert_eq!(DONE.load(Ordering::SeqCst), 3);
+        // Dropped without waiting: joined before the drop returns.
+        drop(PendingTraces(vec![commit("d", 60, false)]));
+        assert_eq!(DONE.load(Ordering::SeqCst), 4);
+        assert!(PendingTraces(Vec::new()).wait().is_ok());
+    }
 }
