@@ -622,3 +622,153 @@ fn the_mode_milps_slack_bounds_keep_a_negative_target_feasible() {
             .all(|q| q.surplus_kw >= 200_000.0 - 1e-6)
     );
 }
+
+/// Each period's length in base periods (one each when `lp.lengths` is empty).
+fn lengths_of(lp: &DispatchLp) -> Vec<usize> {
+    (0..lp.periods.len())
+        .map(|i| lp.lengths.get(i).map_or(1, |&l| l as usize))
+        .collect()
+}
+
+/// Whether `seq` (periods of `len` base periods) keeps the carry (the periods starting within
+/// the first `carry` base periods in `previous`) and the dwell (a mode entered at a period, also
+/// at the first from `previous`, stays on in every period starting less than `dwell` base
+/// periods after it), as the module states them.
+fn keeps_dwell_and_carry(
+    seq: &[BatteryMode],
+    len: &[usize],
+    dwell: usize,
+    carry: usize,
+    previous: BatteryMode,
+) -> bool {
+    let start: Vec<usize> = len
+        .iter()
+        .scan(0, |s, &l| {
+            *s += l;
+            Some(*s - l)
+        })
+        .collect();
+    let n = seq.len();
+    (0..n).all(|p| start[p] >= carry || seq[p] == previous)
+        && (0..n).all(|q| {
+            let before = if q == 0 { previous } else { seq[q - 1] };
+            seq[q] == before || (q..n).all(|p| start[p] >= start[q] + dwell || seq[p] == seq[q])
+        })
+}
+
+/// The cost of the best plan that follows the mode sequence `seq`: an LP written here from the
+/// module's equations (wind and solar pooled), independently of `DispatchLp`'s code, plus the
+/// sequence's mode and switching costs.
+fn fixed_mode_cost(lp: &DispatchLp, seq: &[BatteryMode]) -> f64 {
+    use good_lp::{Expression, ProblemVariables, Solution, SolverModel, variable};
+    let (b, m, w) = (lp.battery.unwrap(), lp.modes.unwrap(), lp.weights);
+    let len = lengths_of(lp);
+    let mut vars = ProblemVariables::new();
+    let mut obj = Expression::from(0.0);
+    let mut rows = Vec::new();
+    let mut e = vars.add(variable().min(b.e0_kwh).max(b.e0_kwh));
+    for ((p, &mode), &l) in lp.periods.iter().zip(seq).zip(&len) {
+        let h = lp.dt_h * l as f64;
+        let [to_load, discharge, charge, curtail, short, surplus] =
+            [(); 6].map(|_| vars.add(variable().min(0.0)));
+        let next = vars.add(variable().min(b.e_min_kwh).max(b.e_max_kwh));
+        rows.push((to_load + discharge + short - surplus).eq(p.demand_kw));
+        rows.push((to_load + charge + curtail).eq(p.wind_kw + p.solar_kw));
+        rows.push(Expression::from(charge).leq(b.charge_kw));
+        rows.push(Expression::from(discharge).leq(b.discharge_kw));
+        rows.push((next - e - (b.eta_c * h) * charge + (h / b.eta_d) * discharge).eq(0.0));
+        if mode != BatteryMode::Charging {
+            rows.push(Expression::from(charge).eq(0.0));
+        }
+        if mode != BatteryMode::Discharging {
+            rows.push(Expression::from(discharge).eq(0.0));
+        }
+        obj += (w.track_per_kwh * h) * (short + surplus)
+            + (w.throughput_per_kwh * h) * (charge + discharge)
+            + (w.curtail_per_kwh * h) * curtail;
+        e = next;
+    }
+    let deficit = vars.add(variable().min(0.0));
+    rows.push((e + deficit).geq(b.e_target_kwh));
+    obj += w.terminal_per_kwh * deficit;
+    let mut model = vars
+        .minimise(obj.clone())
+        .using(good_lp::solvers::highs::highs);
+    model.set_verbose(false);
+    for r in rows {
+        model.add_constraint(r);
+    }
+    let sol = model.solve().expect("a fixed-mode plan is always feasible");
+    let switches = (0..seq.len())
+        .filter(|&q| seq[q] != if q == 0 { m.previous } else { seq[q - 1] })
+        .count();
+    let active: usize = seq
+        .iter()
+        .zip(&len)
+        .filter(|(x, _)| **x != BatteryMode::Idle)
+        .map(|(_, l)| l)
+        .sum();
+    sol.eval(&obj) + m.switch_penalty * switches as f64 + m.mode_cost * active as f64
+}
+
+#[test]
+fn the_mode_milp_finds_the_optimum_an_exhaustive_enumeration_finds() {
+    // Every mode sequence of a short horizon that keeps the dwell and the carry, each priced by
+    // its own LP: the cheapest must be what the MILP (solved to a 1e-6 gap) reports, and the
+    // MILP's own modes must price at its objective. Uniform horizons, and non-uniform ones whose
+    // dwell and carry count base periods across long periods (all modes binary here).
+    use BatteryMode::{Charging, Discharging, Idle};
+    for (n, flip, previous, carry, dwell, penalty, lengths) in [
+        (6, 2, Idle, 0, 2, 50.0, vec![]),
+        (6, 1, Charging, 1, 3, 20.0, vec![]),
+        (7, 3, Discharging, 2, 2, 100.0, vec![]),
+        (6, 1, Idle, 0, 1, 0.0, vec![]),
+        (7, 2, Charging, 0, 4, 5.0, vec![]),
+        (7, 2, Idle, 0, 4, 30.0, vec![1, 1, 1, 3, 3, 5, 5]),
+        (6, 1, Discharging, 3, 6, 10.0, vec![1, 1, 2, 3, 5, 5]),
+        (7, 1, Charging, 2, 3, 40.0, vec![1, 2, 1, 2, 4, 4, 4]),
+    ] {
+        let mut lp = alternating(n, flip, spec(previous, carry, dwell, penalty));
+        lp.lengths = lengths;
+        let len = lengths_of(&lp);
+        let milp = lp.solve(LpBackend::Highs, 10.0).unwrap();
+        let mut best = (f64::INFINITY, Vec::new());
+        let mut feasible = 0;
+        for code in 0..3usize.pow(n as u32) {
+            let seq: Vec<BatteryMode> = (0..n)
+                .map(|p| [Charging, Discharging, Idle][code / 3usize.pow(p as u32) % 3])
+                .collect();
+            if !keeps_dwell_and_carry(&seq, &len, dwell, carry, previous) {
+                continue;
+            }
+            feasible += 1;
+            let c = fixed_mode_cost(&lp, &seq);
+            if c < best.0 {
+                best = (c, seq);
+            }
+        }
+        let case = format!(
+            "n {n}, flip {flip}, {previous:?}, carry {carry}, dwell {dwell}, lengths {len:?}"
+        );
+        assert!(feasible > n, "{case}: only {feasible} sequences");
+        let tol = 2e-6 * best.0.abs().max(1.0);
+        assert!(
+            (milp.objective - best.0).abs() <= tol,
+            "{case}: MILP {} against the enumeration's {} ({:?})",
+            milp.objective,
+            best.0,
+            best.1
+        );
+        let own = modes_of(&milp);
+        assert!(
+            keeps_dwell_and_carry(&own, &len, dwell, carry, previous),
+            "{case}: {own:?}"
+        );
+        assert!(
+            (fixed_mode_cost(&lp, &own) - milp.objective).abs() <= tol,
+            "{case}: the MILP's modes {own:?} price at {}, not {}",
+            fixed_mode_cost(&lp, &own),
+            milp.objective
+        );
+    }
+}
