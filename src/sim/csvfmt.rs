@@ -16,12 +16,12 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
         });
         return;
     }
-    if might_tie(v) {
+    let (a, fraction) = (v.abs(), fraction_bits(v));
+    if ties(a, fraction) {
         // An exact tie between two shortest candidates: Żmij rounds it to even, `Display` up.
         return display(out, v);
     }
-    let a = v.abs();
-    if fraction_bits(v) <= 0 {
+    if fraction <= 0 {
         // A whole number below 2^53 (larger ones may tie): its digits, exactly (`Display`
         // writes -0.0 as "-0").
         if v.is_sign_negative() {
@@ -84,7 +84,8 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
     }
 }
 
-/// Whether Żmij's digits of `v` may differ from `Display`'s. Both write the shortest digits that
+/// Whether Żmij's digits of a finite `v` (of magnitude `abs`, with a binary fraction of
+/// `fraction_bits` bits: [`fraction_bits`]) may differ from `Display`'s. Both write the shortest digits that
 /// read back to `v`; when two candidates of that length are equally close to `v` (it lies
 /// exactly halfway between them) Żmij takes the even one, `Display` the one away from zero.
 /// Halfway means the exact decimal expansion of `v` ends one digit after the shortest one, in a
@@ -94,11 +95,16 @@ pub fn push_f64(out: &mut Vec<u8>, v: f64) {
 /// Integers below `2^53` are exact and have no nearer shorter neighbour. Those few values are
 /// written by `Display` itself.
 ///
-/// Read off the bits (the float test `v.fract() != 0 && (v * 2^25).fract() == 0` cost two
-/// calls into libm per cell): `v = m 2^e` with `m` the significand, so the binary fraction has
-/// `-(e + trailing_zeros(m))` bits when that is positive.
+/// The fraction's length is read off the bits (the float test `v.fract() != 0 && (v *
+/// 2^25).fract() == 0` cost two calls into libm per cell).
+fn ties(abs: f64, fraction_bits: i64) -> bool {
+    abs >= TWO_53 || (1..=25).contains(&fraction_bits)
+}
+
+/// [`ties`] of `v`.
+#[cfg(test)]
 fn might_tie(v: f64) -> bool {
-    v.abs() >= TWO_53 || (1..=25).contains(&fraction_bits(v))
+    ties(v.abs(), fraction_bits(v))
 }
 
 /// 2^53: from here on every float is a whole number.
@@ -110,7 +116,8 @@ fn display(out: &mut Vec<u8>, v: f64) {
     let _ = write!(out, "{v}");
 }
 
-/// The number of bits of the binary fraction of finite `v` (0 or less: a whole number).
+/// The number of bits of the binary fraction of finite `v` (0 or less: a whole number): with
+/// `v = m 2^e`, `m` the significand, it is `-(e + trailing_zeros(m))`.
 fn fraction_bits(v: f64) -> i64 {
     let bits = v.to_bits();
     let biased = i64::try_from((bits >> 52) & 0x7ff).unwrap_or(0);
@@ -212,9 +219,7 @@ mod tests {
         // Random bit patterns (every exponent) and random values of trace magnitudes.
         let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
         for _ in 0..2_000_000 {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
+            let s = xorshift(&mut s);
             same(f64::from_bits(s));
             same((s >> 11) as f64 / (1u64 << 53) as f64 * 1e5);
             // Whole numbers of every size below 2^53, both signs.
@@ -222,6 +227,14 @@ mod tests {
             same(w);
             same(-w);
         }
+    }
+
+    /// The next value of a xorshift64 stream.
+    fn xorshift(s: &mut u64) -> u64 {
+        *s ^= *s << 13;
+        *s ^= *s >> 7;
+        *s ^= *s << 17;
+        *s
     }
 
     /// The float form of [`might_tie`]'s test, as it was first written.
@@ -259,9 +272,7 @@ mod tests {
             }
         }
         for _ in 0..2_000_000 {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
+            let s = xorshift(&mut s);
             check(f64::from_bits(s));
             check((s >> 11) as f64 / (1u64 << 53) as f64 * 1e5);
             check(((s >> 20) as f64) / 2f64.powi((s % 40) as i32));

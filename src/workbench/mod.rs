@@ -103,8 +103,7 @@ fn run_prepared(
     let mut live = LiveRun::new(sc, tables, entry, sink, series, &supervisor::build)?;
     live.advance(sc, tables, inputs, plant_series, inputs.n)?;
     let (result, commit) = live.finish()?;
-    PendingTraces(commit.into_iter().collect()).wait()?;
-    Ok(result)
+    waited((result, PendingTraces(commit.into_iter().collect())))
 }
 
 /// Places an error raised while building or running `entry` of `sc` (a supervisor's own
@@ -188,13 +187,17 @@ struct Sinks {
 }
 
 impl Sinks {
-    /// Every sink in use, in a fixed order.
-    fn each(&mut self, mut f: impl FnMut(&mut dyn Observer) -> Result<()>) -> Result<()> {
+    /// Every sink in use, in a fixed order (the trace writer only when `writer`).
+    fn each(
+        &mut self,
+        writer: bool,
+        mut f: impl FnMut(&mut dyn Observer) -> Result<()>,
+    ) -> Result<()> {
         f(&mut self.acc)?;
         if self.keep {
             f(&mut self.buf)?;
         }
-        if let Some(w) = self.writer.as_mut() {
+        if let Some(w) = self.writer.as_mut().filter(|_| writer) {
             f(w.as_mut())?;
         }
         if let Some(r) = self.rec.as_mut() {
@@ -206,7 +209,7 @@ impl Sinks {
 
 impl Observer for Sinks {
     fn on_start(&mut self, info: &sim::RunInfo) -> Result<()> {
-        self.each(|o| o.on_start(info))
+        self.each(true, |o| o.on_start(info))
     }
     fn on_step(&mut self, row: &sim::Row, plant: &crate::plant::Plant) -> Result<()> {
         self.acc.on_step(row, plant)?;
@@ -224,14 +227,7 @@ impl Observer for Sinks {
     /// Finishes every sink but the trace writer, whose commit (an fsync that waits on the disk)
     /// [`LiveRun::finish`] hands to its own thread.
     fn on_finish(&mut self) -> Result<()> {
-        self.acc.on_finish()?;
-        if self.keep {
-            self.buf.on_finish()?;
-        }
-        if let Some(r) = self.rec.as_mut() {
-            r.on_finish()?;
-        }
-        Ok(())
+        self.each(false, |o| o.on_finish())
     }
 }
 
@@ -314,25 +310,24 @@ impl<'e> LiveRun<'e> {
             return Err(Error::internal("run finished before it started"));
         };
         let (outcome, mut s) = stepper.finish()?;
-        let commit = match s.writer.take() {
-            Some(mut w) => {
-                let thread = std::thread::Builder::new()
-                    .name(format!("commit {}", self.entry.name))
+        let name = &self.entry.name;
+        let commit = s
+            .writer
+            .take()
+            .map(|mut w| {
+                std::thread::Builder::new()
+                    .name(format!("commit {name}"))
                     .spawn(move || w.on_finish())
+                    .map(|thread| (name.clone(), thread))
                     .map_err(|e| {
                         // The writer went with the closure: its temporary is removed.
                         Error::new(
                             ErrorKind::Io,
-                            format!(
-                                "could not start a thread to write the trace of `{}`: {e}",
-                                self.entry.name
-                            ),
+                            format!("could not start a thread to write the trace of `{name}`: {e}"),
                         )
-                    })?;
-                Some((self.entry.name.clone(), thread))
-            }
-            None => None,
-        };
+                    })
+            })
+            .transpose()?;
         Ok((
             RunResult {
                 supervisor: self.entry.name.clone(),
@@ -373,6 +368,12 @@ impl PendingTraces {
         }
         first
     }
+}
+
+/// The value of a call that returned `pending` commits, once they are all written.
+fn waited<T>((value, pending): (T, PendingTraces)) -> Result<T> {
+    pending.wait()?;
+    Ok(value)
 }
 
 impl Drop for PendingTraces {
@@ -468,9 +469,9 @@ pub fn run_entries_with(
     mode: InputMode,
     build: &Builder,
 ) -> Result<Vec<RunResult>> {
-    let (results, pending) = run_entries_pending(sc, entries, sinks, series, mode, build)?;
-    pending.wait()?;
-    Ok(results)
+    waited(run_entries_pending(
+        sc, entries, sinks, series, mode, build,
+    )?)
 }
 
 /// [`run_entries_with`], returning before the trace files are committed.
@@ -624,31 +625,27 @@ pub fn compare_as(
         .iter()
         .map(|r| (r.supervisor.clone(), r.metrics.clone()))
         .collect();
-    let mut figures = Vec::new();
-    let mut draw_s = None;
-    let mut meta = None;
     // Only the figures are drawn while the traces are still being committed, and both outcomes
     // are awaited before anything else is written: a failed trace is the command's error even
     // when drawing failed too, and the metrics are not rewritten beside it.
-    let drawn = if no_figures {
-        Ok(())
-    } else {
+    let drawn = (!no_figures).then(|| {
         let series: Vec<crate::report::Series> =
             results.iter_mut().filter_map(|r| r.series.take()).collect();
-        let m = crate::report::ReportMeta {
+        let meta = crate::report::ReportMeta {
             figure: figure_meta(sc),
             header_md: summary_header(sc),
             supervisors: results.iter().map(|r| r.supervisor.clone()).collect(),
             command: command.to_string(),
         };
         let t = std::time::Instant::now();
-        let r = crate::report::render(dir, &m.figure, &series, &rows).map(|f| figures = f);
-        draw_s = Some(t.elapsed().as_secs_f64());
-        meta = Some(m);
-        r
-    };
+        let figures = crate::report::render(dir, &meta.figure, &series, &rows);
+        (figures, t.elapsed().as_secs_f64(), meta)
+    });
     pending.wait()?;
-    drawn?;
+    let (figures, draw_s, meta) = match drawn {
+        Some((figures, s, meta)) => (figures?, Some(s), Some(meta)),
+        None => (Vec::new(), None, None),
+    };
     write_metrics(dir, sc, &results)?;
     if let Some(m) = &meta {
         crate::report::write_meta(dir, m)?;
@@ -682,9 +679,14 @@ pub fn run_many_as(
     keep_traces: bool,
     series: bool,
 ) -> Result<Vec<RunResult>> {
-    let (results, pending) = run_many_pending(sc, names, trace_dir, format, keep_traces, series)?;
-    pending.wait()?;
-    Ok(results)
+    waited(run_many_pending(
+        sc,
+        names,
+        trace_dir,
+        format,
+        keep_traces,
+        series,
+    )?)
 }
 
 /// [`run_many_as`], returning before the trace files are committed.
