@@ -314,7 +314,10 @@ fn live(f: impl FnOnce(&mut HashSet<PathBuf>)) {
 /// an interrupted run leaves no `.tmp` file behind. Called once by the CLI.
 pub fn install_signal_cleanup() {
     let _ = ctrlc::set_handler(|| {
-        remove_live_temporaries();
+        // The lock is held to the exit: other threads go on running meanwhile, and one that
+        // creates a temporary (under the same lock) would otherwise leave it behind.
+        let mut g = LIVE_TEMPS.lock().unwrap_or_else(|p| p.into_inner());
+        remove_all(g.get_or_insert_with(HashSet::new));
         eprintln!("interrupted: temporaries removed, nothing half-written left behind");
         std::process::exit(130);
     });
@@ -322,11 +325,14 @@ pub fn install_signal_cleanup() {
 
 /// Removes the temporaries of this process (what the signal handler does).
 pub fn remove_live_temporaries() {
-    live(|s| {
-        for p in s.drain() {
-            let _ = std::fs::remove_file(p);
-        }
-    });
+    live(remove_all);
+}
+
+/// Removes the temporaries of `live` and forgets them.
+fn remove_all(live: &mut HashSet<PathBuf>) {
+    for p in live.drain() {
+        let _ = std::fs::remove_file(p);
+    }
 }
 
 /// The process id in a temporary's name `.<name>.<pid>.<random>.tmp[.png]`.
@@ -393,23 +399,27 @@ impl TempBeside {
         // 0600 would leak into the output); an existing destination keeps its own mode.
         use std::os::unix::fs::PermissionsExt;
         let mode = std::fs::metadata(dest).map_or(0o666, |m| m.permissions().mode() & 0o7777);
-        let f = tempfile::Builder::new()
-            .prefix(&format!(".{name}.{}.", std::process::id()))
-            .suffix(suffix)
-            .rand_bytes(8)
-            .permissions(std::fs::Permissions::from_mode(mode))
-            .tempfile_in(&dir)
-            .map_err(|e| Error::io(&dir, &e))?;
+        // Created and registered under the live set's lock: the signal handler takes it too, so
+        // an interrupt either finds the temporary registered or stops the process before it
+        // exists (a file created between the handler's sweep and its exit was left behind).
+        let (file, path) = {
+            let mut g = LIVE_TEMPS.lock().unwrap_or_else(|p| p.into_inner());
+            let (file, path) = tempfile::Builder::new()
+                .prefix(&format!(".{name}.{}.", std::process::id()))
+                .suffix(suffix)
+                .rand_bytes(8)
+                .permissions(std::fs::Permissions::from_mode(mode))
+                .tempfile_in(&dir)
+                .map_err(|e| Error::io(&dir, &e))?
+                .into_parts();
+            g.get_or_insert_with(HashSet::new)
+                .insert(path.to_path_buf());
+            (file, path)
+        };
         if std::fs::metadata(dest).is_ok() {
             // The umask applied at creation; an existing file's mode is restored exactly.
-            let _ = f
-                .as_file()
-                .set_permissions(std::fs::Permissions::from_mode(mode));
+            let _ = file.set_permissions(std::fs::Permissions::from_mode(mode));
         }
-        let (file, path) = f.into_parts();
-        live(|s| {
-            s.insert(path.to_path_buf());
-        });
         Ok(TempBeside {
             path: Some(path),
             file: Some(file),

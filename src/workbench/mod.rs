@@ -710,7 +710,13 @@ fn run_many_pending(
         for e in sc.spec.supervisor.iter() {
             let old = d.join(format!("{}.{other}", e.name));
             if old.is_file() {
-                std::fs::remove_file(&old).map_err(|x| Error::io(&old, &x))?;
+                match std::fs::remove_file(&old) {
+                    // Another run into the same folder removed it first.
+                    Err(x) if x.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(Error::io(&old, &x));
+                    }
+                    _ => {}
+                }
             }
         }
     }
