@@ -210,8 +210,9 @@ impl Cell {
 
 /// Formats trace lines, reusing the previous line's digits: a number with the bits of the cell
 /// above it (a held set point, a state of charge at rest, the weather between its samples) or
-/// of the cell to its left (a turbine's output equal to its available power) is copied, not
-/// formatted again. Nearly half the cells of a day's trace repeat one of the two.
+/// of the cell to its left (a turbine's output equal to its available power) or two to its
+/// left (the same quantity of the turbine before) is copied, not formatted again. Nearly half
+/// the cells of a day's trace repeat one of them.
 #[derive(Debug, Default)]
 struct LineFormatter {
     /// The line being formatted, and the previous one.
@@ -228,12 +229,19 @@ impl LineFormatter {
         let bits = v.to_bits();
         let j = self.cur_cells.len();
         let start = self.cur.len();
-        match (self.prev_cells.get(j), self.cur_cells.last()) {
-            (Some(&(Some(b), s, e)), _) if b == bits => {
-                self.cur.extend_from_slice(&self.prev[s..e])
-            }
-            (_, Some(&(Some(b), s, e))) if b == bits => self.cur.extend_from_within(s..e),
-            _ => super::csvfmt::push_f64(&mut self.cur, v),
+        // Two cells back is the same quantity of the turbine before: the turbines of a row
+        // facing the same flow (the front row, all of them below cut-in) share their values.
+        let same = |c: Option<&(Option<u64>, usize, usize)>| match c {
+            Some(&(Some(b), s, e)) if b == bits => Some(s..e),
+            _ => None,
+        };
+        let back = |n: usize| same(j.checked_sub(n).and_then(|i| self.cur_cells.get(i)));
+        if let Some(r) = same(self.prev_cells.get(j)) {
+            self.cur.extend_from_slice(&self.prev[r]);
+        } else if let Some(r) = back(1).or_else(|| back(2)) {
+            self.cur.extend_from_within(r);
+        } else {
+            super::csvfmt::push_f64(&mut self.cur, v);
         }
         self.cur_cells.push((Some(bits), start, self.cur.len()));
     }
@@ -400,13 +408,118 @@ impl Observer for TraceBuffer {
 
 /// Streams the trace to a CSV file as the run goes (memory stays flat); the file appears under
 /// its name only when the run finishes.
+///
+/// Rows are gathered in blocks of [`BLOCK_ROWS`], and each block is formatted by whichever
+/// thread of the pool is free, then written in order. The run's own thread only gathers rows
+/// while other threads have work; it formats a block itself once [`MAX_PENDING_BLOCKS`] wait
+/// (so memory stays bounded when every thread is busy) and, at the end, helps with what is
+/// left. Why: formatting is most of a traced run's cost (0.25 s of a day at 1 s), and a slow
+/// planner's trace then no longer keeps one core busy while the other idles. Every block's
+/// bytes are those of one formatter over the whole trace (a cell copied from the row above is
+/// the text formatting gives).
 pub struct CsvTraceWriter {
     path: PathBuf,
-    file: Option<AtomicFile>,
     per_turbine: bool,
     n_turbines: usize,
-    /// Formats the lines (one write per row).
-    lines: LineFormatter,
+    /// The block being gathered.
+    block: Block,
+    /// Shared with the threads formatting and writing the blocks (from [`Observer::on_start`]).
+    shared: Option<std::sync::Arc<Blocks>>,
+}
+
+/// Rows per block handed to another thread.
+const BLOCK_ROWS: usize = 1024;
+/// Blocks waiting (to be formatted, or written) beyond which the run's thread formats itself.
+const MAX_PENDING_BLOCKS: usize = 12;
+
+/// Rows of a trace and their turbines' values, as gathered.
+#[derive(Default)]
+struct Block {
+    rows: Vec<Row>,
+    available_kw: Vec<f64>,
+    power_kw: Vec<f64>,
+}
+
+impl Block {
+    /// The block's lines, `n` turbines each.
+    fn format(&self, n: usize) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.rows.len() * (600 + 40 * n));
+        let mut lines = LineFormatter::default();
+        for (k, r) in self.rows.iter().enumerate() {
+            let t = k * n..(k + 1) * n;
+            out.extend_from_slice(lines.line(
+                r,
+                self.available_kw.get(t.clone()).unwrap_or(&[]),
+                self.power_kw.get(t).unwrap_or(&[]),
+            ));
+        }
+        out
+    }
+}
+
+/// The blocks of one trace between its run and its file.
+struct Blocks {
+    state: std::sync::Mutex<BlockState>,
+    /// Signalled when a block is written.
+    written: std::sync::Condvar,
+    path: PathBuf,
+    n_turbines: usize,
+}
+
+#[derive(Default)]
+struct BlockState {
+    /// The file, until committed or abandoned.
+    file: Option<AtomicFile>,
+    /// Blocks not yet taken for formatting, with their numbers.
+    queue: std::collections::VecDeque<(u64, Block)>,
+    /// Blocks formatted but waiting for an earlier one.
+    ready: std::collections::BTreeMap<u64, Vec<u8>>,
+    /// Blocks being formatted.
+    formatting: usize,
+    /// The next block number to submit, and to write.
+    submitted: u64,
+    next_write: u64,
+    /// The first write error.
+    error: Option<Error>,
+}
+
+impl Blocks {
+    fn lock(&self) -> std::sync::MutexGuard<'_, BlockState> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Formats the oldest block waiting, if any, and writes what is then in order; whether it
+    /// found one.
+    fn work_one(&self) -> bool {
+        let (id, block) = {
+            let mut st = self.lock();
+            let Some(b) = st.queue.pop_front() else {
+                return false;
+            };
+            st.formatting += 1;
+            b
+        };
+        let bytes = block.format(self.n_turbines);
+        drop(block);
+        let mut st = self.lock();
+        st.formatting -= 1;
+        st.ready.insert(id, bytes);
+        while let Some(bytes) = {
+            let next = st.next_write;
+            st.ready.remove(&next)
+        } {
+            st.next_write += 1;
+            if st.error.is_none()
+                && let Some(f) = st.file.as_mut()
+                && let Err(e) = f.write_all(&bytes)
+            {
+                st.error = Some(Error::io(&self.path, &e));
+            }
+        }
+        drop(st);
+        self.written.notify_all();
+        true
+    }
 }
 
 impl CsvTraceWriter {
@@ -414,50 +527,185 @@ impl CsvTraceWriter {
     pub fn new(path: &Path, per_turbine: bool) -> Self {
         CsvTraceWriter {
             path: path.to_path_buf(),
-            file: None,
             per_turbine,
             n_turbines: 0,
-            lines: LineFormatter::default(),
+            block: Block::default(),
+            shared: None,
         }
+    }
+
+    /// Opens the file and writes the header, for `n_turbines` turbine column pairs.
+    fn start(&mut self, n_turbines: usize) -> Result<()> {
+        self.n_turbines = n_turbines;
+        let mut f = AtomicFile::create(&self.path)?;
+        writeln!(f, "{}", header(self.n_turbines)).map_err(|e| Error::io(&self.path, &e))?;
+        self.shared = Some(std::sync::Arc::new(Blocks {
+            state: std::sync::Mutex::new(BlockState {
+                file: Some(f),
+                ..Default::default()
+            }),
+            written: std::sync::Condvar::new(),
+            path: self.path.clone(),
+            n_turbines: self.n_turbines,
+        }));
+        Ok(())
+    }
+
+    /// Adds a row and its turbines' values (ignored without turbine columns).
+    fn push(&mut self, row: &Row, available_kw: &[f64], power_kw: &[f64]) -> Result<()> {
+        self.block.rows.push(*row);
+        if self.n_turbines > 0 {
+            self.block.available_kw.extend_from_slice(available_kw);
+            self.block.power_kw.extend_from_slice(power_kw);
+        }
+        if self.block.rows.len() >= BLOCK_ROWS {
+            self.submit()?;
+        }
+        Ok(())
+    }
+
+    /// Hands the gathered block on: to the pool, or formatted here when enough wait.
+    fn submit(&mut self) -> Result<()> {
+        let shared = self
+            .shared
+            .as_ref()
+            .ok_or_else(|| Error::internal("trace writer not started"))?;
+        let block = std::mem::take(&mut self.block);
+        let pending = {
+            let mut st = shared.lock();
+            // The error stays: the file is never committed after one.
+            if let Some(e) = &st.error {
+                return Err(e.clone());
+            }
+            let id = st.submitted;
+            st.submitted += 1;
+            st.queue.push_back((id, block));
+            st.submitted - st.next_write
+        };
+        if usize::try_from(pending).unwrap_or(usize::MAX) > MAX_PENDING_BLOCKS {
+            shared.work_one();
+        } else {
+            let s = shared.clone();
+            rayon::spawn(move || {
+                s.work_one();
+            });
+        }
+        Ok(())
     }
 }
 
 impl Observer for CsvTraceWriter {
     fn on_start(&mut self, info: &RunInfo) -> Result<()> {
-        self.n_turbines = if self.per_turbine { info.n_turbines } else { 0 };
-        let mut f = AtomicFile::create(&self.path)?;
-        writeln!(f, "{}", header(self.n_turbines)).map_err(|e| Error::io(&self.path, &e))?;
-        self.file = Some(f);
-        Ok(())
+        self.start(if self.per_turbine { info.n_turbines } else { 0 })
     }
 
     fn on_step(&mut self, row: &Row, plant: &Plant) -> Result<()> {
-        let f = self
-            .file
-            .as_mut()
-            .ok_or_else(|| Error::internal("trace writer not started"))?;
-        let io = |e: std::io::Error| Error::io(&self.path, &e);
-        let line = match plant.wind.as_ref() {
+        match plant.wind.as_ref() {
             Some(w) if self.n_turbines > 0 => {
-                self.lines
-                    .line(row, w.turbine_available_kw(), w.turbine_power_kw())
+                self.push(row, w.turbine_available_kw(), w.turbine_power_kw())
             }
-            _ => self.lines.line(row, &[], &[]),
-        };
-        f.write_all(line).map_err(io)
+            _ => self.push(row, &[], &[]),
+        }
     }
 
+    /// Formats what is left (helping the pool rather than waiting on it, so a thread of the
+    /// pool can finish here too), waits for the blocks other threads are formatting, and
+    /// commits the file.
     fn on_finish(&mut self) -> Result<()> {
-        match self.file.take() {
+        if self.shared.is_none() {
+            return Ok(());
+        }
+        if !self.block.rows.is_empty() {
+            self.submit()?;
+        }
+        let Some(shared) = self.shared.take() else {
+            return Ok(());
+        };
+        while shared.work_one() {}
+        let mut st = shared.lock();
+        while st.formatting > 0 || !st.ready.is_empty() {
+            st = shared.written.wait(st).unwrap_or_else(|p| p.into_inner());
+        }
+        if let Some(e) = st.error.take() {
+            return Err(e);
+        }
+        match st.file.take() {
             Some(f) => f.commit(),
-            None => Ok(()),
+            None => Err(Error::internal("trace file committed twice")),
+        }
+    }
+}
+
+impl Drop for CsvTraceWriter {
+    /// A run that failed or was dropped unfinished: the blocks still waiting are discarded and
+    /// the temporary removed now, not when the last thread holding the blocks lets go.
+    fn drop(&mut self) {
+        if let Some(shared) = self.shared.take() {
+            let mut st = shared.lock();
+            st.queue.clear();
+            st.file = None;
         }
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::CsvText;
+    use super::{BLOCK_ROWS, CsvText, CsvTraceWriter, MAX_PENDING_BLOCKS, TraceBuffer};
+    use crate::sim::{Observer, Row};
+
+    #[test]
+    fn a_trace_written_in_blocks_by_the_pool_is_the_trace_one_formatter_writes() {
+        // Far more blocks than may wait, a partial last block, two turbines whose values
+        // repeat (above, left and two left) and change: formatted out of order by the pool
+        // and by this thread, the file must be the bytes of one pass over the rows.
+        let dir = tempfile::tempdir().unwrap();
+        let n = (MAX_PENDING_BLOCKS + 20) * BLOCK_ROWS + 517;
+        let mut want = TraceBuffer::new(true);
+        want.n_turbines = 2;
+        let mut w = CsvTraceWriter::new(&dir.path().join("blocks.csv"), true);
+        w.start(2).unwrap();
+        for k in 0..n {
+            let mut r = Row {
+                k,
+                t_s: k as f64 * 0.03,
+                ..Default::default()
+            };
+            r.plant.soc = 0.5 + (k / 7) as f64 * 1e-7;
+            r.demand_kw = (k % 11) as f64 * 1234.5678;
+            let a = [(k / 3) as f64 * 0.1, (k / 3) as f64 * 0.1];
+            let p = [a[0].min(5.0), (k % 5) as f64];
+            want.rows.push(r);
+            want.turbine_available_kw.extend_from_slice(&a);
+            want.turbine_kw.extend_from_slice(&p);
+            w.push(&r, &a, &p).unwrap();
+        }
+        w.on_finish().unwrap();
+        want.write_csv(&dir.path().join("one.csv")).unwrap();
+        let got = std::fs::read(dir.path().join("blocks.csv")).unwrap();
+        let one = std::fs::read(dir.path().join("one.csv")).unwrap();
+        assert_eq!(got.iter().filter(|&&b| b == b'\n').count(), n + 1);
+        assert!(got == one, "the block writer's file differs");
+        // Nothing but the two files is left.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    #[test]
+    fn a_block_writer_dropped_unfinished_leaves_no_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut w = CsvTraceWriter::new(&dir.path().join("t.csv"), false);
+        w.start(0).unwrap();
+        for k in 0..5 * BLOCK_ROWS {
+            let r = Row {
+                k,
+                ..Default::default()
+            };
+            w.push(&r, &[], &[]).unwrap();
+        }
+        drop(w);
+        // Blocks still queued on the pool may run after the drop: they find no file.
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
 
     #[test]
     fn free_text_with_commas_stays_one_field() {

@@ -138,6 +138,8 @@ struct LiveRun<'e> {
     entry: &'e SupervisorEntry,
     forecasts: ForecastBuilder,
     phase: Option<Phase>,
+    /// Wall time per step of its last advance, s: how [`advance_all`] orders the runs.
+    step_s: Option<f64>,
 }
 
 /// Where a [`LiveRun`] is.
@@ -255,6 +257,7 @@ impl<'e> LiveRun<'e> {
             entry,
             forecasts: ForecastBuilder::new(sc, entry, tables),
             phase: Some(Phase::Ready(build(entry, sc)?, Box::new(sinks))),
+            step_s: None,
         })
     }
 
@@ -535,21 +538,7 @@ fn run_entries_pending(
         let k2 = (k + segment).min(n);
         stream.fill(&mut window, k2.saturating_add(ahead))?;
         derive.fill(&window, &mut plant_series);
-        // The supervisors advance in parallel over the segment: each reads the shared window and
-        // series and writes its own plant, sinks and trace, so the bits are those of a serial
-        // pass (only the measured compute times feel the neighbours). Errors are reported in
-        // the scenario's order.
-        let advanced: Vec<Result<()>> = {
-            use rayon::prelude::*;
-            runs.par_iter_mut()
-                .map(|r| {
-                    let entry = r.entry;
-                    r.advance(sc, &tables, &window, &plant_series, k2)
-                        .map_err(|x| locate_entry(x, sc, entry))?;
-                    check_misses(&window, &r.entry.name)
-                })
-                .collect()
-        };
+        let advanced = advance_all(&mut runs, sc, &tables, &window, &plant_series, k, k2);
         for a in advanced {
             a?;
         }
@@ -584,6 +573,93 @@ fn run_entries_pending(
         }
     }
     Ok((results, pending))
+}
+
+/// Advances every run from step `k` to `k2` on the shared window and series, in parallel, and
+/// returns each run's outcome in the scenario's order (so the error reported is the same
+/// whichever thread met it first). Each run reads only the shared inputs and writes only its own
+/// plant, sinks and trace, so the bits are those of a serial pass; only the order in which the
+/// threads take the runs is chosen here, and only the measured compute times feel it.
+///
+/// With more runs than threads the slowest go first (longest-processing-time list scheduling):
+/// taken in the scenario's order, a slow planner met last ran alone on one core while the other
+/// idled (`day_realistic`'s rolling dispatch: 0.6 s of one idle core out of 2.3 s). The order
+/// comes from each run's wall time per step over its previous advance; on the first window,
+/// which has none, every run first advances a sixteenth of the way to measure it.
+fn advance_all(
+    runs: &mut [LiveRun],
+    sc: &Scenario,
+    tables: &PlantTables,
+    window: &Inputs,
+    plant_series: &PlantSeries,
+    k: usize,
+    k2: usize,
+) -> Vec<Result<()>> {
+    use rayon::prelude::*;
+    let step = |r: &mut LiveRun, from: usize, upto: usize| -> Result<()> {
+        let t = std::time::Instant::now();
+        let entry = r.entry;
+        r.advance(sc, tables, window, plant_series, upto)
+            .map_err(|x| locate_entry(x, sc, entry))?;
+        if upto > from {
+            r.step_s = Some(t.elapsed().as_secs_f64() / (upto - from) as f64);
+        }
+        check_misses(window, &entry.name)
+    };
+    let threads = rayon::current_num_threads().max(1);
+    if runs.len() <= threads {
+        return runs.par_iter_mut().map(|r| step(r, k, k2)).collect();
+    }
+    let mut from = k;
+    let mut early: Vec<Option<Error>> = runs.iter().map(|_| None).collect();
+    /// Below this many steps a window is not worth measuring first.
+    const PROBE_MIN_STEPS: usize = 256;
+    if runs.iter().any(|r| r.step_s.is_none()) && k2 - k >= PROBE_MIN_STEPS {
+        let probe = k + (k2 - k) / 16;
+        let probed: Vec<Result<()>> = runs.par_iter_mut().map(|r| step(r, k, probe)).collect();
+        for (e, p) in early.iter_mut().zip(probed) {
+            *e = p.err();
+        }
+        from = probe;
+    }
+    // Slowest first; a run not measured (a short window) goes first, in the scenario's order.
+    let mut order: Vec<usize> = (0..runs.len()).filter(|&i| early[i].is_none()).collect();
+    order.sort_by(|&a, &b| {
+        let cost = |i: usize| runs[i].step_s.unwrap_or(f64::INFINITY);
+        cost(b).total_cmp(&cost(a)).then(a.cmp(&b))
+    });
+    /// A run and its outcome, taken by one thread.
+    type Slot<'a, 'e> = std::sync::Mutex<(&'a mut LiveRun<'e>, Option<Result<()>>)>;
+    let slots: Vec<Slot> = runs
+        .iter_mut()
+        .map(|r| std::sync::Mutex::new((r, None)))
+        .collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    rayon::scope(|s| {
+        for _ in 0..threads.min(order.len()) {
+            s.spawn(|_| {
+                loop {
+                    let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&i) = order.get(j) else { break };
+                    // Each slot is taken by one thread only: the lock is never contended.
+                    let mut slot = slots[i].lock().unwrap_or_else(|p| p.into_inner());
+                    let (r, out) = &mut *slot;
+                    *out = Some(step(r, from, k2));
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .zip(early)
+        .map(|(slot, e)| {
+            let (_, out) = slot.into_inner().unwrap_or_else(|p| p.into_inner());
+            match e {
+                Some(e) => Err(e),
+                None => out.unwrap_or_else(|| Err(Error::internal("a run was not advanced"))),
+            }
+        })
+        .collect()
 }
 
 /// What [`compare`] produced.

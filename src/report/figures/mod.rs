@@ -146,19 +146,16 @@ fn frame<'a>(
     Ok(plot)
 }
 
-/// A polyline as separate two-point segments: plotters joins wide polylines with miters, which
-/// shoot far out of the plot at the sharp reversals min/max decimation produces.
-fn segs<I: IntoIterator<Item = (f64, f64)>>(
-    points: I,
-    style: ShapeStyle,
-) -> Vec<PathElement<(f64, f64)>> {
-    let pts: Vec<(f64, f64)> = points.into_iter().collect();
-    if style.stroke_width <= 1 || pts.len() < 3 {
-        return vec![PathElement::new(pts, style)];
-    }
-    pts.windows(2)
-        .map(|w| PathElement::new(vec![w[0], w[1]], style))
-        .collect()
+/// A polyline drawn as a [`draw::Stroke`] (plotters joins wide polylines with miters, which
+/// shoot far out of the plot at the sharp reversals min/max decimation produces, and fills each
+/// wide segment as a polygon, which is slow).
+fn segs<I: IntoIterator<Item = (f64, f64)>>(points: I, style: ShapeStyle) -> [draw::Stroke; 1] {
+    let c = style.color.to_rgba();
+    [draw::Stroke::new(
+        points.into_iter().collect(),
+        RGBColor(c.0, c.1, c.2),
+        style.stroke_width,
+    )]
 }
 
 fn line_style(c: RGBColor, mark: Mark) -> ShapeStyle {
@@ -190,11 +187,14 @@ fn with_png(
 ) -> Result<PathBuf> {
     draw::register_fonts();
     let png = PngFile::new(path)?;
+    let mut rgb = vec![255u8; 3 * size.0 as usize * size.1 as usize];
     {
-        let root = BitMapBackend::new(png.tmp(), size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         body(&root)?;
         root.present().map_err(plot_err(path))?;
     }
+    let bytes = draw::encode_png(&rgb, size).map_err(plot_err(path))?;
+    std::fs::write(png.tmp(), bytes).map_err(|e| crate::error::Error::io(png.tmp(), &e))?;
     png.commit()
 }
 
@@ -301,10 +301,7 @@ fn decimated(s: &Series, v: &[f32], ax: &TimeAxis, scale: f64) -> Vec<(f64, f64)
     minmax(&s.t_s, v, ax.unit_s, scale, 0.0, ax.end, COLUMNS)
 }
 
-/// A dashed line (plotters' dashes are short segments, so wide ones stay within the plot).
-fn dashed(
-    points: Vec<(f64, f64)>,
-    c: RGBColor,
-) -> DashedLineSeries<std::vec::IntoIter<(f64, f64)>, i32> {
-    DashedLineSeries::new(points, 10, 6, c.stroke_width(2))
+/// A dashed line, 2 px wide: dashes of 10 px, gaps of 6 px along it.
+fn dashed(points: Vec<(f64, f64)>, c: RGBColor) -> [draw::Stroke; 1] {
+    [draw::Stroke::new(points, c, 2).dashed(10.0, 6.0)]
 }
