@@ -335,7 +335,8 @@ fn remove_all(live: &mut HashSet<PathBuf>) {
     }
 }
 
-/// The process id in a temporary's name `.<name>.<pid>.<random>.tmp[.png]`.
+/// The process id in a temporary's name `.<name>.<pid>.<random>.tmp` (or `.tmp.png`, what
+/// figures' temporaries ended in while plotters encoded them from the file's extension).
 fn temp_pid(name: &str) -> Option<u32> {
     let rest = name.strip_prefix('.')?;
     let stem = rest
@@ -380,8 +381,7 @@ pub struct TempBeside {
 }
 
 impl TempBeside {
-    /// Creates the temporary for `dest`; `suffix` ends its name (`.tmp`, or `.tmp.png` where
-    /// an encoder picks the format from the extension).
+    /// Creates the temporary for `dest`; `suffix` ends its name (`.tmp`).
     pub fn new(dest: &Path, suffix: &str) -> Result<Self> {
         require_confined(dest)?;
         require_replaceable(dest)?;

@@ -220,7 +220,10 @@ pub fn encode_png(
     e.set_compression(png::Compression::Fast);
     e.set_filter(png::FilterType::Paeth);
     e.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
-    e.write_header()?.write_image_data(rgb)?;
+    let mut w = e.write_header()?;
+    w.write_image_data(rgb)?;
+    // Explicitly, so an error writing the last chunk is not lost in the drop.
+    w.finish()?;
     Ok(out)
 }
 
@@ -237,8 +240,7 @@ pub struct PngFile {
 impl PngFile {
     /// A figure that will end at `path`.
     pub fn new(path: &Path) -> Result<Self> {
-        // The image encoder picks the format from the extension, so the temporary keeps `.png`.
-        let tmp = crate::files::TempBeside::new(path, ".tmp.png")?;
+        let tmp = crate::files::TempBeside::new(path, ".tmp")?;
         Ok(PngFile {
             path: path.to_path_buf(),
             tmp,
@@ -313,10 +315,13 @@ impl<DB: DrawingBackend> plotters::element::Drawable<DB> for Stroke {
         _parent_dim: (u32, u32),
     ) -> Drawn<DB> {
         let pts: Vec<(f64, f64)> = pos.map(|(x, y)| (f64::from(x), f64::from(y))).collect();
-        // Plotters' wide lines cover one pixel more than their width (a blended pixel on each
-        // side), which the legend's marks still show; an odd width on whole-pixel points also
-        // keeps horizontal lines crisp rather than split over two half-covered rows.
-        let r = 0.5 * f64::from(self.width_px.max(1) + 1);
+        // Plotters' wide lines (2 px and more) cover one pixel more than their width (a blended
+        // pixel on each side), which the legend's marks still show; an odd width on whole-pixel
+        // points also keeps horizontal lines crisp rather than split over two half-covered rows.
+        let r = match self.width_px {
+            0 | 1 => 0.5,
+            w => 0.5 * f64::from(w + 1),
+        };
         let RGBColor(red, green, blue) = self.colour;
         let colour = plotters_backend::BackendColor {
             alpha: 1.0,
@@ -325,8 +330,11 @@ impl<DB: DrawingBackend> plotters::element::Drawable<DB> for Stroke {
         match self.dash_px {
             None => paint(backend, &pts, r, colour),
             Some((on, off)) => {
+                let (w, h) = backend.get_size();
+                let m = r + 1.0;
+                let bounds = [-m, f64::from(w) + m, -m, f64::from(h) + m];
                 let mut dash = Vec::new();
-                for d in dashes(&pts, on, off, &mut dash) {
+                for d in dashes(&pts, on, off, bounds, &mut dash) {
                     paint(backend, &dash[d], r, colour)?;
                 }
                 Ok(())
@@ -335,19 +343,100 @@ impl<DB: DrawingBackend> plotters::element::Drawable<DB> for Stroke {
     }
 }
 
-/// Splits the polyline `pts` into dashes `on` long with gaps `off` (lengths along the line):
-/// their points go into `out`, and the ranges of `out` returned are the dashes.
+/// Splits the polyline `pts` into dashes `on` long with gaps `off` (lengths along the line),
+/// keeping only what lies inside `bounds` (`[x0, x1, y0, y1]`; the pattern still counts the
+/// length outside, so a line leaving the image and coming back keeps its rhythm): their
+/// points go into `out`, and the ranges of `out` returned are the dashes. Clipped first, so a
+/// point far outside the image (a trace running past the report's duration, mapped to the
+/// ends of `i32`) costs nothing rather than millions of dashes.
 fn dashes(
     pts: &[(f64, f64)],
     on: f64,
     off: f64,
+    bounds: [f64; 4],
     out: &mut Vec<(f64, f64)>,
 ) -> Vec<std::ops::Range<usize>> {
     let mut ranges = Vec::new();
-    // Where along the pattern the walk stands, and whether it is drawing.
-    let (mut left, mut drawing) = (on, true);
-    let mut start = 0;
-    if let Some(&p) = pts.first() {
+    for (along, piece) in visible_pieces(pts, bounds) {
+        dash_piece(&piece, on, off, along, out, &mut ranges);
+    }
+    ranges
+}
+
+/// The runs of `pts` inside `bounds`, each with its length along the line before it.
+fn visible_pieces(pts: &[(f64, f64)], bounds: [f64; 4]) -> Vec<(f64, Vec<(f64, f64)>)> {
+    let mut pieces = Vec::new();
+    let mut cur: Option<(f64, Vec<(f64, f64)>)> = None;
+    let mut along = 0.0;
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = (b.0 - a.0).hypot(b.1 - a.1);
+        let at = |t: f64| (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+        match clip(a, b, bounds) {
+            None => pieces.extend(cur.take()),
+            Some((t0, t1)) => {
+                if t0 > 0.0 || cur.is_none() {
+                    pieces.extend(cur.take());
+                    cur = Some((along + t0 * len, vec![at(t0)]));
+                }
+                if let Some((_, p)) = cur.as_mut() {
+                    p.push(at(t1));
+                }
+                if t1 < 1.0 {
+                    pieces.extend(cur.take());
+                }
+            }
+        }
+        along += len;
+    }
+    pieces.extend(cur);
+    pieces
+}
+
+/// The part `[t0, t1]` of the segment `a`–`b` inside `[x0, x1, y0, y1]` (Liang–Barsky).
+fn clip(a: (f64, f64), b: (f64, f64), [x0, x1, y0, y1]: [f64; 4]) -> Option<(f64, f64)> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for (p, q) in [
+        (-dx, a.0 - x0),
+        (dx, x1 - a.0),
+        (-dy, a.1 - y0),
+        (dy, y1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 <= t1 && t0.is_finite() && t1.is_finite()).then_some((t0, t1))
+}
+
+/// [`dashes`] of one visible piece that starts `along` into the pattern.
+fn dash_piece(
+    pts: &[(f64, f64)],
+    on: f64,
+    off: f64,
+    along: f64,
+    out: &mut Vec<(f64, f64)>,
+    ranges: &mut Vec<std::ops::Range<usize>>,
+) {
+    // Where along the pattern the walk stands: drawing, and the length left of the dash or gap.
+    let pos = along.rem_euclid(on + off);
+    let (mut left, mut drawing) = if pos < on {
+        (on - pos, true)
+    } else {
+        (on + off - pos, false)
+    };
+    let mut start = out.len();
+    if let (Some(&p), true) = (pts.first(), drawing) {
         out.push(p);
     }
     for w in pts.windows(2) {
@@ -376,7 +465,6 @@ fn dashes(
     if drawing && out.len() > start {
         ranges.push(start..out.len());
     }
-    ranges
 }
 
 /// Fills the polyline `pts` (pixel coordinates) thickened to radius `r` in `colour`: the
@@ -593,7 +681,7 @@ mod tests {
         // A 3-4-5 zigzag: 100 px long, dashes of 10 with gaps of 6 -> 6 whole dashes, then 4 px.
         let pts = [(0.0, 0.0), (30.0, 40.0), (60.0, 0.0)];
         let mut out = Vec::new();
-        let ranges = dashes(&pts, 10.0, 6.0, &mut out);
+        let ranges = dashes(&pts, 10.0, 6.0, [-1e9, 1e9, -1e9, 1e9], &mut out);
         let len = |d: &[(f64, f64)]| {
             d.windows(2)
                 .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
@@ -607,6 +695,30 @@ mod tests {
         assert!((lengths[6] - 4.0).abs() < 1e-9, "{lengths:?}");
         // The dash across the corner (48..58 along the line) keeps the corner.
         assert!(out[ranges[3].clone()].contains(&(30.0, 40.0)));
+        // A line out to the far end of i32 (a trace past the report's duration) is cut at the
+        // image: a dozen dashes, not sixty million.
+        let far = [(0.0, 5.0), (100.0, 5.0), (2.1e9, 5.0)];
+        let mut o2 = Vec::new();
+        let r2 = dashes(&far, 10.0, 6.0, [-3.0, 203.0, -3.0, 203.0], &mut o2);
+        assert_eq!(r2.len(), 13, "{r2:?}");
+        assert!(o2.iter().all(|p| p.0 <= 203.0));
+        // Leaving the image (at y = 50, 195 along the line) and coming back (at 275) keeps the
+        // rhythm: dashes start every 16 along the line, so at 288 (y = 37 on the way down) and
+        // at 320 (the corner at y = 5).
+        let out_and_back = [
+            (0.0, 5.0),
+            (150.0, 5.0),
+            (150.0, 90.0),
+            (150.0, 5.0),
+            (300.0, 5.0),
+        ];
+        let mut o3 = Vec::new();
+        let r3 = dashes(&out_and_back, 10.0, 6.0, [-3.0, 203.0, -3.0, 50.0], &mut o3);
+        let starts: Vec<(f64, f64)> = r3.iter().map(|r| o3[r.start]).collect();
+        let near = |p: (f64, f64)| starts.iter().any(|s| (s.0 - p.0).hypot(s.1 - p.1) < 1e-9);
+        assert!(near((150.0, 37.0)) && near((150.0, 5.0)), "{starts:?}");
+        // The dash cut by the re-entry starts at the edge, 3 into its 10.
+        assert!(near((150.0, 50.0)), "{starts:?}");
         // Every point is on the line.
         for &(x, y) in &out {
             let on = [(pts[0], pts[1]), (pts[1], pts[2])]

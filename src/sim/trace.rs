@@ -476,6 +476,9 @@ struct BlockState {
     ready: std::collections::BTreeMap<u64, Vec<u8>>,
     /// Blocks being formatted.
     formatting: usize,
+    /// Whether a task of the pool is working through the queue (one at most: it takes the
+    /// blocks one after another, so none is left queued on the pool after the last block).
+    task: bool,
     /// The next block number to submit, and to write.
     submitted: u64,
     next_write: u64,
@@ -489,11 +492,15 @@ impl Blocks {
     }
 
     /// Formats the oldest block waiting, if any, and writes what is then in order; whether it
-    /// found one.
-    fn work_one(&self) -> bool {
+    /// found one. The pool's task (`task`) that finds none ends, under the same lock as the
+    /// submit that would otherwise count on it.
+    fn work_one(&self, task: bool) -> bool {
         let (id, block) = {
             let mut st = self.lock();
             let Some(b) = st.queue.pop_front() else {
+                if task {
+                    st.task = false;
+                }
                 return false;
             };
             st.formatting += 1;
@@ -583,12 +590,10 @@ impl CsvTraceWriter {
             st.submitted - st.next_write
         };
         if usize::try_from(pending).unwrap_or(usize::MAX) > MAX_PENDING_BLOCKS {
-            shared.work_one();
-        } else {
+            shared.work_one(false);
+        } else if !std::mem::replace(&mut shared.lock().task, true) {
             let s = shared.clone();
-            rayon::spawn(move || {
-                s.work_one();
-            });
+            rayon::spawn(move || while s.work_one(true) {});
         }
         Ok(())
     }
@@ -621,15 +626,21 @@ impl Observer for CsvTraceWriter {
         let Some(shared) = self.shared.take() else {
             return Ok(());
         };
-        while shared.work_one() {}
+        while shared.work_one(false) {}
         let mut st = shared.lock();
         while st.formatting > 0 || !st.ready.is_empty() {
             st = shared.written.wait(st).unwrap_or_else(|p| p.into_inner());
         }
-        if let Some(e) = st.error.take() {
+        // Taken out of the shared state either way: on an error the temporary goes now (not
+        // when the pool's task lets go of the blocks), and the commit's fsync holds no lock.
+        let file = st.file.take();
+        let error = st.error.take();
+        drop(st);
+        if let Some(e) = error {
+            drop(file);
             return Err(e);
         }
-        match st.file.take() {
+        match file {
             Some(f) => f.commit(),
             None => Err(Error::internal("trace file committed twice")),
         }

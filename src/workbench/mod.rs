@@ -226,8 +226,9 @@ impl Observer for Sinks {
         }
         Ok(())
     }
-    /// Finishes every sink but the trace writer, whose commit (an fsync that waits on the disk)
-    /// [`LiveRun::finish`] hands to its own thread.
+    /// Finishes every sink but the trace writer, whose finish (the CSV blocks still to format,
+    /// then the commit's fsync, which waits on the disk) [`LiveRun::finish`] hands to its own
+    /// thread.
     fn on_finish(&mut self) -> Result<()> {
         self.each(false, |o| o.on_finish())
     }
