@@ -355,3 +355,35 @@ fn an_under_reported_look_ahead_stops_the_run_naming_the_supervisor() {
         "{e}"
     );
 }
+
+#[test]
+fn runs_taken_slowest_first_match_each_run_alone() {
+    // More runs than threads: the group measures each run over a sixteenth of the window, then
+    // hands the rest out slowest first. Every run must be the one it is alone (where no such
+    // scheduling happens), and the results must come back in the scenario's order.
+    // Two threads, as on this project's machine, whatever the host has.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for name in ["paper_discharging", "poi_limit"] {
+        let sc = Scenario::load(&scenario(name)).unwrap();
+        let entries: Vec<_> = sc.spec.supervisor.iter().collect();
+        assert!(entries.len() > 2, "{name}");
+        let sinks = vec![TraceSink::Memory; entries.len()];
+        let together = pool
+            .install(|| workbench::run_entries(&sc, &entries, &sinks, false, InputMode::Whole))
+            .unwrap();
+        for (e, t) in entries.iter().zip(&together) {
+            assert_eq!(t.supervisor, e.name, "{name}: out of order");
+            let alone =
+                workbench::run_entries(&sc, &[*e], &[TraceSink::Memory], false, InputMode::Whole)
+                    .unwrap();
+            assert!(
+                comparable(t) == comparable(&alone[0]),
+                "{name} / {}: differs in the group",
+                e.name
+            );
+        }
+    }
+}
