@@ -130,13 +130,14 @@ pub fn minmax(
     }
     let mut out = Vec::with_capacity(2 * columns + 2);
     let width = (x1 - x0).max(f64::MIN_POSITIVE);
-    // The same column as `floor(..).clamp(0, columns - 1)`, without a call to `floor` per
-    // sample (the baseline x86-64 target has no rounding instruction): below 0 and NaN go to
-    // column 0 either way, and above 0 truncation is the floor.
-    let col_of = |i: usize| {
-        (((x[i] as f64 / x_scale - x0) / width * columns as f64).max(0.0) as i64)
-            .min(columns as i64 - 1)
-    };
+    // `floor((x / x_scale - x0) / width * columns)` clamped to the columns, as one multiply and
+    // subtract per sample (with two divisions and a call to `floor` per sample, this loop was
+    // 14 % of the figures' CPU): below 0 and NaN go to column 0, and above 0 truncation is the
+    // floor. A sample within rounding of a column's edge may fall either side of it.
+    let per_x = columns as f64 / (width * x_scale);
+    let offset = x0 / width * columns as f64;
+    let col_of =
+        |i: usize| ((x[i] as f64 * per_x - offset).max(0.0) as i64).min(columns as i64 - 1);
     let mut i = 0;
     while i < n {
         let c = col_of(i);
