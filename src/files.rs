@@ -477,9 +477,11 @@ pub struct AtomicFile {
     tmp: TempBeside,
     dest: PathBuf,
     file: Option<std::io::BufWriter<std::fs::File>>,
-    /// Bytes handed to the file so far, and how many of them were already sent to the disk.
+    /// Bytes handed to the file so far, how many of them were already sent to the disk, and
+    /// how many of those had their cache let go.
     written: u64,
     sent: u64,
+    dropped: u64,
 }
 
 /// Bytes a file gathers before its writeback is started ([`start_writeback`]).
@@ -510,6 +512,31 @@ fn start_writeback(f: &std::fs::File, offset: u64, len: u64) {
 #[cfg(not(target_os = "linux"))]
 fn start_writeback(_f: &std::fs::File, _offset: u64, _len: u64) {}
 
+/// Tells the kernel the `len` bytes of `f` from `offset` will not be read again, so their
+/// page cache is let go as soon as it is written (pages still dirty stay). Why: a written file's
+/// cache is otherwise torn down when the file is next replaced, inside the rename, at ~0.5 ms a
+/// megabyte: 0.1–0.3 s at the end of a `compare` that replaces five day-long traces, while
+/// here it is done a chunk at a time as the run computes. A hint only.
+#[cfg(target_os = "linux")]
+fn drop_cache(f: &std::fs::File, offset: u64, len: u64) {
+    use std::os::fd::AsRawFd;
+    let (Ok(offset), Ok(len)) = (
+        libc::off64_t::try_from(offset),
+        libc::off64_t::try_from(len),
+    ) else {
+        return;
+    };
+    // SAFETY: the descriptor belongs to `f`, borrowed and open for the call; the call reads no
+    // memory of this process.
+    unsafe {
+        libc::posix_fadvise(f.as_raw_fd(), offset, len, libc::POSIX_FADV_DONTNEED);
+    }
+}
+
+/// Elsewhere the cache is the system's business.
+#[cfg(not(target_os = "linux"))]
+fn drop_cache(_f: &std::fs::File, _offset: u64, _len: u64) {}
+
 impl AtomicFile {
     /// Creates the temporary file (and the destination's directory).
     pub fn create(dest: &Path) -> Result<Self> {
@@ -523,11 +550,19 @@ impl AtomicFile {
             file: Some(std::io::BufWriter::with_capacity(1 << 16, f)),
             written: 0,
             sent: 0,
+            dropped: 0,
         })
     }
 
     /// Flushes, syncs and renames the temporary file to its destination.
-    pub fn commit(mut self) -> Result<()> {
+    pub fn commit(self) -> Result<()> {
+        self.sync()?.persist()
+    }
+
+    /// Flushes and syncs the temporary file, leaving it under its temporary name: the slow
+    /// half of [`Self::commit`] (the fsync waits on the disk), which a caller can run early and
+    /// apart from the rename, so a group of files appears only once all of them are whole.
+    pub fn sync(mut self) -> Result<SyncedFile> {
         let f = self
             .file
             .take()
@@ -536,9 +571,28 @@ impl AtomicFile {
             .into_inner()
             .map_err(|e| Error::io(&self.dest, e.error()))?;
         f.sync_all().map_err(|e| Error::io(&self.dest, &e))?;
+        if self.sent > 0 {
+            // A large file (its writeback was started early): all of it is clean now, the
+            // pages an earlier hint found still being written included.
+            drop_cache(&f, 0, 0);
+        }
         drop(f);
         let AtomicFile { tmp, dest, .. } = self;
-        tmp.persist(&dest)
+        Ok(SyncedFile { tmp, dest })
+    }
+}
+
+/// A whole, synced temporary waiting to be renamed into place ([`AtomicFile::sync`]); dropped
+/// without [`SyncedFile::persist`], the temporary is removed.
+pub struct SyncedFile {
+    tmp: TempBeside,
+    dest: PathBuf,
+}
+
+impl SyncedFile {
+    /// Renames the temporary to its destination.
+    pub fn persist(self) -> Result<()> {
+        self.tmp.persist(&self.dest)
     }
 }
 
@@ -552,6 +606,9 @@ impl Write for AtomicFile {
         // What the buffer has passed to the file (the rest is still in the buffer).
         let in_file = self.written - f.buffer().len() as u64;
         if in_file - self.sent >= WRITEBACK_CHUNK {
+            // The chunk sent last time has had a chunk's writing to reach the disk.
+            drop_cache(f.get_ref(), self.dropped, self.sent - self.dropped);
+            self.dropped = self.sent;
             start_writeback(f.get_ref(), self.sent, in_file - self.sent);
             self.sent = in_file;
         }

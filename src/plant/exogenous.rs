@@ -559,7 +559,8 @@ enum Cadence {
 
 /// The per-turbine speed factors of one evaluation at free-stream speed `ws`, direction `wd`.
 fn factors(farm: &mut WakeFarm, res: &mut WakeResult, nt: usize, ws: f64, wd: f64) -> Vec<f64> {
-    farm.evaluate(ws, wd, res);
+    // The speeds only: the factors need no power lookup.
+    farm.evaluate_speeds(ws, wd, res);
     if ws > 0.1 {
         res.rotor_speed_mps.iter().map(|v| v / ws).collect()
     } else {

@@ -148,6 +148,26 @@ pub struct WakeFarm {
     yr: Vec<f64>,
     wake: Vec<[[f64; G]; G]>,
     ti: Vec<[[f64; G]; G]>,
+    /// Powers that depend on the farm's parameters and geometry only, kept between
+    /// evaluations (see [`Memo`]).
+    memo: Memo,
+}
+
+/// What [`WakeFarm::evaluate`] keeps between evaluations: values that depend on the farm's
+/// parameters (or, per turbine pair, on its geometry in the wind frame) and not on the flow,
+/// each with the bits of what it was computed from, so a value is reused only for the same
+/// inputs and gives the bits computing it again would. Why: `powf` was a tenth of an
+/// evaluation, and a day of WHOC wind evaluates 56 275 times from one direction.
+#[derive(Debug, Clone, Default)]
+struct Memo {
+    /// The shear factors `((hh + o) / hh)^alpha` of the grid rows, for (`d`, `hh`, `alpha`).
+    shear: Option<([u64; 3], [f64; G])>,
+    /// `ti0^ch_initial`, for (`ti0`, `ch_initial`).
+    ti_initial: Option<([u64; 2], f64)>,
+    /// Per turbine pair (`i * n + j`), `(dx / d)^ch_downstream` for the bits of `dx`, valid for
+    /// (`d`, `ch_downstream`) in `pair_key`.
+    pair_decay: Vec<(u64, f64)>,
+    pair_key: [u64; 2],
 }
 
 /// Result of one evaluation, per turbine in input order.
@@ -176,6 +196,7 @@ impl WakeFarm {
             yr: vec![0.0; n],
             wake: vec![[[0.0; G]; G]; n],
             ti: vec![[[0.0; G]; G]; n],
+            memo: Memo::default(),
             x_m,
             y_m,
             rotor_diameter_m,
@@ -248,9 +269,18 @@ impl WakeFarm {
         self.order.sort_by(|&a, &b| xr[a].total_cmp(&xr[b]));
         // Grid offsets and the free stream at each point (shear).
         let offs = [-d / 4.0, 0.0, d / 4.0];
+        let key = [d.to_bits(), hh.to_bits(), p.shear_exponent.to_bits()];
+        let shear = match self.memo.shear {
+            Some((k, f)) if k == key => f,
+            _ => {
+                let f = offs.map(|o| ((hh + o) / hh).powf(p.shear_exponent));
+                self.memo.shear = Some((key, f));
+                f
+            }
+        };
         let mut u0 = [0.0; G];
-        for (q, o) in offs.iter().enumerate() {
-            u0[q] = ws * ((hh + o) / hh).powf(p.shear_exponent);
+        for q in 0..G {
+            u0[q] = ws * shear[q];
         }
         let ti0 = p.turbulence_intensity;
         for k in 0..n {
@@ -288,8 +318,13 @@ impl WakeFarm {
     /// on the grid rows within two diameters of its axis.
     fn add_turbulence(&mut self, j: usize, y_i: f64, offs: &[f64; G], scale: f64, dx: f64) {
         let (d, p) = (self.rotor_diameter_m, self.params);
-        let ti0 = p.turbulence_intensity;
-        let added = scale * (dx / d).powf(p.ch_downstream);
+        self.add_turbulence_decayed(j, y_i, offs, scale * (dx / d).powf(p.ch_downstream));
+    }
+
+    /// [`Self::add_turbulence`] with the decayed intensity `added` given.
+    fn add_turbulence_decayed(&mut self, j: usize, y_i: f64, offs: &[f64; G], added: f64) {
+        let d = self.rotor_diameter_m;
+        let ti0 = self.params.turbulence_intensity;
         for pp in 0..G {
             if (y_i - (self.yr[j] + offs[pp])).abs() < 2.0 * d {
                 let combined = (added * added + ti0 * ti0).sqrt();
@@ -303,22 +338,55 @@ impl WakeFarm {
 
     /// Rotor-average speeds and powers for free-stream hub speed `ws` from direction `wd_deg`.
     pub fn evaluate(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) {
+        if self.evaluate_speeds(ws, wd_deg, out) {
+            let rho_f = self.density_factor();
+            for (p, &v) in out.power_kw.iter_mut().zip(&out.rotor_speed_mps) {
+                *p = self.table.power_kw(v * rho_f);
+            }
+        }
+    }
+
+    /// [`Self::evaluate`] without the powers (`out.power_kw` is left as it was, zeroed in calm
+    /// or NaN wind): the rotor speeds are all the wake factors need. Whether the wakes were
+    /// evaluated (false in calm or NaN wind).
+    pub fn evaluate_speeds(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) -> bool {
         let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out) else {
-            return;
+            return false;
         };
         let d = self.rotor_diameter_m;
         let p = self.params;
         let ti0 = p.turbulence_intensity;
+        let key = [ti0.to_bits(), p.ch_initial.to_bits()];
+        let ti_initial = match self.memo.ti_initial {
+            Some((k, v)) if k == key => v,
+            _ => {
+                let v = ti0.powf(p.ch_initial);
+                self.memo.ti_initial = Some((key, v));
+                v
+            }
+        };
+        let key = [d.to_bits(), p.ch_downstream.to_bits()];
+        if self.memo.pair_key != key || self.memo.pair_decay.len() != n * n {
+            self.memo.pair_key = key;
+            self.memo.pair_decay.clear();
+            // A NaN's bits never match a `dx`, which is finite: every pair starts unknown.
+            self.memo
+                .pair_decay
+                .resize(n * n, (f64::NAN.to_bits(), 0.0));
+        }
         let rotor_avg = |w: &[[f64; G]; G]| rotor_average(&u0, w);
         for oi in 0..n {
             let i = self.order[oi];
+            // Final here: only rotors upstream in the order (all done) add to this grid, so
+            // this is the rotor speed the evaluation returns.
             let v_i = rotor_avg(&self.wake[i]);
+            out.rotor_speed_mps[i] = v_i;
             let ct = self.thrust_at(v_i);
             let sq = (1.0 - ct).sqrt();
             let a_i = 0.5 * (1.0 - sq);
             let (x_i, y_i) = (self.xr[i], self.yr[i]);
             let ti_i = self.ti[i];
-            let wat_base = p.ch_constant * a_i.powf(p.ch_ai) * ti0.powf(p.ch_initial);
+            let wat_base = p.ch_constant * a_i.powf(p.ch_ai) * ti_initial;
             // The wake's start, initial width and expansion per point of this rotor's grid
             // depend on it alone, not on the turbine downstream: computed once here, with the
             // same expressions, so the bits are those of computing them per pair.
@@ -403,11 +471,16 @@ impl WakeFarm {
                 }
                 if affected > 0 && dx <= 15.0 * d {
                     let overlap = affected as f64 / (G * G) as f64;
-                    self.add_turbulence(j, y_i, &offs, overlap * wat_base, dx);
+                    let memo = &mut self.memo.pair_decay[i * n + j];
+                    if memo.0 != dx.to_bits() {
+                        *memo = (dx.to_bits(), (dx / d).powf(p.ch_downstream));
+                    }
+                    let decay = memo.1;
+                    self.add_turbulence_decayed(j, y_i, &offs, overlap * wat_base * decay);
                 }
             }
         }
-        self.finish(&u0, out);
+        true
     }
 
     /// [`WakeFarm::evaluate`] as first written, every term per grid point and downstream

@@ -253,11 +253,46 @@ impl PngFile {
         self.tmp.path()
     }
 
-    /// Moves the finished drawing into place.
+    /// Moves the finished drawing into place, or, on a thread drawing with its renames held
+    /// ([`hold_renames`]), keeps it for the caller to move: the final path either way.
     pub fn commit(self) -> Result<PathBuf> {
-        self.tmp.persist(&self.path)?;
-        Ok(self.path)
+        let path = self.path.clone();
+        let held = HELD.with(|h| match h.borrow_mut().as_mut() {
+            Some(v) => {
+                v.push(self);
+                None
+            }
+            None => Some(self),
+        });
+        if let Some(me) = held {
+            me.tmp.persist(&me.path)?;
+        }
+        Ok(path)
     }
+}
+
+thread_local! {
+    /// The drawings of this thread waiting to be moved into place, while renames are held.
+    static HELD: std::cell::RefCell<Option<Vec<PngFile>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `draw` on this thread with its figures' renames held, and returns them with its
+/// outcome; [`commit_held`] moves them into place. Why: a rename waits for the file system's
+/// journal, and while a day-long trace's fsync is in flight that is a third of a second, in
+/// which a drawing thread drew nothing (`compare` draws while its last traces are synced).
+pub fn hold_renames<T>(draw: impl FnOnce() -> T) -> (T, Vec<PngFile>) {
+    let before = HELD.with(|h| h.borrow_mut().replace(Vec::new()));
+    let out = draw();
+    let held = HELD.with(|h| std::mem::replace(&mut *h.borrow_mut(), before));
+    (out, held.unwrap_or_default())
+}
+
+/// Moves held drawings into place, in order; the first error (the rest are then removed).
+pub fn commit_held(held: Vec<PngFile>) -> Result<()> {
+    for f in held {
+        f.tmp.persist(&f.path)?;
+    }
+    Ok(())
 }
 
 /// A polyline `width_px` wide, solid or dashed, drawn as the union of its round-capped

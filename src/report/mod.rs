@@ -70,6 +70,19 @@ pub fn render(
     series: &[Series],
     metrics: &[(String, Metrics)],
 ) -> Result<Vec<Figure>> {
+    let (figs, held) = render_held(dir, meta, series, metrics)?;
+    draw::commit_held(held)?;
+    Ok(figs)
+}
+
+/// [`render`], with the figures drawn but not yet moved into place: the caller moves them
+/// ([`draw::commit_held`]) once the disk is quiet, or drops them (removing them).
+pub fn render_held(
+    dir: &Path,
+    meta: &FigureMeta,
+    series: &[Series],
+    metrics: &[(String, Metrics)],
+) -> Result<(Vec<Figure>, Vec<draw::PngFile>)> {
     let fig_dir = dir.join("figures");
     std::fs::create_dir_all(&fig_dir).map_err(|e| Error::io(&fig_dir, &e))?;
     let colours: Vec<_> = (0..series.len()).map(draw::supervisor_colour).collect();
@@ -188,8 +201,8 @@ pub fn render(
     run_jobs(jobs)
 }
 
-/// Runs the drawing jobs on up to two threads, keeping their order.
-fn run_jobs(jobs: Vec<(Figure, Job)>) -> Result<Vec<Figure>> {
+/// Runs the drawing jobs on up to two threads, keeping their order; the drawings, held.
+fn run_jobs(jobs: Vec<(Figure, Job)>) -> Result<(Vec<Figure>, Vec<draw::PngFile>)> {
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .clamp(1, 2);
@@ -202,7 +215,7 @@ fn run_jobs(jobs: Vec<(Figure, Job)>) -> Result<Vec<Figure>> {
                 loop {
                     let next = queue.lock().map(|mut q| q.pop()).unwrap_or(None);
                     let Some((i, job)) = next else { break };
-                    let r = job();
+                    let r = draw::hold_renames(job);
                     if let Ok(mut out) = results.lock() {
                         out.push((i, r));
                     }
@@ -217,12 +230,12 @@ fn run_jobs(jobs: Vec<(Figure, Job)>) -> Result<Vec<Figure>> {
     if results.len() != figs.len() {
         return Err(Error::internal("a drawing thread panicked"));
     }
-    for (_, r) in &results {
-        if let Err(e) = r {
-            return Err(e.clone());
-        }
+    let mut held = Vec::with_capacity(results.len());
+    for (_, (r, drawn)) in results {
+        r?;
+        held.extend(drawn);
     }
-    Ok(figs)
+    Ok((figs, held))
 }
 
 /// The summary's Markdown body after the scenario section: metrics table, figures, command.

@@ -114,6 +114,14 @@ pub trait Observer {
     }
 }
 
+/// An observer writing a file, whose finish comes in two halves: [`Self::finish_synced`]
+/// writes the rest and syncs it under its temporary name (the half that waits on the disk), and
+/// the caller renames it into place when it chooses. Its [`Observer::on_finish`] does both.
+pub trait FileObserver: Observer + Send {
+    /// Writes what is left and syncs the file, not yet in place (`None` when never started).
+    fn finish_synced(&mut self) -> Result<Option<crate::files::SyncedFile>>;
+}
+
 impl<T: Observer + ?Sized> Observer for &mut T {
     fn on_start(&mut self, info: &RunInfo) -> Result<()> {
         (**self).on_start(info)
@@ -331,6 +339,16 @@ impl<'s, O: Observer> Stepper<'s, O> {
     /// The run's fixed facts.
     pub fn spec(&self) -> &RunSpec {
         &self.spec
+    }
+
+    /// Whether every step of the run has been taken.
+    pub fn is_done(&self) -> bool {
+        self.k >= self.spec.n_steps
+    }
+
+    /// The observers, between steps.
+    pub fn observers_mut(&mut self) -> &mut O {
+        &mut self.observers
     }
 
     /// Simulates the steps up to (not including) `upto`, all held by the window `inputs` and

@@ -363,14 +363,31 @@ impl Observer for ParquetTraceWriter {
         }
     }
 
+    /// Writes the last row group and the footer and commits the file
+    /// ([`super::FileObserver::finish_synced`], then the rename).
     fn on_finish(&mut self) -> Result<()> {
+        use super::FileObserver;
+        match self.finish_synced()? {
+            Some(f) => f.persist(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl super::FileObserver for ParquetTraceWriter {
+    /// Writes the last row group and the footer, and syncs the file.
+    fn finish_synced(&mut self) -> Result<Option<crate::files::SyncedFile>> {
+        if self.writer.is_none() {
+            return Ok(None);
+        }
         self.flush()?;
         match self.writer.take() {
             Some(w) => w
                 .into_inner()
                 .map_err(|e| parquet_err(&self.path, e))?
-                .commit(),
-            None => Ok(()),
+                .sync()
+                .map(Some),
+            None => Ok(None),
         }
     }
 }

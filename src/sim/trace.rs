@@ -1,6 +1,6 @@
 //! Trace recording: in memory ([`TraceBuffer`]) and streamed to CSV ([`CsvTraceWriter`]).
 
-use super::{Observer, Row, RunInfo};
+use super::{FileObserver, Observer, Row, RunInfo};
 use crate::error::{Error, Result};
 use crate::files::AtomicFile;
 use crate::plant::Plant;
@@ -613,18 +613,29 @@ impl Observer for CsvTraceWriter {
         }
     }
 
+    /// Formats what is left and commits the file ([`FileObserver::finish_synced`], then the
+    /// rename).
+    fn on_finish(&mut self) -> Result<()> {
+        match self.finish_synced()? {
+            Some(f) => f.persist(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl FileObserver for CsvTraceWriter {
     /// Formats what is left (helping the pool rather than waiting on it, so a thread of the
     /// pool can finish here too), waits for the blocks other threads are formatting, and
-    /// commits the file.
-    fn on_finish(&mut self) -> Result<()> {
+    /// syncs the file.
+    fn finish_synced(&mut self) -> Result<Option<crate::files::SyncedFile>> {
         if self.shared.is_none() {
-            return Ok(());
+            return Ok(None);
         }
         if !self.block.rows.is_empty() {
             self.submit()?;
         }
         let Some(shared) = self.shared.take() else {
-            return Ok(());
+            return Ok(None);
         };
         while shared.work_one(false) {}
         let mut st = shared.lock();
@@ -641,7 +652,7 @@ impl Observer for CsvTraceWriter {
             return Err(e);
         }
         match file {
-            Some(f) => f.commit(),
+            Some(f) => f.sync().map(Some),
             None => Err(Error::internal("trace file committed twice")),
         }
     }

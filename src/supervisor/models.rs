@@ -132,9 +132,13 @@ impl WindModel {
 }
 
 /// The solar model of the paper.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct SolarModel {
-    site: Site,
+    /// The sun between minute knots (the plant's PV chain uses the same): a full ephemeris per
+    /// step was a tenth of an FO run's time, and the interpolation is within 5e-10 deg of it.
+    track: solar::position::SunTrack,
+    /// The site's pressure for refraction, mbar.
+    pressure_mbar: f64,
     mount: Mount,
     capacity_dc_kw: f64,
     capacity_ac_kw: f64,
@@ -171,12 +175,14 @@ pub fn mount_of(s: &SolarInfo) -> Mount {
 impl SolarModel {
     /// From the farm's nameplate data; `derate` lumps system losses and the inverter.
     pub fn new(s: &SolarInfo, derate: f64, albedo: f64) -> Self {
+        let site = Site {
+            latitude_deg: s.latitude_deg,
+            longitude_deg: s.longitude_deg,
+            elevation_m: s.elevation_m,
+        };
         SolarModel {
-            site: Site {
-                latitude_deg: s.latitude_deg,
-                longitude_deg: s.longitude_deg,
-                elevation_m: s.elevation_m,
-            },
+            track: solar::position::SunTrack::new(site),
+            pressure_mbar: solar::position::pressure_mbar(s.elevation_m),
             mount: mount_of(s),
             capacity_dc_kw: s.capacity_dc_kw,
             capacity_ac_kw: s.capacity_ac_kw,
@@ -199,7 +205,10 @@ impl SolarModel {
         air_temp_c: f64,
     ) -> f64 {
         if (unix_s - self.cached_at).abs() >= SUN_REFRESH_S {
-            let p = solar::sun_position(unix_s, &self.site, air_temp_c);
+            let p = self
+                .track
+                .at(unix_s)
+                .refracted(self.pressure_mbar, air_temp_c);
             self.sun_up = p.apparent_zenith_deg < 90.0;
             self.orientation = solar::orient(&self.mount, p.apparent_zenith_deg, p.azimuth_deg);
             self.cached_at = unix_s;

@@ -100,10 +100,17 @@ fn run_prepared(
     sink: &TraceSink,
     series: bool,
 ) -> Result<RunResult> {
-    let mut live = LiveRun::new(sc, tables, entry, sink, series, &supervisor::build)?;
+    let gate = std::sync::Arc::new(Gate::default());
+    let mut live = LiveRun::new(sc, tables, entry, sink, series, &supervisor::build, &gate)?;
     live.advance(sc, tables, inputs, plant_series, inputs.n)?;
     let (result, commit) = live.finish()?;
-    waited((result, PendingTraces(commit.into_iter().collect())))
+    waited((
+        result,
+        PendingTraces {
+            commits: commit.into_iter().collect(),
+            gate,
+        },
+    ))
 }
 
 /// Places an error raised while building or running `entry` of `sc` (a supervisor's own
@@ -140,6 +147,10 @@ struct LiveRun<'e> {
     phase: Option<Phase>,
     /// Wall time per step of its last advance, s: how [`advance_all`] orders the runs.
     step_s: Option<f64>,
+    /// Its trace file being finished, once the run has taken its last step.
+    commit: Option<Commit>,
+    /// Whether its group's trace files go into place.
+    gate: std::sync::Arc<Gate>,
 }
 
 /// Where a [`LiveRun`] is.
@@ -171,7 +182,7 @@ impl TraceFormat {
 }
 
 /// The writer of a trace file: Parquet for a `.parquet` path, CSV otherwise.
-fn trace_writer(path: &Path, per_turbine: bool) -> Box<dyn Observer + Send> {
+fn trace_writer(path: &Path, per_turbine: bool) -> Box<dyn sim::FileObserver> {
     if path.extension().is_some_and(|e| e == "parquet") {
         Box::new(sim::parquet::ParquetTraceWriter::new(path, per_turbine))
     } else {
@@ -184,7 +195,7 @@ struct Sinks {
     acc: MetricsAccumulator,
     buf: TraceBuffer,
     keep: bool,
-    writer: Option<Box<dyn Observer + Send>>,
+    writer: Option<Box<dyn sim::FileObserver>>,
     rec: Option<crate::report::SeriesRecorder>,
 }
 
@@ -227,7 +238,7 @@ impl Observer for Sinks {
         Ok(())
     }
     /// Finishes every sink but the trace writer, whose finish (the CSV blocks still to format,
-    /// then the commit's fsync, which waits on the disk) [`LiveRun::finish`] hands to its own
+    /// then the fsync, which waits on the disk) [`LiveRun::start_commit`] hands to its own
     /// thread.
     fn on_finish(&mut self) -> Result<()> {
         self.each(false, |o| o.on_finish())
@@ -242,6 +253,7 @@ impl<'e> LiveRun<'e> {
         sink: &TraceSink,
         series: bool,
         build: &Builder,
+        gate: &std::sync::Arc<Gate>,
     ) -> Result<Self> {
         let per_turbine = sc.spec.output.per_turbine;
         let sinks = Sinks {
@@ -259,6 +271,8 @@ impl<'e> LiveRun<'e> {
             forecasts: ForecastBuilder::new(sc, entry, tables),
             phase: Some(Phase::Ready(build(entry, sc)?, Box::new(sinks))),
             step_s: None,
+            commit: None,
+            gate: gate.clone(),
         })
     }
 
@@ -307,31 +321,36 @@ impl<'e> LiveRun<'e> {
         matches!(self.phase, Some(Phase::Running(_)))
     }
 
-    /// The run's result, and the commit of its trace file (if it writes one) started on its own
-    /// thread.
-    fn finish(self) -> Result<(RunResult, Option<Commit>)> {
-        let Some(Phase::Running(stepper)) = self.phase else {
+    /// Whether the run has taken its last step.
+    fn is_done(&self) -> bool {
+        matches!(&self.phase, Some(Phase::Running(s)) if s.is_done())
+    }
+
+    /// Hands the trace file's finish to its own thread once the run has taken its last step
+    /// (the CSV blocks still to format, the fsync): it then waits on the disk while the other
+    /// runs of the group still compute, where it used to start only after the last of them.
+    /// The file goes into place only when the group's gate opens.
+    fn start_commit(&mut self) -> Result<()> {
+        if self.commit.is_some() {
+            return Ok(());
+        }
+        let Some(Phase::Running(s)) = self.phase.as_mut() else {
+            return Ok(());
+        };
+        if let Some(w) = s.observers_mut().writer.take() {
+            self.commit = Some(Commit::start(&self.entry.name, w, &self.gate)?);
+        }
+        Ok(())
+    }
+
+    /// The run's result, and the commit of its trace file (if it writes one), started on its
+    /// own thread.
+    fn finish(mut self) -> Result<(RunResult, Option<Commit>)> {
+        self.start_commit()?;
+        let Some(Phase::Running(stepper)) = self.phase.take() else {
             return Err(Error::internal("run finished before it started"));
         };
-        let (outcome, mut s) = stepper.finish()?;
-        let name = &self.entry.name;
-        let commit = s
-            .writer
-            .take()
-            .map(|mut w| {
-                std::thread::Builder::new()
-                    .name(format!("commit {name}"))
-                    .spawn(move || w.on_finish())
-                    .map(|thread| (name.clone(), thread))
-                    .map_err(|e| {
-                        // The writer went with the closure: its temporary is removed.
-                        Error::new(
-                            ErrorKind::Io,
-                            format!("could not start a thread to write the trace of `{name}`: {e}"),
-                        )
-                    })
-            })
-            .transpose()?;
+        let (outcome, s) = stepper.finish()?;
         Ok((
             RunResult {
                 supervisor: self.entry.name.clone(),
@@ -340,32 +359,130 @@ impl<'e> LiveRun<'e> {
                 trace: s.keep.then_some(s.buf),
                 series: s.rec.map(|r| r.series),
             },
-            commit,
+            self.commit.take(),
         ))
     }
 }
 
-/// A trace file being committed on its own thread: the run's name and the thread.
-type Commit = (String, std::thread::JoinHandle<Result<()>>);
+/// Whether a group's synced trace files go into place, decided once for all of them: yes when
+/// every run of the group finished, no when the group failed or was dropped (the temporaries
+/// are then removed), so a failed group puts none of its files in place.
+#[derive(Default)]
+pub(crate) struct Gate {
+    open: std::sync::Mutex<Option<bool>>,
+    decided: std::sync::Condvar,
+}
 
-/// Trace files still being committed (flushed, synced and renamed into place, each on its own
-/// thread) while the caller goes on: `compare` draws its figures meanwhile, since five day-long
-/// traces wait up to half a second on the disk. [`PendingTraces::wait`] joins them and reports
-/// the first failure; dropped unwaited, it still joins them, so no file is written after the
-/// caller returns.
+impl Gate {
+    /// Decides; the first decision stands.
+    fn decide(&self, open: bool) {
+        let mut g = self.open.lock().unwrap_or_else(|p| p.into_inner());
+        if g.is_none() {
+            *g = Some(open);
+        }
+        drop(g);
+        self.decided.notify_all();
+    }
+
+    /// Waits for the decision.
+    fn wait(&self) -> bool {
+        let mut g = self.open.lock().unwrap_or_else(|p| p.into_inner());
+        loop {
+            match *g {
+                Some(open) => return open,
+                None => g = self.decided.wait(g).unwrap_or_else(|p| p.into_inner()),
+            }
+        }
+    }
+}
+
+/// A trace file being finished on its own thread: written and synced at once, renamed into
+/// place when its group's [`Gate`] opens. Dropped unjoined, it closes the gate (the group did
+/// not finish) and joins the thread, so no file is written after the drop returns.
+pub(crate) struct Commit {
+    name: String,
+    thread: Option<std::thread::JoinHandle<Result<()>>>,
+    gate: std::sync::Arc<Gate>,
+}
+
+impl Commit {
+    /// Starts finishing `w`, the trace of run `name`.
+    fn start(
+        name: &str,
+        mut w: Box<dyn sim::FileObserver>,
+        gate: &std::sync::Arc<Gate>,
+    ) -> Result<Commit> {
+        let g = gate.clone();
+        let thread = std::thread::Builder::new()
+            .name(format!("commit {name}"))
+            .spawn(move || {
+                let synced = w.finish_synced()?;
+                drop(w);
+                match synced {
+                    Some(f) if g.wait() => f.persist(),
+                    // Dropped: the temporary is removed.
+                    _ => Ok(()),
+                }
+            })
+            .map_err(|e| {
+                // The writer went with the closure: its temporary is removed.
+                Error::new(
+                    ErrorKind::Io,
+                    format!("could not start a thread to write the trace of `{name}`: {e}"),
+                )
+            })?;
+        Ok(Commit {
+            name: name.to_string(),
+            thread: Some(thread),
+            gate: gate.clone(),
+        })
+    }
+
+    /// Waits for the thread: its outcome.
+    fn join(mut self) -> Result<()> {
+        match self.thread.take() {
+            Some(h) => h.join().unwrap_or_else(|_| {
+                Err(Error::internal(format!(
+                    "writing the trace of `{}` panicked",
+                    self.name
+                )))
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Commit {
+    fn drop(&mut self) {
+        if let Some(h) = self.thread.take() {
+            self.gate.decide(false);
+            let _ = h.join();
+        }
+    }
+}
+
+/// Trace files still being committed (each on its own thread) while the caller goes on:
+/// `compare` draws its figures meanwhile, since five day-long traces wait up to half a second
+/// on the disk. [`PendingTraces::wait`] joins them and reports the first failure; dropped
+/// unwaited, it still joins them, so no file is written after the caller returns.
 #[must_use = "wait() reports whether the traces were written"]
-pub(crate) struct PendingTraces(Vec<Commit>);
+pub(crate) struct PendingTraces {
+    commits: Vec<Commit>,
+    gate: std::sync::Arc<Gate>,
+}
 
 impl PendingTraces {
+    /// Lets the synced files go into place as soon as each is ready (the group finished).
+    fn release(&self) {
+        self.gate.decide(true);
+    }
+
     /// Waits for every commit; the first error in the scenario's order.
     pub(crate) fn wait(mut self) -> Result<()> {
+        self.release();
         let mut first = Ok(());
-        for (name, h) in self.0.drain(..) {
-            let r = h.join().unwrap_or_else(|_| {
-                Err(Error::internal(format!(
-                    "writing the trace of `{name}` panicked"
-                )))
-            });
+        for c in self.commits.drain(..) {
+            let r = c.join();
             if first.is_ok() {
                 first = r;
             }
@@ -378,14 +495,6 @@ impl PendingTraces {
 fn waited<T>((value, pending): (T, PendingTraces)) -> Result<T> {
     pending.wait()?;
     Ok(value)
-}
-
-impl Drop for PendingTraces {
-    fn drop(&mut self) {
-        for (_, h) in self.0.drain(..) {
-            let _ = h.join();
-        }
-    }
 }
 
 pub use crate::scenario::STREAM_SEGMENT_S;
@@ -497,11 +606,13 @@ fn run_entries_pending(
     // The plant's tables are read once and shared by the input stream, every supervisor's
     // plant and the oracle forecasts.
     let tables = PlantTables::read(sc)?;
+    let gate = std::sync::Arc::new(Gate::default());
     let mut runs = entries
         .iter()
         .zip(sinks)
         .map(|(e, sink)| {
-            LiveRun::new(sc, &tables, e, sink, series, build).map_err(|x| locate_entry(x, sc, e))
+            LiveRun::new(sc, &tables, e, sink, series, build, &gate)
+                .map_err(|x| locate_entry(x, sc, e))
         })
         .collect::<Result<Vec<_>>>()?;
     // What must be held past a segment's end: the longest look-ahead of the group.
@@ -554,11 +665,14 @@ fn run_entries_pending(
     }
     progress.finish();
     let mut results = Vec::with_capacity(runs.len());
-    let mut pending = PendingTraces(Vec::new());
+    let mut pending = PendingTraces {
+        commits: Vec::new(),
+        gate,
+    };
     for r in runs {
         let (result, commit) = r.finish()?;
         results.push(result);
-        pending.0.extend(commit);
+        pending.commits.extend(commit);
     }
     if streamed && !whole_because.is_empty() {
         // Said once per run of the group, so `hwb run` shows it with the supervisors' warnings.
@@ -573,6 +687,8 @@ fn run_entries_pending(
             }
         }
     }
+    // Every run finished: the traces go into place as each is synced, while the caller goes on.
+    pending.release();
     Ok((results, pending))
 }
 
@@ -602,6 +718,9 @@ fn advance_all(
         let entry = r.entry;
         r.advance(sc, tables, window, plant_series, upto)
             .map_err(|x| locate_entry(x, sc, entry))?;
+        if r.is_done() {
+            r.start_commit()?;
+        }
         if upto > from {
             r.step_s = Some(t.elapsed().as_secs_f64() / (upto - from) as f64);
         }
@@ -715,12 +834,17 @@ pub fn compare_as(
             command: command.to_string(),
         };
         let t = std::time::Instant::now();
-        let figures = crate::report::render(dir, &meta.figure, &series, &rows);
+        // Drawn while the last traces are synced; moved into place after them.
+        let figures = crate::report::render_held(dir, &meta.figure, &series, &rows);
         (figures, t.elapsed().as_secs_f64(), meta)
     });
     pending.wait()?;
     let (figures, draw_s, meta) = match drawn {
-        Some((figures, s, meta)) => (figures?, Some(s), Some(meta)),
+        Some((figures, s, meta)) => {
+            let (figures, held) = figures?;
+            crate::report::draw::commit_held(held)?;
+            (figures, Some(s), Some(meta))
+        }
         None => (Vec::new(), None, None),
     };
     write_metrics(dir, sc, &results)?;
@@ -972,34 +1096,118 @@ mod tests {
     use super::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
+    /// A trace writer whose finish sleeps `ms`, counts itself done and fails when `fail`, or
+    /// writes `dest` (synced, not yet in place).
+    struct FakeWriter {
+        ms: u64,
+        fail: bool,
+        dest: Option<std::path::PathBuf>,
+        done: &'static AtomicUsize,
+    }
+
+    impl Observer for FakeWriter {
+        fn on_step(&mut self, _: &sim::Row, _: &crate::plant::Plant) -> Result<()> {
+            Ok(())
+        }
+    }
+
+    impl sim::FileObserver for FakeWriter {
+        fn finish_synced(&mut self) -> Result<Option<files::SyncedFile>> {
+            std::thread::sleep(std::time::Duration::from_millis(self.ms));
+            self.done.fetch_add(1, Ordering::SeqCst);
+            if self.fail {
+                return Err(Error::new(ErrorKind::Io, format!("{} ms failed", self.ms)));
+            }
+            match &self.dest {
+                Some(d) => {
+                    let mut f = files::AtomicFile::create(d)?;
+                    std::io::Write::write_all(&mut f, b"whole\n").map_err(|e| Error::io(d, &e))?;
+                    f.sync().map(Some)
+                }
+                None => Ok(None),
+            }
+        }
+    }
+
+    fn fake(
+        ms: u64,
+        fail: bool,
+        dest: Option<&Path>,
+        done: &'static AtomicUsize,
+    ) -> Box<FakeWriter> {
+        Box::new(FakeWriter {
+            ms,
+            fail,
+            dest: dest.map(Path::to_path_buf),
+            done,
+        })
+    }
+
     #[test]
     fn pending_traces_are_all_joined_and_report_the_first_failure_in_order() {
         static DONE: AtomicUsize = AtomicUsize::new(0);
-        let commit = |name: &str, ms: u64, fail: bool| -> Commit {
-            let n = name.to_string();
-            let thread = std::thread::spawn(move || {
-                std::thread::sleep(std::time::Duration::from_millis(ms));
-                DONE.fetch_add(1, Ordering::SeqCst);
-                if fail {
-                    Err(Error::new(ErrorKind::Io, format!("{n} failed")))
-                } else {
-                    Ok(())
-                }
-            });
-            (name.to_string(), thread)
-        };
+        let gate = std::sync::Arc::new(Gate::default());
+        let start = |ms, fail| Commit::start("x", fake(ms, fail, None, &DONE), &gate).unwrap();
         // The second fails before the first ends, the third before both: the second is reported.
-        let p = PendingTraces(vec![
-            commit("a", 60, false),
-            commit("b", 30, true),
-            commit("c", 1, true),
-        ]);
+        let p = PendingTraces {
+            commits: vec![start(60, false), start(30, true), start(1, true)],
+            gate: gate.clone(),
+        };
         let e = p.wait().expect_err("a failed commit was not reported");
-        assert!(e.to_string().contains("b failed"), "{e}");
+        assert!(e.to_string().contains("30 ms failed"), "{e}");
         assert_eq!(DONE.load(Ordering::SeqCst), 3);
         // Dropped without waiting: joined before the drop returns.
-        drop(PendingTraces(vec![commit("d", 60, false)]));
+        let gate = std::sync::Arc::new(Gate::default());
+        drop(PendingTraces {
+            commits: vec![Commit::start("d", fake(60, false, None, &DONE), &gate).unwrap()],
+            gate,
+        });
         assert_eq!(DONE.load(Ordering::SeqCst), 4);
-        assert!(PendingTraces(Vec::new()).wait().is_ok());
+        let gate = std::sync::Arc::new(Gate::default());
+        assert!(
+            PendingTraces {
+                commits: Vec::new(),
+                gate
+            }
+            .wait()
+            .is_ok()
+        );
+    }
+
+    /// Only a released group puts its synced files in place; a group dropped before its
+    /// release (a run of it failed) leaves neither the files nor their temporaries, even for
+    /// the runs that had finished.
+    #[test]
+    fn synced_traces_go_into_place_only_when_their_group_is_released() {
+        static DONE: AtomicUsize = AtomicUsize::new(0);
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+        let group = |release: bool| {
+            let gate = std::sync::Arc::new(Gate::default());
+            let p = PendingTraces {
+                commits: vec![
+                    Commit::start("a", fake(1, false, Some(&a), &DONE), &gate).unwrap(),
+                    Commit::start("b", fake(40, false, Some(&b), &DONE), &gate).unwrap(),
+                ],
+                gate,
+            };
+            // The first has surely synced (and waits at the gate) by now.
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            assert!(
+                !a.exists() && !b.exists(),
+                "a file went into place before the release"
+            );
+            if release {
+                p.release();
+            }
+            drop(p);
+        };
+        group(false);
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert!(left.is_empty(), "a dropped group left files: {left:?}");
+        group(true);
+        assert_eq!(std::fs::read(&a).unwrap(), b"whole\n");
+        assert_eq!(std::fs::read(&b).unwrap(), b"whole\n");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     }
 }

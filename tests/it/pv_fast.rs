@@ -353,5 +353,49 @@ fn the_wake_evaluation_keeps_the_bits_of_its_first_version() {
             }
         }
         assert_eq!(n, 10_800);
+        // One direction held while the speed moves (what the powers kept between evaluations
+        // are for), then the parameters changed under the kept values: each evaluation, and
+        // the speeds-only one, has the bits of the first version on a farm built afresh with
+        // the parameters in force (which shares nothing kept with `farm`).
+        let mut speeds = WakeResult::default();
+        let fresh = |f: &WakeFarm| {
+            WakeFarm::new(
+                f.x_m.clone(),
+                f.y_m.clone(),
+                f.rotor_diameter_m,
+                f.hub_height_m,
+                f.table.clone(),
+                f.params,
+            )
+        };
+        let mut reference = fresh(&farm);
+        for k in 0..400 {
+            // Mid-way through a run of one direction, so kept values are met again.
+            if k == 210 {
+                farm.params.shear_exponent = 0.2;
+                farm.params.turbulence_intensity = 0.09;
+                farm.params.ch_initial = 0.1;
+                farm.params.ch_downstream = -0.4;
+                farm.rotor_diameter_m = 110.0;
+                reference = fresh(&farm);
+            }
+            let ws = 4.0 + 0.061 * (k % 100) as f64;
+            let wd = if k % 50 < 25 { 270.0 } else { 263.5 };
+            farm.evaluate(ws, wd, &mut a);
+            reference.evaluate_reference(ws, wd, &mut b);
+            assert!(farm.evaluate_speeds(ws, wd, &mut speeds));
+            for ((p, q), r) in a
+                .rotor_speed_mps
+                .iter()
+                .zip(&b.rotor_speed_mps)
+                .zip(&speeds.rotor_speed_mps)
+            {
+                assert_eq!(p.to_bits(), q.to_bits(), "ws {ws} wd {wd}");
+                assert_eq!(r.to_bits(), q.to_bits(), "speeds only: ws {ws} wd {wd}");
+            }
+            for (p, q) in a.power_kw.iter().zip(&b.power_kw) {
+                assert_eq!(p.to_bits(), q.to_bits(), "ws {ws} wd {wd}");
+            }
+        }
     }
 }
