@@ -489,7 +489,7 @@ const WRITEBACK_CHUNK: u64 = 8 << 20;
 
 /// Asks the kernel to start writing `len` bytes of `f` from `offset` to the disk, without
 /// waiting for them to be written (it can block briefly when the device's queue is full), so a
-/// large file's final fsync (in [`AtomicFile::commit`]) waits only for its tail rather than
+/// large file's final fsync (in [`AtomicFile::sync`]) waits only for its tail rather than
 /// for the whole file: five day-long traces spent 0.5 s in fsync after the runs ended. A hint
 /// only: an error here shows again at the fsync, which is checked.
 #[cfg(target_os = "linux")]
@@ -512,8 +512,9 @@ fn start_writeback(f: &std::fs::File, offset: u64, len: u64) {
 #[cfg(not(target_os = "linux"))]
 fn start_writeback(_f: &std::fs::File, _offset: u64, _len: u64) {}
 
-/// Tells the kernel the `len` bytes of `f` from `offset` will not be read again, so their
-/// page cache is let go as soon as it is written (pages still dirty stay). Why: a written file's
+/// Tells the kernel the `len` bytes of `f` from `offset` (to the end when `len` is 0) will not
+/// be read again, so the pages of them already on the disk are let go now (those still being
+/// written stay, until the call after the fsync). Why: a written file's
 /// cache is otherwise torn down when the file is next replaced, inside the rename, at ~0.5 ms a
 /// megabyte: 0.1–0.3 s at the end of a `compare` that replaces five day-long traces, while
 /// here it is done a chunk at a time as the run computes. A hint only.
@@ -561,7 +562,8 @@ impl AtomicFile {
 
     /// Flushes and syncs the temporary file, leaving it under its temporary name: the slow
     /// half of [`Self::commit`] (the fsync waits on the disk), which a caller can run early and
-    /// apart from the rename, so a group of files appears only once all of them are whole.
+    /// rename later (a run's trace is synced when the run ends, and renamed only if every run
+    /// of its group finished).
     pub fn sync(mut self) -> Result<SyncedFile> {
         let f = self
             .file
@@ -606,8 +608,11 @@ impl Write for AtomicFile {
         // What the buffer has passed to the file (the rest is still in the buffer).
         let in_file = self.written - f.buffer().len() as u64;
         if in_file - self.sent >= WRITEBACK_CHUNK {
-            // The chunk sent last time has had a chunk's writing to reach the disk.
-            drop_cache(f.get_ref(), self.dropped, self.sent - self.dropped);
+            // The chunk sent last time has had a chunk's writing to reach the disk. (Only a
+            // range that is not empty: a length of 0 would mean the whole file.)
+            if self.sent > self.dropped {
+                drop_cache(f.get_ref(), self.dropped, self.sent - self.dropped);
+            }
             self.dropped = self.sent;
             start_writeback(f.get_ref(), self.sent, in_file - self.sent);
             self.sent = in_file;

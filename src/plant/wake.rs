@@ -223,12 +223,15 @@ impl WakeFarm {
 
     /// The common start of an evaluation: sizes `out`, rotates the farm into the wind frame and
     /// orders it, clears the wake and turbulence grids; `None` (with `out` zeroed) in calm or
-    /// NaN wind. Returns the turbine count, the grid offsets and the free stream per row (shear).
+    /// NaN wind. Returns the turbine count, the grid offsets and the free stream per row (shear,
+    /// its factors from the [`Memo`] when `memo`; the reference computes them afresh, so a test
+    /// comparing the two also checks the memo).
     fn prepare(
         &mut self,
         ws: f64,
         wd_deg: f64,
         out: &mut WakeResult,
+        memo: bool,
     ) -> Option<(usize, [f64; G], [f64; G])> {
         let n = self.n();
         out.rotor_speed_mps.resize(n, 0.0);
@@ -271,7 +274,8 @@ impl WakeFarm {
         let offs = [-d / 4.0, 0.0, d / 4.0];
         let key = [d.to_bits(), hh.to_bits(), p.shear_exponent.to_bits()];
         let shear = match self.memo.shear {
-            Some((k, f)) if k == key => f,
+            Some((k, f)) if k == key && memo => f,
+            _ if !memo => offs.map(|o| ((hh + o) / hh).powf(p.shear_exponent)),
             _ => {
                 let f = offs.map(|o| ((hh + o) / hh).powf(p.shear_exponent));
                 self.memo.shear = Some((key, f));
@@ -350,7 +354,7 @@ impl WakeFarm {
     /// or NaN wind): the rotor speeds are all the wake factors need. Whether the wakes were
     /// evaluated (false in calm or NaN wind).
     pub fn evaluate_speeds(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) -> bool {
-        let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out) else {
+        let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out, true) else {
             return false;
         };
         let d = self.rotor_diameter_m;
@@ -487,7 +491,7 @@ impl WakeFarm {
     /// turbine: kept so a test can hold the evaluation to it bit for bit.
     #[doc(hidden)]
     pub fn evaluate_reference(&mut self, ws: f64, wd_deg: f64, out: &mut WakeResult) {
-        let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out) else {
+        let Some((n, offs, u0)) = self.prepare(ws, wd_deg, out, false) else {
             return;
         };
         let d = self.rotor_diameter_m;

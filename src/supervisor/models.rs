@@ -134,11 +134,14 @@ impl WindModel {
 /// The solar model of the paper.
 #[derive(Debug, Clone)]
 pub struct SolarModel {
+    site: Site,
     /// The sun between minute knots (the plant's PV chain uses the same): a full ephemeris per
     /// step was a tenth of an FO run's time, and the interpolation is within 5e-10 deg of it.
     track: solar::position::SunTrack,
     /// The site's pressure for refraction, mbar.
     pressure_mbar: f64,
+    /// Unix time of the last position taken from the track (NaN before the first).
+    track_at: f64,
     mount: Mount,
     capacity_dc_kw: f64,
     capacity_ac_kw: f64,
@@ -181,7 +184,9 @@ impl SolarModel {
             elevation_m: s.elevation_m,
         };
         SolarModel {
+            site,
             track: solar::position::SunTrack::new(site),
+            track_at: f64::NAN,
             pressure_mbar: solar::position::pressure_mbar(s.elevation_m),
             mount: mount_of(s),
             capacity_dc_kw: s.capacity_dc_kw,
@@ -205,10 +210,18 @@ impl SolarModel {
         air_temp_c: f64,
     ) -> f64 {
         if (unix_s - self.cached_at).abs() >= SUN_REFRESH_S {
-            let p = self
-                .track
-                .at(unix_s)
-                .refracted(self.pressure_mbar, air_temp_c);
+            // The track pays four ephemerides for a jump of more than one knot (a planner's
+            // samples far apart, its return to the present at a re-plan), so a call far from
+            // the last one takes the ephemeris directly (one): the sequence of calls decides
+            // which, so the bits are repeatable.
+            let near = (unix_s - self.track_at).abs() <= 2.0 * solar::position::TRACK_KNOT_S;
+            let topo = if near {
+                self.track.at(unix_s)
+            } else {
+                solar::position::topocentric(unix_s, &self.site)
+            };
+            self.track_at = unix_s;
+            let p = topo.refracted(self.pressure_mbar, air_temp_c);
             self.sun_up = p.apparent_zenith_deg < 90.0;
             self.orientation = solar::orient(&self.mount, p.apparent_zenith_deg, p.azimuth_deg);
             self.cached_at = unix_s;

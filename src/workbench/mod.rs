@@ -365,8 +365,10 @@ impl<'e> LiveRun<'e> {
 }
 
 /// Whether a group's synced trace files go into place, decided once for all of them: yes when
-/// every run of the group finished, no when the group failed or was dropped (the temporaries
-/// are then removed), so a failed group puts none of its files in place.
+/// every run of the group finished its steps, no when a run failed or the group was dropped
+/// (the temporaries are then removed), so a failed run puts none of its group's files in place.
+/// Once it is open each file goes into place as soon as it is synced: a trace that then fails
+/// to write (a full disk) is reported, and the others of the group are already in place.
 #[derive(Default)]
 pub(crate) struct Gate {
     open: std::sync::Mutex<Option<bool>>,
@@ -397,8 +399,9 @@ impl Gate {
 }
 
 /// A trace file being finished on its own thread: written and synced at once, renamed into
-/// place when its group's [`Gate`] opens. Dropped unjoined, it closes the gate (the group did
-/// not finish) and joins the thread, so no file is written after the drop returns.
+/// place when its group's [`Gate`] opens. Dropped unjoined, it closes the gate if it is still
+/// undecided (the group did not finish) and joins the thread, so no file is written after the
+/// drop returns.
 pub(crate) struct Commit {
     name: String,
     thread: Option<std::thread::JoinHandle<Result<()>>>,
