@@ -452,10 +452,20 @@ impl TempBeside {
 }
 
 impl Drop for TempBeside {
+    /// Removes the temporary; one that cannot be removed (its folder made read-only while the
+    /// run went on) is named on stderr rather than left behind in silence.
     fn drop(&mut self) {
         if let Some(p) = self.path.take() {
             let key = p.to_path_buf();
-            drop(p); // removes the file
+            if let Err(e) = p.close()
+                && e.kind() != std::io::ErrorKind::NotFound
+            {
+                eprintln!(
+                    "warning: could not remove the temporary {}: {e} (a later run writing to \
+                     that folder removes it)",
+                    key.display()
+                );
+            }
             live(|s| {
                 s.remove(&key);
             });

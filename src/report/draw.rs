@@ -115,7 +115,7 @@ impl TimeAxis {
 /// column the minimum and the maximum, in the order they occur, so every spike stays visible
 /// and the line stays continuous. NaN values break nothing: they are skipped.
 pub fn minmax(
-    x: &[f32],
+    x: &[f64],
     y: &[f32],
     x_scale: f64,
     y_scale: f64,
@@ -124,7 +124,7 @@ pub fn minmax(
     columns: usize,
 ) -> Vec<(f64, f64)> {
     let n = x.len().min(y.len());
-    let pt = |i: usize| (x[i] as f64 / x_scale, y[i] as f64 / y_scale);
+    let pt = |i: usize| (x[i] / x_scale, y[i] as f64 / y_scale);
     if n <= 2 * columns.max(1) {
         return (0..n).filter(|&i| y[i].is_finite()).map(pt).collect();
     }
@@ -136,8 +136,7 @@ pub fn minmax(
     // floor. A sample within rounding of a column's edge may fall either side of it.
     let per_x = columns as f64 / (width * x_scale);
     let offset = x0 / width * columns as f64;
-    let col_of =
-        |i: usize| ((x[i] as f64 * per_x - offset).max(0.0) as i64).min(columns as i64 - 1);
+    let col_of = |i: usize| ((x[i] * per_x - offset).max(0.0) as i64).min(columns as i64 - 1);
     let mut i = 0;
     while i < n {
         let c = col_of(i);

@@ -6,13 +6,14 @@ use crate::sim::{Observer, Row, RunInfo};
 use std::path::Path;
 
 /// One supervisor's run, the columns the figures need (f32: drawing needs no more, and a day at
-/// 1 s stays a few MB per supervisor).
+/// 1 s stays a few MB per supervisor; times in f64, since a year at 1 s passes 2^24 s, beyond
+/// which f32 cannot tell one second from the next).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Series {
     /// Supervisor name.
     pub supervisor: String,
     /// Time after the start, s.
-    pub t_s: Vec<f32>,
+    pub t_s: Vec<f64>,
     /// The reference tracked, kW: the demand, or the export limit in force where that is lower
     /// (NaN without a reference).
     pub demand_kw: Vec<f32>,
@@ -100,10 +101,9 @@ impl Series {
             .collect();
         let cols = crate::sim::parquet::read_numbers(path, &names)?;
         let mut s = Series::new(supervisor);
-        let get = |i: usize| -> Result<Vec<f32>> {
+        let get64 = |i: usize| -> Result<Vec<f64>> {
             match &cols[i] {
-                // Powers and times held as f32 for the figures, as the CSV reader holds them.
-                Some(v) => Ok(v.iter().map(|&x| x as f32).collect()),
+                Some(v) => Ok(v.clone()),
                 None if i < REQUIRED.len() + 5 => Err(Error::new(
                     ErrorKind::MissingColumn,
                     format!("the trace has no column `{}`", names[i]),
@@ -113,7 +113,11 @@ impl Series {
                 None => Ok(Vec::new()),
             }
         };
-        s.t_s = get(0)?;
+        // Powers held as f32 for the figures, as the CSV reader holds them.
+        let get = |i: usize| -> Result<Vec<f32>> {
+            Ok(get64(i)?.into_iter().map(|x| x as f32).collect())
+        };
+        s.t_s = get64(0)?;
         s.plant_kw = get(1)?;
         s.wind_available_kw = get(2)?;
         s.wind_kw = get(3)?;
@@ -163,7 +167,7 @@ impl Series {
             }
         }
         // NaN times fail too (`partial_cmp` is not `Greater` for them).
-        let increasing = |w: &[f32]| w[1].partial_cmp(&w[0]) == Some(std::cmp::Ordering::Greater);
+        let increasing = |w: &[f64]| w[1].partial_cmp(&w[0]) == Some(std::cmp::Ordering::Greater);
         if let Some(i) = s.t_s.windows(2).position(|w| !increasing(w)) {
             return Err(Error::new(
                 ErrorKind::TimeNotIncreasing,
@@ -184,8 +188,9 @@ impl Series {
         let col = |name: &str| t.column(name);
         let required = REQUIRED;
         let mut s = Series::new(supervisor);
+        let t_s = t.numbers(col("t_s")?)?;
         let mut req: Vec<Vec<f32>> = Vec::new();
-        for name in required {
+        for name in &required[1..] {
             req.push(
                 t.numbers(col(name)?)?
                     .into_iter()
@@ -233,7 +238,7 @@ impl Series {
         }
         let mut it = req.into_iter();
         let mut next = || it.next().unwrap_or_default();
-        s.t_s = next();
+        s.t_s = t_s;
         s.plant_kw = next();
         s.wind_available_kw = next();
         s.wind_kw = next();
@@ -290,8 +295,8 @@ impl Observer for SeriesRecorder {
         self.series = Series::new(&name);
         let n = info.n_steps;
         let s = &mut self.series;
+        s.t_s.reserve(n);
         for v in [
-            &mut s.t_s,
             &mut s.demand_kw,
             &mut s.plant_kw,
             &mut s.wind_available_kw,
@@ -313,7 +318,7 @@ impl Observer for SeriesRecorder {
     fn on_step(&mut self, r: &Row, _plant: &Plant) -> Result<()> {
         let s = &mut self.series;
         let p = &r.plant;
-        s.t_s.push(r.t_s as f32);
+        s.t_s.push(r.t_s);
         s.demand_kw.push(r.reference_kw() as f32);
         s.limited |= p.poi_limit_kw.is_some();
         s.plant_kw.push(p.plant_kw as f32);

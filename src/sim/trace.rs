@@ -212,23 +212,23 @@ impl Cell {
 /// above it (a held set point, a state of charge at rest, the weather between its samples) or
 /// of the cell to its left (a turbine's output equal to its available power) or two to its
 /// left (the same quantity of the turbine before) is copied, not formatted again. Nearly half
-/// the cells of a day's trace repeat one of them.
+/// the cells of a day's trace repeat one of them. Lines are formatted straight into the
+/// caller's buffer, which keeps the previous line where it was formatted (a line formatted
+/// apart and then copied into the buffer cost every byte one more copy: 5 % of `compare`).
 #[derive(Debug, Default)]
 struct LineFormatter {
-    /// The line being formatted, and the previous one.
-    cur: Vec<u8>,
-    prev: Vec<u8>,
-    /// Per cell of each: the number's bits (`None` for other cells) and its byte range.
+    /// Per cell of the line being formatted and of the previous one: the number's bits (`None`
+    /// for other cells) and its byte range in the buffer.
     cur_cells: Vec<(Option<u64>, usize, usize)>,
     prev_cells: Vec<(Option<u64>, usize, usize)>,
 }
 
 impl LineFormatter {
-    /// Appends number `v` as the line's next cell (after its comma).
-    fn number(&mut self, v: f64) {
+    /// Appends number `v` to `out` as the line's next cell (after its comma).
+    fn number(&mut self, out: &mut Vec<u8>, v: f64) {
         let bits = v.to_bits();
         let j = self.cur_cells.len();
-        let start = self.cur.len();
+        let start = out.len();
         // Two cells back is the same quantity of the turbine before: the turbines of a row
         // facing the same flow (the front row, all of them below cut-in) share their values.
         let same = |c: Option<&(Option<u64>, usize, usize)>| match c {
@@ -236,45 +236,53 @@ impl LineFormatter {
             _ => None,
         };
         let back = |n: usize| same(j.checked_sub(n).and_then(|i| self.cur_cells.get(i)));
-        if let Some(r) = same(self.prev_cells.get(j)) {
-            self.cur.extend_from_slice(&self.prev[r]);
-        } else if let Some(r) = back(1).or_else(|| back(2)) {
-            self.cur.extend_from_within(r);
+        if let Some(r) = same(self.prev_cells.get(j))
+            .or_else(|| back(1))
+            .or_else(|| back(2))
+        {
+            out.extend_from_within(r);
         } else {
-            super::csvfmt::push_f64(&mut self.cur, v);
+            super::csvfmt::push_f64(out, v);
         }
-        self.cur_cells.push((Some(bits), start, self.cur.len()));
+        self.cur_cells.push((Some(bits), start, out.len()));
     }
 
-    /// One trace line (fixed columns, then the turbines' pairs, then the newline): the bytes
-    /// of each cell's [`Cell::push_csv`].
-    fn line(&mut self, r: &Row, available_kw: &[f64], power_kw: &[f64]) -> &[u8] {
-        std::mem::swap(&mut self.cur, &mut self.prev);
+    /// Appends one trace line (fixed columns, then the turbines' pairs, then the newline) to
+    /// `out`: the bytes of each cell's [`Cell::push_csv`]. `out` must hold the previous line
+    /// this formatter appended where it put it (or [`Self::moved`] says where it went).
+    fn line(&mut self, out: &mut Vec<u8>, r: &Row, available_kw: &[f64], power_kw: &[f64]) {
         std::mem::swap(&mut self.cur_cells, &mut self.prev_cells);
-        self.cur.clear();
         self.cur_cells.clear();
         for (i, c) in row_cells(r).iter().enumerate() {
             if i > 0 {
-                self.cur.push(b',');
+                out.push(b',');
             }
             match *c {
-                Cell::Num(v) => self.number(v),
-                Cell::Finite(v) if v.is_finite() => self.number(v),
+                Cell::Num(v) => self.number(out, v),
+                Cell::Finite(v) if v.is_finite() => self.number(out, v),
                 c => {
-                    let start = self.cur.len();
-                    c.push_csv(&mut self.cur);
-                    self.cur_cells.push((None, start, self.cur.len()));
+                    let start = out.len();
+                    c.push_csv(out);
+                    self.cur_cells.push((None, start, out.len()));
                 }
             }
         }
         for (a, p) in available_kw.iter().zip(power_kw) {
-            self.cur.push(b',');
-            self.number(*a);
-            self.cur.push(b',');
-            self.number(*p);
+            out.push(b',');
+            self.number(out, *a);
+            out.push(b',');
+            self.number(out, *p);
         }
-        self.cur.push(b'\n');
-        &self.cur
+        out.push(b'\n');
+    }
+
+    /// The buffer's first `by` bytes were taken out (written), moving the last line to the
+    /// front: its cells follow it.
+    fn moved(&mut self, by: usize) {
+        for c in &mut self.cur_cells {
+            c.1 -= by;
+            c.2 -= by;
+        }
     }
 }
 
@@ -328,15 +336,26 @@ impl TraceBuffer {
         writeln!(f, "{}", header(self.n_turbines)).map_err(io)?;
         let n = self.n_turbines;
         let mut lines = LineFormatter::default();
+        /// Bytes gathered before they are written (all but the last line, which the next one
+        /// may copy from).
+        const FLUSH_BYTES: usize = 1 << 20;
+        let mut out = Vec::with_capacity(FLUSH_BYTES + (1 << 16));
         for (k, r) in self.rows.iter().enumerate() {
             let t = k * n..(k + 1) * n;
-            let line = lines.line(
+            let start = out.len();
+            lines.line(
+                &mut out,
                 r,
                 self.turbine_available_kw.get(t.clone()).unwrap_or(&[]),
                 self.turbine_kw.get(t).unwrap_or(&[]),
             );
-            f.write_all(line).map_err(io)?;
+            if start >= FLUSH_BYTES {
+                f.write_all(&out[..start]).map_err(io)?;
+                out.drain(..start);
+                lines.moved(start);
+            }
         }
+        f.write_all(&out).map_err(io)?;
         f.commit()
     }
 }
@@ -447,11 +466,12 @@ impl Block {
         let mut lines = LineFormatter::default();
         for (k, r) in self.rows.iter().enumerate() {
             let t = k * n..(k + 1) * n;
-            out.extend_from_slice(lines.line(
+            lines.line(
+                &mut out,
                 r,
                 self.available_kw.get(t.clone()).unwrap_or(&[]),
                 self.power_kw.get(t).unwrap_or(&[]),
-            ));
+            );
         }
         out
     }

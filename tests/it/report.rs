@@ -159,12 +159,12 @@ fn a_plant_without_wind_or_battery_skips_their_figures() {
 #[test]
 fn decimation_keeps_every_extreme_and_bounds_the_points() {
     let n = 200_000;
-    let x: Vec<f32> = (0..n).map(|i| i as f32 * 0.03).collect();
+    let x: Vec<f64> = (0..n).map(|i| i as f64 * 0.03).collect();
     let mut y: Vec<f32> = (0..n).map(|i| (i as f32 * 0.001).sin()).collect();
     y[123_457] = 25.0; // a one-sample spike
     y[7] = -30.0;
     y[99] = f32::NAN;
-    let end = x[n - 1] as f64;
+    let end = x[n - 1];
     let pts = draw::minmax(&x, &y, 1.0, 1.0, 0.0, end, 1000);
     assert!(pts.len() <= 2000, "{}", pts.len());
     let max = pts.iter().map(|p| p.1).fold(f64::MIN, f64::max);
@@ -252,4 +252,24 @@ fn compare_reports_carry_pjm_scores() {
     )
     .unwrap();
     assert!(r.metrics.pjm_score.is_none());
+}
+
+/// A year at 1 s passes 2^24 s, where f32 steps by 2 s: times half a second apart late in such
+/// a trace must still read as increasing (they were held as f32 and the trace was refused), and
+/// keep their values.
+#[test]
+fn late_trace_times_half_a_second_apart_read_back_exactly() {
+    let dir = tmp_dir("late_times");
+    let path = dir.join("rule.csv");
+    let header = "t_s,plant_kw,wind_available_kw,wind_kw,solar_available_kw,solar_kw,battery_kw,soc,\
+                  wind_speed_mps,dni_w_m2,aoi_deg,compute_us,demand_kw";
+    let times: Vec<f64> = (0..6).map(|k| 31_000_000.0 + 0.5 * k as f64).collect();
+    let mut text = format!("{header}\n");
+    for t in &times {
+        text.push_str(&format!("{t},1,2,1,3,1,0,0.5,8,100,,5,2\n"));
+    }
+    std::fs::write(&path, text).unwrap();
+    let s = Series::read_trace(&path, "rule").expect("a late trace was refused");
+    assert_eq!(s.t_s, times);
+    assert_eq!(s.len(), 6);
 }

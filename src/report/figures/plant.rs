@@ -151,7 +151,7 @@ pub fn solar(path: &Path, meta: &FigureMeta, s: &Series) -> Result<PathBuf> {
 }
 
 /// Index ranges of the finite runs of `v`.
-fn segments(t: &[f32], v: &[f32]) -> Vec<std::ops::Range<usize>> {
+fn segments(t: &[f64], v: &[f32]) -> Vec<std::ops::Range<usize>> {
     let n = t.len().min(v.len());
     let mut out = Vec::new();
     let mut start = None;
