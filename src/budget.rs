@@ -9,7 +9,7 @@
 //! minute of one core; a year at 1 s of the paper plant with one supervisor is 4e8, the shipped
 //! `day_switching` (288 MILP re-plans) 6e8. *Memory* counts what a run holds regardless of its
 //! length once streamed: the inputs window (a day, or the whole run when a planner reads to its
-//! end), the figure columns of `hwb compare` (13 `f32` per step and supervisor), planner models
+//! end), the figure columns of `hwb compare` (12 `f32` and the `f64` time per step and supervisor), planner models
 //! and noisy-forecast paths. *Trace* counts the CSV bytes written.
 //!
 //! Raise a cap with `--allow-large` (the CLI; no cap at all) or the scenario's `[budget]`
@@ -50,8 +50,8 @@ pub const RUN_START: f64 = RUN_START_WORK;
 /// weather has it), the dynamic export limit (when the plant has one), and the plant's three
 /// PV series.
 const INPUT_BYTES_PER_STEP: f64 = 13.0 * 8.0;
-/// Bytes of figure columns per step and supervisor (13 `f32`).
-const SERIES_BYTES_PER_STEP: f64 = 13.0 * 4.0;
+/// Bytes of figure columns per step and supervisor (12 `f32` and the `f64` time).
+const SERIES_BYTES_PER_STEP: f64 = 12.0 * 4.0 + 8.0;
 /// Trace bytes per cell (a number with its comma).
 const TRACE_BYTES_PER_CELL: f64 = 11.0;
 /// Trace columns without the per-turbine ones.
@@ -451,7 +451,7 @@ pub type FileCounts = (usize, usize, usize, usize);
 
 /// Checks that redrawing from `traces` (each with its counts from [`crate::data::scan_counts`])
 /// fits the memory cap: one trace parsed at a time ([`crate::data::table_bytes`]), and the
-/// figure columns of every one kept (13 `f32` per row).
+/// figure columns of every one kept (12 `f32` and the `f64` time per row).
 pub fn check_replot(traces: &[(std::path::PathBuf, FileCounts)]) -> Result<()> {
     if allow_large() {
         return Ok(());

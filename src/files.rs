@@ -317,22 +317,47 @@ pub fn install_signal_cleanup() {
         // The lock is held to the exit: other threads go on running meanwhile, and one that
         // creates a temporary (under the same lock) would otherwise leave it behind.
         let mut g = LIVE_TEMPS.lock().unwrap_or_else(|p| p.into_inner());
-        remove_all(g.get_or_insert_with(HashSet::new));
-        eprintln!("interrupted: temporaries removed, nothing half-written left behind");
+        if remove_all(g.get_or_insert_with(HashSet::new)) {
+            eprintln!("interrupted: temporaries removed, nothing half-written left behind");
+        } else {
+            eprintln!("interrupted: the temporaries named above could not be removed");
+        }
         std::process::exit(130);
     });
 }
 
 /// Removes the temporaries of this process (what the signal handler does).
 pub fn remove_live_temporaries() {
-    live(remove_all);
+    live(|s| {
+        remove_all(s);
+    });
 }
 
-/// Removes the temporaries of `live` and forgets them.
-fn remove_all(live: &mut HashSet<PathBuf>) {
+/// Removes the temporaries of `live` and forgets them; whether all went (each one that could
+/// not be removed is named on stderr).
+fn remove_all(live: &mut HashSet<PathBuf>) -> bool {
+    let mut all = true;
     for p in live.drain() {
-        let _ = std::fs::remove_file(p);
+        if let Err(e) = std::fs::remove_file(&p)
+            && e.kind() != std::io::ErrorKind::NotFound
+        {
+            warn_left(&p, e.kind());
+            all = false;
+        }
     }
+    all
+}
+
+/// Names on stderr a temporary that could not be removed (never panics: stderr may be a closed
+/// pipe, and this runs in drops).
+fn warn_left(path: &Path, kind: std::io::ErrorKind) {
+    use std::io::Write as _;
+    let _ = writeln!(
+        std::io::stderr(),
+        "warning: could not remove the temporary {}: {} (delete it by hand)",
+        path.display(),
+        std::io::Error::from(kind)
+    );
 }
 
 /// The process id in a temporary's name `.<name>.<pid>.<random>.tmp` (or `.tmp.png`, what
@@ -443,11 +468,20 @@ impl TempBeside {
             return Err(Error::internal("temporary persisted twice"));
         };
         let key = p.to_path_buf();
-        let r = p.persist(dest).map_err(|e| Error::io(dest, &e.error));
-        live(|s| {
-            s.remove(&key);
-        });
-        r
+        match p.persist(dest) {
+            Ok(_) => {
+                live(|s| {
+                    s.remove(&key);
+                });
+                Ok(())
+            }
+            Err(e) => {
+                // Back in `self`, whose drop at the return removes it (or names it when it
+                // cannot: the folder made read-only during the run fails the rename first).
+                self.path = Some(e.path);
+                Err(Error::io(dest, &e.error))
+            }
+        }
     }
 }
 
@@ -460,11 +494,7 @@ impl Drop for TempBeside {
             if let Err(e) = p.close()
                 && e.kind() != std::io::ErrorKind::NotFound
             {
-                eprintln!(
-                    "warning: could not remove the temporary {}: {e} (a later run writing to \
-                     that folder removes it)",
-                    key.display()
-                );
+                warn_left(&key, e.kind());
             }
             live(|s| {
                 s.remove(&key);
@@ -647,6 +677,28 @@ mod tests {
         assert!(read_to_string(&p).unwrap().starts_with("wind_speed_mps"));
         let e = read_to_string(&builtin_path("scenarios/nope.csv")).unwrap_err();
         assert_eq!(e.kind, ErrorKind::Io);
+    }
+
+    /// A temporary that cannot be removed (here a directory with a file in it stands where it
+    /// was) is named and forgotten, not a panic: the drop goes on, the interrupt handler then
+    /// has nothing left to try.
+    #[test]
+    fn a_temporary_that_cannot_be_removed_is_forgotten_without_a_panic() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out.csv");
+        let t = TempBeside::new(&dest, ".tmp").unwrap();
+        let tmp = t.path().to_path_buf();
+        std::fs::remove_file(&tmp).unwrap();
+        std::fs::create_dir(&tmp).unwrap();
+        std::fs::write(tmp.join("x"), b"x").unwrap();
+        drop(t);
+        assert!(tmp.is_dir(), "the stand-in is still there");
+        let held = LIVE_TEMPS
+            .lock()
+            .map(|g| g.as_ref().is_some_and(|s| s.contains(&tmp)))
+            .unwrap_or(false);
+        assert!(!held, "the temporary is no longer registered");
+        std::fs::remove_dir_all(&tmp).unwrap();
     }
 
     #[test]

@@ -99,11 +99,11 @@ impl Series {
             ])
             .copied()
             .collect();
-        let cols = crate::sim::parquet::read_numbers(path, &names)?;
+        let mut cols = crate::sim::parquet::read_numbers(path, &names)?;
         let mut s = Series::new(supervisor);
-        let get64 = |i: usize| -> Result<Vec<f64>> {
-            match &cols[i] {
-                Some(v) => Ok(v.clone()),
+        let mut get64 = |i: usize| -> Result<Vec<f64>> {
+            match cols[i].take() {
+                Some(v) => Ok(v),
                 None if i < REQUIRED.len() + 5 => Err(Error::new(
                     ErrorKind::MissingColumn,
                     format!("the trace has no column `{}`", names[i]),
@@ -113,11 +113,11 @@ impl Series {
                 None => Ok(Vec::new()),
             }
         };
+        s.t_s = get64(0)?;
         // Powers held as f32 for the figures, as the CSV reader holds them.
-        let get = |i: usize| -> Result<Vec<f32>> {
+        let mut get = |i: usize| -> Result<Vec<f32>> {
             Ok(get64(i)?.into_iter().map(|x| x as f32).collect())
         };
-        s.t_s = get64(0)?;
         s.plant_kw = get(1)?;
         s.wind_available_kw = get(2)?;
         s.wind_kw = get(3)?;

@@ -214,7 +214,8 @@ impl Cell {
 /// left (the same quantity of the turbine before) is copied, not formatted again. Nearly half
 /// the cells of a day's trace repeat one of them. Lines are formatted straight into the
 /// caller's buffer, which keeps the previous line where it was formatted (a line formatted
-/// apart and then copied into the buffer cost every byte one more copy: 5 % of `compare`).
+/// apart and then copied into the buffer cost every byte one more copy: `memmove` was 5.8 % of
+/// `compare`'s CPU).
 #[derive(Debug, Default)]
 struct LineFormatter {
     /// Per cell of the line being formatted and of the previous one: the number's bits (`None`
