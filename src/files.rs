@@ -524,16 +524,30 @@ pub struct AtomicFile {
     dropped: u64,
 }
 
-/// Bytes a file gathers before its writeback is started ([`start_writeback`]).
+/// Bytes a file gathers before its writeback is started ([`Hint::Writeback`]).
 const WRITEBACK_CHUNK: u64 = 8 << 20;
 
-/// Asks the kernel to start writing `len` bytes of `f` from `offset` to the disk, without
-/// waiting for them to be written (it can block briefly when the device's queue is full), so a
-/// large file's final fsync (in [`AtomicFile::sync`]) waits only for its tail rather than
-/// for the whole file: five day-long traces spent 0.5 s in fsync after the runs ended. A hint
-/// only: an error here shows again at the fsync, which is checked.
+/// What [`hint`] tells the kernel about a range of a file being written.
+#[derive(Debug, Clone, Copy)]
+enum Hint {
+    /// Start writing the range to the disk without waiting for it (it can block briefly when
+    /// the device's queue is full), so a large file's final fsync (in [`AtomicFile::sync`])
+    /// waits only for its tail rather than for the whole file: five day-long traces spent
+    /// 0.5 s in fsync after the runs ended.
+    Writeback,
+    /// The range (to the end when its length is 0) will not be read again: the pages of it
+    /// already on the disk are let go now (those still being written stay, until the call
+    /// after the fsync). Why: a written file's cache is otherwise torn down when the file is
+    /// next replaced, inside the rename, at ~0.5 ms a megabyte: 0.1–0.3 s at the end of a
+    /// `compare` that replaces five day-long traces, while here it is done a chunk at a time
+    /// as the run computes.
+    DropCache,
+}
+
+/// Gives the kernel `what` for the `len` bytes of `f` from `offset`. A hint only: an error
+/// here shows again at the fsync, which is checked.
 #[cfg(target_os = "linux")]
-fn start_writeback(f: &std::fs::File, offset: u64, len: u64) {
+fn hint(f: &std::fs::File, offset: u64, len: u64, what: Hint) {
     use std::os::fd::AsRawFd;
     let (Ok(offset), Ok(len)) = (
         libc::off64_t::try_from(offset),
@@ -541,42 +555,23 @@ fn start_writeback(f: &std::fs::File, offset: u64, len: u64) {
     ) else {
         return;
     };
-    // SAFETY: the descriptor belongs to `f`, borrowed and open for the call; the call reads no
+    // SAFETY: the descriptor belongs to `f`, borrowed and open for the call; neither call reads
     // memory of this process.
     unsafe {
-        libc::sync_file_range(f.as_raw_fd(), offset, len, libc::SYNC_FILE_RANGE_WRITE);
+        match what {
+            Hint::Writeback => {
+                libc::sync_file_range(f.as_raw_fd(), offset, len, libc::SYNC_FILE_RANGE_WRITE);
+            }
+            Hint::DropCache => {
+                libc::posix_fadvise(f.as_raw_fd(), offset, len, libc::POSIX_FADV_DONTNEED);
+            }
+        }
     }
 }
 
-/// Elsewhere the final fsync writes the whole file.
+/// Elsewhere the final fsync writes the whole file, and the cache is the system's business.
 #[cfg(not(target_os = "linux"))]
-fn start_writeback(_f: &std::fs::File, _offset: u64, _len: u64) {}
-
-/// Tells the kernel the `len` bytes of `f` from `offset` (to the end when `len` is 0) will not
-/// be read again, so the pages of them already on the disk are let go now (those still being
-/// written stay, until the call after the fsync). Why: a written file's
-/// cache is otherwise torn down when the file is next replaced, inside the rename, at ~0.5 ms a
-/// megabyte: 0.1–0.3 s at the end of a `compare` that replaces five day-long traces, while
-/// here it is done a chunk at a time as the run computes. A hint only.
-#[cfg(target_os = "linux")]
-fn drop_cache(f: &std::fs::File, offset: u64, len: u64) {
-    use std::os::fd::AsRawFd;
-    let (Ok(offset), Ok(len)) = (
-        libc::off64_t::try_from(offset),
-        libc::off64_t::try_from(len),
-    ) else {
-        return;
-    };
-    // SAFETY: the descriptor belongs to `f`, borrowed and open for the call; the call reads no
-    // memory of this process.
-    unsafe {
-        libc::posix_fadvise(f.as_raw_fd(), offset, len, libc::POSIX_FADV_DONTNEED);
-    }
-}
-
-/// Elsewhere the cache is the system's business.
-#[cfg(not(target_os = "linux"))]
-fn drop_cache(_f: &std::fs::File, _offset: u64, _len: u64) {}
+fn hint(_f: &std::fs::File, _offset: u64, _len: u64, _what: Hint) {}
 
 impl AtomicFile {
     /// Creates the temporary file (and the destination's directory).
@@ -616,7 +611,7 @@ impl AtomicFile {
         if self.sent > 0 {
             // A large file (its writeback was started early): all of it is clean now, the
             // pages an earlier hint found still being written included.
-            drop_cache(&f, 0, 0);
+            hint(&f, 0, 0, Hint::DropCache);
         }
         drop(f);
         let AtomicFile { tmp, dest, .. } = self;
@@ -651,10 +646,15 @@ impl Write for AtomicFile {
             // The chunk sent last time has had a chunk's writing to reach the disk. (Only a
             // range that is not empty: a length of 0 would mean the whole file.)
             if self.sent > self.dropped {
-                drop_cache(f.get_ref(), self.dropped, self.sent - self.dropped);
+                hint(
+                    f.get_ref(),
+                    self.dropped,
+                    self.sent - self.dropped,
+                    Hint::DropCache,
+                );
             }
             self.dropped = self.sent;
-            start_writeback(f.get_ref(), self.sent, in_file - self.sent);
+            hint(f.get_ref(), self.sent, in_file - self.sent, Hint::Writeback);
             self.sent = in_file;
         }
         Ok(n)

@@ -120,6 +120,14 @@ pub trait Observer {
 pub trait FileObserver: Observer + Send {
     /// Writes what is left and syncs the file, not yet in place (`None` when never started).
     fn finish_synced(&mut self) -> Result<Option<crate::files::SyncedFile>>;
+
+    /// Both halves: [`Self::finish_synced`], then the rename (what `on_finish` does).
+    fn finish_in_place(&mut self) -> Result<()> {
+        match self.finish_synced()? {
+            Some(f) => f.persist(),
+            None => Ok(()),
+        }
+    }
 }
 
 impl<T: Observer + ?Sized> Observer for &mut T {

@@ -367,10 +367,7 @@ impl Observer for ParquetTraceWriter {
     /// ([`super::FileObserver::finish_synced`], then the rename).
     fn on_finish(&mut self) -> Result<()> {
         use super::FileObserver;
-        match self.finish_synced()? {
-            Some(f) => f.persist(),
-            None => Ok(()),
-        }
+        self.finish_in_place()
     }
 }
 

@@ -637,10 +637,7 @@ impl Observer for CsvTraceWriter {
     /// Formats what is left and commits the file ([`FileObserver::finish_synced`], then the
     /// rename).
     fn on_finish(&mut self) -> Result<()> {
-        match self.finish_synced()? {
-            Some(f) => f.persist(),
-            None => Ok(()),
-        }
+        self.finish_in_place()
     }
 }
 
