@@ -318,7 +318,11 @@ pub fn install_signal_cleanup() {
         // creates a temporary (under the same lock) would otherwise leave it behind.
         let mut g = LIVE_TEMPS.lock().unwrap_or_else(|p| p.into_inner());
         if remove_all(g.get_or_insert_with(HashSet::new)) {
-            eprintln!("interrupted: temporaries removed, nothing half-written left behind");
+            eprintln!(
+                "interrupted: temporaries removed, nothing half-written left behind; files \
+                 already put in place stay, so the report may mix this run's and an earlier \
+                 one's: run it again for a consistent report"
+            );
         } else {
             eprintln!("interrupted: the temporaries named above could not be removed");
         }
