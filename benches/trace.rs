@@ -1,6 +1,7 @@
 //! Criterion benchmarks of writing a day-long trace (`day_realistic`, the rule-based
 //! supervisor, 86 400 rows with the per-turbine columns): as CSV and as Parquet, each written
-//! atomically to a temporary directory as a run writes it.
+//! atomically to a temporary directory as a run writes it (and the Parquet file once more to
+//! `/dev/shm` where there is one, to tell the encoding from the disk).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hwb::workbench::{TraceSink, run_entry};
@@ -29,6 +30,13 @@ fn traces(c: &mut Criterion) {
     g.bench_function("parquet_86400_rows", |b| {
         b.iter(|| t.write_parquet(&dir.path().join("rule.parquet")).unwrap())
     });
+    // The same write to a memory file system (fsync returns at once): the encoding and the
+    // copies without the disk, which the file's size bounds from below.
+    if let Ok(shm) = tempfile::tempdir_in("/dev/shm") {
+        g.bench_function("parquet_86400_rows_tmpfs", |b| {
+            b.iter(|| t.write_parquet(&shm.path().join("rule.parquet")).unwrap())
+        });
+    }
     g.finish();
 }
 

@@ -2,11 +2,13 @@
 //! values, in a columnar file that pandas, polars and Arrow read directly. Numbers are DOUBLE
 //! (nullable where the CSV cell can be empty), counts and flags INT64, labels UTF-8 strings
 //! (null where the CSV cell is empty), so `pandas.read_parquet` and `pandas.read_csv` give the
-//! same frame. Uncompressed, plain-encoded numbers (the fastest to write; dictionary encoding
-//! only for the labels, which repeat), row groups of [`ROW_GROUP_ROWS`] so memory stays flat;
-//! written under a temporary name and renamed into place when the run finishes.
+//! same frame. Uncompressed; numbers plain-encoded (the fastest to write: a dictionary that falls
+//! back to plain where values vary made a day's file 25 % smaller but cost more time to encode
+//! than it saved in writing), counts and flags delta-encoded, labels in a dictionary; row groups
+//! of [`ROW_GROUP_ROWS`] so memory stays flat; written under a temporary name and renamed into
+//! place when the run finishes.
 
-use super::trace::{Cell, TRACE_COLUMNS, row_cells};
+use super::trace::{Cell, TRACE_COLUMNS, for_each_cell};
 use super::{Observer, RunInfo};
 use crate::error::{Error, ErrorKind, Result};
 use crate::files::AtomicFile;
@@ -35,7 +37,7 @@ pub enum Kind {
     Text,
 }
 
-/// The kind of each of [`TRACE_COLUMNS`], in order (checked against [`row_cells`] by a test).
+/// The kind of each of [`TRACE_COLUMNS`], in order (checked against [`super::row_cells`] by a test).
 pub const KINDS: [Kind; TRACE_COLUMNS.len()] = {
     use Kind::{Int, Num, OptNum, Text};
     [
@@ -119,14 +121,35 @@ pub struct ParquetTraceWriter {
     writer: Option<SerializedFileWriter<AtomicFile>>,
     /// The schema's columns in order, and where each is buffered.
     slots: Vec<Slot>,
-    /// Number columns (the fixed numeric ones, then the turbines'), absent cells as [`ABSENT`].
-    nums: Vec<Vec<f64>>,
-    /// Count and flag columns.
-    ints: Vec<Vec<i64>>,
-    /// Labels per text column, with a definition level per row (1 present, 0 null).
-    texts: Vec<(Vec<ByteArray>, Vec<i16>)>,
+    /// Number columns (the fixed numeric ones, then the turbines'), column-major: column `j`'s
+    /// rows from `j * ROW_GROUP_ROWS`; absent cells as [`ABSENT`].
+    nums: Vec<f64>,
+    /// Count and flag columns, laid out as `nums`.
+    ints: Vec<i64>,
+    /// The last rows' numbers and counts, row-major (`STAGE_ROWS` rows of `n_nums` and
+    /// `n_ints`), moved into `nums` and `ints` a block at a time.
+    stage_nums: Vec<f64>,
+    stage_ints: Vec<i64>,
+    n_nums: usize,
+    n_ints: usize,
+    /// Rows in the stage.
+    staged: usize,
+    /// Per text column, the labels it has met (their bytes shared by every row naming them).
+    labels: Vec<Vec<(&'static str, ByteArray)>>,
+    /// Per text column and row (laid out as `nums`), the index of its label in `labels`, or
+    /// [`NO_LABEL`] for an empty cell (a null).
+    codes: Vec<u16>,
     rows: usize,
 }
+
+/// Rows gathered row-major before they are turned into columns. Why: a row stored straight
+/// into the columns touches one page per column (66), more than the processor's first-level
+/// address cache holds, and the turn from rows to columns was half of a day's Parquet writing
+/// (46 of 91 ms); a block of rows turned at once touches each column's page once.
+const STAGE_ROWS: usize = 64;
+
+/// The label index of an empty text cell.
+const NO_LABEL: u16 = u16::MAX;
 
 impl ParquetTraceWriter {
     /// A writer to `path`; `per_turbine` adds the turbine columns.
@@ -139,7 +162,13 @@ impl ParquetTraceWriter {
             slots: Vec::new(),
             nums: Vec::new(),
             ints: Vec::new(),
-            texts: Vec::new(),
+            stage_nums: Vec::new(),
+            stage_ints: Vec::new(),
+            n_nums: 0,
+            n_ints: 0,
+            staged: 0,
+            labels: Vec::new(),
+            codes: Vec::new(),
             rows: 0,
         }
     }
@@ -149,23 +178,24 @@ impl ParquetTraceWriter {
         if self.rows == 0 {
             return Ok(());
         }
+        self.settle();
         let path = self.path.clone();
         let err = |e| parquet_err(&path, e);
         let w = self
             .writer
             .as_mut()
             .ok_or_else(|| Error::internal("Parquet trace writer not started"))?;
-        let mut rg = w.next_row_group().map_err(err)?;
         let n = self.rows;
-        let (num_cols, int_cols) = (&self.nums, &self.ints);
+        let mut rg = w.next_row_group().map_err(err)?;
         let (mut vals, mut defs) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut texts: Vec<ByteArray> = Vec::with_capacity(n);
         for slot in &self.slots {
             let Some(mut col) = rg.next_column().map_err(err)? else {
                 return Err(Error::internal("Parquet schema and columns disagree"));
             };
             match *slot {
                 Slot::Num { j, optional } => {
-                    let column = &num_cols[j][..];
+                    let column = &self.nums[j * ROW_GROUP_ROWS..j * ROW_GROUP_ROWS + n];
                     if optional {
                         vals.clear();
                         defs.clear();
@@ -188,25 +218,34 @@ impl ParquetTraceWriter {
                 }
                 Slot::Int { j } => {
                     col.typed::<Int64Type>()
-                        .write_batch(&int_cols[j], None, None)
+                        .write_batch(
+                            &self.ints[j * ROW_GROUP_ROWS..j * ROW_GROUP_ROWS + n],
+                            None,
+                            None,
+                        )
                         .map_err(err)?;
                 }
                 Slot::Text { j } => {
-                    let (v, d) = &self.texts[j];
+                    texts.clear();
+                    defs.clear();
+                    let labels = &self.labels[j];
+                    for &c in &self.codes[j * ROW_GROUP_ROWS..j * ROW_GROUP_ROWS + n] {
+                        match labels.get(usize::from(c)) {
+                            Some((_, bytes)) => {
+                                texts.push(bytes.clone());
+                                defs.push(1);
+                            }
+                            None => defs.push(0),
+                        }
+                    }
                     col.typed::<ByteArrayType>()
-                        .write_batch(v, Some(d), None)
+                        .write_batch(&texts, Some(&defs), None)
                         .map_err(err)?;
                 }
             }
             col.close().map_err(err)?;
         }
         rg.close().map_err(err)?;
-        self.nums.iter_mut().for_each(Vec::clear);
-        self.ints.iter_mut().for_each(Vec::clear);
-        for (v, d) in &mut self.texts {
-            v.clear();
-            d.clear();
-        }
         self.rows = 0;
         Ok(())
     }
@@ -215,56 +254,128 @@ impl ParquetTraceWriter {
 impl ParquetTraceWriter {
     /// Appends one row with its turbines' available and output power (NaN where absent).
     fn push_row(&mut self, row: &super::Row, available_kw: &[f64], power_kw: &[f64]) -> Result<()> {
-        let cells = row_cells(row);
+        let k = self.rows;
+        let (base_num, base_int) = (self.staged * self.n_nums, self.staged * self.n_ints);
+        let nums = &mut self.stage_nums[base_num..base_num + self.n_nums];
+        let ints = &mut self.stage_ints[base_int..base_int + self.n_ints];
+        let (codes, labels) = (&mut self.codes, &mut self.labels);
         let (mut num, mut int, mut text) = (0, 0, 0);
-        for (c, kind) in cells.iter().zip(KINDS) {
-            match (kind, *c) {
-                (Kind::Num | Kind::OptNum, cell) => {
-                    let v = match cell {
-                        Cell::Num(v) => v,
-                        Cell::Finite(v) if v.is_finite() => v,
-                        _ => f64::from_bits(ABSENT),
-                    };
-                    self.nums[num].push(v);
-                    num += 1;
-                }
-                (Kind::Int, cell) => {
-                    // Counts stay far below 2^63.
-                    let i = match cell {
-                        Cell::Int(i) => i64::try_from(i).unwrap_or(i64::MAX),
-                        _ => 0,
-                    };
-                    self.ints[int].push(i);
-                    int += 1;
-                }
-                (Kind::Text, cell) => {
-                    let (v, d) = &mut self.texts[text];
-                    text += 1;
-                    match cell {
-                        Cell::Text(t) if !t.is_empty() => {
-                            // Labels repeat: the last one's bytes are shared (a reference
-                            // count), not copied.
-                            match v.last() {
-                                Some(last) if last.data() == t.as_bytes() => v.push(last.clone()),
-                                _ => v.push(ByteArray::from(t)),
-                            }
-                            d.push(1);
-                        }
-                        _ => d.push(0),
+        let mut failed = None;
+        // Each cell goes to its variant's buffer ([`KINDS`] agrees, checked by a test).
+        for_each_cell(row, |c| {
+            let v = match c {
+                Cell::Num(v) => v,
+                Cell::Finite(v) if v.is_finite() => v,
+                Cell::Finite(_) | Cell::Blank => f64::from_bits(ABSENT),
+                Cell::Int(i) => {
+                    if let Some(to) = ints.get_mut(int) {
+                        // Counts stay far below 2^63.
+                        *to = i64::try_from(i).unwrap_or(i64::MAX);
                     }
+                    int += 1;
+                    return;
                 }
+                Cell::Text(t) => {
+                    if let Err(e) = put_label(codes, labels, text, k, t) {
+                        failed = Some(e);
+                    }
+                    text += 1;
+                    return;
+                }
+            };
+            if let Some(to) = nums.get_mut(num) {
+                *to = v;
             }
+            num += 1;
+        });
+        if let Some(e) = failed {
+            return Err(e);
         }
-        for t in 0..self.n_turbines {
-            self.nums[num + 2 * t].push(available_kw.get(t).copied().unwrap_or(f64::NAN));
-            self.nums[num + 2 * t + 1].push(power_kw.get(t).copied().unwrap_or(f64::NAN));
+        let num = self.n_nums - 2 * self.n_turbines;
+        let turbines = &mut self.stage_nums[base_num + num..base_num + self.n_nums];
+        for (t, pair) in turbines.chunks_exact_mut(2).enumerate() {
+            pair[0] = available_kw.get(t).copied().unwrap_or(f64::NAN);
+            pair[1] = power_kw.get(t).copied().unwrap_or(f64::NAN);
         }
         self.rows += 1;
+        self.staged += 1;
+        if self.staged == STAGE_ROWS {
+            self.settle();
+        }
         if self.rows == ROW_GROUP_ROWS {
             self.flush()?;
         }
         Ok(())
     }
+}
+
+impl ParquetTraceWriter {
+    /// Moves the staged rows into the column-major buffers.
+    fn settle(&mut self) {
+        let (n, first) = (self.staged, self.rows - self.staged);
+        for (j, column) in self.nums.chunks_exact_mut(ROW_GROUP_ROWS).enumerate() {
+            let rows = self.stage_nums.chunks_exact(self.n_nums).take(n);
+            for (to, row) in column[first..first + n].iter_mut().zip(rows) {
+                *to = row[j];
+            }
+        }
+        for (j, column) in self.ints.chunks_exact_mut(ROW_GROUP_ROWS).enumerate() {
+            let rows = self.stage_ints.chunks_exact(self.n_ints).take(n);
+            for (to, row) in column[first..first + n].iter_mut().zip(rows) {
+                *to = row[j];
+            }
+        }
+        self.staged = 0;
+    }
+}
+
+/// Stores row `k`'s label `t` of text column `text` as its index in the column's labels.
+#[inline(never)]
+fn put_label(
+    codes: &mut [u16],
+    labels: &mut [Vec<(&'static str, ByteArray)>],
+    text: usize,
+    k: usize,
+    t: &'static str,
+) -> Result<()> {
+    let at = text * ROW_GROUP_ROWS + k;
+    let previous = match k {
+        0 => NO_LABEL,
+        _ => codes.get(at - 1).copied().unwrap_or(NO_LABEL),
+    };
+    let code = match (t.is_empty(), labels.get_mut(text)) {
+        (true, _) => NO_LABEL,
+        (false, Some(l)) => label_code(l, previous, t)?,
+        (false, None) => return Err(Error::internal("trace text columns")),
+    };
+    let to = codes
+        .get_mut(at)
+        .ok_or_else(|| Error::internal("trace text columns"))?;
+    *to = code;
+    Ok(())
+}
+
+/// The index of label `t` among `labels` (added when new); `previous` is the row above's,
+/// which a label usually repeats, so it is tried first, by address (the labels are static).
+fn label_code(
+    labels: &mut Vec<(&'static str, ByteArray)>,
+    previous: u16,
+    t: &'static str,
+) -> Result<u16> {
+    if let Some((l, _)) = labels.get(usize::from(previous))
+        && std::ptr::eq(*l, t)
+    {
+        return Ok(previous);
+    }
+    if let Some(i) = labels.iter().position(|(l, _)| *l == t) {
+        return u16::try_from(i).map_err(|_| Error::internal("label index"));
+    }
+    let i = u16::try_from(labels.len())
+        .ok()
+        .filter(|&i| i < NO_LABEL)
+        .ok_or_else(|| Error::internal("more trace labels than a Parquet writer indexes"))?;
+    labels.push((t, ByteArray::from(t)));
+    Ok(i)
 }
 
 impl super::TraceBuffer {
@@ -304,10 +415,19 @@ impl Observer for ParquetTraceWriter {
             // Page statistics and level histograms cost a third of the writing time and the
             // traces are read whole, not filtered by value ranges.
             .set_statistics_enabled(EnabledStatistics::None)
+            // A row group's column in one batch (the default batches of 1 024 values grew the
+            // encoder's buffer, copying it, and checked the page size after each).
+            .set_write_batch_size(ROW_GROUP_ROWS)
             .set_created_by(format!("hwb {}", env!("CARGO_PKG_VERSION")));
         for (name, kind) in TRACE_COLUMNS.iter().zip(KINDS) {
             if kind == Kind::Text {
                 props = props.set_column_dictionary_enabled(ColumnPath::from(*name), true);
+            }
+            if kind == Kind::Int {
+                // Counts and flags barely change: delta-encoded they take a few bytes a page
+                // instead of 8 a row (a day's file 39.4 -> 35.3 MB, less to copy and to sync).
+                props = props
+                    .set_column_encoding(ColumnPath::from(*name), Encoding::DELTA_BINARY_PACKED);
             }
         }
         let file = AtomicFile::create(&self.path)?;
@@ -343,15 +463,13 @@ impl Observer for ParquetTraceWriter {
                 optional: false,
             });
         }
-        self.nums = (0..num)
-            .map(|_| Vec::with_capacity(ROW_GROUP_ROWS))
-            .collect();
-        self.ints = (0..int)
-            .map(|_| Vec::with_capacity(ROW_GROUP_ROWS))
-            .collect();
-        self.texts = (0..text)
-            .map(|_| (Vec::new(), Vec::with_capacity(ROW_GROUP_ROWS)))
-            .collect();
+        self.nums = vec![0.0; num * ROW_GROUP_ROWS];
+        self.ints = vec![0; int * ROW_GROUP_ROWS];
+        self.stage_nums = vec![0.0; num * STAGE_ROWS];
+        self.stage_ints = vec![0; int * STAGE_ROWS];
+        (self.n_nums, self.n_ints, self.staged) = (num, int, 0);
+        self.codes = vec![NO_LABEL; text * ROW_GROUP_ROWS];
+        self.labels = vec![Vec::new(); text];
         self.rows = 0;
         Ok(())
     }

@@ -130,62 +130,78 @@ impl Cell {
 
 /// The cells of row `r`, one per [`TRACE_COLUMNS`] entry, in order.
 pub fn row_cells(r: &Row) -> [Cell; TRACE_COLUMNS.len()] {
+    let mut cells = [Cell::Blank; TRACE_COLUMNS.len()];
+    let mut i = 0;
+    for_each_cell(r, |c| {
+        if let Some(to) = cells.get_mut(i) {
+            *to = c;
+        }
+        i += 1;
+    });
+    cells
+}
+
+/// Hands `f` the cells of row `r` in [`TRACE_COLUMNS`] order ([`row_cells`] without the
+/// array): inlined, each call knows its cell's variant, so a writer sorting cells by variant
+/// does no sorting at run time, and no cell goes through memory (the Parquet writer read the
+/// array back and waited on it: a third of its row-to-column time).
+#[inline(always)]
+pub fn for_each_cell(r: &Row, mut f: impl FnMut(Cell)) {
     use Cell::{Blank, Finite, Int, Num, Text};
     let p = &r.plant;
     let sp = &r.decision.set_points;
     let c = sp.components();
     let d = &r.decision.diagnostics;
     let decided_us = |s: f64| if r.decided { Num(s * 1e6) } else { Blank };
-    let plan =
-        |f: fn(&crate::supervisor::PlanPoint) -> f64| d.plan.as_ref().map_or(Blank, |p| Num(f(p)));
-    [
-        Num(r.t_s),
-        Finite(r.demand_kw),
-        Num(p.plant_kw),
-        Finite(r.error_kw()),
-        Num(r.weather.wind_speed_mps),
-        Num(r.weather.wind_dir_deg),
-        Num(r.weather.ghi_w_m2),
-        Num(r.weather.dni_w_m2),
-        Num(r.weather.dhi_w_m2),
-        Num(r.weather.air_temp_c),
-        Num(r.poa_w_m2),
-        Num(r.aoi_deg),
-        Num(p.wind_available_kw),
-        Num(c.wind_kw),
-        Num(p.wind_kw),
-        Num(p.solar_available_kw),
-        Num(c.solar_kw),
-        Num(p.solar_kw),
-        Num(c.battery_kw),
-        Num(p.battery_kw),
-        Num(p.battery_reject_kw),
-        Num(p.soc),
-        Num(r.curtailment_kw()),
-        Num(p.poi_excess_kw),
-        Finite(p.poi_limit_kw.unwrap_or(f64::INFINITY)),
-        Num(sp.wind_to_load_kw),
-        Num(sp.solar_to_load_kw),
-        Num(sp.battery_to_load_kw),
-        Num(sp.wind_to_battery_kw),
-        Num(sp.solar_to_battery_kw),
-        Int(u64::from(r.decided)),
-        Text(r.decision.status.label()),
-        Text(d.mode.map_or("", |m| m.label())),
-        Text(d.mode_reason),
-        Int(u64::from(d.iterations)),
-        Int(u64::from(d.active_constraints)),
-        Text(d.backend),
-        decided_us(d.solve_time_s),
-        decided_us(r.compute_s),
-        Int(u64::from(r.within_bounds)),
-        Int(r.fallbacks_total),
-        Int(u64::from(r.bad_measurements)),
-        plan(|p| p.plant_kw),
-        plan(|p| p.soc),
-        plan(|p| p.wind_available_kw),
-        plan(|p| p.solar_available_kw),
-    ]
+    let plan = |get: fn(&crate::supervisor::PlanPoint) -> f64| {
+        d.plan.as_ref().map_or(Blank, |p| Num(get(p)))
+    };
+    f(Num(r.t_s));
+    f(Finite(r.demand_kw));
+    f(Num(p.plant_kw));
+    f(Finite(r.error_kw()));
+    f(Num(r.weather.wind_speed_mps));
+    f(Num(r.weather.wind_dir_deg));
+    f(Num(r.weather.ghi_w_m2));
+    f(Num(r.weather.dni_w_m2));
+    f(Num(r.weather.dhi_w_m2));
+    f(Num(r.weather.air_temp_c));
+    f(Num(r.poa_w_m2));
+    f(Num(r.aoi_deg));
+    f(Num(p.wind_available_kw));
+    f(Num(c.wind_kw));
+    f(Num(p.wind_kw));
+    f(Num(p.solar_available_kw));
+    f(Num(c.solar_kw));
+    f(Num(p.solar_kw));
+    f(Num(c.battery_kw));
+    f(Num(p.battery_kw));
+    f(Num(p.battery_reject_kw));
+    f(Num(p.soc));
+    f(Num(r.curtailment_kw()));
+    f(Num(p.poi_excess_kw));
+    f(Finite(p.poi_limit_kw.unwrap_or(f64::INFINITY)));
+    f(Num(sp.wind_to_load_kw));
+    f(Num(sp.solar_to_load_kw));
+    f(Num(sp.battery_to_load_kw));
+    f(Num(sp.wind_to_battery_kw));
+    f(Num(sp.solar_to_battery_kw));
+    f(Int(u64::from(r.decided)));
+    f(Text(r.decision.status.label()));
+    f(Text(d.mode.map_or("", |m| m.label())));
+    f(Text(d.mode_reason));
+    f(Int(u64::from(d.iterations)));
+    f(Int(u64::from(d.active_constraints)));
+    f(Text(d.backend));
+    f(decided_us(d.solve_time_s));
+    f(decided_us(r.compute_s));
+    f(Int(u64::from(r.within_bounds)));
+    f(Int(r.fallbacks_total));
+    f(Int(u64::from(r.bad_measurements)));
+    f(plan(|p| p.plant_kw));
+    f(plan(|p| p.soc));
+    f(plan(|p| p.wind_available_kw));
+    f(plan(|p| p.solar_available_kw));
 }
 
 impl Cell {

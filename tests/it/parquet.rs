@@ -186,3 +186,95 @@ fn a_row_group_declaring_more_rows_than_its_file_is_refused_not_allocated() {
         assert!(e.contains(f) && e.contains("row group 0 declares"), "{e}");
     }
 }
+
+/// The text columns of a Parquet trace, `None` where a cell is null.
+fn read_texts(path: &std::path::Path) -> Vec<(String, Vec<Option<String>>)> {
+    use parquet::column::reader::get_typed_column_reader;
+    use parquet::data_type::ByteArrayType;
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let reader = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    let schema = reader.metadata().file_metadata().schema_descr_ptr();
+    let text: Vec<usize> = (0..schema.num_columns())
+        .filter(|&i| schema.column(i).physical_type() == parquet::basic::Type::BYTE_ARRAY)
+        .collect();
+    let mut out: Vec<(String, Vec<Option<String>>)> = text
+        .iter()
+        .map(|&i| (schema.column(i).name().to_string(), Vec::new()))
+        .collect();
+    for g in 0..reader.num_row_groups() {
+        let rg = reader.get_row_group(g).unwrap();
+        let n = usize::try_from(rg.metadata().num_rows()).unwrap();
+        for (&i, (_, col)) in text.iter().zip(&mut out) {
+            let mut r = get_typed_column_reader::<ByteArrayType>(rg.get_column_reader(i).unwrap());
+            let (mut vals, mut defs) = (Vec::new(), Vec::new());
+            r.read_records(n, Some(&mut defs), None, &mut vals).unwrap();
+            let mut it = vals.iter();
+            for d in defs {
+                col.push((d > 0).then(|| it.next().unwrap().as_utf8().unwrap().to_string()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn parquet_traces_of_any_length_hold_every_cell() {
+    // The writer gathers rows in blocks of 64 and row groups of 16 384: lengths on both sides of
+    // each boundary, from a run with plans, blanks between decisions and labels.
+    let (_dir, runs) = traced_runs("parquet_lengths", "parquet");
+    let (_, _, full) = runs.iter().find(|r| r.0 == "dispatch_rolling").unwrap();
+    let dir = tmp_dir("parquet_lengths_cut");
+    let nt = full.n_turbines;
+    assert!(nt > 0 && full.rows.len() > 16_384 + 200);
+    for n in [
+        1,
+        63,
+        64,
+        65,
+        127,
+        16_383,
+        16_384,
+        16_385,
+        16_384 + 64 + 7,
+        32_768 + 1,
+    ] {
+        let t = hwb::sim::TraceBuffer {
+            rows: full.rows[..n].to_vec(),
+            turbine_available_kw: full.turbine_available_kw[..n * nt].to_vec(),
+            turbine_kw: full.turbine_kw[..n * nt].to_vec(),
+            n_turbines: nt,
+            per_turbine: full.per_turbine,
+            info: full.info.clone(),
+        };
+        let path = dir.join(format!("cut_{n}.parquet"));
+        t.write_parquet(&path).unwrap();
+        let cols = t.columns();
+        let numeric: Vec<&str> = cols
+            .iter()
+            .filter(|(_, c)| matches!(c, Column::Numbers(_)))
+            .map(|(n, _)| n.as_str())
+            .collect();
+        let read = read_numbers(&path, &numeric).unwrap();
+        let mut read = read.into_iter();
+        let texts = read_texts(&path);
+        let mut texts = texts.into_iter();
+        for (name, col) in &cols {
+            match col {
+                Column::Numbers(v) => {
+                    let back = read.next().unwrap().unwrap();
+                    assert!(same_bits(v, &back), "{n} rows: column {name} differs");
+                }
+                Column::Text(v) => {
+                    let (back_name, back) = texts.next().unwrap();
+                    assert_eq!(&back_name, name);
+                    let want: Vec<Option<String>> = v
+                        .iter()
+                        .map(|s| (!s.is_empty()).then(|| s.clone()))
+                        .collect();
+                    assert_eq!(back, want, "{n} rows: column {name} differs");
+                }
+            }
+        }
+        assert!(texts.next().is_none());
+    }
+}
