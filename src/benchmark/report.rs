@@ -11,13 +11,15 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Metrics reported, and whether lower is better.
-pub const METRICS: [(&str, bool); 6] = [
+/// Metrics reported, and whether lower is better (fewer mode switches are: each costs the
+/// battery a ramp through zero; supervisors without modes report 0).
+pub const METRICS: [(&str, bool); 7] = [
     ("rmse_kw", true),
     ("shortfall_mwh", true),
     ("surplus_mwh", true),
     ("curtailment_mwh", true),
     ("battery_cycles", true),
+    ("mode_switches", true),
     ("pjm_score", false),
 ];
 

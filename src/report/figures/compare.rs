@@ -416,22 +416,56 @@ pub fn boxplot(
             .flat_map(|b| b.q)
             .filter(|v| v.is_finite())
             .collect();
+        // Zero is always on the axis (a paired difference is read against it), with room
+        // beyond the data on the side away from zero.
         let lo = vals.iter().copied().fold(f64::INFINITY, f64::min).min(0.0);
-        let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (lo, hi) = if hi.is_finite() && hi > lo {
-            (lo, hi + 0.08 * (hi - lo))
+        let hi = vals
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+            .max(0.0);
+        let (lo, hi) = if hi.is_finite() && lo.is_finite() && hi > lo {
+            let pad = 0.08 * (hi - lo);
+            (if lo < 0.0 { lo - pad } else { lo }, hi + pad)
         } else {
             (0.0, 1.0)
         };
         let n = boxes.len();
-        let names: Vec<String> = boxes.iter().map(|b| b.label.clone()).collect();
+        // Labels wider than a box's slot (long supervisor names, many boxes) go on two rows,
+        // alternating, instead of running into each other.
+        let slot_px =
+            plot.dim_in_pixel().0.saturating_sub(166) / u32::try_from(n.max(1)).unwrap_or(1);
+        let label_style = TextStyle::from(font(draw::TICK_PX));
+        let stagger = boxes.iter().any(|b| {
+            plot.estimate_text_size(&b.label, &label_style)
+                .is_ok_and(|s| s.0 + 12 > slot_px)
+        });
+        let names: Vec<String> = if stagger {
+            vec![String::new(); n]
+        } else {
+            boxes.iter().map(|b| b.label.clone()).collect()
+        };
         let mut chart = ChartBuilder::on(&plot)
             .margin(16)
             .margin_right(40)
-            .x_label_area_size(64)
+            .x_label_area_size(if stagger { 100 } else { 64 })
             .y_label_area_size(110)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)
             .map_err(&err)?;
+        if stagger {
+            use plotters::style::text_anchor::{HPos, Pos, VPos};
+            let centred = label_style.pos(Pos::new(HPos::Center, VPos::Top));
+            for (i, b) in boxes.iter().enumerate() {
+                let (px, py) = chart.backend_coord(&(i as f64, lo));
+                let row = i32::from(i % 2 == 1);
+                root.draw(&Text::new(
+                    b.label.clone(),
+                    (px, py + 8 + 30 * row),
+                    centred.clone(),
+                ))
+                .map_err(|e| crate::error::Error::internal(format!("drawing: {e:?}")))?;
+            }
+        }
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -452,6 +486,14 @@ pub fn boxplot(
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(&err)?;
+        if lo < 0.0 {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(-0.5, 0.0), (n as f64 - 0.5, 0.0)],
+                    RGBColor(90, 90, 90).stroke_width(2),
+                )))
+                .map_err(&err)?;
+        }
         for (i, b) in boxes.iter().enumerate() {
             let x = i as f64;
             let [p5, p25, med, p75, p95, mean] = b.q;

@@ -85,8 +85,22 @@ fn frame<'a>(
     let e = |x: DrawingAreaErrorKind<_>| crate::error::Error::internal(format!("drawing: {x:?}"));
     root.fill(&WHITE).map_err(e)?;
     let root = root.margin(12, 0, 0, 0);
+    // A title wider than the figure is set smaller until it fits (down to the tick size),
+    // rather than cut at both edges.
+    let room = root.dim_in_pixel().0.saturating_sub(32);
+    let mut title_px = draw::TITLE_PX;
+    while title_px > draw::TICK_PX
+        && root
+            .estimate_text_size(
+                title,
+                &TextStyle::from(font(title_px).style(FontStyle::Bold)),
+            )
+            .is_ok_and(|s| s.0 > room)
+    {
+        title_px -= 1;
+    }
     let titled = root
-        .titled(title, font(draw::TITLE_PX).style(FontStyle::Bold))
+        .titled(title, font(title_px).style(FontStyle::Bold))
         .map_err(e)?;
     // Entries on centred lines, wrapped when they do not fit the width.
     let f = font(draw::TICK_PX);
