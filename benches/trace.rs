@@ -31,7 +31,7 @@ fn traces(c: &mut Criterion) {
         b.iter(|| t.write_parquet(&dir.path().join("rule.parquet")).unwrap())
     });
     // The same write to a memory file system (fsync returns at once): the encoding and the
-    // copies without the disk, which the file's size bounds from below.
+    // copies without the disk (whose time for a file this size is a floor of its own).
     if let Ok(shm) = tempfile::tempdir_in("/dev/shm") {
         g.bench_function("parquet_86400_rows_tmpfs", |b| {
             b.iter(|| t.write_parquet(&shm.path().join("rule.parquet")).unwrap())

@@ -269,7 +269,11 @@ pub fn write(dir: &Path, r: &Report, figs: &[PathBuf]) -> Result<Vec<PathBuf>> {
             )
         },
         r.train_days.len(),
-        r.train_days.join(", "),
+        if r.train_days.is_empty() {
+            "none (no model factor is fitted)".to_string()
+        } else {
+            r.train_days.join(", ")
+        },
         r.reference,
         r.bootstrap.1 * 100.0,
         r.bootstrap.0,

@@ -2,9 +2,10 @@
 //! values, in a columnar file that pandas, polars and Arrow read directly. Numbers are DOUBLE
 //! (nullable where the CSV cell can be empty), counts and flags INT64, labels UTF-8 strings
 //! (null where the CSV cell is empty), so `pandas.read_parquet` and `pandas.read_csv` give the
-//! same frame. Uncompressed; numbers plain-encoded (the fastest to write: a dictionary that falls
-//! back to plain where values vary made a day's file 25 % smaller but cost more time to encode
-//! than it saved in writing), counts and flags delta-encoded, labels in a dictionary; row groups
+//! same frame. Uncompressed; numbers plain-encoded (the fastest to encode: a dictionary that falls
+//! back to plain where values vary made a day's file 20–29 % smaller but cost 10–15 ms more to
+//! encode, and the write was no faster on this project's disk), counts and flags delta-encoded,
+//! labels in a dictionary; row groups
 //! of [`ROW_GROUP_ROWS`] so memory stays flat; written under a temporary name and renamed into
 //! place when the run finishes.
 
@@ -129,6 +130,7 @@ pub struct ParquetTraceWriter {
     /// The last rows' numbers and counts, row-major (`STAGE_ROWS` rows of `n_nums` and
     /// `n_ints`), moved into `nums` and `ints` a block at a time.
     stage_nums: Vec<f64>,
+    /// The staged rows' counts and flags (`STAGE_ROWS` rows of `n_ints`).
     stage_ints: Vec<i64>,
     n_nums: usize,
     n_ints: usize,
@@ -254,6 +256,10 @@ impl ParquetTraceWriter {
 impl ParquetTraceWriter {
     /// Appends one row with its turbines' available and output power (NaN where absent).
     fn push_row(&mut self, row: &super::Row, available_kw: &[f64], power_kw: &[f64]) -> Result<()> {
+        if self.rows >= ROW_GROUP_ROWS {
+            // Only after a failed write of the full group, which ends the run.
+            return Err(Error::internal("Parquet row group full: its write failed"));
+        }
         let k = self.rows;
         let (base_num, base_int) = (self.staged * self.n_nums, self.staged * self.n_ints);
         let nums = &mut self.stage_nums[base_num..base_num + self.n_nums];
@@ -291,7 +297,15 @@ impl ParquetTraceWriter {
         if let Some(e) = failed {
             return Err(e);
         }
-        let num = self.n_nums - 2 * self.n_turbines;
+        // The cells' variants and the schema's kinds agree (a test checks it); a row that does
+        // not fill them exactly would shift every later column.
+        let fixed = self.n_nums.checked_sub(2 * self.n_turbines);
+        if fixed != Some(num) || int != self.n_ints || text != self.labels.len() {
+            return Err(Error::internal(
+                "a trace row does not fit the Parquet schema",
+            ));
+        }
+        let num = fixed.unwrap_or(0);
         let turbines = &mut self.stage_nums[base_num + num..base_num + self.n_nums];
         for (t, pair) in turbines.chunks_exact_mut(2).enumerate() {
             pair[0] = available_kw.get(t).copied().unwrap_or(f64::NAN);
@@ -329,7 +343,9 @@ impl ParquetTraceWriter {
     }
 }
 
-/// Stores row `k`'s label `t` of text column `text` as its index in the column's labels.
+/// Stores row `k`'s label `t` of text column `text` as its index in the column's labels. Kept
+/// out of line: four cells a row take it, and inlined it made the per-cell closure too large to
+/// be inlined itself (it was then called through a jump table for every cell).
 #[inline(never)]
 fn put_label(
     codes: &mut [u16],

@@ -138,6 +138,7 @@ pub fn row_cells(r: &Row) -> [Cell; TRACE_COLUMNS.len()] {
         }
         i += 1;
     });
+    debug_assert_eq!(i, TRACE_COLUMNS.len(), "one cell per trace column");
     cells
 }
 

@@ -416,8 +416,8 @@ pub fn boxplot(
             .flat_map(|b| b.q)
             .filter(|v| v.is_finite())
             .collect();
-        // Zero is always on the axis (a paired difference is read against it), with room
-        // beyond the data on the side away from zero.
+        // Zero is always on the axis (a paired difference is read against it); room is added
+        // above the top and below a negative bottom (a bottom at zero stays the axis).
         let lo = vals.iter().copied().fold(f64::INFINITY, f64::min).min(0.0);
         let hi = vals
             .iter()
