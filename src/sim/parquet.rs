@@ -197,11 +197,11 @@ impl ParquetTraceWriter {
             };
             match *slot {
                 Slot::Num { j, optional } => {
-                    let column = &self.nums[j * ROW_GROUP_ROWS..j * ROW_GROUP_ROWS + n];
+                    let values = column(&self.nums, j, n);
                     if optional {
                         vals.clear();
                         defs.clear();
-                        for &x in column {
+                        for &x in values {
                             if x.to_bits() == ABSENT {
                                 defs.push(0);
                             } else {
@@ -214,24 +214,20 @@ impl ParquetTraceWriter {
                             .map_err(err)?;
                     } else {
                         col.typed::<DoubleType>()
-                            .write_batch(column, None, None)
+                            .write_batch(values, None, None)
                             .map_err(err)?;
                     }
                 }
                 Slot::Int { j } => {
                     col.typed::<Int64Type>()
-                        .write_batch(
-                            &self.ints[j * ROW_GROUP_ROWS..j * ROW_GROUP_ROWS + n],
-                            None,
-                            None,
-                        )
+                        .write_batch(column(&self.ints, j, n), None, None)
                         .map_err(err)?;
                 }
                 Slot::Text { j } => {
                     texts.clear();
                     defs.clear();
                     let labels = &self.labels[j];
-                    for &c in &self.codes[j * ROW_GROUP_ROWS..j * ROW_GROUP_ROWS + n] {
+                    for &c in column(&self.codes, j, n) {
                         match labels.get(usize::from(c)) {
                             Some((_, bytes)) => {
                                 texts.push(bytes.clone());
@@ -327,20 +323,26 @@ impl ParquetTraceWriter {
     /// Moves the staged rows into the column-major buffers.
     fn settle(&mut self) {
         let (n, first) = (self.staged, self.rows - self.staged);
-        for (j, column) in self.nums.chunks_exact_mut(ROW_GROUP_ROWS).enumerate() {
-            let rows = self.stage_nums.chunks_exact(self.n_nums).take(n);
-            for (to, row) in column[first..first + n].iter_mut().zip(rows) {
-                *to = row[j];
-            }
-        }
-        for (j, column) in self.ints.chunks_exact_mut(ROW_GROUP_ROWS).enumerate() {
-            let rows = self.stage_ints.chunks_exact(self.n_ints).take(n);
-            for (to, row) in column[first..first + n].iter_mut().zip(rows) {
-                *to = row[j];
-            }
-        }
+        transpose(&mut self.nums, &self.stage_nums, self.n_nums, first, n);
+        transpose(&mut self.ints, &self.stage_ints, self.n_ints, first, n);
         self.staged = 0;
     }
+}
+
+/// Copies the first `n` rows of `stage` (row-major, `width` values a row) into `columns`
+/// (column-major, [`ROW_GROUP_ROWS`] a column) from row `first`.
+fn transpose<T: Copy>(columns: &mut [T], stage: &[T], width: usize, first: usize, n: usize) {
+    for (j, column) in columns.chunks_exact_mut(ROW_GROUP_ROWS).enumerate() {
+        let rows = stage.chunks_exact(width.max(1)).take(n);
+        for (to, row) in column[first..first + n].iter_mut().zip(rows) {
+            *to = row[j];
+        }
+    }
+}
+
+/// The first `n` rows of column `j` of a column-major buffer.
+fn column<T>(buf: &[T], j: usize, n: usize) -> &[T] {
+    &buf[j * ROW_GROUP_ROWS..j * ROW_GROUP_ROWS + n]
 }
 
 /// Stores row `k`'s label `t` of text column `text` as its index in the column's labels. Kept

@@ -16,6 +16,14 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
             .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
 }
 
+/// The names of the numeric columns among `cols`.
+fn numeric_names(cols: &[(String, Column)]) -> Vec<&str> {
+    cols.iter()
+        .filter(|(_, c)| matches!(c, Column::Numbers(_)))
+        .map(|(n, _)| n.as_str())
+        .collect()
+}
+
 /// The runs of three supervisors of `paper_discharging` (FO deciding every step with its
 /// diagnostics, rolling dispatch with plans and blanks between decisions, the rule; per-turbine
 /// columns on), each streaming its trace to `dir/<name>.<ext>` and keeping it in memory.
@@ -54,11 +62,7 @@ fn a_streamed_parquet_trace_holds_the_runs_values_and_types() {
             }
         }
         let cols = t.columns();
-        let numeric: Vec<&str> = cols
-            .iter()
-            .filter(|(_, c)| matches!(c, Column::Numbers(_)))
-            .map(|(n, _)| n.as_str())
-            .collect();
+        let numeric = numeric_names(&cols);
         assert!(numeric.len() > 40, "{}", numeric.len());
         let read = read_numbers(path, &numeric).unwrap();
         for ((n, c), back) in cols
@@ -249,11 +253,7 @@ fn parquet_traces_of_any_length_hold_every_cell() {
         let path = dir.join(format!("cut_{n}.parquet"));
         t.write_parquet(&path).unwrap();
         let cols = t.columns();
-        let numeric: Vec<&str> = cols
-            .iter()
-            .filter(|(_, c)| matches!(c, Column::Numbers(_)))
-            .map(|(n, _)| n.as_str())
-            .collect();
+        let numeric = numeric_names(&cols);
         let read = read_numbers(&path, &numeric).unwrap();
         let mut read = read.into_iter();
         let texts = read_texts(&path);
