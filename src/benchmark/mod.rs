@@ -163,6 +163,16 @@ impl Benchmark {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let calibration = match &spec.calibration {
             None => None,
+            // Factors are fitted on training days (`hwb calibrate` refuses a benchmark without
+            // any), so a calibration beside an empty training list was set by hand.
+            Some(_) if train.is_empty() => {
+                return Err(bad(
+                    "calibration",
+                    "the benchmark has no training day, so no calibration can have been fitted \
+                     for it (remove the key, or name training days and run `hwb calibrate`)"
+                        .into(),
+                ));
+            }
             Some(p) => {
                 let file = dir.join(p);
                 let problem = crate::files::not_a_file(&file);

@@ -114,9 +114,25 @@ impl Series {
             }
         };
         s.t_s = get64(0)?;
-        // Powers held as f32 for the figures, as the CSV reader holds them.
+        // Powers held as f32 for the figures, as the CSV reader holds them; a finite value
+        // beyond f32's range is refused rather than drawn as infinite.
         let mut get = |i: usize| -> Result<Vec<f32>> {
-            Ok(get64(i)?.into_iter().map(|x| x as f32).collect())
+            let v = get64(i)?;
+            if let Some(x) = v
+                .iter()
+                .find(|x| x.is_finite() && !(**x as f32).is_finite())
+            {
+                return Err(Error::new(
+                    ErrorKind::OutOfRange,
+                    format!(
+                        "column `{}`: {x:e} is beyond the ±3.4e38 a figure holds",
+                        names[i]
+                    ),
+                )
+                .in_file(path)
+                .with_field(names[i]));
+            }
+            Ok(v.into_iter().map(|x| x as f32).collect())
         };
         s.plant_kw = get(1)?;
         s.wind_available_kw = get(2)?;

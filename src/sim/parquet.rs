@@ -607,6 +607,15 @@ pub fn read_numbers(path: &Path, names: &[&str]) -> Result<Vec<Option<Vec<f64>>>
                 }
                 _ => return Err(bad(format!("column {name} is not numeric"))),
             }
+            // A value present must be a finite number, as the CSV reader requires of a cell
+            // (only a null stands for "no value"): pages carry no checksum, so damage to a
+            // page can read back as NaN or inf.
+            if let Some(x) = vals.iter().find(|x| !x.is_finite()) {
+                return Err(bad(format!(
+                    "column {name}, row group {g}: value {x:e} is not a finite number"
+                ))
+                .with_field(&name));
+            }
             if optional {
                 let mut it = vals.into_iter();
                 for d in defs.iter().take(n) {

@@ -326,3 +326,26 @@ fn benchmark_reports_paired_statistics_the_same_across_jobs_and_shards() {
     );
     assert!(one.join("figures/daily_rmse.png").is_file());
 }
+
+#[test]
+fn a_calibration_without_training_days_is_refused() {
+    // `hwb calibrate` needs training days; a calibration key beside `train = []` can only
+    // name factors set by hand, which must not be reported as fitted.
+    let dir = tmp_dir("bench_no_train");
+    let p = small(
+        &dir,
+        &root().join("scenarios/data/solar/test_read_psm4.csv"),
+    );
+    let text = read(p.clone()).replace("train = [\"2017-05-10\", \"2017-09-24\"]", "train = []");
+    std::fs::write(&p, text).unwrap();
+    std::fs::write(
+        dir.join("small.calibration.toml"),
+        "benchmark = \"small\"\nfitted_on = []\n[factors]\nsolar_derate = 0.5\n",
+    )
+    .unwrap();
+    let e = Benchmark::load(&p, None).unwrap_err().to_string();
+    assert!(
+        e.contains("small.toml") && e.contains("calibration") && e.contains("no training day"),
+        "{e}"
+    );
+}

@@ -278,3 +278,30 @@ fn parquet_traces_of_any_length_hold_every_cell() {
         assert!(texts.next().is_none());
     }
 }
+
+#[test]
+fn a_parquet_trace_holding_nan_or_inf_is_refused_as_a_csv_one_is() {
+    // Pages carry no checksum: damage can read back as NaN or inf, which the CSV reader refuses
+    // in a cell; the Parquet reader refuses it too, naming the file and the column.
+    let sc = Scenario::load(&root().join("scenarios/tiny.toml")).unwrap();
+    let inputs = build_inputs(&sc).unwrap();
+    let r = run_entry(&sc, &inputs, &sc.spec.supervisor[0], &TraceSink::Memory).unwrap();
+    let good = r.trace.unwrap();
+    let dir = tmp_dir("parquet_nonfinite");
+    for (tag, x) in [("nan", f64::NAN), ("inf", f64::INFINITY), ("huge", 1e39)] {
+        let mut t = good.clone();
+        t.rows[7].plant.plant_kw = x;
+        let p = dir.join(format!("{tag}.parquet"));
+        t.write_parquet(&p).unwrap();
+        let e = hwb::report::Series::read_trace(&p, "x")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("{tag}.parquet")) && e.contains("plant_kw"),
+            "{tag}: {e}"
+        );
+    }
+    let p = dir.join("good.parquet");
+    good.write_parquet(&p).unwrap();
+    assert!(hwb::report::Series::read_trace(&p, "x").is_ok());
+}

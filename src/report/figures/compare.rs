@@ -455,15 +455,31 @@ pub fn boxplot(
         if stagger {
             use plotters::style::text_anchor::{HPos, Pos, VPos};
             let centred = label_style.pos(Pos::new(HPos::Center, VPos::Top));
+            // Two rows give each label two slots, and no more than twice its distance to the
+            // figure's edge (the outer boxes' labels are centred near it); a label wider still
+            // is cut, marked "…".
+            let width = root.dim_in_pixel().0;
             for (i, b) in boxes.iter().enumerate() {
                 let (px, py) = chart.backend_coord(&(i as f64, lo));
                 let row = i32::from(i % 2 == 1);
-                root.draw(&Text::new(
-                    b.label.clone(),
-                    (px, py + 8 + 30 * row),
-                    centred.clone(),
-                ))
-                .map_err(|e| crate::error::Error::internal(format!("drawing: {e:?}")))?;
+                let to_edge = u32::try_from(px)
+                    .unwrap_or(0)
+                    .min(width.saturating_sub(u32::try_from(px).unwrap_or(0)));
+                let room = (2 * slot_px).min(2 * to_edge).saturating_sub(12);
+                let mut label = b.label.clone();
+                while label.chars().count() > 2
+                    && plot
+                        .estimate_text_size(&label, &label_style)
+                        .is_ok_and(|s| s.0 > room)
+                {
+                    if label.ends_with('…') {
+                        label.pop();
+                    }
+                    label.pop();
+                    label.push('…');
+                }
+                root.draw(&Text::new(label, (px, py + 8 + 30 * row), centred.clone()))
+                    .map_err(|e| crate::error::Error::internal(format!("drawing: {e:?}")))?;
             }
         }
         chart
