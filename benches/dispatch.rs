@@ -8,7 +8,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use hwb::supervisor::dispatch::Dispatch;
 use hwb::supervisor::dispatch::lp::{DispatchLp, LpBackend};
-use hwb::supervisor::mode::{Milp, ModeSelector};
+use hwb::supervisor::fo_switching::mode::{Milp, ModeSelector};
 use hwb::supervisor::{BatteryMode, Supervisor};
 use hwb::{PerfectForecast, Plant, PlantSeries, Scenario, build_inputs};
 use std::hint::black_box;
@@ -41,7 +41,7 @@ fn mode_problem(t_s: f64, uniform: bool) -> DispatchLp {
     let plant = Plant::new(&sc, &inputs, &series).unwrap();
     let entry = sc.supervisor("fo_switching_milp").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
-    let mut p: hwb::config::FoSwitchingParams = entry.params().unwrap();
+    let mut p: hwb::supervisor::fo_switching::FoSwitchingParams = entry.params().unwrap();
     if uniform {
         p.milp.near_s = Some(p.milp.horizon_s);
     }

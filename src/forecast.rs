@@ -420,7 +420,11 @@ impl Forecast for OracleForecast<'_> {
 impl ForecastSpec {
     /// Checks ranges (field names relative to the table).
     pub fn validate(&self) -> Result<()> {
-        crate::limits::check_serialized(crate::limits::Doc::Scenario, self, "supervisor[].forecast")
+        crate::limits::check_serialized(
+            crate::limits::scenario_base(),
+            self,
+            "supervisor[].forecast",
+        )
     }
 
     /// A short label (`noisy 15 %`).

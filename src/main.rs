@@ -751,7 +751,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Cmd::Ranges => {
-            out!("{}", hwb::limits::markdown());
+            out!("{}", hwb::scenario::ranges_markdown());
             Ok(ExitCode::SUCCESS)
         }
         Cmd::DownscaleCheck { data, out } => {

@@ -300,7 +300,7 @@ fn read_checked<T: serde::de::DeserializeOwned>(
     let located = |e: Error| crate::scenario::locate(e, &text, path);
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
-    crate::limits::check_toml(doc, &table).map_err(located)?;
+    crate::limits::check_toml(doc.ranges(), &table).map_err(located)?;
     let value: T =
         toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
     Ok((value, text))

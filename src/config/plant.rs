@@ -1,5 +1,5 @@
 //! The plant's tables of a scenario (`[wind]` with its `[wind.wake]`, `[solar]`, `[battery]`)
-//! and the model choices they name (PVWatts module, QP back end).
+//! and the model choices they name (the PVWatts module).
 
 use super::Distribution;
 use serde::{Deserialize, Serialize};
@@ -16,17 +16,6 @@ pub enum ModuleType {
     Premium,
     /// Thin film (PVWatts 2).
     ThinFilm,
-}
-
-/// Which back end to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Backend {
-    /// The exact dense active-set solver (fast default).
-    #[default]
-    Dense,
-    /// Clarabel (interior point), updated in place.
-    Clarabel,
 }
 
 /// Wind farm.
@@ -326,9 +315,9 @@ impl BatterySpec {
     /// Checks the battery: the declared ranges ([`crate::limits`], for values built in code)
     /// and the rules between fields; `dt_s` is the step the battery will be advanced by, when
     /// known. Field names are relative to the `[battery]` table.
-    pub fn validate(&self, dt_s: Option<f64>) -> crate::Result<()> {
+    pub fn validate(&self, dt_s: Option<f64>) -> crate::error::Result<()> {
         use crate::error::Error;
-        crate::limits::check_serialized(crate::limits::Doc::Battery, self, "")?;
+        crate::limits::check_serialized(crate::limits::Doc::Battery.ranges(), self, "")?;
         if self.soc_min >= self.soc_max {
             return Err(Error::invalid(
                 "soc_min",
@@ -357,7 +346,11 @@ impl BatterySpec {
 /// Self-discharge is integrated by explicit Euler (as Hercules' `BatterySimple`): the stored
 /// energy is multiplied by `1 - dt/tau` each step, which is stable only for `tau >= dt` (below,
 /// the factor turns negative and the state of charge oscillates and diverges).
-pub fn require_stable_self_discharge(field: &str, tau_s: f64, dt_s: f64) -> crate::Result<()> {
+pub fn require_stable_self_discharge(
+    field: &str,
+    tau_s: f64,
+    dt_s: f64,
+) -> crate::error::Result<()> {
     if tau_s < dt_s {
         return Err(crate::error::Error::invalid(
             field,

@@ -254,7 +254,7 @@ impl SupervisorEntry {
     }
 
     /// The kind table read as `T`; errors name the key inside the table (`fo.qr`, `fo.milp.x`).
-    pub fn params<T: serde::de::DeserializeOwned>(&self) -> crate::Result<T> {
+    pub fn params<T: serde::de::DeserializeOwned>(&self) -> crate::error::Result<T> {
         let table = self.kind_table().cloned().unwrap_or_default();
         toml::Value::Table(table)
             .try_into()

@@ -1,4 +1,4 @@
-//! Readers for the input formats of `../shared/data` (and files like them).
+//! Readers for the input formats of `scenarios/data/` (and files like them).
 //!
 //! Each reader returns a [`TimeSeries`] with fixed column names so the rest of the crate never
 //! sees a file's own spelling:

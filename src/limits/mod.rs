@@ -28,12 +28,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 mod tables;
 pub use tables::{
-    AIR_TEMP, CLI, COLUMNS, DEMAND, IRRADIANCE, POI_LIMIT, PRESSURE, REGULATION_SIGNAL, WIND_DIR,
-    WIND_SPEED,
+    AIR_TEMP, CLI, COLUMNS, DEMAND, IRRADIANCE, MODEL_FACTORS, POI_LIMIT, PRESSURE,
+    REGULATION_SIGNAL, WIND_DIR, WIND_SPEED,
 };
 use tables::{
-    BATTERY, BENCHMARK, CALIBRATION, FO_COMMON, MODEL_FACTORS, OBSERVATION, PLANNER_MODELS,
-    PVWATTS, SCENARIO_OWN, STATE, SWEEP, VARIABILITY_CLASS, WAKE, WEIGHTS, WIND_SYSTEM_OWN,
+    BATTERY, BENCHMARK, CALIBRATION, FORECAST, OBSERVATION, PVWATTS, SCENARIO_OWN, SWEEP,
+    VARIABILITY_CLASS, WAKE, WIND_SYSTEM_OWN,
 };
 
 /// Largest power anywhere in the workbench, kW (10 GW: beyond the largest plants built).
@@ -90,7 +90,7 @@ pub struct Limit {
 }
 
 /// `[lo, hi]`.
-const fn c(key: &'static str, lo: f64, hi: f64, unit: &'static str) -> Limit {
+pub const fn c(key: &'static str, lo: f64, hi: f64, unit: &'static str) -> Limit {
     Limit {
         key,
         lo,
@@ -101,7 +101,7 @@ const fn c(key: &'static str, lo: f64, hi: f64, unit: &'static str) -> Limit {
 }
 
 /// `(lo, hi]`.
-const fn o(key: &'static str, lo: f64, hi: f64, unit: &'static str) -> Limit {
+pub const fn o(key: &'static str, lo: f64, hi: f64, unit: &'static str) -> Limit {
     Limit {
         key,
         lo,
@@ -156,64 +156,86 @@ impl Limit {
     }
 }
 
-/// The limits of a document kind, with shared groups expanded under their prefixes.
-fn table(kind: Doc) -> Vec<Limit> {
-    // The expanded keys must outlive the call; they are built once per kind.
-    fn leak(prefix: &str, group: &[Limit]) -> Vec<Limit> {
-        group
-            .iter()
-            .map(|l| Limit {
-                key: Box::leak(format!("{prefix}{}", l.key).into_boxed_str()),
-                ..*l
-            })
-            .collect()
+/// A table of declared ranges: groups of limits, each under a key prefix (`battery.`,
+/// `supervisor[].fo.`). Groups are shared, not copied: the FO gains are declared once, next to
+/// their struct, and appear under `[supervisor.fo]` and `[supervisor.fo_switching]`.
+#[derive(Debug, Clone, Default)]
+pub struct Ranges {
+    groups: Vec<(String, &'static [Limit])>,
+}
+
+impl Ranges {
+    /// A table of `groups`, each `(prefix, limits)`.
+    pub fn of(groups: &[(&str, &'static [Limit])]) -> Self {
+        Ranges::default().with_groups("", groups)
     }
-    match kind {
-        Doc::Scenario => {
-            let mut v = SCENARIO_OWN.to_vec();
-            v.extend(leak("battery.", BATTERY));
-            v.extend(leak("wind.wake.", WAKE));
-            for class in ["clear", "broken", "overcast"] {
-                let prefix = format!("inputs.solar.nsrdb_year.variability.{class}.");
-                v.extend(leak(&prefix, VARIABILITY_CLASS));
-            }
-            v.extend(leak("supervisor[].fo.", FO_COMMON));
-            v.extend(leak("supervisor[].fo_switching.", FO_COMMON));
-            for planner in ["supervisor[].dispatch.", "supervisor[].fo_switching.milp."] {
-                v.extend(leak(planner, WEIGHTS));
-                v.extend(leak(planner, MODEL_FACTORS));
-                v.extend(leak(planner, PLANNER_MODELS));
-            }
-            v
+
+    /// This table with `limits` added under `prefix`.
+    pub fn with(mut self, prefix: &str, limits: &'static [Limit]) -> Self {
+        self.groups.push((prefix.to_string(), limits));
+        self
+    }
+
+    /// This table with `groups` added, each under `prefix` followed by its own prefix.
+    pub fn with_groups(mut self, prefix: &str, groups: &[(&str, &'static [Limit])]) -> Self {
+        for (p, l) in groups {
+            self.groups.push((format!("{prefix}{p}"), l));
         }
-        Doc::Sweep => {
-            let mut v = SWEEP.to_vec();
-            v.extend(leak("model_factors.", MODEL_FACTORS));
-            v
-        }
-        Doc::Benchmark => BENCHMARK.to_vec(),
-        Doc::Calibration => {
-            let mut v = leak("factors.", MODEL_FACTORS);
-            v.extend_from_slice(CALIBRATION);
-            v
-        }
-        Doc::PvWatts => PVWATTS.to_vec(),
-        Doc::WindSystem => {
-            let mut v = WIND_SYSTEM_OWN.to_vec();
-            v.extend(leak("wake.", WAKE));
-            v
-        }
-        Doc::Battery => BATTERY.to_vec(),
-        Doc::Observation => OBSERVATION.to_vec(),
-        Doc::State => STATE.to_vec(),
+        self
+    }
+
+    /// The limit of normalized key `key`, if declared.
+    pub fn find(&self, key: &str) -> Option<&'static Limit> {
+        self.groups.iter().find_map(|(prefix, limits)| {
+            let rest = key.strip_prefix(prefix.as_str())?;
+            limits.iter().find(|l| l.key == rest)
+        })
+    }
+
+    /// Every row as (full key, limit), in declaration order.
+    pub fn rows(&self) -> impl Iterator<Item = (String, &'static Limit)> + '_ {
+        self.groups
+            .iter()
+            .flat_map(|(p, ls)| ls.iter().map(move |l| (format!("{p}{}", l.key), l)))
     }
 }
 
-/// The kinds of document whose fields are declared here.
+/// The scenario's own ranges (everything but the supervisors' kind tables, which each kind
+/// declares itself: the registry adds them under `supervisor[].<kind>.`).
+pub fn scenario_base() -> &'static Ranges {
+    static BASE: std::sync::OnceLock<Ranges> = std::sync::OnceLock::new();
+    BASE.get_or_init(|| {
+        let mut r = Ranges::of(&[("", SCENARIO_OWN), ("supervisor[].forecast.", FORECAST)])
+            .with("battery.", BATTERY)
+            .with("wind.wake.", WAKE);
+        for class in ["clear", "broken", "overcast"] {
+            r = r.with(
+                &format!("inputs.solar.nsrdb_year.variability.{class}."),
+                VARIABILITY_CLASS,
+            );
+        }
+        r
+    })
+}
+
+/// The ranges of a kind-agnostic document.
+fn table(kind: Doc) -> Ranges {
+    match kind {
+        Doc::Sweep => Ranges::of(&[("", SWEEP), ("model_factors.", MODEL_FACTORS)]),
+        Doc::Benchmark => Ranges::of(&[("", BENCHMARK)]),
+        Doc::Calibration => Ranges::of(&[("factors.", MODEL_FACTORS), ("", CALIBRATION)]),
+        Doc::PvWatts => Ranges::of(&[("", PVWATTS)]),
+        Doc::WindSystem => Ranges::of(&[("", WIND_SYSTEM_OWN), ("wake.", WAKE)]),
+        Doc::Battery => Ranges::of(&[("", BATTERY)]),
+        Doc::Observation => Ranges::of(&[("", OBSERVATION)]),
+    }
+}
+
+/// The kinds of document whose fields are declared here. (Scenario files and `hwb decide`'s
+/// states hold the supervisors' own tables: their ranges are assembled by the supervisor
+/// registry, `crate::supervisor::registry::scenario_ranges` and `state_ranges`.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Doc {
-    /// A scenario file.
-    Scenario,
     /// A sweep file.
     Sweep,
     /// A benchmark file.
@@ -228,14 +250,11 @@ pub enum Doc {
     Battery,
     /// `hwb decide`'s observation.
     Observation,
-    /// `hwb decide`'s state, keyed by supervisor kind.
-    State,
 }
 
 impl Doc {
     /// Every kind, in the order the documentation lists them.
-    pub const ALL: [Doc; 9] = [
-        Doc::Scenario,
+    pub const ALL: [Doc; 7] = [
         Doc::Sweep,
         Doc::Benchmark,
         Doc::Calibration,
@@ -243,13 +262,11 @@ impl Doc {
         Doc::PvWatts,
         Doc::Battery,
         Doc::Observation,
-        Doc::State,
     ];
 
     /// A heading for the documentation.
     pub fn title(self) -> &'static str {
         match self {
-            Doc::Scenario => "scenario files",
             Doc::Sweep => "sweep files",
             Doc::Benchmark => "benchmark files",
             Doc::Calibration => "calibration files (`hwb calibrate`)",
@@ -257,21 +274,15 @@ impl Doc {
             Doc::WindSystem => "`hwb plant wind` system files",
             Doc::Battery => "`hwb plant battery` system files",
             Doc::Observation => "`hwb decide --observation`",
-            Doc::State => "`hwb decide --state` (by supervisor kind)",
         }
     }
 
-    /// The declared limits of this kind.
-    pub fn limits(self) -> &'static [Limit] {
+    /// The declared ranges of this kind.
+    pub fn ranges(self) -> &'static Ranges {
         use std::sync::OnceLock;
-        static TABLES: [OnceLock<Vec<Limit>>; 9] = [const { OnceLock::new() }; 9];
+        static TABLES: [OnceLock<Ranges>; 7] = [const { OnceLock::new() }; 7];
         let i = Doc::ALL.iter().position(|d| *d == self).unwrap_or(0);
         TABLES[i].get_or_init(|| table(self))
-    }
-
-    /// The limit of normalized key `key`, if declared.
-    pub fn find(self, key: &str) -> Option<&'static Limit> {
-        self.limits().iter().find(|l| l.key == key)
     }
 }
 
@@ -328,8 +339,8 @@ impl KeyPath {
 /// Checks a number at `path` against the declared table of `doc`. A key without a declared
 /// range is left to the format's own parser (which refuses unknown keys); that every known
 /// numeric key is declared is a test of this module.
-fn check_number(doc: Doc, path: &KeyPath, v: f64) -> Result<()> {
-    let limit = doc.find(&path.norm).or_else(|| doc.find(&path.last_index));
+fn check_number(r: &Ranges, path: &KeyPath, v: f64) -> Result<()> {
+    let limit = r.find(&path.norm).or_else(|| r.find(&path.last_index));
     match limit {
         Some(l) => l.check(&path.real, v).map(|_| ()),
         None if !v.is_finite() => Err(Error::new(
@@ -373,7 +384,7 @@ fn inexact(path: &KeyPath, v: impl std::fmt::Display) -> Error {
     )
 }
 
-fn walk_toml(doc: Doc, v: &toml::Value, path: &KeyPath) -> Result<()> {
+fn walk_toml(doc: &Ranges, v: &toml::Value, path: &KeyPath) -> Result<()> {
     match v {
         toml::Value::Integer(i) if i.unsigned_abs() > EXACT_INTEGER_MAX => Err(inexact(path, i)),
         toml::Value::Integer(i) => check_number(doc, path, *i as f64),
@@ -391,7 +402,7 @@ fn walk_toml(doc: Doc, v: &toml::Value, path: &KeyPath) -> Result<()> {
     }
 }
 
-fn walk_json(doc: Doc, v: &serde_json::Value, path: &KeyPath) -> Result<()> {
+fn walk_json(doc: &Ranges, v: &serde_json::Value, path: &KeyPath) -> Result<()> {
     match v {
         serde_json::Value::Number(n)
             if n.as_i64()
@@ -427,14 +438,14 @@ fn root(norm_prefix: &str, real_prefix: &str) -> KeyPath {
 
 /// Checks every number and string of a parsed TOML document of kind `doc` against the
 /// declared ranges.
-pub fn check_toml(doc: Doc, table: &toml::Table) -> Result<()> {
+pub fn check_toml(doc: &Ranges, table: &toml::Table) -> Result<()> {
     check_toml_at(doc, table, "", "")
 }
 
 /// [`check_toml`] for a table found at `norm_prefix` (`supervisor[].fo`) of a document of
 /// kind `doc`, its errors naming keys after `real_prefix`.
 pub fn check_toml_at(
-    doc: Doc,
+    doc: &Ranges,
     table: &toml::Table,
     norm_prefix: &str,
     real_prefix: &str,
@@ -449,7 +460,11 @@ pub fn check_toml_at(
 /// Checks a value built in code (a parameter struct) against the ranges of the table it
 /// would be read from, `norm_prefix` of `doc`; errors name keys relative to that table. The
 /// value goes through TOML, which keeps NaN and infinities (JSON would turn them into null).
-pub fn check_serialized<T: serde::Serialize>(doc: Doc, value: &T, norm_prefix: &str) -> Result<()> {
+pub fn check_serialized<T: serde::Serialize>(
+    doc: &Ranges,
+    value: &T,
+    norm_prefix: &str,
+) -> Result<()> {
     let v = toml::Value::try_from(value)
         .map_err(|e| Error::internal(format!("cannot check {norm_prefix}: {e}")))?;
     match v {
@@ -460,14 +475,14 @@ pub fn check_serialized<T: serde::Serialize>(doc: Doc, value: &T, norm_prefix: &
 
 /// Checks a JSON document of kind `doc` (observation, state) against the declared ranges,
 /// looked up under `norm_prefix`.
-pub fn check_json(doc: Doc, value: &serde_json::Value, norm_prefix: &str) -> Result<()> {
+pub fn check_json(doc: &Ranges, value: &serde_json::Value, norm_prefix: &str) -> Result<()> {
     walk_json(doc, value, &root(norm_prefix, ""))
 }
 
 /// Every numeric leaf of `value` (a serialized, fully defaulted document) whose key has no
 /// declared range: empty when the table covers the format (a test of every shipped file).
-pub fn undeclared(doc: Doc, value: &serde_json::Value) -> Vec<String> {
-    fn go(doc: Doc, v: &serde_json::Value, path: &KeyPath, out: &mut Vec<String>) {
+pub fn undeclared(doc: &Ranges, value: &serde_json::Value) -> Vec<String> {
+    fn go(doc: &Ranges, v: &serde_json::Value, path: &KeyPath, out: &mut Vec<String>) {
         match v {
             serde_json::Value::Number(_)
                 if doc.find(&path.norm).is_none() && doc.find(&path.last_index).is_none() =>
@@ -494,16 +509,14 @@ pub fn undeclared(doc: Doc, value: &serde_json::Value) -> Vec<String> {
     out
 }
 
-/// The declared ranges as Markdown (what `hwb ranges` prints and the README shows).
-pub fn markdown() -> String {
+/// The declared ranges as Markdown (what `hwb ranges` prints and the book shows): each
+/// `(title, table)` of `docs`, then the data-file columns and the command-line options.
+pub fn markdown(docs: &[(&str, &Ranges)]) -> String {
     let mut s = String::new();
-    for doc in Doc::ALL {
-        s.push_str(&format!(
-            "\n**{}**\n\n| key | range |\n|---|---|\n",
-            doc.title()
-        ));
-        for l in doc.limits() {
-            s.push_str(&format!("| `{}` | {} |\n", l.key, l.describe()));
+    for (title, r) in docs {
+        s.push_str(&format!("\n**{title}**\n\n| key | range |\n|---|---|\n"));
+        for (key, l) in r.rows() {
+            s.push_str(&format!("| `{key}` | {} |\n", l.describe()));
         }
     }
     s.push_str("\n**data-file columns** (by quantity)\n\n| quantity | range |\n|---|---|\n");
@@ -523,13 +536,18 @@ mod tests {
 
     #[test]
     fn every_key_is_declared_once() {
-        for doc in Doc::ALL {
-            let mut keys: Vec<&str> = doc.limits().iter().map(|l| l.key).collect();
+        let docs: Vec<Ranges> = Doc::ALL
+            .iter()
+            .map(|d| d.ranges().clone())
+            .chain([scenario_base().clone()])
+            .collect();
+        for r in &docs {
+            let mut keys: Vec<String> = r.rows().map(|(k, _)| k).collect();
             let n = keys.len();
             keys.sort();
             keys.dedup();
-            assert_eq!(keys.len(), n, "{doc:?} declares a key twice");
-            for l in doc.limits() {
+            assert_eq!(keys.len(), n, "{r:?} declares a key twice");
+            for (_, l) in r.rows() {
                 assert!(
                     l.lo <= l.hi && l.lo.is_finite() && l.hi.is_finite(),
                     "{l:?}"
@@ -540,36 +558,52 @@ mod tests {
 
     #[test]
     fn values_are_checked_with_real_indices() {
+        static ETA: &[Limit] = &[o("eta", 0.0, 1e3, "-")];
+        let sc = scenario_base().clone().with("supervisor[].fo.", ETA);
         let t: toml::Table = toml::from_str(
             "[[supervisor]]\nname = \"a\"\n[[supervisor]]\nname = \"b\"\n[supervisor.fo]\neta = -1\n",
         )
         .unwrap();
-        let e = check_toml(Doc::Scenario, &t).unwrap_err();
+        let e = check_toml(&sc, &t).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("supervisor[1].fo.eta"));
         assert_eq!(e.kind, ErrorKind::OutOfRange);
         let t: toml::Table = toml::from_str("[time]\ndt_s = nan\n").unwrap();
-        let e = check_toml(Doc::Scenario, &t).unwrap_err();
+        let e = check_toml(&sc, &t).unwrap_err();
         assert_eq!(
             (e.kind, e.field.as_deref()),
             (ErrorKind::NonFinite, Some("time.dt_s"))
         );
         let t: toml::Table =
             toml::from_str("[demand.rega]\nbase_profile_kw = [[0, 5], [10, -5]]\n").unwrap();
-        let e = check_toml(Doc::Scenario, &t).unwrap_err();
+        let e = check_toml(&sc, &t).unwrap_err();
         assert_eq!(
             e.field.as_deref(),
             Some("demand.rega.base_profile_kw[1][1]")
         );
         let t: toml::Table = toml::from_str("name = \"a\\u0000b\"\n").unwrap();
-        assert!(check_toml(Doc::Scenario, &t).is_err());
+        assert!(check_toml(&sc, &t).is_err());
         let t: toml::Table = toml::from_str("charge_rate_kw = 1e300\n").unwrap();
-        let e = check_toml(Doc::Battery, &t).unwrap_err();
+        let e = check_toml(Doc::Battery.ranges(), &t).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("charge_rate_kw"));
     }
 
     #[test]
-    fn the_documentation_lists_every_kind() {
-        let md = markdown();
+    fn a_group_is_found_under_its_prefix_only() {
+        static A: &[Limit] = &[c("x", 0.0, 1.0, "-")];
+        let r = Ranges::of(&[("fo.", A), ("fo_switching.milp.", A)]);
+        assert!(r.find("fo.x").is_some());
+        assert!(r.find("fo_switching.milp.x").is_some());
+        assert!(r.find("fo_switching.x").is_none());
+        assert!(r.find("x").is_none());
+        let rows: Vec<String> = r.rows().map(|(k, _)| k).collect();
+        assert_eq!(rows, ["fo.x", "fo_switching.milp.x"]);
+    }
+
+    #[test]
+    fn the_documentation_lists_every_table() {
+        let mut docs = vec![("scenario files", scenario_base())];
+        docs.extend(Doc::ALL.iter().map(|d| (d.title(), d.ranges())));
+        let md = markdown(&docs);
         for doc in Doc::ALL {
             assert!(md.contains(doc.title()));
         }

@@ -2,43 +2,12 @@
 
 use super::{ENERGY_MAX_KWH, Limit, POWER_MAX_KW, SEED_MAX, TIME_MAX_S, c, o};
 
-/// The FO gains and models, shared by `[supervisor.fo]` and `[supervisor.fo_switching]`
-/// (declared once, checked under both tables).
-pub(super) const FO_COMMON: &[Limit] = &[
-    o("eta", 0.0, 1e3, "-"),
-    o("beta", 0.0, 1e6, "1/s"),
-    c("qr", 0.0, 1e6, "1/kW"),
-    o("dt_s", 0.0, 86_400.0, "s"),
-    c("rate_limits_kw_per_s[]", 0.0, 1e9, "kW/s"),
-    o("energy_horizon_s", 0.0, TIME_MAX_S, "s"),
-    c("albedo", 0.0, 1.0, "-"),
-    c("solar_derate", 0.01, 1.0, "-"),
-    c("wind_efficiency", 0.01, 1.0, "-"),
-    c("qp.dense_max_iter", 1.0, 10_000.0, "-"),
-    c("qp.clarabel_max_iter", 1.0, 10_000.0, "-"),
-    c("qp.clarabel_tol", 1e-15, 1e-3, "-"),
-    c("qp.clarabel_tol_ktratio", 1e-15, 1e-3, "-"),
-    c("qp.clarabel_retry_tol", 1e-15, 1e-3, "-"),
-    c("qp.clarabel_retry_tol_ktratio", 1e-15, 1e-3, "-"),
-];
-
-/// The planners' dispatch weights, shared by dispatch and the mode MILP.
-pub(super) const WEIGHTS: &[Limit] = &[
-    c("weights.track_per_kwh", 0.0, 1e9, "1/kWh"),
-    c("weights.throughput_per_kwh", 0.0, 1e9, "1/kWh"),
-    c("weights.curtail_per_kwh", 0.0, 1e9, "1/kWh"),
-    c("weights.terminal_per_kwh", 0.0, 1e9, "1/kWh"),
-];
-
 /// The model factors a planner turns a forecast into power with: set in the planners' tables,
 /// in a sweep's `[model_factors]` and fitted into a calibration file's `factors`.
-pub(super) const MODEL_FACTORS: &[Limit] = &[
+pub const MODEL_FACTORS: &[Limit] = &[
     c("wind_efficiency", 0.01, 1.0, "-"),
     c("solar_derate", 0.01, 1.0, "-"),
 ];
-
-/// The planners' other model setting, shared by dispatch and the mode MILP.
-pub(super) const PLANNER_MODELS: &[Limit] = &[c("albedo", 0.0, 1.0, "-")];
 
 /// The battery, shared by a scenario's `[battery]` and `hwb plant battery`.
 pub(super) const BATTERY: &[Limit] = &[
@@ -180,145 +149,15 @@ pub(super) const SCENARIO_OWN: &[Limit] = &[
     c("budget.max_work", 1.0, 1e15, "-"),
     c("budget.max_trace_bytes", 0.0, 1e15, "B"),
     o("supervisor[].period_s", 0.0, 86_400.0, "s"),
-    c("supervisor[].rule_based.soc_threshold", 0.0, 1.0, "-"),
-    o("supervisor[].rule_based.filter_alpha", 0.0, 1.0, "-"),
-    c("supervisor[].rule_based.saturation_fraction", 0.0, 1.0, "-"),
-    c("supervisor[].rule_based.proportional_gain", 0.0, 100.0, "-"),
-    c("supervisor[].fo.qb", 0.0, 1e9, "-"),
-    c("supervisor[].fo.u0_kw[]", 0.0, POWER_MAX_KW, "kW"),
-    c("supervisor[].fo_switching.qb_charging", 0.0, 1e9, "-"),
-    c("supervisor[].fo_switching.qb_discharging", 0.0, 1e9, "-"),
-    o(
-        "supervisor[].fo_switching.select_every_s",
-        0.0,
-        86_400.0,
-        "s",
-    ),
-    c(
-        "supervisor[].fo_switching.switch_threshold_kw",
-        0.0,
-        POWER_MAX_KW,
-        "kW",
-    ),
-    o(
-        "supervisor[].fo_switching.milp.interval_s",
-        0.0,
-        86_400.0,
-        "s",
-    ),
-    o(
-        "supervisor[].fo_switching.milp.horizon_s",
-        0.0,
-        30.0 * 86_400.0,
-        "s",
-    ),
-    o(
-        "supervisor[].fo_switching.milp.replan_every_s",
-        0.0,
-        30.0 * 86_400.0,
-        "s",
-    ),
-    o(
-        "supervisor[].fo_switching.milp.near_s",
-        0.0,
-        30.0 * 86_400.0,
-        "s",
-    ),
-    o(
-        "supervisor[].fo_switching.milp.far_interval_s",
-        0.0,
-        86_400.0,
-        "s",
-    ),
-    c(
-        "supervisor[].fo_switching.milp.dwell_intervals",
-        1.0,
-        10_000.0,
-        "-",
-    ),
-    c(
-        "supervisor[].fo_switching.milp.switch_penalty",
-        0.0,
-        1e9,
-        "-",
-    ),
-    c("supervisor[].fo_switching.milp.mode_cost", 0.0, 1e9, "-"),
-    c(
-        "supervisor[].fo_switching.milp.stored_value_per_kwh",
-        0.0,
-        1e6,
-        "1/kWh",
-    ),
-    c(
-        "supervisor[].fo_switching.milp.samples_per_interval",
-        1.0,
-        1000.0,
-        "-",
-    ),
-    c("supervisor[].fo_switching.milp.mip_gap", 0.0, 1.0, "-"),
-    o(
-        "supervisor[].fo_switching.milp.time_limit_s",
-        0.0,
-        3600.0,
-        "s",
-    ),
-    c(
-        "supervisor[].fo_switching.hysteresis.band_kw",
-        0.0,
-        POWER_MAX_KW,
-        "kW",
-    ),
-    c(
-        "supervisor[].fo_switching.hysteresis.soc_margin",
-        0.0,
-        0.5,
-        "-",
-    ),
-    c(
-        "supervisor[].fo_switching.hysteresis.min_dwell_s",
-        0.0,
-        TIME_MAX_S,
-        "s",
-    ),
-    c(
-        "supervisor[].fo_switching.hysteresis.filter_s",
-        0.0,
-        TIME_MAX_S,
-        "s",
-    ),
-    c(
-        "supervisor[].fo_switching.hysteresis.wind_efficiency",
-        0.01,
-        1.0,
-        "-",
-    ),
-    o("supervisor[].dispatch.period_s", 0.0, 86_400.0, "s"),
-    o("supervisor[].dispatch.replan_every_s", 0.0, TIME_MAX_S, "s"),
-    o("supervisor[].dispatch.horizon_s", 0.0, TIME_MAX_S, "s"),
-    o("supervisor[].dispatch.trim_soc_s", 0.0, 1e7, "s"),
-    c("supervisor[].dispatch.terminal_soc", 0.0, 1.0, "-"),
-    c("supervisor[].dispatch.samples_per_period", 1.0, 1000.0, "-"),
-    o("supervisor[].dispatch.time_limit_s", 0.0, 3600.0, "s"),
-    c("supervisor[].forecast.noisy.spread_1h", 0.0, 3.0, "-"),
-    o(
-        "supervisor[].forecast.noisy.correlation_time_s",
-        0.0,
-        TIME_MAX_S,
-        "s",
-    ),
-    c("supervisor[].forecast.noisy.bias", -2.0, 2.0, "-"),
-    c(
-        "supervisor[].forecast.noisy.resolution_s",
-        1.0,
-        86_400.0,
-        "s",
-    ),
-    c(
-        "supervisor[].forecast.noisy.seed_offset",
-        0.0,
-        SEED_MAX,
-        "-",
-    ),
+];
+
+/// A `[[supervisor]]` entry's `forecast` table (the planners').
+pub(super) const FORECAST: &[Limit] = &[
+    c("noisy.spread_1h", 0.0, 3.0, "-"),
+    o("noisy.correlation_time_s", 0.0, TIME_MAX_S, "s"),
+    c("noisy.bias", -2.0, 2.0, "-"),
+    c("noisy.resolution_s", 1.0, 86_400.0, "s"),
+    c("noisy.seed_offset", 0.0, SEED_MAX, "-"),
 ];
 
 /// Keys of a sweep file.
@@ -393,35 +232,6 @@ pub(super) const OBSERVATION: &[Limit] = &[
     c("dhi_w_m2", 0.0, 1500.0, "W/m2"),
     c("air_temp_c", -60.0, 60.0, "degC"),
     c("interconnect_limit_kw", 0.0, POWER_MAX_KW, "kW"),
-];
-
-/// Fields of a state file of `hwb decide` (`--state`), by supervisor kind.
-pub(super) const STATE: &[Limit] = &[
-    c("fo.u_kw[]", 0.0, POWER_MAX_KW, "kW"),
-    c(
-        "rule_based.filtered_wind_kw",
-        -POWER_MAX_KW,
-        POWER_MAX_KW,
-        "kW",
-    ),
-    c(
-        "rule_based.filtered_solar_kw",
-        -POWER_MAX_KW,
-        POWER_MAX_KW,
-        "kW",
-    ),
-    c(
-        "rule_based.wind_reference_kw",
-        -POWER_MAX_KW,
-        POWER_MAX_KW,
-        "kW",
-    ),
-    c(
-        "rule_based.solar_reference_kw",
-        -POWER_MAX_KW,
-        POWER_MAX_KW,
-        "kW",
-    ),
 ];
 
 /// Command-line options (the upper end of `--jobs` is the machine's cores, checked apart).

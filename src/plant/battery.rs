@@ -5,7 +5,7 @@
 //! `plant = wind + solar + battery`. Hercules' component model uses the opposite sign inside
 //! (positive = charging); only the validation test against its reference run converts.
 //!
-//! Semantics reproduced from Hercules (see `../shared/docs/MODELS.md` §2):
+//! Semantics reproduced from Hercules (see docs/src/models-plant.md):
 //! - charge and discharge efficiencies are both `sqrt(roundtrip_efficiency)`;
 //! - the internal energy capacity is `energy_kwh / eta_discharge` (so a full discharge at the
 //!   rated power lasts `energy_kwh / discharge_rate`), SOC = stored / internal capacity, and the

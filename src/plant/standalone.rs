@@ -45,7 +45,8 @@ fn load_toml<T: serde::de::DeserializeOwned>(path: &Path, doc: Doc) -> Result<T>
     };
     let table: toml::Table =
         toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::TomlSyntax))?;
-    crate::limits::check_toml(doc, &table).map_err(|e| crate::config::locate(e, &text, path))?;
+    crate::limits::check_toml(doc.ranges(), &table)
+        .map_err(|e| crate::config::locate(e, &text, path))?;
     toml::from_str(&text).map_err(|e| at_span(e, ErrorKind::InvalidValue))
 }
 
@@ -131,7 +132,7 @@ pub fn wind(system: &Path, cases: &Path) -> Result<Vec<WindCase>> {
     let table = PowerTable::read(&resolve(system, &sys.turbine_table))?;
     let lay = CsvTable::read(&resolve(system, &sys.layout), 0)?;
     // The same bound on the farm's size as a scenario's `wind.n_turbines`.
-    let max_turbines = crate::limits::Doc::Scenario
+    let max_turbines = crate::limits::scenario_base()
         .find("wind.n_turbines")
         .map_or(1000.0, |l| l.hi);
     if lay.len() as f64 > max_turbines {
@@ -336,7 +337,7 @@ fn pressure() -> f64 {
 impl SolarSystem {
     /// The chain's system, validated (errors name the field).
     pub fn to_pv(&self) -> Result<PvSystem> {
-        crate::limits::check_serialized(Doc::PvWatts, self, "")?;
+        crate::limits::check_serialized(Doc::PvWatts.ranges(), self, "")?;
         let module_type = match self.module_type {
             0 => ModuleType::Standard,
             1 => ModuleType::Premium,

@@ -168,7 +168,7 @@ pub fn require_rotor_clears_ground(
     field: &str,
     rotor_diameter_m: f64,
     hub_height_m: f64,
-) -> crate::Result<()> {
+) -> crate::error::Result<()> {
     if hub_height_m <= 0.5 * rotor_diameter_m {
         return Err(crate::error::Error::invalid(
             field,

@@ -7,8 +7,8 @@
 //! solver is kept and only `q` and `b` are overwritten (`update_q`, `update_b`, which need
 //! presolve off and structural zeros kept); otherwise it is rebuilt.
 
+use super::QpSettings;
 use super::{N, Qp, QpSolution, QpSolver, QpStatus, Row, active_mask};
-use crate::config::QpSettings;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 

@@ -25,7 +25,7 @@ pub struct DenseQp {
 impl Default for DenseQp {
     fn default() -> Self {
         DenseQp {
-            max_iter: crate::config::QpSettings::default().dense_max_iter,
+            max_iter: super::QpSettings::default().dense_max_iter,
         }
     }
 }

@@ -11,11 +11,11 @@
 
 mod clarabel_backend;
 mod dense;
+mod settings;
 
-pub use crate::config::Backend;
-pub use crate::config::QpSettings;
 pub use clarabel_backend::{ClarabelQp, clarabel_settings};
 pub use dense::DenseQp;
+pub use settings::{Backend, QpSettings};
 
 /// Number of variables.
 pub const N: usize = 5;
@@ -146,7 +146,7 @@ pub trait QpSolver {
 }
 
 /// A boxed solver for `backend` with `settings`.
-pub fn solver(backend: Backend, settings: &crate::config::QpSettings) -> Box<dyn QpSolver + Send> {
+pub fn solver(backend: Backend, settings: &QpSettings) -> Box<dyn QpSolver + Send> {
     match backend {
         Backend::Dense => Box::new(DenseQp {
             max_iter: settings.dense_max_iter,

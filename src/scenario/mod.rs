@@ -111,11 +111,12 @@ impl Scenario {
                 ));
             }
         }
-        crate::limits::check_toml(crate::limits::Doc::Scenario, &doc).map_err(located)?;
+        crate::limits::check_toml(crate::supervisor::registry::scenario_ranges(), &doc)
+            .map_err(located)?;
         let spec: ScenarioSpec = toml::from_str(text).map_err(|e| toml_error(&e, text, path))?;
         // Once more on the typed scenario, serialized back (every struct a table): a nested
         // struct written as an array (`[wind] wake = [...]`) reaches its declared ranges too.
-        crate::limits::check_serialized(crate::limits::Doc::Scenario, &spec, "")
+        crate::limits::check_serialized(crate::supervisor::registry::scenario_ranges(), &spec, "")
             .map_err(located)?;
         let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let name = match &spec.name {
@@ -152,6 +153,21 @@ impl Scenario {
         sc.check_files()?;
         Ok(sc)
     }
+}
+
+/// Every declared range as Markdown (what `hwb ranges` prints and the book shows): scenario
+/// files with every kind's table, the other documents, and the saved states by kind.
+pub fn ranges_markdown() -> String {
+    use crate::supervisor::registry;
+    let states = registry::all_state_ranges();
+    let mut docs = vec![("scenario files", registry::scenario_ranges())];
+    docs.extend(
+        crate::limits::Doc::ALL
+            .iter()
+            .map(|d| (d.title(), d.ranges())),
+    );
+    docs.push(("`hwb decide --state` (by supervisor kind)", &states));
+    crate::limits::markdown(&docs)
 }
 
 /// Most `[[measurement_fault]]` entries of a scenario.
@@ -273,44 +289,13 @@ fn validate(s: &ScenarioSpec) -> Result<(f64, usize)> {
         if let Some(p) = e.period_s {
             require_multiple(&f("period_s"), p, t.dt_s)?;
         }
-        // Without a demand and a limit there is no reference: only hycon's Generic rules run.
-        let generic = e.kind_name() == "rule_based"
-            && e.kind_table()
-                .and_then(|k| k.get("variant"))
-                .and_then(|v| v.as_str())
-                == Some("generic");
-        // The Generic rules have no filter, threshold or saturation test: a key of the
-        // baseline's would be silently ignored.
-        if generic && let Some(k) = e.kind_table() {
-            for key in [
-                "soc_threshold",
-                "filter_alpha",
-                "saturation_fraction",
-                "filter_init",
-            ] {
-                if k.contains_key(key) {
-                    return Err(Error::invalid(
-                        f(&format!("rule_based.{key}")),
-                        "applies to the baseline rules only (`variant = \"generic\"` has no \
-                         such setting)",
-                    ));
-                }
-            }
-        }
+        // Without a demand and a limit there is no reference: only some kinds run.
         if matches!(s.demand, DemandSpec::None)
             && s.plant.interconnect_limit_kw.is_none()
             && s.plant.dynamic_limit.is_none()
-            && !generic
         {
-            return Err(Error::new(
-                ErrorKind::MissingKey,
-                format!(
-                    "no [demand] and no [plant] interconnect_limit_kw: supervisor `{}` needs a \
-                     reference (only the rule-based `variant = \"generic\"` runs without one)",
-                    e.name
-                ),
-            )
-            .with_field(f("name")));
+            crate::supervisor::registry::require_reference(e)
+                .map_err(|err| prefix_field(err, &format!("supervisor[{i}]")))?;
         }
         // The kind's own table and its rules: the supervisor registry's.
         crate::supervisor::registry::validate(e, s)

@@ -5,10 +5,24 @@
 pub mod dispatch;
 pub mod fo;
 pub mod fo_switching;
-pub mod mode;
+pub mod hold;
 pub mod models;
+#[cfg(test)]
+mod probe;
 pub mod registry;
 pub mod rule;
+
+/// Every supervisor kind: one line each (here, not in the registry, so that the kinds, which
+/// read the registry, and the list of them are not a file cycle).
+pub static KINDS: &[&registry::Kind] = &[
+    &rule::KIND,
+    &fo::KIND,
+    &dispatch::KIND,
+    &hold::KIND,
+    &fo_switching::KIND,
+    #[cfg(test)]
+    &probe::KIND,
+];
 
 use crate::config::{Scenario, SupervisorEntry};
 use crate::error::{Error, Result};

@@ -11,9 +11,28 @@
 //!   coefficient applied at a NOCT cell temperature, and a fixed derate for losses and inverter.
 
 use crate::config::ArrayType;
-pub use crate::config::models::{default_albedo, default_one, default_solar_derate};
 use crate::plant::{SolarInfo, WindInfo};
 use crate::solar::{self, Mount, Orientation, Site};
+
+/// Default derate of the supervisors' solar model: PVWatts' 14.08 % system losses and 96 %
+/// inverter efficiency lumped into one factor (serde default shared by FO and the planners).
+pub fn default_solar_derate() -> f64 {
+    (1.0 - 0.1408) * 0.96
+}
+
+/// Default ground albedo of the supervisors' irradiance model.
+pub fn default_albedo() -> f64 {
+    0.2
+}
+
+/// Serde default 1.0 (efficiencies that default to "no loss").
+pub fn default_one() -> f64 {
+    1.0
+}
+
+/// The range of a supervisor's model albedo (beside the model factors, declared with the
+/// calibration files that fit them: `crate::limits::MODEL_FACTORS`).
+pub const ALBEDO_RANGE: &[crate::limits::Limit] = &[crate::limits::c("albedo", 0.0, 1.0, "-")];
 
 /// Cubic fit of a turbine power curve.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,44 +1,24 @@
 //! The one list of supervisor kinds. A scenario's `[[supervisor]]` entry names its kind by its
-//! table (`[supervisor.fo]`); this registry is the only place that knows which tables exist:
-//! it reads the table into the kind's parameters, validates them, builds the supervisor, says
-//! whether the kind reads forecasts, what its decisions and solves cost the budget, gives an
-//! example table for the property tests, and lists the kinds in error messages.
+//! table (`[supervisor.fo]`); this registry is the only place that knows which tables exist.
+//! Everything else about a kind lives in the kind's own folder, `src/supervisor/<kind>/`: its
+//! parameters and their declared ranges, its rules between fields, how it is built, what it
+//! costs the resource budget, what a tuner may change, its saved state's ranges, and the
+//! [`Kind`] that hands all of it to the registry.
 //!
-//! Adding a supervisor: write its file (the parameter struct with `Deserialize` and
-//! `deny_unknown_fields`, an `impl KindParams` for it, and the `Supervisor` itself), and add
-//! one [`Kind`] to [`KINDS`]. Sweeps, forecast studies, `decide`, the budget and the property
-//! tests ask the registry, so they pick the kind up with no other change.
+//! Adding a supervisor: a folder with the parameter struct (`Deserialize` with
+//! `deny_unknown_fields`) and its ranges, an `impl KindParams`, the `Supervisor` itself and a
+//! `pub static KIND: Kind`; then one line in [`super::KINDS`]. Scenario validation, sweeps, forecast
+//! studies, `decide`, the budget, `hwb ranges` and the property tests ask the registry, so they
+//! pick the kind up with no other change (a unit test adds a kind this way: `probe`).
 
-#[path = "hold.rs"]
-pub mod hold;
-
-use super::Supervisor;
+use super::{KINDS, Supervisor};
 use crate::config::{ScenarioSpec, SupervisorEntry};
 use crate::error::{Error, ErrorKind, Result};
+use crate::limits::{Limit, Ranges};
 
-/// Work of one dispatch LP period (≈ 38 µs in HiGHS here at 288 periods), in the budget's
-/// component-steps; beyond [`LP_LINEAR_PERIODS`] a solve grows as periods^1.5 (measured:
-/// 43 200 periods, 8.9 s).
-pub const LP_PERIOD_WORK: f64 = 1_000.0;
-/// LP size up to which its solve time is about linear in its periods.
-pub const LP_LINEAR_PERIODS: f64 = 1_000.0;
-/// Work of one mode-MILP period (conservative: the first version took 0.3–1 ms a period at 60
-/// binary intervals; the default 20-period horizon takes ~0.2 ms a period).
-pub const MILP_INTERVAL_WORK: f64 = 30_000.0;
-/// Work of a `no_simultaneous` dispatch MILP period at [`MILP_REFERENCE_PERIODS`] (260 ms
-/// measured for 288); MILPs grow as periods^1.8.
-pub const MILP_PERIOD_WORK: f64 = 30_000.0;
-/// Size at which [`MILP_PERIOD_WORK`] was measured.
-pub const MILP_REFERENCE_PERIODS: f64 = 288.0;
-/// Bytes of a planner's LP per period (variables, rows, HiGHS's copies; 3.16 GB measured for
-/// 450 000 periods).
-pub const LP_BYTES_PER_PERIOD: f64 = 8_000.0;
-/// Work per decision of the rule (a few operations).
-pub const DECISION_WORK_RULE: f64 = 1.0;
-/// Work per decision of FO on the dense QP (0.25–0.5 µs).
-pub const DECISION_WORK_FO_DENSE: f64 = 20.0;
-/// Work per decision of FO on Clarabel (≈ 27 µs).
-pub const DECISION_WORK_FO_CLARABEL: f64 = 1_000.0;
+/// Work per decision of a kind that computes a few operations (a rule, a plan played back), in
+/// the budget's component-steps.
+pub const DECISION_WORK_SIMPLE: f64 = 1.0;
 
 /// One solve a planning kind makes repeatedly, for the budget.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,7 +54,7 @@ pub struct KindCost {
 impl Default for KindCost {
     fn default() -> Self {
         KindCost {
-            decision_work: DECISION_WORK_RULE,
+            decision_work: DECISION_WORK_SIMPLE,
             solves: Vec::new(),
             lookahead_s: Some(0.0),
             lookahead_key: "",
@@ -83,19 +63,80 @@ impl Default for KindCost {
     }
 }
 
-/// What every kind's parameters answer; implemented in each kind's own file.
-pub trait KindParams: std::fmt::Debug + Send + Sync {
+/// How a tuner samples a dimension of a search space.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// Uniformly between the ends.
+    Linear,
+    /// Uniformly in the logarithm (gains and weights spanning decades); both ends > 0.
+    Log,
+}
+
+/// One parameter a tuner may change: a key of the kind's table (dotted for nested tables,
+/// `milp.switch_penalty`) and the interval searched, inside the key's declared range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dim {
+    /// The key, relative to the kind's table.
+    pub key: &'static str,
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+    /// Linear or logarithmic.
+    pub scale: Scale,
+}
+
+/// A dimension of a search space.
+pub const fn dim(key: &'static str, lo: f64, hi: f64, scale: Scale) -> Dim {
+    Dim { key, lo, hi, scale }
+}
+
+/// A kind's parameters as JSON, every default filled in (what the declared ranges must cover:
+/// a test of every shipped scenario). Implemented for every serializable type.
+pub trait Serialized {
+    /// The value as JSON (`null` if it cannot be serialized).
+    fn serialized(&self) -> serde_json::Value;
+}
+
+impl<T: serde::Serialize> Serialized for T {
+    fn serialized(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// What every kind's parameters answer; implemented in each kind's own folder.
+pub trait KindParams: Serialized + std::fmt::Debug + Send + Sync {
     /// The rules between the kind's fields and with the scenario (`dt_s`, the plant); field
-    /// names relative to the kind's table. (Single-field ranges are `crate::limits`'s.)
+    /// names relative to the kind's table. (Single-field ranges are the kind's [`Kind::ranges`],
+    /// checked before the table is read.)
     fn validate(&self, spec: &ScenarioSpec) -> Result<()>;
     /// A supervisor of this kind called `name`.
     fn build(&self, name: &str) -> Box<dyn Supervisor>;
     /// Its cost in a run of `spec`, for the resource budget.
     fn cost(&self, spec: &ScenarioSpec) -> KindCost;
+    /// What a tuner may change (empty: nothing to tune).
+    fn search_space(&self) -> &'static [Dim] {
+        &[]
+    }
+    /// Whether a candidate — the values of [`KindParams::search_space`], in its order — may
+    /// run: the rules between dimensions (FO's discrete stability limit). `period_s` is the
+    /// entry's supervisory period. The reason on refusal.
+    fn admits(&self, _candidate: &[f64], _period_s: f64) -> std::result::Result<(), String> {
+        Ok(())
+    }
 }
 
-/// A kind: its table's name, whether it reads forecasts, how its table is read, and an
-/// example table (for the property tests: valid on any plant).
+/// When a kind runs without a reference: a test of its table as written, and the condition in
+/// words for the error that names it (`variant = "generic"`).
+#[derive(Debug)]
+pub struct WithoutReference {
+    /// The condition, as a user writes it.
+    pub when: &'static str,
+    /// Whether `table` meets it.
+    pub test: fn(&toml::Table) -> bool,
+}
+
+/// A kind: its table's name and everything the registry asks of it.
 #[derive(Debug)]
 pub struct Kind {
     /// The table name (`fo` for `[supervisor.fo]`).
@@ -105,16 +146,38 @@ pub struct Kind {
     pub reads_forecasts: bool,
     /// Reads an entry's table into the kind's parameters.
     pub parse: fn(&SupervisorEntry) -> Result<Box<dyn KindParams>>,
+    /// When an entry of this kind runs without a reference (no demand and no interconnect
+    /// limit), as hycon's Generic rules do; `None` for a kind that always needs one.
+    pub without_reference: Option<WithoutReference>,
     /// A valid table body for tests (`mode = "charging"` …).
     pub example: &'static str,
+    /// The declared ranges of the table's numeric keys, as groups `(prefix, limits)` relative
+    /// to the table (`("milp.", …)` for a nested table); checked before the table is read.
+    pub ranges: &'static [(&'static str, &'static [Limit])],
+    /// The declared ranges of the kind's saved state (`hwb decide --state`).
+    pub state_ranges: &'static [Limit],
     /// Where the kind's forecast-to-power model factors live, as (dotted key relative to the
     /// kind table, factor) — what `hwb calibrate` fits and a benchmark sets.
     pub model_factors: &'static [(&'static str, &'static str)],
 }
 
+impl Kind {
+    /// The ranges of the kind's table, keys relative to it.
+    pub fn table_ranges(&self) -> Ranges {
+        Ranges::of(self.ranges)
+    }
+}
+
 /// The model factors a planner or selector multiplies its forecast-to-power models by: the
 /// wake-free wind model's farm efficiency and the PV model's derate.
 pub const MODEL_FACTORS: [&str; 2] = ["wind_efficiency", "solar_derate"];
+
+/// Reads the kind table of `e` as `T` (the `parse` of most kinds).
+pub fn parse<T: KindParams + serde::de::DeserializeOwned + 'static>(
+    e: &SupervisorEntry,
+) -> Result<Box<dyn KindParams>> {
+    Ok(Box::new(e.params::<T>()?))
+}
 
 /// Sets `factors` (a subset of [`MODEL_FACTORS`]) in a `[[supervisor]]` entry's kind table
 /// wherever its kind has them; an entry of an unknown kind is left alone (its own validation
@@ -150,64 +213,6 @@ pub fn set_model_factors(
     Ok(())
 }
 
-/// Reads the kind table of `e` as `T`.
-fn parse<T: KindParams + serde::de::DeserializeOwned + 'static>(
-    e: &SupervisorEntry,
-) -> Result<Box<dyn KindParams>> {
-    Ok(Box::new(e.params::<T>()?))
-}
-
-/// Every supervisor kind.
-pub static KINDS: &[Kind] = &[
-    Kind {
-        name: "rule_based",
-        reads_forecasts: false,
-        parse: parse::<crate::config::RuleParams>,
-        example: "",
-        model_factors: &[],
-    },
-    Kind {
-        name: "fo",
-        reads_forecasts: false,
-        parse: parse::<crate::config::FoParams>,
-        example: "mode = \"charging\"\nqr = 0.3\nqb = 10.0\n",
-        model_factors: &[
-            ("wind_efficiency", "wind_efficiency"),
-            ("solar_derate", "solar_derate"),
-        ],
-    },
-    Kind {
-        name: "dispatch",
-        reads_forecasts: true,
-        parse: parse::<crate::config::DispatchParams>,
-        example: "period_s = 60.0\n",
-        model_factors: &[
-            ("wind_efficiency", "wind_efficiency"),
-            ("solar_derate", "solar_derate"),
-        ],
-    },
-    Kind {
-        name: "hold",
-        reads_forecasts: false,
-        parse: parse::<hold::HoldParams>,
-        example: "",
-        model_factors: &[],
-    },
-    Kind {
-        name: "fo_switching",
-        reads_forecasts: true,
-        parse: parse::<crate::config::FoSwitchingParams>,
-        example: "qr = 0.3\nqb_charging = 10.0\nqb_discharging = 10.0\n",
-        model_factors: &[
-            ("wind_efficiency", "wind_efficiency"),
-            ("solar_derate", "solar_derate"),
-            ("milp.wind_efficiency", "wind_efficiency"),
-            ("milp.solar_derate", "solar_derate"),
-            ("hysteresis.wind_efficiency", "wind_efficiency"),
-        ],
-    },
-];
-
 /// The kinds as the tables a user writes (`[supervisor.rule_based], [supervisor.fo], …`).
 pub fn table_names() -> String {
     KINDS
@@ -215,6 +220,11 @@ pub fn table_names() -> String {
         .map(|k| format!("[supervisor.{}]", k.name))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The kind called `name`, if there is one.
+pub fn find(name: &str) -> Option<&'static Kind> {
+    KINDS.iter().copied().find(|k| k.name == name)
 }
 
 /// The kind of `entry`: exactly one known kind table. Errors name the key relative to the
@@ -233,7 +243,7 @@ pub fn kind(entry: &SupervisorEntry) -> Result<&'static Kind> {
         .with_field("name"));
     }
     let name = entry.kind_name();
-    let k = KINDS.iter().find(|k| k.name == name).ok_or_else(|| {
+    let k = find(name).ok_or_else(|| {
         Error::new(
             ErrorKind::UnknownKey,
             format!(
@@ -278,10 +288,75 @@ pub fn reads_forecasts(entry: &SupervisorEntry) -> bool {
     kind(entry).is_ok_and(|k| k.reads_forecasts)
 }
 
+/// Refuses `entry` in a scenario without a reference (no demand and no interconnect limit)
+/// unless its kind runs without one; the error names the entry's `name` and the kinds that
+/// may. An entry without a known kind passes (its own validation names it).
+pub fn require_reference(entry: &SupervisorEntry) -> Result<()> {
+    let Ok(k) = kind(entry) else {
+        return Ok(());
+    };
+    let runs = match (&k.without_reference, entry.kind_table()) {
+        (Some(w), Some(t)) => (w.test)(t),
+        _ => false,
+    };
+    if runs {
+        return Ok(());
+    }
+    Err(Error::new(
+        ErrorKind::MissingKey,
+        format!(
+            "no [demand] and no [plant] interconnect_limit_kw: supervisor `{}` needs a \
+             reference ({})",
+            entry.name,
+            without_reference_hint()
+        ),
+    )
+    .with_field("name"))
+}
+
+/// Which kinds run without a reference, for the errors that refuse one that does not (`only
+/// [supervisor.rule_based] with variant = "generic" runs without one`).
+pub fn without_reference_hint() -> String {
+    let may: Vec<String> = KINDS
+        .iter()
+        .filter_map(|k| {
+            let w = k.without_reference.as_ref()?;
+            Some(format!("[supervisor.{}] with {}", k.name, w.when))
+        })
+        .collect();
+    format!("only {} runs without one", may.join(" or "))
+}
+
 /// `entry`'s cost in a run of `spec` (the default, a rule's, for an unreadable entry: the
 /// scenario's validation has refused it already).
 pub fn cost(entry: &SupervisorEntry, spec: &ScenarioSpec) -> KindCost {
     params(entry).map_or_else(|_| KindCost::default(), |p| p.cost(spec))
+}
+
+/// The declared ranges of a scenario file: its own keys and every kind's table under
+/// `supervisor[].<kind>.`.
+pub fn scenario_ranges() -> &'static Ranges {
+    static RANGES: std::sync::OnceLock<Ranges> = std::sync::OnceLock::new();
+    RANGES.get_or_init(|| {
+        KINDS
+            .iter()
+            .fold(crate::limits::scenario_base().clone(), |r, k| {
+                r.with_groups(&format!("supervisor[].{}.", k.name), k.ranges)
+            })
+    })
+}
+
+/// The declared ranges of a saved state of kind `name` (`hwb decide --state`), keys relative
+/// to the state; empty for a kind without one.
+pub fn state_ranges(name: &str) -> Ranges {
+    find(name).map_or_else(Ranges::default, |k| Ranges::of(&[("", k.state_ranges)]))
+}
+
+/// Every kind's state ranges under `<kind>.`, for the documentation.
+pub fn all_state_ranges() -> Ranges {
+    KINDS.iter().fold(Ranges::default(), |r, k| {
+        r.with(&format!("{}.", k.name), k.state_ranges)
+    })
 }
 
 #[cfg(test)]
@@ -318,5 +393,50 @@ mod tests {
             (ErrorKind::UnknownKey, Some("fuzzy"))
         );
         assert!(err.message.contains("[supervisor.fo_switching]"), "{err}");
+    }
+
+    #[test]
+    fn every_key_of_every_kind_is_declared_once() {
+        let mut keys: Vec<String> = scenario_ranges().rows().map(|(k, _)| k).collect();
+        let n = keys.len();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), n, "a scenario key is declared twice");
+        for k in KINDS {
+            for (key, l) in k.table_ranges().rows() {
+                assert!(l.lo <= l.hi && l.lo.is_finite(), "{}.{key}", k.name);
+            }
+        }
+    }
+
+    #[test]
+    fn every_search_space_lies_inside_the_declared_ranges() {
+        for k in KINDS {
+            let text = format!("name = \"x\"\n[{}]\n{}", k.name, k.example);
+            let e: SupervisorEntry = toml::from_str(&text).unwrap();
+            let p = params(&e).unwrap();
+            let ranges = k.table_ranges();
+            for d in p.search_space() {
+                let l = ranges
+                    .find(d.key)
+                    .unwrap_or_else(|| panic!("{}: `{}` has no declared range", k.name, d.key));
+                assert!(d.lo < d.hi, "{}.{}", k.name, d.key);
+                assert!(
+                    l.contains(d.lo) && l.contains(d.hi),
+                    "{}.{}: [{}, {}] is not inside {}",
+                    k.name,
+                    d.key,
+                    d.lo,
+                    d.hi,
+                    l.describe()
+                );
+                assert!(
+                    d.scale == Scale::Linear || d.lo > 0.0,
+                    "{}.{}",
+                    k.name,
+                    d.key
+                );
+            }
+        }
     }
 }

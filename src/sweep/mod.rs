@@ -251,7 +251,7 @@ impl Sweep {
         let located = |e: Error| crate::scenario::locate(e, &text, path);
         let doc: toml::Table =
             toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
-        crate::limits::check_toml(crate::limits::Doc::Sweep, &doc).map_err(located)?;
+        crate::limits::check_toml(crate::limits::Doc::Sweep.ranges(), &doc).map_err(located)?;
         let spec: SweepSpec =
             toml::from_str(&text).map_err(|e| crate::scenario::toml_error(&e, &text, path))?;
         let name = match &spec.name {

@@ -122,7 +122,7 @@ pub fn parse_observation(sc: &Scenario, text: &str) -> Result<crate::supervisor:
         )
         .with_field(k.clone()));
     }
-    crate::limits::check_json(crate::limits::Doc::Observation, &v, "")
+    crate::limits::check_json(crate::limits::Doc::Observation.ranges(), &v, "")
         .map_err(|e| locate_json(e, text))?;
     let obs: crate::supervisor::Observation = serde_json::from_value(v)
         .map_err(|e| Error::new(ErrorKind::InvalidValue, format!("not an observation: {e}")))?;
@@ -163,9 +163,9 @@ pub(super) fn prepare_observation(
                     ErrorKind::MissingKey,
                     format!(
                         "no demand_kw, and neither the observation nor the scenario has an \
-                         interconnect limit: `{}` needs a reference (only the rule-based \
-                         `variant = \"generic\"` runs without one)",
-                        sup.name()
+                         interconnect limit: `{}` needs a reference ({})",
+                        sup.name(),
+                        crate::supervisor::registry::without_reference_hint()
                     ),
                 )
                 .with_field("demand_kw"));
@@ -218,7 +218,7 @@ pub fn parse_state(sc: &Scenario, name: &str, text: &str) -> Result<serde_json::
         .get("state")
         .cloned()
         .ok_or_else(|| Error::new(ErrorKind::MissingKey, "no `state`").with_field("state"))?;
-    crate::limits::check_json(crate::limits::Doc::State, &inner, kind)
+    crate::limits::check_json(&crate::supervisor::registry::state_ranges(kind), &inner, "")
         .map_err(|e| locate_json(e, text))?;
     Ok(inner)
 }

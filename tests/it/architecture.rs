@@ -226,3 +226,42 @@ fn the_inputs_are_weather_and_demand_the_plant_derives_its_own_series() {
     }
     assert!(seen >= 3, "the scan found the input files ({seen})");
 }
+
+#[test]
+fn the_books_floors_are_the_imports_and_none_runs_back_up() {
+    let book = std::fs::read_to_string(root().join("docs/src/architecture.md")).unwrap();
+    let (a, b) = (
+        book.find("<!-- floors:begin -->").unwrap(),
+        book.find("<!-- floors:end -->").unwrap(),
+    );
+    let mut floor: BTreeMap<String, usize> = BTreeMap::new();
+    for line in book[a..b].lines().filter(|l| l.starts_with("| ")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let Ok(n) = cells[1].parse::<usize>() else {
+            continue; // the header
+        };
+        for m in cells[2].split_whitespace() {
+            floor.insert(m.trim_matches('`').to_string(), n);
+        }
+    }
+    let (_, tops) = graphs();
+    let modules: BTreeSet<String> = modules()
+        .values()
+        .filter_map(|m| m.first().cloned())
+        .collect();
+    let listed: BTreeSet<String> = floor.keys().cloned().collect();
+    assert_eq!(
+        listed, modules,
+        "architecture.md's floors list every top-level module once"
+    );
+    for (from, tos) in &tops {
+        for to in tos {
+            assert!(
+                floor[to] < floor[from],
+                "{from} (floor {}) imports {to} (floor {}): an arrow back up, or the book's floors are stale",
+                floor[from],
+                floor[to]
+            );
+        }
+    }
+}

@@ -159,8 +159,8 @@ fn bad_input_exits_non_zero_with_a_located_message() {
 }
 
 #[test]
-fn the_readme_lists_the_declared_ranges() {
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+fn the_book_lists_the_declared_ranges() {
+    let readme = std::fs::read_to_string(root().join("docs/src/ranges.md")).unwrap();
     let (a, b) = (
         readme.find("<!-- ranges:begin -->").unwrap(),
         readme.find("<!-- ranges:end -->").unwrap(),
@@ -168,7 +168,7 @@ fn the_readme_lists_the_declared_ranges() {
     let listed = readme[a + "<!-- ranges:begin -->".len()..b].trim();
     assert_eq!(
         listed,
-        hwb::limits::markdown().trim(),
-        "README's declared ranges differ from `hwb ranges`: paste its output between the markers"
+        hwb::scenario::ranges_markdown().trim(),
+        "docs/src/ranges.md differs from `hwb ranges`: paste its output between the markers"
     );
 }

@@ -9,7 +9,7 @@ use hwb::supervisor::dispatch::Dispatch;
 use hwb::supervisor::dispatch::lp::{DispatchLp, LpBackend, LpError, LpSolverFn, Plan};
 use hwb::supervisor::fo::Fo;
 use hwb::supervisor::fo_switching::FoSwitching;
-use hwb::supervisor::mode::Milp;
+use hwb::supervisor::fo_switching::mode::Milp;
 use hwb::{
     Forecast, MetricsAccumulator, Observer, PerfectForecast, Scenario, Status, Supervisor,
     TraceBuffer, build_inputs,
@@ -90,7 +90,7 @@ fn assert_clean(t: &TraceBuffer, sc: &Scenario) {
 #[test]
 fn fo_falls_back_when_its_qp_fails_or_returns_garbage() {
     let sc = Scenario::load(&scenario("paper_discharging")).unwrap();
-    let p: hwb::config::FoParams = sc.supervisor("fo_tuned").unwrap().params().unwrap();
+    let p: hwb::supervisor::fo::FoParams = sc.supervisor("fo_tuned").unwrap().params().unwrap();
     let n = 40_000;
     // The fault-free run of the same supervisor, computed here, is what the faulty ones are
     // held to.
@@ -151,7 +151,7 @@ fn faulty_lp(every: usize, garbage: bool, calls: Arc<AtomicUsize>) -> LpSolverFn
 #[test]
 fn dispatch_falls_back_when_its_lp_fails_or_returns_garbage() {
     let sc = Scenario::load(&scenario("paper_discharging")).unwrap();
-    let p: hwb::config::DispatchParams =
+    let p: hwb::supervisor::dispatch::DispatchParams =
         sc.supervisor("dispatch_rolling").unwrap().params().unwrap();
     for garbage in [false, true] {
         let calls = Arc::new(AtomicUsize::new(0));
@@ -183,7 +183,7 @@ fn the_mode_milp_falls_back_to_hysteresis_when_its_solver_fails() {
         .unwrap()
         .replace("duration_s = 86400.0", "duration_s = 3600.0");
     let sc = Scenario::from_text(&text, &scenario("day_switching")).unwrap();
-    let p: hwb::config::FoSwitchingParams = sc
+    let p: hwb::supervisor::fo_switching::FoSwitchingParams = sc
         .supervisor("fo_switching_milp")
         .unwrap()
         .params()

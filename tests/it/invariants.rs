@@ -39,7 +39,7 @@ fn case() -> impl Strategy<Value = Case> {
         (0u8..3, 0.0f64..30000.0, 0.0f64..30000.0),
         (
             // Every kind the registry knows, so a new one is covered without editing this test.
-            0u8..hwb::supervisor::registry::KINDS.len() as u8,
+            0u8..hwb::supervisor::KINDS.len() as u8,
             (
                 0.01f64..2.0,
                 0.0f64..100.0,
@@ -121,7 +121,7 @@ fn scenario_text(c: &Case) -> String {
         ),
     };
     let (qr, qb, beta, eta, charging) = c.gains;
-    let kind = &hwb::supervisor::registry::KINDS[usize::from(c.supervisor)];
+    let kind = &hwb::supervisor::KINDS[usize::from(c.supervisor)];
     s += &match kind.name {
         // FO and dispatch with drawn gains and options; every other kind with its example.
         "fo" => format!(

@@ -425,10 +425,10 @@ fn the_mode_selector_plans_near_minutes_and_far_blocks() {
     let plant = hwb::Plant::new(&sc, &inputs, &series).unwrap();
     let entry = sc.supervisor("fo_switching_milp").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
-    let p: hwb::config::FoSwitchingParams = entry.params().unwrap();
+    let p: hwb::supervisor::fo_switching::FoSwitchingParams = entry.params().unwrap();
     let f = hwb::PerfectForecast::new(&inputs);
-    let mut m = hwb::supervisor::mode::Milp::new(p.milp, p.hysteresis);
-    use hwb::supervisor::mode::ModeSelector;
+    let mut m = hwb::supervisor::fo_switching::mode::Milp::new(p.milp, p.hysteresis);
+    use hwb::supervisor::fo_switching::mode::ModeSelector;
     m.reset(&ctx).unwrap();
     // Mid-day: 5 min re-plan + 5 min dwell at one minute, then 5-min blocks to the hour.
     let lp = m
@@ -439,7 +439,7 @@ fn the_mode_selector_plans_near_minutes_and_far_blocks() {
     // A far block's forecast is the mean of its minutes.
     let mut uniform = p.milp;
     uniform.near_s = Some(uniform.horizon_s);
-    let mut u = hwb::supervisor::mode::Milp::new(uniform, p.hysteresis);
+    let mut u = hwb::supervisor::fo_switching::mode::Milp::new(uniform, p.hysteresis);
     u.reset(&ctx).unwrap();
     let fine = u
         .problem(36_000.0, 0.5, &f, BatteryMode::Idle, 0.0)
@@ -516,7 +516,7 @@ fn milp_periods_accepted_as_multiples_behave_as_those_multiples() {
         "interval_s = 900.0\nreplan_every_s = 900.0\nhorizon_s = 7200.0",
     ] {
         let sc = milp_variant(lines, 3600.0);
-        let p: hwb::config::FoSwitchingParams = sc
+        let p: hwb::supervisor::fo_switching::FoSwitchingParams = sc
             .supervisor("fo_switching_milp")
             .unwrap()
             .params()
@@ -546,9 +546,9 @@ fn milp_periods_accepted_as_multiples_behave_as_those_multiples() {
     let plant = hwb::Plant::new(&sc, &inputs, &series).unwrap();
     let entry = sc.supervisor("fo_switching_milp").unwrap();
     let ctx = hwb::sim::context(&sc, &inputs, entry, plant.info());
-    let p: hwb::config::FoSwitchingParams = entry.params().unwrap();
-    let mut m = hwb::supervisor::mode::Milp::new(p.milp, p.hysteresis);
-    use hwb::supervisor::mode::ModeSelector;
+    let p: hwb::supervisor::fo_switching::FoSwitchingParams = entry.params().unwrap();
+    let mut m = hwb::supervisor::fo_switching::mode::Milp::new(p.milp, p.hysteresis);
+    use hwb::supervisor::fo_switching::mode::ModeSelector;
     m.reset(&ctx).unwrap();
     let f = hwb::PerfectForecast::new(&inputs);
     let lp = m.problem(0.0, 0.5, &f, BatteryMode::Idle, 0.0).unwrap();
@@ -557,7 +557,7 @@ fn milp_periods_accepted_as_multiples_behave_as_those_multiples() {
     // A re-plan period within rounding of 5 minutes re-plans every 5 minutes (it re-planned
     // every 6, the first selection after 300.0000001 s, using a far period's mode in between).
     let sc = milp_variant("replan_every_s = 300.0000001", 1300.0);
-    let p: hwb::config::FoSwitchingParams = sc
+    let p: hwb::supervisor::fo_switching::FoSwitchingParams = sc
         .supervisor("fo_switching_milp")
         .unwrap()
         .params()
@@ -569,7 +569,8 @@ fn milp_periods_accepted_as_multiples_behave_as_those_multiples() {
             counted.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
             lp.solve(LpBackend::Highs, tl)
         });
-    let milp = hwb::supervisor::mode::Milp::with_lp_solver(p.milp, p.hysteresis, solver);
+    let milp =
+        hwb::supervisor::fo_switching::mode::Milp::with_lp_solver(p.milp, p.hysteresis, solver);
     let mut s = hwb::supervisor::fo_switching::FoSwitching::with_selector("x", p, Box::new(milp));
     let inputs = build_inputs(&sc).unwrap();
     let f = hwb::PerfectForecast::new(&inputs);

@@ -77,7 +77,7 @@ fn a_kind_of_one_file_and_one_entry_runs_everywhere() {
 #[test]
 fn kinds_are_listed_from_the_registry() {
     let names = hwb::supervisor::registry::table_names();
-    for k in hwb::supervisor::registry::KINDS {
+    for k in hwb::supervisor::KINDS {
         assert!(names.contains(&format!("[supervisor.{}]", k.name)));
     }
     assert!(names.contains("[supervisor.hold]"));
@@ -85,7 +85,7 @@ fn kinds_are_listed_from_the_registry() {
 
 #[test]
 fn stepping_before_reset_is_an_error_not_a_panic() {
-    for k in hwb::supervisor::registry::KINDS {
+    for k in hwb::supervisor::KINDS {
         let text = format!("name = \"x\"\n[{}]\n{}", k.name, k.example);
         let entry: hwb::scenario::SupervisorEntry = toml::from_str(&text).unwrap();
         let mut sup = hwb::supervisor::registry::build(&entry).unwrap();

@@ -234,21 +234,34 @@ fn every_numeric_key_has_a_declared_range() {
                 continue;
             };
             let v = serde_json::to_value(&sc.spec).unwrap();
-            let missing = hwb::limits::undeclared(hwb::limits::Doc::Scenario, &v);
+            let missing = hwb::limits::undeclared(hwb::supervisor::registry::scenario_ranges(), &v);
             assert!(
                 missing.is_empty(),
                 "{}: undeclared {missing:?}",
                 p.display()
             );
+            // Each kind's table with every default filled in, against the kind's own ranges.
+            for e in &sc.spec.supervisor {
+                let kind = hwb::supervisor::registry::kind(e).unwrap();
+                let table = hwb::supervisor::registry::params(e).unwrap().serialized();
+                let missing = hwb::limits::undeclared(&kind.table_ranges(), &table);
+                assert!(
+                    missing.is_empty(),
+                    "{} `{}`: undeclared {missing:?}",
+                    p.display(),
+                    e.name
+                );
+            }
             checked += 1;
         }
     }
     assert!(checked >= 10, "{checked} scenarios checked");
     // The other documents: an observation, and the states `hwb decide` prints.
     let obs = serde_json::to_value(hwb::Observation::default()).unwrap();
-    assert!(hwb::limits::undeclared(hwb::limits::Doc::Observation, &obs).is_empty());
+    assert!(hwb::limits::undeclared(hwb::limits::Doc::Observation.ranges(), &obs).is_empty());
+    let states = hwb::supervisor::registry::all_state_ranges();
     let rule = serde_json::json!({ "rule_based": hwb::supervisor::rule::RuleState::default() });
-    assert!(hwb::limits::undeclared(hwb::limits::Doc::State, &rule).is_empty());
+    assert!(hwb::limits::undeclared(&states, &rule).is_empty());
     let fo = serde_json::json!({ "fo": { "u_kw": [0.0, 0.0, 0.0, 0.0, 0.0] } });
-    assert!(hwb::limits::undeclared(hwb::limits::Doc::State, &fo).is_empty());
+    assert!(hwb::limits::undeclared(&states, &fo).is_empty());
 }

@@ -95,7 +95,7 @@ fn a_larger_iteration_cap_is_budgeted() {
     };
     let (a, b) = (work(&base_text), work(&big_text));
     // 1000 decisions, each costed 100 times its default-cap work; nothing else changes.
-    let extra = 99.0 * 1000.0 * hwb::supervisor::registry::DECISION_WORK_FO_CLARABEL;
+    let extra = 99.0 * 1000.0 * hwb::supervisor::fo::DECISION_WORK_CLARABEL;
     assert!(
         ((b - a) - extra).abs() <= 1e-9 * extra,
         "a 100x iteration cap adds {} to the budget, not {extra}",

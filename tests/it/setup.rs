@@ -75,8 +75,8 @@ fn the_makefile_installs_through_the_script() {
 }
 
 #[test]
-fn the_readme_shows_the_slurm_scripts_the_slurm_test_submits() {
-    let readme = std::fs::read_to_string(super::common::root().join("README.md")).unwrap();
+fn the_book_shows_the_slurm_scripts_the_slurm_test_submits() {
+    let readme = std::fs::read_to_string(super::common::root().join("docs/src/sweeps.md")).unwrap();
     for (tag, file) in [
         ("slurm-array", "scripts/slurm/sweep_array.sh"),
         ("slurm-merge", "scripts/slurm/sweep_merge.sh"),
@@ -85,11 +85,15 @@ fn the_readme_shows_the_slurm_scripts_the_slurm_test_submits() {
         let end = format!("```\n<!-- {tag}:end -->");
         let a = readme
             .find(&begin)
-            .unwrap_or_else(|| panic!("README: no {tag} block"))
+            .unwrap_or_else(|| panic!("docs/src/sweeps.md: no {tag} block"))
             + begin.len();
         let b = a + readme[a..].find(&end).unwrap();
         let script = std::fs::read_to_string(super::common::root().join(file)).unwrap();
-        assert_eq!(&readme[a..b], script, "README's {tag} block is not {file}");
+        assert_eq!(
+            &readme[a..b],
+            script,
+            "docs/src/sweeps.md's {tag} block is not {file}"
+        );
     }
     let test =
         std::fs::read_to_string(super::common::root().join("scripts/slurm_test.sh")).unwrap();

@@ -58,7 +58,7 @@ fn expansion_collapses_forecast_axes_for_supervisors_without_forecasts() {
     let sc = s.scenario_for(r).unwrap();
     assert_eq!(sc.spec.time.seed, 2);
     assert_eq!(sc.spec.supervisor.len(), 1);
-    let fo: hwb::config::FoParams = sc.spec.supervisor[0].params().unwrap();
+    let fo: hwb::supervisor::fo::FoParams = sc.spec.supervisor[0].params().unwrap();
     assert_eq!(fo.qr, 15.0);
     let d = s
         .runs

@@ -31,7 +31,7 @@
 //! benchmark run on a loaded machine once gave the mode selector other results in 4 of 72 runs.
 //! Its output is silent unless [`set_verbose`] was called.
 
-pub use crate::config::Weights;
+pub use super::Weights;
 use crate::supervisor::BatteryMode;
 use good_lp::{
     Expression, ProblemVariables, ResolutionError, Solution, SolutionStatus, SolverModel, Variable,

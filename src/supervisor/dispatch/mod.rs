@@ -21,14 +21,21 @@
 //! fails, the previous plan is kept if there is one; otherwise set points follow the forecast
 //! availability to the load and the battery covers the forecast deficit within its limits.
 
+mod kind;
 pub mod lp;
+mod params;
+
+pub use kind::{
+    KIND, LP_BYTES_PER_PERIOD, LP_LINEAR_PERIODS, LP_PERIOD_WORK, MILP_PERIOD_WORK,
+    MILP_REFERENCE_PERIODS,
+};
+pub use params::{DispatchParams, WEIGHTS_RANGES, Weights};
 
 use super::models::PlannerModels;
 use super::{
     BatteryMode, Decision, Diagnostics, Observation, PlanPoint, RunContext, SetPoints, Status,
     Supervisor,
 };
-pub use crate::config::DispatchParams;
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use lp::{BatteryLp, DispatchLp, LpBackend, LpStatus, Period, Plan, PlanPeriod};
@@ -36,11 +43,7 @@ use lp::{BatteryLp, DispatchLp, LpBackend, LpStatus, Period, Plan, PlanPeriod};
 impl DispatchParams {
     /// Checks ranges; field names relative to the table.
     pub fn validate(&self) -> Result<()> {
-        crate::limits::check_serialized(
-            crate::limits::Doc::Scenario,
-            self,
-            "supervisor[].dispatch",
-        )?;
+        crate::limits::check_serialized(&KIND.table_ranges(), self, "")?;
         if let Some(r) = self.replan_every_s {
             let k = (r / self.period_s).round();
             if k < 1.0 || (k * self.period_s - r).abs() > 1e-9 * r {
@@ -465,41 +468,6 @@ impl Supervisor for Dispatch {
             "plan_start_s": self.plan_start_s,
             "last_error": self.last_error,
         }))
-    }
-}
-
-impl super::registry::KindParams for DispatchParams {
-    fn validate(&self, spec: &crate::config::ScenarioSpec) -> Result<()> {
-        DispatchParams::validate(self)?;
-        self.validate_against(spec.time.dt_s)
-    }
-    fn build(&self, name: &str) -> Box<dyn Supervisor> {
-        Box::new(Dispatch::new(name, self.clone()))
-    }
-    fn cost(&self, spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
-        use super::registry as r;
-        let duration = spec.time.duration_s;
-        let periods = (self.horizon_s.unwrap_or(duration) / self.period_s).ceil();
-        let count = self.replan_every_s.map_or(1.0, |e| (duration / e).ceil());
-        // HiGHS: an LP grows as periods^1.5 beyond a thousand periods, the MILP as periods^1.8.
-        let work = if self.no_simultaneous {
-            periods * r::MILP_PERIOD_WORK * (periods / r::MILP_REFERENCE_PERIODS).max(1.0).powf(0.8)
-        } else {
-            periods * r::LP_PERIOD_WORK * (periods / r::LP_LINEAR_PERIODS).max(1.0).sqrt()
-        };
-        r::KindCost {
-            decision_work: r::DECISION_WORK_RULE,
-            solves: vec![r::Solves {
-                count,
-                work,
-                memory_bytes: periods * r::LP_BYTES_PER_PERIOD,
-                what: format!("LP of {periods} periods"),
-                keys: vec!["horizon_s", "period_s", "replan_every_s"],
-            }],
-            lookahead_s: self.horizon_s,
-            lookahead_key: "horizon_s",
-            forecast_issues: count,
-        }
     }
 }
 

@@ -1,4 +1,4 @@
-//! The seed paper's online feedback-optimization (FO) supervisor (§2.2, §3, §4; MODELS.md §1).
+//! The seed paper's online feedback-optimization (FO) supervisor (§2.2, §3, §4; docs/src/models-fo.md).
 //!
 //! Inputs `u = (P_wdl, P_sdl, P_bdl, P_wdb, P_sdb)`, updated by forward Euler at the supervisory
 //! step `dt`: `u(k+1) = u(k) + dt * eta * theta*`, where `theta*` projects the negative cost
@@ -29,11 +29,16 @@
 //! fails numerically, the set points are held and clipped onto the current bounds (mode
 //! equality, non-negativity, then each coupled sum scaled down to its bound), and the run goes on.
 
+mod kind;
+mod params;
+
+pub use kind::{DECISION_WORK_CLARABEL, DECISION_WORK_DENSE, KIND, decision_work, stable};
+pub use params::{FO_GAIN_KEYS, FoGains, FoMode, FoParams, GAINS_RANGES, split_gains};
+
 use super::models::{SolarModel, WindModel};
 use super::{
     BatteryMode, Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor,
 };
-pub use crate::config::{FoMode, FoParams};
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use crate::qp::{self, Qp, QpSolver, QpStatus};
@@ -72,7 +77,7 @@ impl FoParams {
     pub fn validate(&self) -> Result<()> {
         // Ceilings (in `crate::limits`): beyond them the gradients (kW-scale errors times the
         // gains) overflow or the update is meaningless, so such a value is a typo.
-        crate::limits::check_serialized(crate::limits::Doc::Scenario, self, "supervisor[].fo")
+        crate::limits::check_serialized(&KIND.table_ranges(), self, "")
     }
 }
 
@@ -524,42 +529,5 @@ impl Supervisor for Fo {
         self.u = u;
         self.started = state["started"].as_bool().unwrap_or(true);
         Ok(())
-    }
-}
-
-/// The work of one FO decision with `gains`, component-steps: the back end's declared cost at
-/// its default iteration cap, scaled up with a larger cap (it may iterate that much more).
-pub fn decision_work(gains: &crate::config::FoGains) -> f64 {
-    use super::registry::{DECISION_WORK_FO_CLARABEL, DECISION_WORK_FO_DENSE};
-    let d = crate::config::QpSettings::default();
-    let (work, cap, cap0) = match gains.backend {
-        crate::config::Backend::Clarabel => (
-            DECISION_WORK_FO_CLARABEL,
-            gains.qp.clarabel_max_iter,
-            d.clarabel_max_iter,
-        ),
-        crate::config::Backend::Dense => (
-            DECISION_WORK_FO_DENSE,
-            gains.qp.dense_max_iter,
-            d.dense_max_iter,
-        ),
-    };
-    work * (f64::from(cap) / f64::from(cap0)).max(1.0)
-}
-
-impl super::registry::KindParams for FoParams {
-    fn validate(&self, _spec: &crate::config::ScenarioSpec) -> Result<()> {
-        FoParams::validate(self)
-    }
-    fn build(&self, name: &str) -> Box<dyn Supervisor> {
-        Box::new(Fo::new(name, self.clone()))
-    }
-    fn cost(&self, _spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
-        use super::registry::KindCost;
-        KindCost {
-            decision_work: decision_work(&self.gains),
-            lookahead_key: "backend",
-            ..KindCost::default()
-        }
     }
 }

@@ -1,4 +1,4 @@
-//! `fo_switching`: FO whose battery mode follows a mode selector ([`super::mode`]) — the paper's
+//! `fo_switching`: FO whose battery mode follows a mode selector ([`mode`]) — the paper's
 //! future work. Every `select_every_s` the selector names the mode; FO's cost and equality
 //! constraints follow it with a bumpless switch: the path the new mode forbids is driven to zero
 //! through its CBF equality (FO runs in `idle`, both battery equalities, until that path is below
@@ -6,21 +6,24 @@
 //! So the charging and the battery-to-load set points are never positive together. The trace
 //! shows the selected mode and the reason of each selection (`mode_reason`).
 
-use super::fo::{Fo, FoMode, FoParams};
-use super::mode::{Hysteresis, Milp, ModeSelector};
-use super::{BatteryMode, Decision, Observation, RunContext, Status, Supervisor};
-pub use crate::config::{FoSwitchingParams, SelectorKind};
+mod kind;
+pub mod mode;
+mod mode_params;
+mod params;
+
+pub use kind::{KIND, MILP_INTERVAL_WORK};
+pub use params::{FoSwitchingParams, SelectorKind};
+
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
+use crate::supervisor::fo::{Fo, FoMode, FoParams};
+use crate::supervisor::{BatteryMode, Decision, Observation, RunContext, Status, Supervisor};
+use mode::{Hysteresis, Milp, ModeSelector};
 
 impl FoSwitchingParams {
     /// Checks ranges; field names relative to the table.
     pub fn validate(&self) -> Result<()> {
-        crate::limits::check_serialized(
-            crate::limits::Doc::Scenario,
-            self,
-            "supervisor[].fo_switching",
-        )?;
+        crate::limits::check_serialized(&KIND.table_ranges(), self, "")?;
         self.milp.validate()?;
         self.hysteresis.validate()
     }
@@ -211,55 +214,5 @@ impl Supervisor for FoSwitching {
             "selector_fallbacks": self.fallbacks,
             "fo": self.fo.state_json(),
         }))
-    }
-}
-
-impl super::registry::KindParams for FoSwitchingParams {
-    fn validate(&self, spec: &crate::config::ScenarioSpec) -> Result<()> {
-        FoSwitchingParams::validate(self)?;
-        self.milp.validate_against(spec.time.dt_s)
-    }
-    fn build(&self, name: &str) -> Box<dyn Supervisor> {
-        Box::new(FoSwitching::new(name, self.clone()))
-    }
-    fn cost(&self, spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
-        use super::registry as r;
-        let decision_work = super::fo::decision_work(&self.gains);
-        if self.selector != SelectorKind::Milp {
-            return r::KindCost {
-                decision_work,
-                ..r::KindCost::default()
-            };
-        }
-        let p = &self.milp;
-        // Intervals of one horizon (never more than the run has), of which the near ones carry
-        // binary modes and the rest are pooled into far periods.
-        let intervals = (p.horizon_s.min(spec.time.duration_s) / p.interval_s)
-            .ceil()
-            .max(1.0);
-        let binary = intervals.min(p.near_intervals() as f64);
-        let periods = binary + ((intervals - binary) / p.far_intervals() as f64).ceil();
-        let count = (spec.time.duration_s / p.replan_every_s).ceil();
-        r::KindCost {
-            decision_work,
-            solves: vec![r::Solves {
-                count,
-                // Branch and bound grows as binaries^1.8 beyond an hour of minutes.
-                work: periods * r::MILP_INTERVAL_WORK * (binary / 60.0).max(1.0).powf(0.8),
-                // The forecast is sampled per interval before the far ones are pooled.
-                memory_bytes: intervals * r::LP_BYTES_PER_PERIOD,
-                what: format!("mode MILP of {periods} periods, {binary} with binary modes"),
-                keys: vec![
-                    "milp.horizon_s",
-                    "milp.interval_s",
-                    "milp.replan_every_s",
-                    "milp.near_s",
-                    "milp.far_interval_s",
-                ],
-            }],
-            lookahead_s: Some(p.horizon_s),
-            lookahead_key: "milp.horizon_s",
-            forecast_issues: count,
-        }
     }
 }

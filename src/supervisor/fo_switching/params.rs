@@ -1,7 +1,19 @@
-//! The `fo_switching` supervisor's table: FO following a mode selector.
+//! The `fo_switching` supervisor's table: FO following a mode selector, with the declared
+//! ranges of its own keys.
 
-use super::{FoGains, HysteresisParams, MilpParams};
+use super::mode::{HysteresisParams, MilpParams};
+use crate::limits::{Limit, POWER_MAX_KW, c, o};
+use crate::supervisor::fo::{FoGains, split_gains};
 use serde::{Deserialize, Serialize};
+
+/// The declared ranges of `[supervisor.fo_switching]`'s own keys (its FO gains, selectors'
+/// tables and the MILP's planner groups are declared with their structs).
+pub const RANGES: &[Limit] = &[
+    c("qb_charging", 0.0, 1e9, "-"),
+    c("qb_discharging", 0.0, 1e9, "-"),
+    o("select_every_s", 0.0, 86_400.0, "s"),
+    c("switch_threshold_kw", 0.0, POWER_MAX_KW, "kW"),
+];
 
 /// Which selector drives the modes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
@@ -76,7 +88,7 @@ impl<'de> Deserialize<'de> for FoSwitchingParams {
             "milp",
             "hysteresis",
         ];
-        let (o, gains): (Own, FoGains) = super::split_gains(d, &own)?;
+        let (o, gains): (Own, FoGains) = split_gains(d, &own)?;
         Ok(FoSwitchingParams {
             selector: o.selector,
             qb_charging: o.qb_charging,

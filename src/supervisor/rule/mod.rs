@@ -1,5 +1,5 @@
 //! The rule-based baseline: the hybrid supervisory rules of NREL hycon's
-//! `HybridSupervisoryControllerBaseline` (written from its behaviour, `../shared/docs/MODELS.md` §3).
+//! `HybridSupervisoryControllerBaseline` (written from its behaviour, docs/src/models-rules.md).
 //!
 //! Per period, with `P_w`, `P_s` the first-order filtered measured powers (weight `filter_alpha`
 //! on the new sample), `C` the battery charge rate and `ref` the demand:
@@ -49,23 +49,17 @@
 //! `[plant.dynamic_limit]` in a run; hycon 0.8's Hercules interface never fills it). Bits: 16 = the interconnect limit binds (`R` is the limit), 32 = no
 //! reference (no demand and no limit), 64 = the battery counts as full (`A = 0`).
 
+mod kind;
+mod params;
+
+pub use kind::KIND;
+pub use params::{FilterInit, RuleComponent, RuleParams, RuleVariant};
+
 use super::{Decision, Diagnostics, Observation, RunContext, SetPoints, Status, Supervisor};
-pub use crate::config::{FilterInit, RuleComponent, RuleParams, RuleVariant};
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
 use crate::plant::ComponentSetPoints;
 use serde::{Deserialize, Serialize};
-
-impl RuleParams {
-    /// Checks ranges; field names are relative to the parameter table.
-    pub fn validate(&self) -> Result<()> {
-        crate::limits::check_serialized(
-            crate::limits::Doc::Scenario,
-            self,
-            "supervisor[].rule_based",
-        )
-    }
-}
 
 /// hycon's default curtailment order: the reverse of its component list (wind, solar, battery).
 const DEFAULT_CURTAILMENT_ORDER: [RuleComponent; 3] = [
@@ -367,70 +361,6 @@ impl Supervisor for RuleBased {
         self.st = serde_json::from_value(state.clone())
             .map_err(|e| Error::invalid("state", format!("not a rule-based state: {e}")))?;
         Ok(())
-    }
-}
-
-impl super::registry::KindParams for RuleParams {
-    fn validate(&self, spec: &crate::config::ScenarioSpec) -> Result<()> {
-        RuleParams::validate(self)?;
-        let generic_only = |k: &str| {
-            Error::invalid(
-                format!("rule_based.{k}"),
-                "applies to `variant = \"generic\"` only (the baseline rules have no such setting)",
-            )
-        };
-        if self.variant == RuleVariant::Baseline {
-            if self.curtailment_order.is_some() {
-                return Err(generic_only("curtailment_order"));
-            }
-            if self.proportional_gain.is_some() {
-                return Err(generic_only("proportional_gain"));
-            }
-        }
-        if let Some(order) = &self.curtailment_order {
-            let present = [
-                (RuleComponent::Wind, spec.wind.is_some()),
-                (RuleComponent::Solar, spec.solar.is_some()),
-                (RuleComponent::Battery, spec.battery.is_some()),
-            ];
-            for (i, c) in order.iter().enumerate() {
-                if order[..i].contains(c) {
-                    return Err(Error::invalid(
-                        format!("rule_based.curtailment_order[{i}]"),
-                        format!("{c:?} is listed twice"),
-                    ));
-                }
-            }
-            if let Some((i, c)) = order
-                .iter()
-                .enumerate()
-                .find(|(_, c)| present.iter().any(|(p, has)| p == *c && !has))
-            {
-                return Err(Error::invalid(
-                    format!("rule_based.curtailment_order[{i}]"),
-                    format!("the plant has no {c:?}"),
-                ));
-            }
-            if let Some((c, _)) = present.iter().find(|(c, has)| *has && !order.contains(c)) {
-                return Err(Error::invalid(
-                    "rule_based.curtailment_order",
-                    format!("the plant's {c:?} is missing (list every component it has)"),
-                ));
-            }
-        }
-        if spec.wind.is_none() && spec.solar.is_none() {
-            return Err(Error::new(
-                crate::error::ErrorKind::InvalidValue,
-                "the rule-based supervisor needs wind or solar (hycon requires one)",
-            ));
-        }
-        Ok(())
-    }
-    fn build(&self, name: &str) -> Box<dyn Supervisor> {
-        Box::new(RuleBased::new(name, self.clone()))
-    }
-    fn cost(&self, _spec: &crate::config::ScenarioSpec) -> super::registry::KindCost {
-        super::registry::KindCost::default()
     }
 }
 

@@ -1,6 +1,27 @@
-//! The dispatch supervisor's table (`[supervisor.dispatch]`) and the planners' weights.
+//! The dispatch supervisor's table (`[supervisor.dispatch]`) and the planners' weights, with
+//! their declared ranges.
 
+use crate::limits::{Limit, TIME_MAX_S, c, o};
 use serde::{Deserialize, Serialize};
+
+/// The declared ranges of `[supervisor.dispatch]`'s own keys.
+pub const RANGES: &[Limit] = &[
+    o("period_s", 0.0, 86_400.0, "s"),
+    o("replan_every_s", 0.0, TIME_MAX_S, "s"),
+    o("horizon_s", 0.0, TIME_MAX_S, "s"),
+    o("trim_soc_s", 0.0, 1e7, "s"),
+    c("terminal_soc", 0.0, 1.0, "-"),
+    c("samples_per_period", 1.0, 1000.0, "-"),
+    o("time_limit_s", 0.0, 3600.0, "s"),
+];
+
+/// The declared ranges of [`Weights`] (a planner's `weights` table: dispatch and the mode MILP).
+pub const WEIGHTS_RANGES: &[Limit] = &[
+    c("weights.track_per_kwh", 0.0, 1e9, "1/kWh"),
+    c("weights.throughput_per_kwh", 0.0, 1e9, "1/kWh"),
+    c("weights.curtail_per_kwh", 0.0, 1e9, "1/kWh"),
+    c("weights.terminal_per_kwh", 0.0, 1e9, "1/kWh"),
+];
 
 /// Parameters of the dispatch supervisor (`[supervisor.dispatch]`).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -36,13 +57,13 @@ pub struct DispatchParams {
     pub time_limit_s: f64,
     /// Farm efficiency the planner applies to its wake-free wind model (1 = the paper's model);
     /// an operator would calibrate it on history (wake and availability losses).
-    #[serde(default = "crate::config::models::default_one")]
+    #[serde(default = "crate::supervisor::models::default_one")]
     pub wind_efficiency: f64,
     /// Derate of the planner's solar model (losses and inverter).
-    #[serde(default = "crate::config::models::default_solar_derate")]
+    #[serde(default = "crate::supervisor::models::default_solar_derate")]
     pub solar_derate: f64,
     /// Albedo of the planner's solar model.
-    #[serde(default = "crate::config::models::default_albedo")]
+    #[serde(default = "crate::supervisor::models::default_albedo")]
     pub albedo: f64,
     /// Real-time trim: follow the plan with a feedback correction every supervisory step —
     /// the battery (within its power and SOC limits) and curtailable generation absorb the

@@ -1,7 +1,43 @@
-//! The mode selectors' tables (`[supervisor.fo_switching.milp]`, `.hysteresis`).
+//! The mode selectors' tables (`[supervisor.fo_switching.milp]`, `.hysteresis`), with their
+//! declared ranges.
 
-use super::Weights;
+use crate::limits::{Limit, POWER_MAX_KW, TIME_MAX_S, c, o};
+use crate::supervisor::dispatch::Weights;
 use serde::{Deserialize, Serialize};
+
+/// The declared ranges of [`HysteresisParams`].
+pub const HYSTERESIS_RANGES: &[Limit] = &[
+    c("band_kw", 0.0, POWER_MAX_KW, "kW"),
+    c("soc_margin", 0.0, 0.5, "-"),
+    c("min_dwell_s", 0.0, TIME_MAX_S, "s"),
+    c("filter_s", 0.0, TIME_MAX_S, "s"),
+    c("wind_efficiency", 0.01, 1.0, "-"),
+];
+
+/// The declared ranges of [`MilpParams`]: its own keys, then the planners' shared groups (the
+/// weights, the model factors and the albedo).
+pub const MILP_GROUPS: &[(&str, &[Limit])] = &[
+    ("", MILP_RANGES),
+    ("", crate::supervisor::dispatch::WEIGHTS_RANGES),
+    ("", crate::limits::MODEL_FACTORS),
+    ("", crate::supervisor::models::ALBEDO_RANGE),
+];
+
+/// The declared ranges of [`MilpParams`]' own keys.
+pub(super) const MILP_RANGES: &[Limit] = &[
+    o("interval_s", 0.0, 86_400.0, "s"),
+    o("horizon_s", 0.0, 30.0 * 86_400.0, "s"),
+    o("replan_every_s", 0.0, 30.0 * 86_400.0, "s"),
+    o("near_s", 0.0, 30.0 * 86_400.0, "s"),
+    o("far_interval_s", 0.0, 86_400.0, "s"),
+    c("dwell_intervals", 1.0, 10_000.0, "-"),
+    c("switch_penalty", 0.0, 1e9, "-"),
+    c("mode_cost", 0.0, 1e9, "-"),
+    c("stored_value_per_kwh", 0.0, 1e6, "1/kWh"),
+    c("samples_per_interval", 1.0, 1000.0, "-"),
+    c("mip_gap", 0.0, 1.0, "-"),
+    o("time_limit_s", 0.0, 3600.0, "s"),
+];
 
 fn default_band() -> f64 {
     2000.0
@@ -37,7 +73,7 @@ pub struct HysteresisParams {
     #[serde(default = "default_filter")]
     pub filter_s: f64,
     /// Farm efficiency applied to the wake-free wind model.
-    #[serde(default = "crate::config::models::default_one")]
+    #[serde(default = "crate::supervisor::models::default_one")]
     pub wind_efficiency: f64,
 }
 
@@ -146,13 +182,13 @@ pub struct MilpParams {
     #[serde(default = "default_time_limit")]
     pub time_limit_s: f64,
     /// Farm efficiency applied to the wake-free wind model.
-    #[serde(default = "crate::config::models::default_one")]
+    #[serde(default = "crate::supervisor::models::default_one")]
     pub wind_efficiency: f64,
     /// Derate of the solar model.
-    #[serde(default = "crate::config::models::default_solar_derate")]
+    #[serde(default = "crate::supervisor::models::default_solar_derate")]
     pub solar_derate: f64,
     /// Albedo of the solar model.
-    #[serde(default = "crate::config::models::default_albedo")]
+    #[serde(default = "crate::supervisor::models::default_albedo")]
     pub albedo: f64,
 }
 
@@ -173,8 +209,8 @@ impl Default for MilpParams {
             time_limit_s: default_time_limit(),
             mip_gap: default_gap(),
             wind_efficiency: 1.0,
-            solar_derate: crate::config::models::default_solar_derate(),
-            albedo: crate::config::models::default_albedo(),
+            solar_derate: crate::supervisor::models::default_solar_derate(),
+            albedo: crate::supervisor::models::default_albedo(),
         }
     }
 }

@@ -2,12 +2,12 @@
 //! period(s) — the paper's future work, as a MILP over a receding horizon and as a hysteresis
 //! rule to compare it with.
 
-use super::dispatch::lp::{BatteryLp, DispatchLp, LpBackend, ModeSpec, Weights};
-use super::models::PlannerModels;
-use super::{BatteryMode, Observation, PlanPoint, RunContext, Status};
-pub use crate::config::{HysteresisParams, MilpParams};
+pub use super::mode_params::{HYSTERESIS_RANGES, HysteresisParams, MILP_GROUPS, MilpParams};
 use crate::error::{Error, Result};
 use crate::forecast::Forecast;
+use crate::supervisor::dispatch::lp::{BatteryLp, DispatchLp, LpBackend, ModeSpec, Weights};
+use crate::supervisor::models::PlannerModels;
+use crate::supervisor::{BatteryMode, Observation, PlanPoint, RunContext, Status};
 
 /// One selection.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,12 +49,8 @@ pub trait ModeSelector: Send {
 impl HysteresisParams {
     /// Checks ranges.
     pub fn validate(&self) -> Result<()> {
-        crate::limits::check_serialized(
-            crate::limits::Doc::Scenario,
-            self,
-            "supervisor[].fo_switching.hysteresis",
-        )
-        .map_err(|e| prefix(e, "hysteresis"))
+        let ranges = crate::limits::Ranges::of(&[("", HYSTERESIS_RANGES)]);
+        crate::limits::check_serialized(&ranges, self, "").map_err(|e| prefix(e, "hysteresis"))
     }
 }
 
@@ -130,8 +126,8 @@ impl ModeSelector for Hysteresis {
         self.p.validate()?;
         self.models = Some(PlannerModels::new(
             ctx,
-            super::models::default_solar_derate(),
-            super::models::default_albedo(),
+            crate::supervisor::models::default_solar_derate(),
+            crate::supervisor::models::default_albedo(),
             self.p.wind_efficiency,
         ));
         self.soc = ctx
@@ -187,12 +183,8 @@ impl ModeSelector for Hysteresis {
 impl MilpParams {
     /// Checks ranges.
     pub fn validate(&self) -> Result<()> {
-        crate::limits::check_serialized(
-            crate::limits::Doc::Scenario,
-            self,
-            "supervisor[].fo_switching.milp",
-        )
-        .map_err(|e| prefix(e, "milp"))?;
+        let ranges = crate::limits::Ranges::of(super::mode_params::MILP_GROUPS);
+        crate::limits::check_serialized(&ranges, self, "").map_err(|e| prefix(e, "milp"))?;
         // Each of these is a whole number of intervals; the counts, not the seconds, are used
         // from here on, so a value accepted as a multiple behaves as that multiple.
         let multiple = |key: &str, v: f64| -> Result<f64> {
@@ -300,7 +292,7 @@ fn prefix(mut e: Error, table: &str) -> Error {
     e
 }
 
-/// The MILP selector: a receding-horizon mode plan (see [`super::dispatch::lp`] with
+/// The MILP selector: a receding-horizon mode plan (see [`crate::supervisor::dispatch::lp`] with
 /// [`ModeSpec`]), re-planned every `replan_every_s` from the measured SOC; a failed or timed-out
 /// solve falls back to the hysteresis rule for that period (reported as `Fallback`).
 pub struct Milp {
@@ -322,7 +314,7 @@ pub struct Milp {
     /// Why the last failed solve failed.
     pub last_error: Option<String>,
     /// Replaces HiGHS when set.
-    lp_solver: Option<super::dispatch::lp::LpSolverFn>,
+    lp_solver: Option<crate::supervisor::dispatch::lp::LpSolverFn>,
 }
 
 impl Milp {
@@ -349,7 +341,7 @@ impl Milp {
     pub fn with_lp_solver(
         p: MilpParams,
         fallback: HysteresisParams,
-        solver: super::dispatch::lp::LpSolverFn,
+        solver: crate::supervisor::dispatch::lp::LpSolverFn,
     ) -> Self {
         let mut m = Milp::new(p, fallback);
         m.lp_solver = Some(solver);
@@ -408,9 +400,9 @@ impl Milp {
 
 /// The mean forecast of each run of `lengths` consecutive periods of `fine` (the lowest limit).
 fn pool_periods(
-    fine: &[super::dispatch::lp::Period],
+    fine: &[crate::supervisor::dispatch::lp::Period],
     lengths: &[u32],
-) -> Vec<super::dispatch::lp::Period> {
+) -> Vec<crate::supervisor::dispatch::lp::Period> {
     let mut at = 0;
     lengths
         .iter()
@@ -418,7 +410,7 @@ fn pool_periods(
             let run = &fine[at..(at + len as usize).min(fine.len())];
             at += len as usize;
             let k = run.len().max(1) as f64;
-            super::dispatch::lp::Period {
+            crate::supervisor::dispatch::lp::Period {
                 demand_kw: run.iter().map(|p| p.demand_kw).sum::<f64>() / k,
                 wind_kw: run.iter().map(|p| p.wind_kw).sum::<f64>() / k,
                 solar_kw: run.iter().map(|p| p.solar_kw).sum::<f64>() / k,
@@ -522,7 +514,7 @@ impl ModeSelector for Milp {
                     if plan.is_sane(&lp) && plan.periods.iter().all(|p| p.mode.is_some()) {
                         Ok(plan)
                     } else {
-                        Err(super::dispatch::lp::LpError::Solver(
+                        Err(crate::supervisor::dispatch::lp::LpError::Solver(
                             "the solver returned a plan with missing or non-finite values".into(),
                         ))
                     }
@@ -532,8 +524,8 @@ impl ModeSelector for Milp {
             solve_time_s = t.elapsed().as_secs_f64();
             match result {
                 Ok(plan)
-                    if plan.status == super::dispatch::lp::LpStatus::Optimal
-                        || plan.status == super::dispatch::lp::LpStatus::GapLimit =>
+                    if plan.status == crate::supervisor::dispatch::lp::LpStatus::Optimal
+                        || plan.status == crate::supervisor::dispatch::lp::LpStatus::GapLimit =>
                 {
                     // One entry per interval: a far period repeats over its intervals.
                     let cap = self.battery.as_ref().map_or(1.0, |b| b.energy_kwh);
@@ -558,7 +550,7 @@ impl ModeSelector for Milp {
                         Ok(_) => format!(
                             "t = {} s: the node limit ({}) or the time limit ({} s) was reached",
                             obs.t_s,
-                            super::dispatch::lp::MIP_MAX_NODES,
+                            crate::supervisor::dispatch::lp::MIP_MAX_NODES,
                             self.p.time_limit_s
                         ),
                         Err(e) => format!("t = {} s: {e}", obs.t_s),

@@ -1,11 +1,40 @@
 //! The FO supervisor's table (`[supervisor.fo]`): the seed paper's gains and models. The gains
 //! and FO's own models are one struct, [`FoGains`], that `[supervisor.fo]` and
 //! `[supervisor.fo_switching]` both embed (their keys stay flat in the table); each setting is
-//! declared, defaulted and documented once.
+//! declared, defaulted, documented and given its range once.
 
-use super::Backend;
+use crate::limits::{Limit, POWER_MAX_KW, TIME_MAX_S, c, o};
+use crate::qp::{Backend, QpSettings};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+
+/// The declared ranges of `[supervisor.fo]`'s own keys (its gains: [`GAINS_RANGES`]).
+pub const RANGES: &[Limit] = &[
+    c("qb", 0.0, 1e9, "-"),
+    c("u0_kw[]", 0.0, POWER_MAX_KW, "kW"),
+];
+
+/// The declared ranges of [`FoGains`] (and its `qp` table), wherever the gains are embedded.
+pub const GAINS_RANGES: &[Limit] = &[
+    o("eta", 0.0, 1e3, "-"),
+    o("beta", 0.0, 1e6, "1/s"),
+    c("qr", 0.0, 1e6, "1/kW"),
+    o("dt_s", 0.0, 86_400.0, "s"),
+    c("rate_limits_kw_per_s[]", 0.0, 1e9, "kW/s"),
+    o("energy_horizon_s", 0.0, TIME_MAX_S, "s"),
+    c("albedo", 0.0, 1.0, "-"),
+    c("solar_derate", 0.01, 1.0, "-"),
+    c("wind_efficiency", 0.01, 1.0, "-"),
+    c("qp.dense_max_iter", 1.0, 10_000.0, "-"),
+    c("qp.clarabel_max_iter", 1.0, 10_000.0, "-"),
+    c("qp.clarabel_tol", 1e-15, 1e-3, "-"),
+    c("qp.clarabel_tol_ktratio", 1e-15, 1e-3, "-"),
+    c("qp.clarabel_retry_tol", 1e-15, 1e-3, "-"),
+    c("qp.clarabel_retry_tol_ktratio", 1e-15, 1e-3, "-"),
+];
+
+/// The declared ranges of FO's saved state.
+pub const STATE_RANGES: &[Limit] = &[c("u_kw[]", 0.0, POWER_MAX_KW, "kW")];
 
 /// The battery mode FO runs in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
@@ -43,56 +72,18 @@ pub struct FoGains {
     /// `dT` of the battery energy bounds, s; default the Euler step (as the paper).
     pub energy_horizon_s: Option<f64>,
     /// Ground albedo of the irradiance model.
-    #[serde(default = "crate::config::models::default_albedo")]
+    #[serde(default = "crate::supervisor::models::default_albedo")]
     pub albedo: f64,
     /// Losses and inverter lumped into one factor of the solar model.
-    #[serde(default = "crate::config::models::default_solar_derate")]
+    #[serde(default = "crate::supervisor::models::default_solar_derate")]
     pub solar_derate: f64,
     /// Farm efficiency applied to the wake-free wind model of the available-power bound (1 =
     /// the paper's model); an operator would calibrate it on history (wake losses).
-    #[serde(default = "crate::config::models::default_one")]
+    #[serde(default = "crate::supervisor::models::default_one")]
     pub wind_efficiency: f64,
     /// The QP back ends' settings (`[supervisor.fo.qp]`; every key optional).
     #[serde(default)]
     pub qp: QpSettings,
-}
-
-/// Settings of FO's QP back ends (`[supervisor.fo.qp]`, `[supervisor.fo_switching.qp]`), each
-/// defaulted in [`QpSettings::default`] and documented here, after Clarabel's own
-/// `DefaultSettings`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct QpSettings {
-    /// Iteration cap of the dense active-set back end, constraint additions plus drops
-    /// (default 200; a 5-variable problem needs a handful).
-    pub dense_max_iter: u32,
-    /// Interior-point iteration cap of Clarabel (default 100).
-    pub clarabel_max_iter: u32,
-    /// Clarabel's absolute and relative gap and its feasibility tolerance, on the problem
-    /// scaled to unit magnitude (default 1e-12, much tighter than Clarabel's 1e-8: an
-    /// interior-point gap `g` leaves the set points off by about `sqrt(g)`, and the two back
-    /// ends must agree to 1e-6).
-    pub clarabel_tol: f64,
-    /// Clarabel's KKT-ratio tolerance (default 1e-10).
-    pub clarabel_tol_ktratio: f64,
-    /// The gap and feasibility tolerance of the one retry after a numerical failure (default
-    /// 1e-10).
-    pub clarabel_retry_tol: f64,
-    /// The KKT-ratio tolerance of that retry (default 1e-8).
-    pub clarabel_retry_tol_ktratio: f64,
-}
-
-impl Default for QpSettings {
-    fn default() -> Self {
-        QpSettings {
-            dense_max_iter: 200,
-            clarabel_max_iter: 100,
-            clarabel_tol: 1e-12,
-            clarabel_tol_ktratio: 1e-10,
-            clarabel_retry_tol: 1e-10,
-            clarabel_retry_tol_ktratio: 1e-8,
-        }
-    }
 }
 
 /// The keys of [`FoGains`].

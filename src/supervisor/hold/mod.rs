@@ -1,14 +1,26 @@
-//! `[supervisor.hold]` (a module of the registry, declared there): holds the set points of its first decision for the whole run — wind
+//! `[supervisor.hold]`: holds the set points of its first decision for the whole run — wind
 //! and solar to the load at what they measured then, the battery idle. A do-nothing reference
-//! for comparisons, and the registry's example of a kind added as one file and one entry.
+//! for comparisons, and the smallest kind: one folder and one line of the registry.
 
-use super::{KindCost, KindParams};
 use crate::config::ScenarioSpec;
 use crate::error::Result;
 use crate::forecast::Forecast;
 use crate::plant::ComponentSetPoints;
+use crate::supervisor::registry::{self, Kind, KindCost, KindParams};
 use crate::supervisor::{Decision, Observation, RunContext, SetPoints, Status, Supervisor};
 use serde::{Deserialize, Serialize};
+
+/// `[supervisor.hold]`.
+pub static KIND: Kind = Kind {
+    name: "hold",
+    reads_forecasts: false,
+    parse: registry::parse::<HoldParams>,
+    without_reference: None,
+    example: "",
+    ranges: &[],
+    state_ranges: &[],
+    model_factors: &[],
+};
 
 /// The table `[supervisor.hold]` (no keys).
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]

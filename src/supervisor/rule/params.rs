@@ -1,7 +1,32 @@
 //! The rule-based supervisor's table (`[supervisor.rule_based]`): hycon's rules, the 0.6
-//! `Baseline` or the 0.8 `Generic`.
+//! `Baseline` or the 0.8 `Generic`, with the declared ranges of its keys and of its state.
 
+use crate::limits::{Limit, POWER_MAX_KW, c, o};
 use serde::{Deserialize, Serialize};
+
+/// The declared ranges of `[supervisor.rule_based]`.
+pub const RANGES: &[Limit] = &[
+    c("soc_threshold", 0.0, 1.0, "-"),
+    o("filter_alpha", 0.0, 1.0, "-"),
+    c("saturation_fraction", 0.0, 1.0, "-"),
+    c("proportional_gain", 0.0, 100.0, "-"),
+];
+
+/// The declared ranges of the rule's saved state ([`super::RuleState`]).
+pub const STATE_RANGES: &[Limit] = &[
+    c("filtered_wind_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
+    c("filtered_solar_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
+    c("wind_reference_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
+    c("solar_reference_kw", -POWER_MAX_KW, POWER_MAX_KW, "kW"),
+];
+
+/// The baseline rules' keys, which the Generic rules do not have.
+pub const BASELINE_ONLY_KEYS: &[&str] = &[
+    "soc_threshold",
+    "filter_alpha",
+    "saturation_fraction",
+    "filter_init",
+];
 
 /// How the measurement filter starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
