@@ -20,21 +20,23 @@ all: build
 deps:
 	@scripts/deps.sh install
 
+# `--workspace` everywhere: the binary, the tests, the benches and the Python module then resolve
+# their dependencies' features alike, so nothing (HiGHS, parquet, nalgebra) is compiled twice.
 build: deps
-	$(CARGO) build --release
+	$(CARGO) build --release --workspace
 
 # The main job: compare every supervisor of the built-in default scenario.
 demo: build
 	./target/release/hwb compare
 
 test: deps
-	$(CARGO) test --release
+	$(CARGO) test --release --workspace
 	$(MAKE) pytest
 
 # Builds the extension module into the venv (`maturin develop`, the release profile: the
 # workbench's artifacts, HiGHS included, are reused) and runs the Python tests.
 pytest: $(VENV)/.ready
-	test -x target/release/hwb || $(CARGO) build --release
+	test -x target/release/hwb || $(CARGO) build --release --workspace
 	cd python && VIRTUAL_ENV=$(VENV) PATH=$(VENV)/bin:$(PATH) $(VENV)/bin/maturin develop --release --quiet
 	$(VENV)/bin/python -m pytest -q python/tests
 
@@ -64,7 +66,7 @@ sample: build
 	./target/release/hwb compare --out reports/sample
 
 bench: deps
-	$(CARGO) bench
+	$(CARGO) bench --workspace
 
 clean:
 	$(CARGO) clean

@@ -155,7 +155,7 @@ enum Cmd {
         #[arg(long, default_value = "reports")]
         out: PathBuf,
     },
-    /// Run a Monte Carlo sweep (file format in the README) in parallel; runs.csv, summary and
+    /// Run a Monte Carlo sweep (file format: docs/src/sweeps.md) in parallel; runs.csv, summary and
     /// figures under <out>/<name>/ (a shard: <out>/<name>/shard_<i>_of_<n>/).
     Sweep {
         /// The sweep file.
@@ -188,7 +188,7 @@ enum Cmd {
         #[arg(long, default_value = "reports")]
         out: PathBuf,
     },
-    /// Run a benchmark (file format in the README): every supervisor on every test day x seed,
+    /// Run a benchmark (file format: docs/src/benchmarks.md): every supervisor on every test day x seed,
     /// in parallel; runs.csv, the paired report and figures under <out>/<name>/ (a shard:
     /// <out>/<name>/shard_<i>_of_<n>/).
     Benchmark {
@@ -224,12 +224,12 @@ enum Cmd {
         /// The benchmark file.
         file: PathBuf,
     },
-    /// Evaluate one plant component standalone from files (formats in the README).
+    /// Evaluate one plant component standalone from files (formats: docs/src/models-plant.md).
     Plant {
         #[command(subcommand)]
         component: PlantCmd,
     },
-    /// Print the declared range of every numeric input (Markdown), as the README lists them.
+    /// Print the declared range of every numeric input (Markdown), as docs/src/ranges.md lists them.
     Ranges,
     /// Validate the downscaled irradiance out of sample on the measured days (BSRN month halves,
     /// BSRN to SRRL, SRRL leave-one-out): KS distance of 1-min ramps, index variance, and the

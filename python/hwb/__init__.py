@@ -12,11 +12,21 @@ import math
 import numbers
 from typing import Any, Dict, Iterable, Mapping, Optional
 
-from ._hwb import HwbError, Scenario, compare, version
+from ._hwb import HwbError, Scenario, compare, metric_definitions, observation_keys, trace_schema, version
 from ._hwb import run as _run
 from ._hwb import Supervisor as _NativeSupervisor
 
-__all__ = ["HwbError", "Scenario", "Supervisor", "run", "compare", "version", "to_pandas"]
+__all__ = [
+    "HwbError",
+    "Scenario",
+    "Supervisor",
+    "run",
+    "compare",
+    "metric_definitions",
+    "trace_schema",
+    "version",
+    "to_pandas",
+]
 
 # Errors raised on the Python side carry the attributes too (None: no file, line or field).
 for _a in ("kind", "path", "line", "field"):
@@ -25,21 +35,7 @@ __version__ = version()
 
 #: The keys of an observation (``hwb decide``'s): ``demand_kw`` and ``interconnect_limit_kw``
 #: may be left out (no reference; the scenario's own limit).
-OBSERVATION_KEYS = (
-    "t_s",
-    "demand_kw",
-    "wind_kw",
-    "solar_kw",
-    "battery_kw",
-    "soc",
-    "wind_speed_mps",
-    "wind_dir_deg",
-    "ghi_w_m2",
-    "dni_w_m2",
-    "dhi_w_m2",
-    "air_temp_c",
-    "interconnect_limit_kw",
-)
+OBSERVATION_KEYS = tuple(observation_keys())
 
 
 def run(scenario: Scenario, supervisors: Optional[Iterable[str]] = None, trace: bool = True) -> Dict[str, Dict[str, Any]]:

@@ -333,58 +333,34 @@ impl PySupervisor {
     /// limit); the fast path for a co-simulation loop. Returns the five set points (paper
     /// order), the component set points `(wind, solar, battery)` (battery + discharging) and
     /// the status label.
-    #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t_s, wind_kw, solar_kw, battery_kw, soc, wind_speed_mps, wind_dir_deg, ghi_w_m2, dni_w_m2, dhi_w_m2, air_temp_c, demand_kw = None, interconnect_limit_kw = None))]
+    #[pyo3(signature = (**values))]
     fn step_values(
         &self,
         py: Python<'_>,
-        t_s: f64,
-        wind_kw: f64,
-        solar_kw: f64,
-        battery_kw: f64,
-        soc: f64,
-        wind_speed_mps: f64,
-        wind_dir_deg: f64,
-        ghi_w_m2: f64,
-        dni_w_m2: f64,
-        dhi_w_m2: f64,
-        air_temp_c: f64,
-        demand_kw: Option<f64>,
-        interconnect_limit_kw: Option<f64>,
+        values: Option<&Bound<'_, pyo3::types::PyDict>>,
     ) -> PyResult<StepValues> {
+        // The keys are the observation's (`observation_keys()`); a missing or unknown one is
+        // refused by the observation's own parser below, as `hwb decide` refuses it.
         let mut m = serde_json::Map::new();
-        let mut put = |k: &str, v: f64| {
-            // Non-finite floats have no JSON form: refused below as not numbers.
-            m.insert(
-                k.to_string(),
-                serde_json::Number::from_f64(v)
-                    .map_or(serde_json::Value::Null, serde_json::Value::Number),
-            );
-        };
-        put("t_s", t_s);
-        put("wind_kw", wind_kw);
-        put("solar_kw", solar_kw);
-        put("battery_kw", battery_kw);
-        put("soc", soc);
-        put("wind_speed_mps", wind_speed_mps);
-        put("wind_dir_deg", wind_dir_deg);
-        put("ghi_w_m2", ghi_w_m2);
-        put("dni_w_m2", dni_w_m2);
-        put("dhi_w_m2", dhi_w_m2);
-        put("air_temp_c", air_temp_c);
-        if let Some(d) = demand_kw {
-            put("demand_kw", d);
-        }
-        if let Some(l) = interconnect_limit_kw {
-            put("interconnect_limit_kw", l);
-        }
-        for (k, v) in &m {
-            if v.is_null() {
+        for (k, v) in values.into_iter().flat_map(|d| d.iter()) {
+            let key: String = k.extract()?;
+            if v.is_none() {
+                continue; // absent: no demand, no dynamic limit
+            }
+            let x: f64 = v.extract().map_err(|_| {
+                py_err(
+                    hwb::Error::new(hwb::ErrorKind::WrongType, "must be a number")
+                        .with_field(key.clone()),
+                )
+            })?;
+            // Non-finite floats have no JSON form.
+            let Some(n) = serde_json::Number::from_f64(x) else {
                 return Err(py_err(
                     hwb::Error::new(hwb::ErrorKind::NonFinite, "must be a finite number")
-                        .with_field(k.clone()),
+                        .with_field(key),
                 ));
-            }
+            };
+            m.insert(key, serde_json::Value::Number(n));
         }
         let text = serde_json::Value::Object(m).to_string();
         let obs = hwb::workbench::parse_observation(&self.sc, &text).map_err(py_err)?;
@@ -418,6 +394,30 @@ impl PySupervisor {
 }
 
 /// The workbench version.
+/// The metric definitions (name, unit, better, format, where shown), as the workbench's tables
+/// and reports read them.
+#[pyfunction]
+fn metric_definitions<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    ser_to_py(py, &hwb::metrics::defs::METRICS)
+}
+
+/// The trace's fixed columns (name, unit, kind, nullable), as the CSV and Parquet writers
+/// write them.
+#[pyfunction]
+fn trace_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    ser_to_py(py, &hwb::sim::schema::TRACE)
+}
+
+/// The keys of an observation (`hwb decide`'s), in their declared order.
+#[pyfunction]
+fn observation_keys() -> Vec<String> {
+    hwb::limits::Doc::Observation
+        .ranges()
+        .rows()
+        .map(|(k, _)| k)
+        .collect()
+}
+
 #[pyfunction]
 fn version() -> &'static str {
     hwb::VERSION
@@ -431,5 +431,8 @@ fn _hwb(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_function(wrap_pyfunction!(metric_definitions, m)?)?;
+    m.add_function(wrap_pyfunction!(trace_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(observation_keys, m)?)?;
     Ok(())
 }

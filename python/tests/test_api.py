@@ -160,3 +160,31 @@ def test_a_supervisor_steps_from_any_thread_forward_in_time_and_errors_pickle(ro
 def test_from_toml_has_a_scenario_files_cap():
     with pytest.raises(hwb.HwbError):
         hwb.Scenario.from_toml("#" * (5 << 20))
+
+
+def test_metric_definitions_name_every_metric_a_run_returns(root):
+    # One list of definitions: every metric in a run's dict is defined, with its unit and
+    # direction, and the definitions the table shows carry their header.
+    defs = {d["name"]: d for d in hwb.metric_definitions()}
+    assert defs["rmse_kw"]["unit"] == "kW" and defs["rmse_kw"]["better"] == "lower"
+    assert defs["pjm_score"]["better"] == "higher"
+    assert defs["rmse_kw"]["table"] == {"always": "RMSE kW"}
+    out = hwb.run(hwb.Scenario.load(str(root / "scenarios" / "paper_discharging.toml")), trace=False)
+    for sup in out.values():
+        names = set(sup["metrics"]) - {"pjm_base"}
+        assert names and names <= set(defs), names - set(defs)
+
+
+def test_a_trace_has_the_columns_of_the_schema_in_order(root):
+    # The Rust schema is the one list: the returned trace's fixed columns are its names, in
+    # order, numbers as float64 arrays and labels as lists.
+    schema = hwb.trace_schema()
+    assert schema[0] == {"name": "t_s", "unit": "s", "kind": "num", "nullable": False}
+    out = hwb.run(hwb.Scenario.load(str(root / "scenarios" / "tiny.toml")), trace=True)
+    trace = next(iter(out.values()))["trace"]
+    names = [c["name"] for c in schema]
+    assert list(trace)[: len(names)] == names
+    for c in schema:
+        col = trace[c["name"]]
+        assert isinstance(col, list) if c["kind"] == "text" else col.dtype == np.float64, c
+    assert hwb.OBSERVATION_KEYS[0] == "t_s" and "interconnect_limit_kw" in hwb.OBSERVATION_KEYS

@@ -2,7 +2,7 @@
 //! the shared day axis, its CDF, and the mean paired difference of each metric against the
 //! reference with its interval.
 
-use super::report::{METRICS, Report};
+use super::report::{Report, metrics};
 use crate::error::Result;
 use crate::report::draw;
 use crate::report::figures::{self, BoxStats};
@@ -29,7 +29,7 @@ pub fn draw(dir: &Path, r: &Report) -> Result<Vec<PathBuf>> {
             &r.daily_rmse_kw,
         )?,
     ];
-    for (m, _) in METRICS {
+    for (m, _) in metrics() {
         let mut boxes = Vec::new();
         let mut legend = Vec::new();
         for (i, (s, per)) in r.results.iter().enumerate() {

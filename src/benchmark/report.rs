@@ -11,17 +11,14 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Metrics reported, and whether lower is better (fewer mode switches are: each costs the
-/// battery a ramp through zero; supervisors without modes report 0).
-pub const METRICS: [(&str, bool); 7] = [
-    ("rmse_kw", true),
-    ("shortfall_mwh", true),
-    ("surplus_mwh", true),
-    ("curtailment_mwh", true),
-    ("battery_cycles", true),
-    ("mode_switches", true),
-    ("pjm_score", false),
-];
+/// Metrics reported, and whether lower is better: the benchmark's metrics of
+/// [`crate::metrics::defs::METRICS`] (fewer mode switches are better: each costs the battery a
+/// ramp through zero; supervisors without modes report 0).
+pub fn metrics() -> Vec<(&'static str, bool)> {
+    crate::metrics::defs::benchmark()
+        .map(|d| (d.name, d.better == crate::metrics::defs::Better::Lower))
+        .collect()
+}
 
 /// One supervisor's result on one metric.
 #[derive(Debug, Clone, Serialize)]
@@ -80,7 +77,7 @@ pub fn build(bench: &Benchmark, header: &[String], rows: &[Row]) -> Result<Repor
     type ByDay = BTreeMap<String, Vec<(String, f64)>>;
     let mut values: BTreeMap<String, BTreeMap<&str, ByDay>> = BTreeMap::new();
     for r in rows {
-        for (m, _) in METRICS {
+        for (m, _) in metrics() {
             let v: f64 = r.cells[col(m)?].parse().unwrap_or(f64::NAN);
             values
                 .entry(r.cells[c_sup].clone())
@@ -125,7 +122,7 @@ pub fn build(bench: &Benchmark, header: &[String], rows: &[Row]) -> Result<Repor
     let mut daily_rmse = Vec::new();
     for s in &sups {
         let mut per = BTreeMap::new();
-        for (m, lower_better) in METRICS {
+        for (m, lower_better) in metrics() {
             let d = daily(s, m);
             let finite: Vec<f64> = d.iter().copied().filter(|x| x.is_finite()).collect();
             let mut sorted = finite.clone();
@@ -278,7 +275,7 @@ pub fn write(dir: &Path, r: &Report, figs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         r.bootstrap.1 * 100.0,
         r.bootstrap.0,
     );
-    for (m, _) in METRICS {
+    for (m, _) in metrics() {
         md.push_str(&format!(
             "## {m}\n\n| supervisor | mean | median | − reference (mean) | {:.0} % CI | Wilcoxon p | W/T/L |\n|---|---|---|---|---|---|---|\n",
             r.bootstrap.1 * 100.0

@@ -7,8 +7,8 @@
 //! against these tables *before* they are deserialized, so a value out of range is refused
 //! before anything is sized from it, with the file, line and key named; the cross-field rules
 //! (`soc_min < soc_max`, a period a multiple of `dt_s`, hub height above the rotor's radius, …)
-//! stay with the validation of each format. `hwb ranges` prints these tables (the README's
-//! "Declared ranges" section is that output).
+//! stay with the validation of each format. `hwb ranges` prints these tables (the book's
+//! `docs/src/ranges.md` is that output).
 //!
 //! The ceilings are physical or practical, generous on purpose: 10 GW for a power, 100 GWh for
 //! an energy, ten years for a time. Within them every model stays finite; beyond them a value

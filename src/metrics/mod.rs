@@ -1,6 +1,7 @@
-//! Run metrics (`../shared/docs/MODELS.md` §5), accumulated in one streaming pass so a run of any
+//! Run metrics (docs/src/models-metrics.md), accumulated in one streaming pass so a run of any
 //! length needs no stored trace (the PJM score keeps only 10-s averages).
 
+pub mod defs;
 pub mod pjm;
 
 use crate::error::Result;
@@ -134,49 +135,15 @@ pub struct Metrics {
 
 impl Metrics {
     /// The deterministic metrics as `(name, value)` pairs (compute times excluded: they depend
-    /// on the machine), for baselines and regression comparisons.
+    /// on the machine), for baselines and regression comparisons; a run without a demand has
+    /// no tracking metrics.
     pub fn deterministic(&self) -> Vec<(&'static str, f64)> {
-        let mut out = vec![
-            ("n_steps", self.n_steps as f64),
-            ("n_decisions", self.n_decisions as f64),
-            ("mean_demand_kw", self.mean_demand_kw),
-            ("rmse_kw", self.rmse_kw),
-            ("mae_kw", self.mae_kw),
-            ("max_abs_error_kw", self.max_abs_error_kw),
-            ("within_2pct_share", self.within_2pct_share),
-            ("shortfall_mwh", self.shortfall_mwh),
-            ("surplus_mwh", self.surplus_mwh),
-            ("curtailment_mwh", self.curtailment_mwh),
-            ("plant_mwh", self.plant_mwh),
-            ("wind_mwh", self.wind_mwh),
-            ("solar_mwh", self.solar_mwh),
-            ("battery_throughput_mwh", self.battery_throughput_mwh),
-            ("battery_cycles", self.battery_cycles),
-            ("soc_min", self.soc_min),
-            ("soc_max", self.soc_max),
-            ("soc_final", self.soc_final),
-            ("soc_violations", self.soc_violations as f64),
-            ("setpoint_violations", self.setpoint_violations as f64),
-            ("fallbacks", self.fallbacks as f64),
-            ("degraded", self.degraded as f64),
-            ("mode_switches", self.mode_switches as f64),
-            ("bad_measurements", self.bad_measurements as f64),
-        ];
-        // A run without a demand has no tracking metrics.
-        out.retain(|(_, v)| !v.is_nan());
-        for (k, v) in [
-            ("poi_excess_mwh", self.poi_excess_mwh),
-            ("poi_violation_s", self.poi_violation_s),
-            ("pjm_score", self.pjm_score),
-            ("pjm_accuracy", self.pjm_accuracy),
-            ("pjm_delay", self.pjm_delay),
-            ("pjm_precision", self.pjm_precision),
-        ] {
-            if let Some(v) = v {
-                out.push((k, v));
-            }
-        }
-        out
+        defs::METRICS
+            .iter()
+            .filter(|d| d.baseline)
+            .map(|d| (d.name, (d.get)(self)))
+            .filter(|(_, v)| !v.is_nan())
+            .collect()
     }
 }
 
@@ -489,35 +456,8 @@ impl Observer for MetricsAccumulator {
     }
 }
 
-/// The columns of the metrics table and CSV, with how to print each.
-pub const TABLE_COLUMNS: &[(&str, &str)] = &[
-    ("rmse_kw", "RMSE kW"),
-    ("rmse_pct", "RMSE %"),
-    ("mae_kw", "MAE kW"),
-    ("max_abs_error_kw", "max|e| kW"),
-    ("within_2pct_share", "in ±2 %"),
-    ("shortfall_mwh", "short MWh"),
-    ("surplus_mwh", "surpl MWh"),
-    ("curtailment_mwh", "curt MWh"),
-    ("battery_cycles", "cycles"),
-    ("mode_switches", "switches"),
-    ("soc_min", "SOC min"),
-    ("soc_max", "SOC max"),
-    ("setpoint_violations", "sp viol"),
-    ("soc_violations", "SOC viol"),
-    ("fallbacks", "fallbk"),
-    ("pjm_score", "PJM"),
-    ("compute_median_us", "med µs"),
-    ("compute_p99_us", "p99 µs"),
-];
-
-/// A metric by its field name.
-pub fn metric_value(m: &Metrics, name: &str) -> f64 {
-    let v = serde_json::to_value(m).unwrap_or_default();
-    v.get(name).and_then(|x| x.as_f64()).unwrap_or(f64::NAN)
-}
-
-/// A plain-text table of metrics, one row per supervisor.
+/// A plain-text table of metrics, one row per supervisor: the columns of [`defs::METRICS`]
+/// with a [`defs::Table`] header.
 pub fn format_table(rows: &[(String, Metrics)]) -> String {
     let name_w = rows
         .iter()
@@ -525,14 +465,16 @@ pub fn format_table(rows: &[(String, Metrics)]) -> String {
         .max()
         .unwrap_or(10)
         .max(10);
-    // The export-limit columns only when a plant has a limit.
-    const POI_COLUMNS: &[(&str, &str)] =
-        &[("poi_excess_mwh", "POI MWh"), ("poi_violation_s", "POI s")];
-    let poi = rows.iter().any(|(_, m)| m.poi_excess_mwh.is_some());
-    let columns: Vec<(&str, &str)> = TABLE_COLUMNS
+    let columns: Vec<(&defs::MetricDef, &str)> = defs::METRICS
         .iter()
-        .chain(if poi { POI_COLUMNS } else { &[] })
-        .copied()
+        .filter_map(|d| match d.table {
+            defs::Table::No => None,
+            defs::Table::Always(h) => Some((d, h)),
+            defs::Table::WhenAny(h) => rows
+                .iter()
+                .any(|(_, m)| !(d.get)(m).is_nan())
+                .then_some((d, h)),
+        })
         .collect();
     let mut out = format!("{:<name_w$}", "supervisor");
     for (_, h) in &columns {
@@ -541,23 +483,8 @@ pub fn format_table(rows: &[(String, Metrics)]) -> String {
     out.push('\n');
     for (name, m) in rows {
         out.push_str(&format!("{name:<name_w$}"));
-        for (key, _) in &columns {
-            let v = metric_value(m, key);
-            let cell = match *key {
-                "poi_excess_mwh" if !v.is_nan() => format!("{v:.4}"),
-                "poi_violation_s" if !v.is_nan() => format!("{v:.2}"),
-                _ if v.is_nan() => "–".to_string(),
-                "pjm_score" => format!("{v:.3}"),
-                "within_2pct_share" => format!("{:.1} %", 100.0 * v),
-                "soc_min" | "soc_max" => format!("{v:.4}"),
-                "setpoint_violations" | "soc_violations" | "fallbacks" | "mode_switches" => {
-                    format!("{v:.0}")
-                }
-                "battery_cycles" => format!("{v:.4}"),
-                _ if v.abs() >= 1000.0 => format!("{v:.0}"),
-                _ if v.abs() >= 10.0 => format!("{v:.1}"),
-                _ => format!("{v:.3}"),
-            };
+        for (d, _) in &columns {
+            let cell = d.format.cell((d.get)(m));
             out.push_str(&format!(" {cell:>10}"));
         }
         out.push('\n');

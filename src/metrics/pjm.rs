@@ -1,4 +1,4 @@
-//! The PJM regulation performance score (PJM Manual 12 §4.5.6, as summarised in MODELS.md §5):
+//! The PJM regulation performance score (PJM Manual 12 §4.5.6, as summarised in docs/src/models-metrics.md):
 //! accuracy, delay and precision over 5-minute windows of 10-s samples, averaged per hour.
 //!
 //! Choices the Manual leaves open, made here:

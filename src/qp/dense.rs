@@ -126,6 +126,14 @@ impl Active {
     }
 }
 
+/// A constraint being added: `c . x >= d` (or `=` when `is_eq`), the `id`-th of the QP.
+struct Candidate {
+    c: [f64; N],
+    d: f64,
+    id: usize,
+    is_eq: bool,
+}
+
 enum Add {
     Added,
     Skipped,
@@ -134,20 +142,20 @@ enum Add {
 }
 
 impl DenseQp {
-    /// Adds constraint `c . x >= d` (id `id`) to the active set, moving `x`.
-    #[allow(clippy::too_many_arguments)]
+    /// Adds constraint `cand` to the active set, moving `x`.
     fn add(
         &self,
-        x: &mut [f64; N],
-        act: &mut Active,
-        lam: &mut [f64; N + 1],
-        mut c: [f64; N],
-        mut d: f64,
-        id: usize,
-        is_eq: bool,
+        (x, act, lam): (&mut [f64; N], &mut Active, &mut [f64; N + 1]),
+        cand: Candidate,
         tol: f64,
         iters: &mut u32,
     ) -> Add {
+        let Candidate {
+            mut c,
+            mut d,
+            id,
+            is_eq,
+        } = cand;
         let mut s = dot(&c, x) - d;
         if is_eq && s > 0.0 {
             // An equality can be approached from either side: orient it so it is "violated".
@@ -284,17 +292,13 @@ impl QpSolver for DenseQp {
                 }
                 continue;
             }
-            match self.add(
-                &mut x,
-                &mut act,
-                &mut lam,
-                e.a,
-                e.b,
-                n_ineq + j,
-                true,
-                tol,
-                &mut iters,
-            ) {
+            let cand = Candidate {
+                c: e.a,
+                d: e.b,
+                id: n_ineq + j,
+                is_eq: true,
+            };
+            match self.add((&mut x, &mut act, &mut lam), cand, tol, &mut iters) {
                 Add::Added | Add::Skipped => {}
                 Add::Infeasible => return fail(x, QpStatus::Infeasible, iters),
                 Add::Numerical => return fail(x, QpStatus::NumericalError, iters),
@@ -323,9 +327,13 @@ impl QpSolver for DenseQp {
             }
             let row = qp.ineq()[p];
             let c = [-row.a[0], -row.a[1], -row.a[2], -row.a[3], -row.a[4]];
-            match self.add(
-                &mut x, &mut act, &mut lam, c, -row.b, p, false, tol, &mut iters,
-            ) {
+            let cand = Candidate {
+                c,
+                d: -row.b,
+                id: p,
+                is_eq: false,
+            };
+            match self.add((&mut x, &mut act, &mut lam), cand, tol, &mut iters) {
                 Add::Added => {}
                 // Dependent but satisfied cannot happen for a violated row; treat as numerical.
                 Add::Skipped => return fail(x, QpStatus::NumericalError, iters),

@@ -8,6 +8,7 @@
 
 pub mod csvfmt;
 pub mod parquet;
+pub mod schema;
 pub mod trace;
 
 use crate::error::{Error, Result};

@@ -9,7 +9,9 @@
 //! of [`ROW_GROUP_ROWS`] so memory stays flat; written under a temporary name and renamed into
 //! place when the run finishes.
 
-use super::trace::{Cell, TRACE_COLUMNS, for_each_cell};
+use super::schema::Cell;
+pub use super::schema::{Kind, fits};
+use super::schema::{TRACE, for_each_cell};
 use super::{Observer, RunInfo};
 use crate::error::{Error, ErrorKind, Result};
 use crate::files::AtomicFile;
@@ -24,49 +26,6 @@ use std::sync::Arc;
 
 /// Rows per row group: 16 384 rows of ~70 columns is ~9 MB buffered.
 pub const ROW_GROUP_ROWS: usize = 16_384;
-
-/// How a trace column is stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    /// A number always present.
-    Num,
-    /// A number that may be absent (an empty CSV cell).
-    OptNum,
-    /// A count or flag.
-    Int,
-    /// A label or free text (null when empty).
-    Text,
-}
-
-/// The kind of each of [`TRACE_COLUMNS`], in order (checked against [`super::row_cells`] by a test).
-pub const KINDS: [Kind; TRACE_COLUMNS.len()] = {
-    use Kind::{Int, Num, OptNum, Text};
-    [
-        Num, OptNum, Num, OptNum, // t_s, demand_kw, plant_kw, error_kw
-        Num, Num, Num, Num, Num, Num, // weather
-        Num, Num, // poa_w_m2, aoi_deg
-        Num, Num, Num, Num, Num, Num, // wind and solar: available, set point, output
-        Num, Num, Num, Num, Num, Num,    // battery (3), soc, curtailment, poi_excess
-        OptNum, // poi_limit_kw
-        Num, Num, Num, Num, Num, // the five set-point paths
-        Int, Text, Text, Text, // decided, status, mode, mode_reason
-        Int, Int, Text, // iterations, active_constraints, backend
-        OptNum, OptNum, // solve_time_us, compute_us
-        Int, Int, Int, // within_bounds, fallbacks_total, bad_measurements
-        OptNum, OptNum, OptNum, OptNum, // plan
-    ]
-};
-
-/// Whether `cell` is a value a column of `kind` holds.
-pub fn fits(kind: Kind, cell: &Cell) -> bool {
-    matches!(
-        (kind, cell),
-        (Kind::Num, Cell::Num(_))
-            | (Kind::OptNum, Cell::Num(_) | Cell::Finite(_) | Cell::Blank)
-            | (Kind::Int, Cell::Int(_))
-            | (Kind::Text, Cell::Text(_))
-    )
-}
 
 /// The bits marking an absent number in the row buffer (a NaN no computation produces: the
 /// payload is not the canonical quiet NaN), so a genuine NaN stays a value.
@@ -90,7 +49,7 @@ fn parquet_err(path: &Path, e: parquet::errors::ParquetError) -> Error {
 /// The schema's text: one field per column, named as the CSV header names it.
 fn schema_text(n_turbines: usize) -> String {
     let mut s = String::from("message trace {\n");
-    for (name, kind) in TRACE_COLUMNS.iter().zip(KINDS) {
+    for &super::schema::ColumnDef { name, kind, .. } in TRACE {
         s.push_str(match kind {
             Kind::Num => "  required double ",
             Kind::OptNum => "  optional double ",
@@ -263,7 +222,7 @@ impl ParquetTraceWriter {
         let (codes, labels) = (&mut self.codes, &mut self.labels);
         let (mut num, mut int, mut text) = (0, 0, 0);
         let mut failed = None;
-        // Each cell goes to its variant's buffer ([`KINDS`] agrees, checked by a test).
+        // Each cell goes to its variant's buffer ([`TRACE`]'s kinds agree, checked by a test).
         for_each_cell(row, |c| {
             let v = match c {
                 Cell::Num(v) => v,
@@ -437,15 +396,15 @@ impl Observer for ParquetTraceWriter {
             // encoder's buffer, copying it, and checked the page size after each).
             .set_write_batch_size(ROW_GROUP_ROWS)
             .set_created_by(format!("hwb {}", env!("CARGO_PKG_VERSION")));
-        for (name, kind) in TRACE_COLUMNS.iter().zip(KINDS) {
+        for &super::schema::ColumnDef { name, kind, .. } in TRACE {
             if kind == Kind::Text {
-                props = props.set_column_dictionary_enabled(ColumnPath::from(*name), true);
+                props = props.set_column_dictionary_enabled(ColumnPath::from(name), true);
             }
             if kind == Kind::Int {
                 // Counts and flags barely change: delta-encoded they take a few bytes a page
                 // instead of 8 a row (a day's file 39.4 -> 35.3 MB, less to copy and to sync).
                 props = props
-                    .set_column_encoding(ColumnPath::from(*name), Encoding::DELTA_BINARY_PACKED);
+                    .set_column_encoding(ColumnPath::from(name), Encoding::DELTA_BINARY_PACKED);
             }
         }
         let file = AtomicFile::create(&self.path)?;
@@ -455,7 +414,7 @@ impl Observer for ParquetTraceWriter {
         );
         self.slots.clear();
         let (mut num, mut int, mut text) = (0, 0, 0);
-        for kind in KINDS {
+        for kind in TRACE.iter().map(|c| c.kind) {
             self.slots.push(match kind {
                 Kind::Num | Kind::OptNum => {
                     num += 1;

@@ -10,43 +10,19 @@
 
 use super::{RunResult, Sweep};
 use crate::error::{Error, ErrorKind, Result};
-use crate::metrics::metric_value;
+use crate::metrics::defs;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Metric columns of `runs.csv` (the POI ones empty without an export limit).
-pub const RUN_METRICS: [&str; 20] = [
-    "rmse_kw",
-    "rmse_pct",
-    "mae_kw",
-    "max_abs_error_kw",
-    "within_2pct_share",
-    "shortfall_mwh",
-    "surplus_mwh",
-    "curtailment_mwh",
-    "battery_throughput_mwh",
-    "battery_cycles",
-    "soc_min",
-    "soc_max",
-    "soc_final",
-    "soc_violations",
-    "setpoint_violations",
-    "fallbacks",
-    "mode_switches",
-    "pjm_score",
-    "poi_excess_mwh",
-    "poi_violation_s",
-];
+pub fn run_metrics() -> Vec<&'static str> {
+    defs::runs().map(|d| d.name).collect()
+}
 
 /// Metrics summarised.
-pub const SUMMARY_METRICS: [&str; 6] = [
-    "rmse_kw",
-    "shortfall_mwh",
-    "curtailment_mwh",
-    "battery_cycles",
-    "pjm_score",
-    "poi_excess_mwh",
-];
+pub fn summary_metrics() -> Vec<&'static str> {
+    defs::summary().map(|d| d.name).collect()
+}
 
 /// Parameter keys of the sweep, in declaration order, deduplicated.
 fn param_keys(sweep: &Sweep) -> Vec<String> {
@@ -75,7 +51,7 @@ pub fn header(sweep: &Sweep) -> Vec<String> {
     .map(|s| s.to_string())
     .collect();
     h.extend(param_keys(sweep).into_iter().map(|k| format!("param:{k}")));
-    h.extend(RUN_METRICS.iter().map(|s| s.to_string()));
+    h.extend(run_metrics().into_iter().map(str::to_string));
     h
 }
 
@@ -112,8 +88,8 @@ pub fn rows_text(sweep: &Sweep, results: &[RunResult]) -> Vec<String> {
         .iter()
         .map(|r| {
             let mut cells = run_cells(sweep, &r.run);
-            for m in RUN_METRICS {
-                let v = metric_value(&r.metrics, m);
+            for d in defs::runs() {
+                let v = (d.get)(&r.metrics);
                 cells.push(if v.is_finite() {
                     v.to_string()
                 } else {
@@ -256,7 +232,7 @@ pub fn groups(
                 out.push((k, BTreeMap::new()));
                 out.len() - 1
             });
-            for m in SUMMARY_METRICS {
+            for m in summary_metrics() {
                 let v = col(m)
                     .and_then(|c| r.cells[c].parse::<f64>().ok())
                     .unwrap_or(f64::NAN);
@@ -306,7 +282,7 @@ pub fn summary_text(sweep: &Sweep, header: &[String], rows: &[Row]) -> (String, 
     let gs = groups(header, rows);
     let mut csv = String::from("supervisor,axis,value,metric,n,mean,median,p5,p95\n");
     for ((s, a, v), ms) in &gs {
-        for m in SUMMARY_METRICS {
+        for m in summary_metrics() {
             let st = stats(ms.get(m).map_or(&[][..], |x| x.as_slice()));
             csv.push_str(&format!(
                 "{s},{a},{v},{m},{},{},{},{},{}\n",
@@ -441,8 +417,9 @@ pub fn merge_rows(sweep: &Sweep, shard_dirs: &[PathBuf]) -> Result<Vec<String>> 
         }
         // The metrics as `hwb sweep` writes them: empty, or a finite number within the
         // metric's own range (none is negative; SOCs and the PJM score are at most 1).
-        let first_metric = h.len() - RUN_METRICS.len();
-        for (m, cell) in RUN_METRICS.iter().zip(&r.cells[first_metric..]) {
+        let metrics = run_metrics();
+        let first_metric = h.len() - metrics.len();
+        for (m, cell) in metrics.iter().zip(&r.cells[first_metric..]) {
             if cell.is_empty() {
                 continue;
             }

@@ -3,7 +3,8 @@
 
 use super::common::{root, tmp_dir};
 use hwb::sim::Column;
-use hwb::sim::parquet::{KINDS, Kind, fits, read_numbers};
+use hwb::sim::parquet::read_numbers;
+use hwb::sim::schema::{Kind, TRACE, fits};
 use hwb::sim::{TRACE_COLUMNS, row_cells};
 use hwb::workbench::{TraceSink, run_entry};
 use hwb::{Scenario, build_inputs};
@@ -55,7 +56,7 @@ fn a_streamed_parquet_trace_holds_the_runs_values_and_types() {
         for row in &t.rows {
             for (i, c) in row_cells(row).iter().enumerate() {
                 assert!(
-                    fits(KINDS[i], c),
+                    fits(TRACE[i].kind, c),
                     "{name}: {} holds {c:?}",
                     TRACE_COLUMNS[i]
                 );
@@ -93,7 +94,7 @@ fn a_streamed_parquet_trace_holds_the_runs_values_and_types() {
         .filter(|n| !n.ends_with(".parquet"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
-    assert!(KINDS.iter().filter(|k| **k == Kind::Text).count() == 4);
+    assert!(TRACE.iter().filter(|c| c.kind == Kind::Text).count() == 4);
 }
 
 #[test]

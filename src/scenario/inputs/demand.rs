@@ -251,16 +251,15 @@ pub(super) fn demand_gen(
             anchor_utc,
             scale,
         } => {
-            let s = read_timed_csv(
-                sc,
-                "demand.file",
+            let csv = TimedCsv {
+                prefix: "demand.file",
                 path,
                 time_column,
-                power_column,
-                (*time_format, anchor_utc.as_deref()),
-                data::Range::of(&crate::limits::DEMAND),
-                t0,
-            )?;
+                value_column: power_column,
+                time_format: *time_format,
+                anchor_utc: anchor_utc.as_deref(),
+            };
+            let s = read_timed_csv(sc, csv, data::Range::of(&crate::limits::DEMAND), t0)?;
             // The scaled demand must stay a power the plant models can carry.
             let peak = s.columns[0].1.iter().fold(0.0_f64, |m, v| m.max(*v));
             if peak * scale > crate::limits::POWER_MAX_KW {
@@ -284,20 +283,39 @@ pub(super) fn demand_gen(
     })
 }
 
+/// A timed CSV's file and columns, as a scenario table names them.
+pub(super) struct TimedCsv<'a> {
+    /// The table's key prefix, for errors (`demand.file`).
+    pub(super) prefix: &'a str,
+    /// The file, relative to the scenario.
+    pub(super) path: &'a std::path::Path,
+    /// The time column's name.
+    pub(super) time_column: &'a str,
+    /// The value column's name.
+    pub(super) value_column: &'a str,
+    /// How the time column reads.
+    pub(super) time_format: FileTimeFormat,
+    /// Where the file's first stamp is moved (ISO-8601), if anywhere.
+    pub(super) anchor_utc: Option<&'a str>,
+}
+
 /// A CSV of one kW column against time (`[demand.file]`, `[plant.dynamic_limit]`, whose keys
 /// `prefix` names): ISO stamps, moved so the first falls at `anchor_utc` if given, or seconds
 /// after `anchor_utc` (default the run's start `t0`).
-#[allow(clippy::too_many_arguments)]
 pub(super) fn read_timed_csv(
     sc: &Scenario,
-    prefix: &str,
-    path: &std::path::Path,
-    time_column: &str,
-    value_column: &str,
-    (time_format, anchor_utc): (FileTimeFormat, Option<&str>),
+    file: TimedCsv<'_>,
     range: data::Range,
     t0: f64,
 ) -> Result<TimeSeries> {
+    let TimedCsv {
+        prefix,
+        path,
+        time_column,
+        value_column,
+        time_format,
+        anchor_utc,
+    } = file;
     let anchor_t = match anchor_utc {
         Some(a) => Some(
             parse_instant(&format!("{prefix}.anchor_utc"), a)

@@ -25,16 +25,16 @@ impl DynamicLimit {
         };
         let t0 = sc.t0_unix_s;
         let t_last = t0 + (sc.n_steps.saturating_sub(1)) as f64 * sc.dt_s();
-        let mut s = super::demand::read_timed_csv(
-            sc,
-            "plant.dynamic_limit",
-            &d.path,
-            &d.time_column,
-            &d.limit_column,
-            (d.time_format, d.anchor_utc.as_deref()),
-            data::Range::of(&crate::limits::POI_LIMIT),
-            t0,
-        )?;
+        let file = super::demand::TimedCsv {
+            prefix: "plant.dynamic_limit",
+            path: &d.path,
+            time_column: &d.time_column,
+            value_column: &d.limit_column,
+            time_format: d.time_format,
+            anchor_utc: d.anchor_utc.as_deref(),
+        };
+        let range = data::Range::of(&crate::limits::POI_LIMIT);
+        let mut s = super::demand::read_timed_csv(sc, file, range, t0)?;
         let hold = d.interpolation == LimitInterpolation::Hold;
         if hold {
             // A schedule: each value is in force from its stamp on, so it only has to begin by

@@ -292,15 +292,14 @@ impl InputStream {
                 seed_offset,
             }) => {
                 let rng = Rng::substream(seed.wrapping_add(*seed_offset), "wind.synthetic");
-                let w = SyntheticWind::new(
-                    rng,
-                    *mean_mps,
-                    *perturbation_mps,
-                    *perturbation_period_s,
-                    *jitter_fraction,
-                    *sample_period_s,
-                    n as f64 * dt,
-                );
+                let shape = wind::WindShape {
+                    mean: *mean_mps,
+                    a: *perturbation_mps,
+                    period: *perturbation_period_s,
+                    jitter: *jitter_fraction,
+                    sample: *sample_period_s,
+                };
+                let w = SyntheticWind::new(rng, shape, n as f64 * dt);
                 WindGen::Synthetic(Box::new(w), *direction_deg)
             }
             Some(WindInput::HyconCsv { path, anchor_utc }) => {

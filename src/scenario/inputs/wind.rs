@@ -44,6 +44,21 @@ fn synthetic_wind(
 /// the influence of a sample decays by 2 - sqrt(3) per sample, so the overlap's truncation is
 /// below 1e-36 relative — and a run of at most one block is the global spline exactly. Memory
 /// is a few blocks whatever the run's length; values are the same however the run is windowed.
+/// The synthetic wind's shape (`[inputs.wind.synthetic]`'s numbers).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct WindShape {
+    /// Mean speed, m/s.
+    pub(super) mean: f64,
+    /// Perturbation amplitude, m/s.
+    pub(super) a: f64,
+    /// Knot spacing, s.
+    pub(super) period: f64,
+    /// Jitter of the knots' times, as a fraction of the period.
+    pub(super) jitter: f64,
+    /// Sample period, s.
+    pub(super) sample: f64,
+}
+
 pub(super) struct SyntheticWind {
     mean: f64,
     a: f64,
@@ -76,16 +91,14 @@ impl SyntheticWind {
     /// Samples either side of a block in its solve.
     const OVERLAP: usize = 64;
 
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn new(
-        rng: Rng,
-        mean: f64,
-        a: f64,
-        period: f64,
-        jitter: f64,
-        sample: f64,
-        duration: f64,
-    ) -> Self {
+    pub(super) fn new(rng: Rng, shape: WindShape, duration: f64) -> Self {
+        let WindShape {
+            mean,
+            a,
+            period,
+            jitter,
+            sample,
+        } = shape;
         let n_knots = count(duration / period) + 3;
         let n_samp = count(duration / sample) + 3;
         // The knots take the stream's first n_knots draws, the jitters the ones after.
@@ -242,7 +255,17 @@ mod tests {
             let duration = days * 86_400.0;
             let mut r1 = Rng::new(21);
             let reference = synthetic_wind(&mut r1, 8.0, 2.0, 600.0, 0.05, 30.0, duration);
-            let mut w = SyntheticWind::new(Rng::new(21), 8.0, 2.0, 600.0, 0.05, 30.0, duration);
+            let mut w = SyntheticWind::new(
+                Rng::new(21),
+                WindShape {
+                    mean: 8.0,
+                    a: 2.0,
+                    period: 600.0,
+                    jitter: 0.05,
+                    sample: 30.0,
+                },
+                duration,
+            );
             let mut worst: f64 = 0.0;
             let mut t = 0.0;
             while t <= duration {
