@@ -8,6 +8,7 @@ mod it {
     pub mod cli;
     pub mod common;
     pub mod dispatch;
+    pub mod docs;
     pub mod downscale;
     pub mod faults;
     pub mod fo;
