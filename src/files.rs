@@ -228,12 +228,46 @@ fn absolute(p: &Path) -> PathBuf {
     out
 }
 
-/// Confines every later write of this process to folders under `root` (and any other root
-/// registered): a destination elsewhere, or reached through a symbolic link below its root,
-/// is refused.
-pub fn confine_outputs_to(root: &Path) {
+/// Confines writes to folders under `root` (and any other root registered) while the returned
+/// guard lives: a destination elsewhere, or reached through a symbolic link below its root, is
+/// refused. The guard removes its root when dropped, so a library caller's roots (the Python
+/// `compare`, once per call) do not accumulate; the CLI keeps its roots for the process
+/// ([`OutputRoot::for_process`]).
+pub fn confine_outputs_to(root: &Path) -> OutputRoot {
+    let root = absolute(root);
     let mut g = OUTPUT_ROOTS.lock().unwrap_or_else(|p| p.into_inner());
-    g.push(absolute(root));
+    g.push(root.clone());
+    OutputRoot { root: Some(root) }
+}
+
+/// A registered output root ([`confine_outputs_to`]); dropping it unregisters the root.
+#[must_use = "the root is unregistered when the guard is dropped"]
+#[derive(Debug)]
+pub struct OutputRoot {
+    root: Option<PathBuf>,
+}
+
+impl OutputRoot {
+    /// Keeps the root registered until the process ends (the CLI: one command per process).
+    pub fn for_process(mut self) {
+        self.root = None;
+    }
+}
+
+impl Drop for OutputRoot {
+    fn drop(&mut self) {
+        if let Some(root) = self.root.take() {
+            let mut g = OUTPUT_ROOTS.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(i) = g.iter().position(|r| *r == root) {
+                g.remove(i);
+            }
+        }
+    }
+}
+
+/// How many output roots are registered (for tests of the guard).
+pub fn output_root_count() -> usize {
+    OUTPUT_ROOTS.lock().unwrap_or_else(|p| p.into_inner()).len()
 }
 
 /// Refuses `dest` when outputs are confined and it is not under a root, or when a folder
@@ -674,6 +708,20 @@ impl Write for AtomicFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_output_root_goes_with_its_guard() {
+        // The only test of this binary that registers roots: the count is its own.
+        let before = output_root_count();
+        for _ in 0..3 {
+            let _a = confine_outputs_to(Path::new("/tmp/hwb_guard_a"));
+            let b = confine_outputs_to(Path::new("/tmp/hwb_guard_b"));
+            assert_eq!(output_root_count(), before + 2);
+            drop(b);
+            assert_eq!(output_root_count(), before + 1);
+        }
+        assert_eq!(output_root_count(), before, "roots accumulated");
+    }
 
     #[test]
     fn embedded_files_resolve_with_dot_dot() {

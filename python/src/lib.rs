@@ -245,7 +245,8 @@ fn compare(
     let command = command.unwrap_or_else(|| format!("hwb.compare({:?})", sc.name));
     let dir = py
         .detach(|| -> hwb::Result<PathBuf> {
-            hwb::files::confine_outputs_to(&out);
+            // Confined for this call only: the root goes when the guard does.
+            let _root = hwb::files::confine_outputs_to(&out);
             let dir = hwb::files::under(&out, &[&sc.name])?;
             hwb::workbench::compare(sc, &dir, no_trace, no_figures, &command)?;
             Ok(dir)

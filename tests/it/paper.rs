@@ -2,7 +2,7 @@
 //! demand is taken about the generator's own base.
 
 use super::common::{run_in_memory, scenario};
-use hwb::metrics::pjm::{BaseKind, PjmBins};
+use hwb::metrics::pjm::BaseKind;
 use hwb::workbench::{self, TraceSink};
 use hwb::{Scenario, build_inputs};
 
@@ -53,27 +53,78 @@ fn pjm_base(sc: &Scenario, sup: &str) -> Option<BaseKind> {
     r.metrics.pjm_base
 }
 
+/// PJM's precision, written here from the Manual's definition as `docs/src/models-metrics.md`
+/// states it and independently of `hwb::metrics::pjm`: 10-s bin means from the run's start
+/// (a last partial bin dropped); per 5-min window (30 bins, scored when the data reach 5 min
+/// past its end) `1 - mean|response - signal| / norm`, clipped to [0, 1], where `norm` is the
+/// hour's mean |signal deviation| about `base` (or about the hour's mean when `None`); the mean
+/// over a hour's windows, then over hours.
+fn precision_by_hand(rows: &[(f64, f64, f64)], dt_s: f64, base: Option<f64>) -> f64 {
+    // Bins by time (`floor(t / 10 s)`): the paper's 0.03-s step does not divide 10 s.
+    let end_s = rows.last().map_or(0.0, |r| r.0) + dt_s;
+    let n_bins = (end_s / 10.0 + 1e-9).floor() as usize;
+    let mut sums = vec![(0.0, 0.0, 0usize); n_bins];
+    for &(t, d, p) in rows {
+        let k = (t / 10.0).floor() as usize;
+        if k < n_bins {
+            sums[k] = (sums[k].0 + d, sums[k].1 + p, sums[k].2 + 1);
+        }
+    }
+    let bins: Vec<(f64, f64)> = sums
+        .iter()
+        .map(|&(d, p, c)| (d / c as f64, p / c as f64))
+        .collect();
+    let n = bins.len();
+    let mut hours = Vec::new();
+    for h0 in (0..n).step_by(360) {
+        let h1 = (h0 + 360).min(n);
+        let hour = &bins[h0..h1];
+        let centre = base.unwrap_or(hour.iter().map(|b| b.0).sum::<f64>() / hour.len() as f64);
+        let norm = hour.iter().map(|b| (b.0 - centre).abs()).sum::<f64>() / hour.len() as f64;
+        let mut windows = Vec::new();
+        let mut w0 = h0;
+        while w0 + 30 <= h1 && w0 + 60 <= n {
+            let err = bins[w0..w0 + 30]
+                .iter()
+                .map(|b| (b.1 - b.0).abs())
+                .sum::<f64>()
+                / 30.0;
+            windows.push((1.0 - err / norm).clamp(0.0, 1.0));
+            w0 += 30;
+        }
+        if !windows.is_empty() {
+            hours.push(windows.iter().sum::<f64>() / windows.len() as f64);
+        }
+    }
+    hours.iter().sum::<f64>() / hours.len() as f64
+}
+
 #[test]
 fn the_run_scores_pjm_about_the_generators_base() {
-    // Recomputed from the trace: the run's score is the one about the 50 MW base, not the one
-    // about the hourly mean (which the same samples give otherwise).
+    // Recomputed from the trace by hand: the run's precision is the one about the 50 MW base,
+    // not the one about the hourly mean (which the same samples give otherwise).
     let sc = Scenario::load(&scenario("paper_charging")).unwrap();
     let inputs = build_inputs(&sc).unwrap();
     let r = run_in_memory(&sc, &inputs, "rule");
-    let rows = &r.trace.as_ref().unwrap().rows;
-    let (mut about_base, mut about_mean) = (PjmBins::default(), PjmBins::default());
-    for x in rows {
-        about_base.push(x.t_s, x.demand_kw, x.plant.plant_kw, Some(50_000.0));
-        about_mean.push(x.t_s, x.demand_kw, x.plant.plant_kw, None);
-    }
-    let end = r.metrics.duration_s;
-    let (b, m) = (
-        about_base.score(end).unwrap(),
-        about_mean.score(end).unwrap(),
+    let rows: Vec<(f64, f64, f64)> = r
+        .trace
+        .as_ref()
+        .unwrap()
+        .rows
+        .iter()
+        .map(|x| (x.t_s, x.demand_kw, x.plant.plant_kw))
+        .collect();
+    let about_base = precision_by_hand(&rows, inputs.dt_s, Some(50_000.0));
+    let about_mean = precision_by_hand(&rows, inputs.dt_s, None);
+    let got = r.metrics.pjm_precision.unwrap();
+    assert!(
+        (got - about_base).abs() < 1e-9,
+        "{got} vs {about_base} by hand"
     );
-    assert_eq!(r.metrics.pjm_score, Some(b.score));
-    assert_eq!(r.metrics.pjm_precision, Some(b.precision));
-    assert_ne!(b.precision, m.precision);
+    assert!(
+        (about_base - about_mean).abs() > 1e-3,
+        "{about_base} {about_mean}"
+    );
 }
 
 #[test]

@@ -93,6 +93,13 @@ fn stepping_before_reset_is_an_error_not_a_panic() {
         let f = hwb::PerfectForecast::new(&inputs);
         let obs = hwb::Observation::default();
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| sup.step(&obs, &f)));
-        assert!(r.is_ok(), "`{}` panicked when stepped before reset", k.name);
+        let Ok(step) = r else {
+            panic!("`{}` panicked when stepped before reset", k.name);
+        };
+        // Not a decision made from nothing: an error that says reset comes first.
+        let e = step
+            .err()
+            .unwrap_or_else(|| panic!("`{}` decided before reset", k.name));
+        assert!(e.to_string().contains("reset"), "`{}`: {e}", k.name);
     }
 }

@@ -58,6 +58,8 @@ pub struct FoSwitching {
     selector: Box<dyn ModeSelector>,
     select_every_s: f64,
     next_select_s: f64,
+    /// Whether `reset` has given it a plant (a step before is an error).
+    ready: bool,
     selected: BatteryMode,
     since_s: f64,
     reason: &'static str,
@@ -78,6 +80,7 @@ impl FoSwitching {
             selector,
             select_every_s: 60.0,
             next_select_s: 0.0,
+            ready: false,
             selected: BatteryMode::Idle,
             since_s: NO_DWELL_OWED_S,
             reason: "",
@@ -153,10 +156,17 @@ impl Supervisor for FoSwitching {
         self.reason = "";
         self.switches = 0;
         self.fallbacks = 0;
+        self.ready = true;
         Ok(())
     }
 
     fn step(&mut self, obs: &Observation, forecast: &dyn Forecast) -> Result<Decision> {
+        if !self.ready {
+            return Err(Error::internal(format!(
+                "supervisor `{}` stepped before reset",
+                self.name
+            )));
+        }
         let mut status = Status::Ok;
         let mut solve_s = 0.0;
         if obs.t_s + 1e-9 >= self.next_select_s {

@@ -35,7 +35,7 @@ impl KindParams for HoldParams {
         Box::new(Hold {
             name: name.to_string(),
             held: None,
-            ratings_kw: (0.0, 0.0),
+            ratings_kw: None,
         })
     }
     fn cost(&self, _spec: &ScenarioSpec) -> KindCost {
@@ -47,7 +47,8 @@ impl KindParams for HoldParams {
 pub struct Hold {
     name: String,
     held: Option<SetPoints>,
-    ratings_kw: (f64, f64),
+    /// The generators' ratings, kW, once `reset` has given it a plant.
+    ratings_kw: Option<(f64, f64)>,
 }
 
 impl Supervisor for Hold {
@@ -56,11 +57,16 @@ impl Supervisor for Hold {
     }
     fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
         self.held = None;
-        self.ratings_kw = (ctx.plant.wind_rating_kw(), ctx.plant.solar_rating_kw());
+        self.ratings_kw = Some((ctx.plant.wind_rating_kw(), ctx.plant.solar_rating_kw()));
         Ok(())
     }
     fn step(&mut self, obs: &Observation, _forecast: &dyn Forecast) -> Result<Decision> {
-        let (w, s) = self.ratings_kw;
+        let Some((w, s)) = self.ratings_kw else {
+            return Err(crate::error::Error::internal(format!(
+                "supervisor `{}` stepped before reset",
+                self.name
+            )));
+        };
         let set_points = *self.held.get_or_insert_with(|| {
             SetPoints::from_components(&ComponentSetPoints {
                 wind_kw: obs.wind_kw.clamp(0.0, w.max(0.0)),

@@ -45,7 +45,7 @@ impl KindParams for ProbeParams {
         Box::new(Probe {
             name: name.to_string(),
             gain: self.gain,
-            ratings_kw: (0.0, 0.0),
+            ratings_kw: None,
             decisions: 0,
         })
     }
@@ -65,7 +65,8 @@ impl KindParams for ProbeParams {
 struct Probe {
     name: String,
     gain: f64,
-    ratings_kw: (f64, f64),
+    /// The generators' ratings, kW, once `reset` has given it a plant.
+    ratings_kw: Option<(f64, f64)>,
     decisions: u64,
 }
 
@@ -74,13 +75,18 @@ impl Supervisor for Probe {
         &self.name
     }
     fn reset(&mut self, ctx: &RunContext, _forecast: &dyn Forecast) -> Result<()> {
-        self.ratings_kw = (ctx.plant.wind_rating_kw(), ctx.plant.solar_rating_kw());
+        self.ratings_kw = Some((ctx.plant.wind_rating_kw(), ctx.plant.solar_rating_kw()));
         self.decisions = 0;
         Ok(())
     }
     fn step(&mut self, obs: &Observation, _forecast: &dyn Forecast) -> Result<Decision> {
+        let Some((w, s)) = self.ratings_kw else {
+            return Err(crate::error::Error::internal(format!(
+                "supervisor `{}` stepped before reset",
+                self.name
+            )));
+        };
         self.decisions += 1;
-        let (w, s) = self.ratings_kw;
         Ok(Decision {
             set_points: SetPoints::from_components(&ComponentSetPoints {
                 wind_kw: (self.gain * obs.wind_kw).clamp(0.0, w.max(0.0)),

@@ -99,6 +99,8 @@ pub struct RuleBased {
     soc_max: f64,
     allow_grid_charging: bool,
     interconnect_limit_kw: f64,
+    /// Whether `reset` has given it a plant (a step before is an error).
+    ready: bool,
 }
 
 impl RuleBased {
@@ -118,6 +120,7 @@ impl RuleBased {
             soc_max: 1.0,
             allow_grid_charging: false,
             interconnect_limit_kw: f64::INFINITY,
+            ready: false,
         }
     }
 
@@ -258,10 +261,17 @@ impl Supervisor for RuleBased {
         self.allow_grid_charging = p.battery.as_ref().is_some_and(|b| b.allow_grid_charging);
         self.interconnect_limit_kw = p.interconnect_limit_kw.unwrap_or(f64::INFINITY);
         self.st = RuleState::default();
+        self.ready = true;
         Ok(())
     }
 
     fn step(&mut self, obs: &Observation, _forecast: &dyn Forecast) -> Result<Decision> {
+        if !self.ready {
+            return Err(Error::internal(format!(
+                "supervisor `{}` stepped before reset",
+                self.name
+            )));
+        }
         if self.p.variant == RuleVariant::Generic {
             return Ok(self.step_generic(obs));
         }
