@@ -14,12 +14,6 @@
 //!
 //! Raise a cap with `--allow-large` (the CLI; no cap at all) or the scenario's `[budget]`
 //! table (`max_work`, `max_trace_bytes`).
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use crate::error::{Error, ErrorKind, Result, short};
 use crate::scenario::{Scenario, SupervisorEntry, WakeUpdate};

@@ -15,12 +15,6 @@
 //! folder never share a temporary, and each file appears whole (the last rename wins). A
 //! destination that exists but is not a regular file (a symlink, FIFO or device) is never
 //! replaced.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use crate::error::{Error, ErrorKind, Result};
 use std::collections::HashSet;

@@ -5,12 +5,6 @@
 //! simplified models. The one exception is [`OracleForecast`], clearly labelled: it hands the
 //! planner the plant's own available power under perfect weather, to bound what open-loop
 //! planning can achieve. It is never a default.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 pub use crate::config::{DemandForecast, ForecastSpec, NoiseParams};
 use crate::config::{Scenario, SupervisorEntry};

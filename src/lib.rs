@@ -17,18 +17,33 @@
 //! - [`workbench`]: running and comparing supervisors and writing outputs;
 //! - [`baseline`]: blessed metrics that regression tests hold runs to.
 
+/// Declares the modules that read user input. In them parsed numbers reach integers only through
+/// `crate::num`'s checked conversions, so clippy's truncating, sign-losing and wrapping casts are
+/// errors (the rest of the crate casts values it has bounded itself). The one list of them; the
+/// standalone plant readers are the one submodule elsewhere (`plant/mod.rs`).
+macro_rules! reading_user_input {
+    ($($m:ident),* $(,)?) => {
+        $(
+            #[deny(
+                clippy::cast_possible_truncation,
+                clippy::cast_sign_loss,
+                clippy::cast_possible_wrap
+            )]
+            pub mod $m;
+        )*
+    };
+}
+
+reading_user_input!(
+    benchmark, budget, data, files, forecast, limits, scenario, sweep, time, workbench
+);
+
 pub mod baseline;
-pub mod benchmark;
-pub mod budget;
 pub mod config;
-pub mod data;
 pub mod downscale;
 pub mod error;
-pub mod files;
-pub mod forecast;
 pub mod fuzzing;
 pub mod interp;
-pub mod limits;
 pub mod metrics;
 pub mod num;
 pub mod plant;
@@ -36,15 +51,11 @@ pub mod progress;
 pub mod qp;
 pub mod report;
 pub mod rng;
-pub mod scenario;
 pub mod sim;
 pub mod solar;
 pub mod stats;
 pub mod supervisor;
-pub mod sweep;
-pub mod time;
 pub mod window;
-pub mod workbench;
 
 pub use error::{Error, ErrorKind, Result};
 pub use forecast::{Forecast, PerfectForecast, Weather};

@@ -5,12 +5,6 @@
 //! All absolute times in the crate are `f64` Unix seconds (UTC). At present-day magnitudes an
 //! `f64` resolves 0.24 µs, far below the finest input resolution (0.5 s), so no separate
 //! integer/fraction representation is needed.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use jiff::civil::{Date, DateTime, Time};
 use jiff::fmt::temporal::{Pieces, PiecesOffset};

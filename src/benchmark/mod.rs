@@ -10,12 +10,6 @@
 //! daily metric (a day's value is the mean over its seeds), and against the reference the mean
 //! paired difference with a seeded bootstrap interval over days (seeds resampled within days),
 //! the Wilcoxon signed-rank p-value of the per-day differences, and win/tie/loss counts.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 pub mod calibrate;
 pub mod figures;

@@ -2,12 +2,6 @@
 //! onto the simulation grid.
 //!
 //! Every problem is an [`Error`] naming the file, the 1-based line of the file and the column.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 mod readers;
 

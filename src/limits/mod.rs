@@ -16,12 +16,6 @@
 //!
 //! Keys: `a.b` for tables, `a[]` for every element of an array (of tables or numbers), and
 //! `a[][0]` for the first number of each pair in an array of pairs.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use crate::error::{Error, ErrorKind, Result, short};
 use std::sync::atomic::{AtomicBool, Ordering};

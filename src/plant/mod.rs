@@ -5,6 +5,13 @@ pub mod battery;
 pub mod exogenous;
 pub mod pvwatts;
 pub mod solar;
+// Reads user files: casts of parsed numbers are checked (as in the modules of `lib.rs`'s
+// `reading_user_input!`).
+#[deny(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    clippy::cast_possible_wrap
+)]
 pub mod standalone;
 pub mod turbine;
 pub mod wake;

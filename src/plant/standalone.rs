@@ -13,12 +13,6 @@
 //!   `ghi_w_m2, dni_w_m2, dhi_w_m2, tdry_c, wspd_mps`. Output: AC, DC, POA, AOI, ... per row.
 //! - **battery**: system TOML with the scenario's `[battery]` keys; requests CSV `dt_s,
 //!   power_setpoint_kw` (+ discharge) and `local_generation_kw`. Output: applied power, reject, SOC.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use super::battery::{Battery, BatteryParams, BatteryStep};
 use super::pvwatts::{ModuleType, PvRecord, PvStream, PvSystem, PvWatts, PvWeather};

@@ -1,11 +1,5 @@
 //! Scenarios: TOML files parsed into a validated [`Scenario`], whose errors name file, line and
 //! field; and the [`Inputs`] (weather and demand on the simulation grid) built from them.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 mod inputs;
 /// The scenario format's types (they live in [`crate::config`]).

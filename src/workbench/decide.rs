@@ -1,10 +1,4 @@
 //! `hwb decide`: one supervisory decision from a measured observation and a saved state.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use super::*;
 

@@ -1,11 +1,5 @@
 //! The lockstep engine: every supervisor of a run advanced window by window on the same
 //! streamed inputs, each with its sinks (metrics, trace, figure series).
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use super::commit::{Commit, Gate, PendingTraces};
 use super::{Builder, RunResult, TraceSink};

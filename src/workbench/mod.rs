@@ -1,10 +1,4 @@
 //! Running supervisors on a scenario and writing what comes out: traces, metrics, summaries.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::files;

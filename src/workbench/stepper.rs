@@ -1,12 +1,6 @@
 //! A supervisor stepped from observations, its state kept in memory between steps: `hwb
 //! decide`'s semantics for a caller that owns the loop (the Python package, a co-simulation
 //! such as Hercules).
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use super::decide::{DecideOutput, prepare_observation};
 use super::*;

@@ -1,10 +1,4 @@
 //! Forecast studies: each planner's metrics over forecast spreads and seeds.
-// Parsed numbers reach integers only through `crate::num`'s checked conversions.
-#![deny(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_possible_wrap
-)]
 
 use super::*;
 
