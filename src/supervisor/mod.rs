@@ -2,27 +2,30 @@
 //! [`Observation`] (measurements only) in, a [`Decision`] (set points in the paper's five-way
 //! split, a status and diagnostics) out.
 
-pub mod dispatch;
-pub mod fo;
-pub mod fo_switching;
-pub mod hold;
 pub mod models;
-#[cfg(test)]
-mod probe;
 pub mod registry;
-pub mod rule;
 
-/// Every supervisor kind: one line each (here, not in the registry, so that the kinds, which
+/// Declares each kind's folder as a module and lists its `KIND` in [`KINDS`], so a kind is its
+/// folder and one line here (the list lives here, not in the registry, so that the kinds, which
 /// read the registry, and the list of them are not a file cycle).
-pub static KINDS: &[&registry::Kind] = &[
-    &rule::KIND,
-    &fo::KIND,
-    &dispatch::KIND,
-    &hold::KIND,
-    &fo_switching::KIND,
+macro_rules! kinds {
+    ($($(#[$attr:meta])* $kind:ident),* $(,)?) => {
+        $( $(#[$attr])* pub mod $kind; )*
+        /// Every supervisor kind, in the order errors and listings name them.
+        pub static KINDS: &[&registry::Kind] = &[ $( $(#[$attr])* &$kind::KIND ),* ];
+    };
+}
+
+kinds! {
+    rule,
+    fo,
+    dispatch,
+    hold,
+    fo_switching,
+    // A kind of the unit tests only: the proof that a kind is its folder and this one line.
     #[cfg(test)]
-    &probe::KIND,
-];
+    probe,
+}
 
 use crate::config::{Scenario, SupervisorEntry};
 use crate::error::{Error, Result};
