@@ -228,16 +228,25 @@ fn absolute(p: &Path) -> PathBuf {
 /// `compare`, once per call) do not accumulate; the CLI keeps its roots for the process
 /// ([`OutputRoot::for_process`]).
 pub fn confine_outputs_to(root: &Path) -> OutputRoot {
+    register(&OUTPUT_ROOTS, root)
+}
+
+/// `root` added to `roots`, with the guard that takes it out again.
+fn register(roots: &'static Mutex<Vec<PathBuf>>, root: &Path) -> OutputRoot {
     let root = absolute(root);
-    let mut g = OUTPUT_ROOTS.lock().unwrap_or_else(|p| p.into_inner());
+    let mut g = roots.lock().unwrap_or_else(|p| p.into_inner());
     g.push(root.clone());
-    OutputRoot { root: Some(root) }
+    OutputRoot {
+        roots,
+        root: Some(root),
+    }
 }
 
 /// A registered output root ([`confine_outputs_to`]); dropping it unregisters the root.
 #[must_use = "the root is unregistered when the guard is dropped"]
 #[derive(Debug)]
 pub struct OutputRoot {
+    roots: &'static Mutex<Vec<PathBuf>>,
     root: Option<PathBuf>,
 }
 
@@ -251,17 +260,12 @@ impl OutputRoot {
 impl Drop for OutputRoot {
     fn drop(&mut self) {
         if let Some(root) = self.root.take() {
-            let mut g = OUTPUT_ROOTS.lock().unwrap_or_else(|p| p.into_inner());
+            let mut g = self.roots.lock().unwrap_or_else(|p| p.into_inner());
             if let Some(i) = g.iter().position(|r| *r == root) {
                 g.remove(i);
             }
         }
     }
-}
-
-/// How many output roots are registered (for tests of the guard).
-pub fn output_root_count() -> usize {
-    OUTPUT_ROOTS.lock().unwrap_or_else(|p| p.into_inner()).len()
 }
 
 /// Refuses `dest` when outputs are confined and it is not under a root, or when a folder
@@ -705,16 +709,21 @@ mod tests {
 
     #[test]
     fn an_output_root_goes_with_its_guard() {
-        // The only test of this binary that registers roots: the count is its own.
-        let before = output_root_count();
+        // A registry of the test's own: registering in the process's would confine the other
+        // tests' writes while it runs.
+        static ROOTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+        let count = || ROOTS.lock().unwrap().len();
         for _ in 0..3 {
-            let _a = confine_outputs_to(Path::new("/tmp/hwb_guard_a"));
-            let b = confine_outputs_to(Path::new("/tmp/hwb_guard_b"));
-            assert_eq!(output_root_count(), before + 2);
+            let _a = register(&ROOTS, Path::new("/tmp/hwb_guard_a"));
+            let b = register(&ROOTS, Path::new("/tmp/hwb_guard_a"));
+            assert_eq!(count(), 2);
             drop(b);
-            assert_eq!(output_root_count(), before + 1);
+            // The same root registered twice stays until its last guard goes.
+            assert_eq!(count(), 1);
         }
-        assert_eq!(output_root_count(), before, "roots accumulated");
+        assert_eq!(count(), 0, "roots accumulated");
+        register(&ROOTS, Path::new("/tmp/hwb_guard_b")).for_process();
+        assert_eq!(count(), 1, "a process root stays");
     }
 
     #[test]

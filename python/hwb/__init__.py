@@ -23,6 +23,7 @@ __all__ = [
     "run",
     "compare",
     "metric_definitions",
+    "observation_keys",
     "trace_schema",
     "version",
     "to_pandas",
@@ -79,14 +80,21 @@ def _number(key: str, value: Any) -> Optional[float]:
     # A hostile value is quoted by its start only.
     shown = shown if len(shown) <= 40 else shown[:40] + f"… ({len(shown)} characters)"
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise HwbError(f"observation field `{key}`: {shown} is not a number")
+        raise _field_error(key, "WrongType", f"{shown} is not a number")
     try:
         x = float(value)
     except (OverflowError, ValueError):
-        raise HwbError(f"observation field `{key}`: {shown} is not a finite number") from None
+        raise _field_error(key, "NonFinite", f"{shown} is not a finite number") from None
     if not math.isfinite(x):
-        raise HwbError(f"observation field `{key}`: {shown} is not a finite number")
+        raise _field_error(key, "NonFinite", f"{shown} is not a finite number")
     return x
+
+
+def _field_error(key: str, kind: str, what: str) -> HwbError:
+    """An error about observation field ``key``, with the attributes Rust's errors carry."""
+    e = HwbError(f"observation field `{key}`: {what}")
+    e.kind, e.field = kind, key
+    return e
 
 
 class Supervisor:

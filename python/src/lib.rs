@@ -348,12 +348,17 @@ impl PySupervisor {
             if v.is_none() {
                 continue; // absent: no demand, no dynamic limit
             }
-            let x: f64 = v.extract().map_err(|_| {
-                py_err(
-                    hwb::Error::new(hwb::ErrorKind::WrongType, "must be a number")
-                        .with_field(key.clone()),
-                )
-            })?;
+            // Numbers only: a bool (an int to Python) or an object with `__float__` is refused,
+            // as `step` refuses it.
+            let number = !v.is_instance_of::<pyo3::types::PyBool>()
+                && (v.is_instance_of::<pyo3::types::PyFloat>()
+                    || v.is_instance_of::<pyo3::types::PyInt>());
+            let x: Option<f64> = if number { v.extract().ok() } else { None };
+            let Some(x) = x else {
+                return Err(py_err(
+                    hwb::Error::new(hwb::ErrorKind::WrongType, "must be a number").with_field(key),
+                ));
+            };
             // Non-finite floats have no JSON form.
             let Some(n) = serde_json::Number::from_f64(x) else {
                 return Err(py_err(
@@ -394,7 +399,6 @@ impl PySupervisor {
     }
 }
 
-/// The workbench version.
 /// The metric definitions (name, unit, better, format, where shown), as the workbench's tables
 /// and reports read them.
 #[pyfunction]
@@ -419,6 +423,7 @@ fn observation_keys() -> Vec<String> {
         .collect()
 }
 
+/// The workbench version.
 #[pyfunction]
 fn version() -> &'static str {
     hwb::VERSION

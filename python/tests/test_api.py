@@ -130,6 +130,11 @@ def test_errors_are_exceptions_naming_file_line_and_field(root, tmp_path):
         sup.load_state({"kind": "fo", "supervisor": "rule", "state": {}})
     with pytest.raises(hwb.HwbError):
         sup.step_values(**{**OBS, "air_temp_c": float("inf")})
+    # A bool is refused with the field named, by the wrapper and by the native method alike.
+    for step in (sup.step_values, sup._native.step_values):
+        with pytest.raises(hwb.HwbError) as e:
+            step(**{**OBS, "soc": True})
+        assert e.value.field == "soc", e.value
 
 
 def test_a_supervisor_steps_from_any_thread_forward_in_time_and_errors_pickle(root):

@@ -191,7 +191,8 @@ pub fn build(bench: &Benchmark, header: &[String], rows: &[Row]) -> Result<Repor
                 },
             );
         }
-        daily_rmse.push((s.clone(), daily(s, "rmse_kw")));
+        let rmse = crate::metrics::defs::require("rmse_kw", |d| d.benchmark, "the daily RMSE")?;
+        daily_rmse.push((s.clone(), daily(s, rmse)));
         results.push((s.clone(), per));
     }
     let (factors_from, factors) = match &bench.calibration {

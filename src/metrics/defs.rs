@@ -297,6 +297,24 @@ pub fn value(m: &Metrics, name: &str) -> Result<f64> {
     Ok((find(name)?.get)(m))
 }
 
+/// `name`, checked to be a metric that `selects` picks (a summary's, a benchmark's, a
+/// `runs.csv` column) for `what`: a renamed or unselected metric is an error where a report
+/// names it, not an empty column.
+pub fn require(
+    name: &'static str,
+    selects: fn(&MetricDef) -> bool,
+    what: &str,
+) -> Result<&'static str> {
+    let d = find(name)?;
+    if selects(d) {
+        Ok(name)
+    } else {
+        Err(Error::internal(format!(
+            "{what} reads metric `{name}`, which its list does not hold"
+        )))
+    }
+}
+
 /// The metrics of `runs.csv`, in order.
 pub fn runs() -> impl Iterator<Item = &'static MetricDef> {
     METRICS.iter().filter(|d| d.runs)
@@ -374,6 +392,14 @@ mod tests {
             "{e}"
         );
         assert!(value(&Metrics::default(), "rmse_kw").unwrap() == 0.0);
+    }
+
+    #[test]
+    fn a_report_reading_an_unselected_metric_is_an_error() {
+        assert!(require("rmse_kw", |d| d.summary, "the summary").is_ok());
+        let e = require("soc_final", |d| d.summary, "the summary").unwrap_err();
+        assert!(e.to_string().contains("soc_final"), "{e}");
+        assert!(require("rmse", |d| d.runs, "runs.csv").is_err());
     }
 
     #[test]

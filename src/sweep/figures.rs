@@ -22,6 +22,8 @@ pub fn draw(dir: &Path, sweep: &Sweep, header: &[String], rows: &[Row]) -> Resul
         ("rmse_kw", "tracking RMSE (kW)", "box_rmse.png"),
         ("shortfall_mwh", "shortfall (MWh)", "box_shortfall.png"),
     ] {
+        // The boxes are drawn from the summary's groups: the metric must be one it collects.
+        let metric = crate::metrics::defs::require(metric, |d| d.summary, "the box plots")?;
         // One box per supervisor, or per forecast spread for a supervisor swept over spreads.
         let mut boxes: Vec<BoxStats> = Vec::new();
         let mut legend = Vec::new();
@@ -91,7 +93,7 @@ pub fn draw(dir: &Path, sweep: &Sweep, header: &[String], rows: &[Row]) -> Resul
         let (cx, cy, cr) = (
             col(&format!("param:{s}:{}", kx.key)),
             col(&format!("param:{s}:{}", ky.key)),
-            col("rmse_kw"),
+            col(crate::metrics::defs::require("rmse_kw", |d| d.runs, "the heat maps")?),
         );
         let (Some(cx), Some(cy), Some(cr)) = (cx, cy, cr) else {
             continue;

@@ -437,7 +437,7 @@ pub fn write_outputs(
     if shard.is_none() {
         let h = summary::header(sweep);
         let rows = summary::parse_rows(&text, &dir.join("runs.csv"), &h)?;
-        let (csv, md) = summary::summary_text(sweep, &h, &rows);
+        let (csv, md) = summary::summary_text(sweep, &h, &rows)?;
         let figs = figures::draw(dir, sweep, &h, &rows)?;
         let mut md = md;
         if !figs.is_empty() {

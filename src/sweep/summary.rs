@@ -278,7 +278,18 @@ fn num(v: f64) -> String {
 }
 
 /// `summary.csv` and `summary.md` text.
-pub fn summary_text(sweep: &Sweep, header: &[String], rows: &[Row]) -> (String, String) {
+pub fn summary_text(sweep: &Sweep, header: &[String], rows: &[Row]) -> Result<(String, String)> {
+    // The metrics summary.md shows by name: each must be one the summary collects.
+    for m in [
+        "rmse_kw",
+        "shortfall_mwh",
+        "curtailment_mwh",
+        "battery_cycles",
+        "pjm_score",
+        "poi_excess_mwh",
+    ] {
+        defs::require(m, |d| d.summary, "the sweep summary")?;
+    }
     let gs = groups(header, rows);
     let mut csv = String::from("supervisor,axis,value,metric,n,mean,median,p5,p95\n");
     for ((s, a, v), ms) in &gs {
@@ -354,7 +365,7 @@ pub fn summary_text(sweep: &Sweep, header: &[String], rows: &[Row]) -> (String, 
         }
         md.push('\n');
     }
-    (csv, md)
+    Ok((csv, md))
 }
 
 /// Sweep facts written beside `runs.csv` (`sweep.json`).

@@ -16,23 +16,52 @@ struct Shown {
     args: Vec<String>,
 }
 
-/// The `hwb` lines of every fenced block of `text`, with their 1-based lines.
+/// The `hwb` commands of every fenced block (``` or ~~~) of `text`, with their 1-based lines:
+/// `hwb …`, `./target/release/hwb …` or `/usr/bin/time -v hwb …`. The Slurm job scripts'
+/// lines (`$SWEEP` and the like, in `docs/src/sweeps.md` only) are left to `make slurm-test`,
+/// which submits those very scripts (`tests/it/setup.rs` holds the book's blocks to them); any
+/// other `hwb` in a fenced line is a form this test does not know, and fails it.
 fn commands(file: &str, text: &str) -> Vec<Shown> {
     let mut out = Vec::new();
-    let mut fenced = false;
+    // Inside a fence, and whether it holds shell lines (not Python, TOML or JSON).
+    let (mut fenced, mut shell) = (false, false);
     for (i, l) in text.lines().enumerate() {
-        if l.trim_start().starts_with("```") {
+        let t = l.trim();
+        if t.starts_with("```") || t.starts_with("~~~") {
             fenced = !fenced;
+            let info = t.trim_start_matches(['`', '~']).trim();
+            shell = ["", "sh", "bash", "shell", "console", "text"].contains(&info);
             continue;
         }
-        let l = l.trim();
-        if fenced && let Some(rest) = l.strip_prefix("hwb ").or((l == "hwb").then_some("")) {
-            out.push(Shown {
-                file: file.to_string(),
-                line: i + 1,
-                args: rest.split_whitespace().map(str::to_string).collect(),
-            });
+        if !fenced || !shell || t.starts_with('#') {
+            continue;
         }
+        let words: Vec<&str> = t.split_whitespace().collect();
+        let Some(at) = words
+            .iter()
+            .position(|w| *w == "hwb" || w.ends_with("/hwb"))
+        else {
+            continue;
+        };
+        if t.contains('$') {
+            assert!(
+                file == "docs/src/sweeps.md",
+                "{file}:{}: a templated hwb command outside the Slurm scripts: {t}",
+                i + 1
+            );
+            continue;
+        }
+        let prefix = &words[..at];
+        assert!(
+            prefix.is_empty() || prefix == ["/usr/bin/time", "-v"],
+            "{file}:{}: an hwb command in a form the test does not run: {t}",
+            i + 1
+        );
+        out.push(Shown {
+            file: file.to_string(),
+            line: i + 1,
+            args: words[at + 1..].iter().map(|w| w.to_string()).collect(),
+        });
     }
     out
 }
@@ -41,6 +70,12 @@ fn commands(file: &str, text: &str) -> Vec<Shown> {
 /// day × seed runs; a year: its scratch copy cut to two days), or the command itself.
 fn bounded(args: &[String], scratch: &Path) -> Vec<String> {
     let mut a = args.to_vec();
+    // An output folder outside the repository (`--out /tmp/year`) goes into the scratch folder.
+    for k in 1..a.len() {
+        if a[k - 1] == "--out" && Path::new(&a[k]).is_absolute() {
+            a[k] = scratch.join("out").display().to_string();
+        }
+    }
     if a.first().is_some_and(|c| c == "benchmark") && !a.iter().any(|x| x == "--shard") {
         a.extend(["--shard".into(), "0/64".into()]);
     }
