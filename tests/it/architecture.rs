@@ -15,7 +15,10 @@ fn modules() -> BTreeMap<PathBuf, Vec<String>> {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
             if p.is_dir() {
-                stack.push(p);
+                // `src/bin/` is the CLI, a crate of its own on top of the library.
+                if p != root().join("src/bin") {
+                    stack.push(p);
+                }
             } else if p.extension().is_some_and(|x| x == "rs") {
                 let rel = p.strip_prefix(root().join("src")).unwrap();
                 let mut segs: Vec<String> = rel
@@ -26,7 +29,7 @@ fn modules() -> BTreeMap<PathBuf, Vec<String>> {
                 if segs.last().is_some_and(|s| s == "mod") {
                     segs.pop();
                 }
-                if segs == ["lib"] || segs == ["main"] {
+                if segs == ["lib"] {
                     segs.clear();
                 }
                 out.insert(p, segs);
